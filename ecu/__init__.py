@@ -1,0 +1,4 @@
+"""vecu observer ECU: communication (``ecu.com``), observer (``ecu.observer``), runtime (``ecu.runtime``).
+
+``ecu`` imports nothing from ``plant`` or ``tools``; the bus is always injected.
+"""

@@ -1,0 +1,143 @@
+"""The codec: built once from DBC files, then encodes and decodes without allocating.
+
+    codec = Codec.from_dbc([dbc.path("vecu_inputs.dbc")])
+    mi = codec.message_index("WHEEL_SPEED_FRONT")
+    codec.values[codec.signal_slot("WHEEL_SPEED_FRONT", "WS_FL")] = 12.34
+    data = codec.encode(mi)           # preallocated bytearray, E2E header filled
+    verdict = codec.decode(mi, data)  # values written only if the frame is taken
+
+``values`` holds one physical value (SI, the DBC's unit) per signal; NaN means
+"invalid" both ways. ``saturations`` counts saturated encodes per signal and ``rx``
+holds the per-message E2E receiver state (``ecu.com.e2e`` RX_* slots). The
+numerical work is in ``ecu.com.kernels``; this class only owns the buffers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+
+import cantools
+import numpy as np
+
+from ecu.com import e2e, kernels
+from ecu.com.crc import CRC8_TABLE
+from ecu.com.layout import M_CYCLE_NS, M_DATA_ID, M_ID, M_LENGTH, Layout, build_layout
+from ecu.errors import ConfigError
+
+
+def load_database(paths: Iterable[str | Path]) -> cantools.database.can.Database:
+    """Parse DBC files into one cantools database; a broken file is a ``ConfigError``."""
+    db = cantools.database.can.Database()
+    for p in paths:
+        p = Path(p)
+        if not p.is_file():
+            raise ConfigError(f"DBC file {p} does not exist; give the path of a .dbc file")
+        try:
+            db.add_dbc_file(str(p))
+        except Exception as exc:  # cantools raises several types for a broken file
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise ConfigError(f"DBC file {p} cannot be parsed ({first}); fix the file") from None
+    return db
+
+
+class Codec:
+    """Fast, allocation-free codec for the messages of one or more DBC files."""
+
+    def __init__(self, db: cantools.database.can.Database, *, require_cycle_time: bool = True,
+                 required: Mapping[str, Sequence[str]] | None = None) -> None:
+        if required:
+            check_required(db, required)
+        self.db = db
+        self.layout: Layout = build_layout(db, require_cycle_time=require_cycle_time)
+        lay = self.layout
+        self.message_names = lay.message_names
+        self.frame_id = lay.msg_i[:, M_ID].copy()
+        self.length = lay.msg_i[:, M_LENGTH].copy()
+        self.cycle_ns = lay.msg_i[:, M_CYCLE_NS].copy()
+        self.data_id = lay.msg_i[:, M_DATA_ID].copy()
+        self.values = np.zeros(len(lay.signal_names), dtype=np.float64)
+        self.saturations = np.zeros(len(lay.signal_names), dtype=np.int64)
+        self.rx = e2e.new_rx_state(len(lay.message_names))
+        self.tx_counter = np.zeros(len(lay.message_names), dtype=np.int64)
+        # One bytearray per message; the numpy views share its memory, so the kernels
+        # write straight into what python-can sends.
+        self.tx_bytes = [bytearray(int(n)) for n in self.length]
+        self._tx_views = [np.frombuffer(b, dtype=np.uint8) for b in self.tx_bytes]
+        self._index = {name: i for i, name in enumerate(lay.message_names)}
+        self._slots = {ms: k for k, ms in enumerate(lay.signal_names)}
+
+    @classmethod
+    def from_dbc(cls, paths: str | Path | Iterable[str | Path], **kwargs) -> Codec:
+        if isinstance(paths, (str, Path)):
+            paths = [paths]
+        return cls(load_database(paths), **kwargs)
+
+    # --- names -> indices (start-up only) -------------------------------------------
+    def message_index(self, name: str) -> int:
+        try:
+            return self._index[name]
+        except KeyError:
+            raise ConfigError(
+                f"message {name!r} is not in the DBC; it has: {', '.join(self.message_names)}"
+            ) from None
+
+    def signal_slot(self, message: str, signal: str) -> int:
+        self.message_index(message)
+        try:
+            return self._slots[(message, signal)]
+        except KeyError:
+            have = ", ".join(s for m, s in self.layout.signal_names if m == message)
+            raise ConfigError(
+                f"signal {signal!r} is not in message {message}; it has: {have}"
+            ) from None
+
+    def message_slots(self, mi: int) -> range:
+        first = int(self.layout.msg_i[mi, 2])
+        return range(first, first + int(self.layout.msg_i[mi, 3]))
+
+    def index_of_id(self, frame_id: int) -> int:
+        """Message index of an 11-bit ID, -1 if the DBC has no such message."""
+        if 0 <= frame_id < self.layout.id_to_msg.size:
+            return int(self.layout.id_to_msg[frame_id])
+        return -1
+
+    # --- hot path -------------------------------------------------------------------
+    def encode(self, mi: int) -> bytearray:
+        """Encode message ``mi`` from ``values``; returns its preallocated bytearray.
+
+        The E2E counter advances 0..14 per call. The buffer is overwritten by the next
+        ``encode`` of the same message.
+        """
+        lay = self.layout
+        kernels.encode_frame(mi, self.values, self._tx_views[mi], self.tx_counter, lay.msg_i,
+                             lay.sig_i, lay.sig_f, self.saturations, CRC8_TABLE)
+        return self.tx_bytes[mi]
+
+    def decode(self, mi: int, data: bytes | bytearray | np.ndarray, t_ns: int = 0) -> int:
+        """Receive one frame of message ``mi``; returns the verdict (``kernels.RESULT_NAMES``)."""
+        lay = self.layout
+        return kernels.decode_frame(mi, data, 0, len(data), t_ns, lay.msg_i, lay.sig_i,
+                                    lay.sig_f, self.values, self.rx, CRC8_TABLE)
+
+    # --- slow helpers for tools and tests -----------------------------------------------
+    def message_values(self, mi: int) -> dict[str, float]:
+        """The current values of message ``mi`` as {signal: value} (allocates)."""
+        return {self.layout.signal_names[k][1]: float(self.values[k]) for k in self.message_slots(mi)}
+
+    def set_values(self, mi: int, values: Mapping[str, float]) -> None:
+        for sig, v in values.items():
+            self.values[self.signal_slot(self.message_names[mi], sig)] = v
+
+
+def check_required(db, required: Mapping[str, Sequence[str]]) -> None:
+    """Raise ``ConfigError`` if the database lacks a required message or signal."""
+    names = {m.name: m for m in db.messages}
+    for msg, sigs in required.items():
+        if msg not in names:
+            raise ConfigError(f"the DBC lacks the required message {msg}; use the shipped DBC "
+                              "or add the message")
+        have = {s.name for s in names[msg].signals}
+        for s in sigs:
+            if s not in have:
+                raise ConfigError(f"the DBC's message {msg} lacks the required signal {s}")

@@ -1,0 +1,327 @@
+"""Vehicle, tire and observer parameters: one TOML file per vehicle, validated, flattened.
+
+``load_params(name_or_path)`` reads ``ecu/observer/params/<name>.toml`` (or a path), checks every
+value (type and a unit-sane range) and returns a frozen ``VehicleParams``. A missing or wrong
+value raises ``ecu.errors.ConfigError`` with one sentence naming the file, the key, what was wrong
+and the expected range. ``VehicleParams.to_array()`` gives the float64 array the kernels read
+through the ``P_*`` slots below.
+
+Per-wheel values (inertia, radii, relaxation lengths, Burckhardt c1 c2 c3) may be written as a
+scalar (all wheels), ``[front, rear]`` (per axle) or ``[FL, FR, RL, RR]``; the paper gives every
+wheel its own parameters (erratum 7), so the array always holds 4 slots per quantity.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ecu.errors import ConfigError
+
+PARAMS_DIR = Path(__file__).with_name("params")
+
+# ---- slots of the parameter array (scalars, then 4-slot per-wheel blocks) --------------------
+P_M = 0  # [kg] total mass M_V
+P_IZZ = 1  # [kg m^2] yaw inertia
+P_LF = 2  # [m] CG to front axle
+P_LR = 3  # [m] CG to rear axle
+P_EF = 4  # [m] front half-track
+P_ER = 5  # [m] rear half-track
+P_H = 6  # [m] CG height
+P_G = 7  # [m/s^2] gravity
+P_STEER_RATIO = 8  # [-] steering-wheel angle / road-wheel angle
+P_REAR_TOE = 9  # [rad] rear toe-in per wheel (RL steered right, RR left)
+P_DRAG = 10  # [kg/m] 0.5 rho Cd A: F_drag = P_DRAG Vx |Vx| (erratum 9)
+P_F_RR = 11  # [-] rolling-resistance coefficient (part of T, used by plants to form T)
+P_THETA = 12  # [1/s] high-gain tuning theta
+P_INTEGRATOR = 13  # 0 explicit Euler, 1 RK4
+P_V_LOW = 14  # [m/s] below it T^ is frozen and flagged not observable
+P_V_MIN = 15  # [m/s] guard of slip denominators and relaxation speed
+P_G_MAX = 16  # [-] resultant slip at which mu(g) is evaluated at most (locked wheel = 1)
+P_CONV_TOL = 17  # [rad/s] innovation below which the observer counts as converging
+P_CONV_TIME = 18  # [s] how long the innovation must stay small for CONVERGED
+P_EXT_K_R = 19  # [1/s] extended mode: yaw-rate error injection into r^
+P_EXT_K_VY = 20  # [1/s] extended mode: ay error injection into Vy^ (blend with measured ay)
+P_EXT_K_FY = 21  # [1/s] extended mode: ay error correction of Fy^
+P_EXT_K_RVY = 22  # [m] extended mode: yaw-rate error injection into Vy^
+P_LOAD_TAU = 23  # [s] extended mode: lag of the load transfer (suspension dynamics)
+P_ROLL_SHARE_F = 24  # [-] extended mode: front share of the lateral load transfer
+P_IW = 25  # [kg m^2] 4 wheel inertias
+P_RR = 29  # [m] 4 rolling radii (slip, eq. 4)
+P_RL = 33  # [m] 4 loaded radii (moment of Fx, eq. 2)
+P_SIGX = 37  # [m] 4 longitudinal relaxation lengths
+P_SIGY = 41  # [m] 4 lateral relaxation lengths
+P_C1 = 45  # [-] 4 Burckhardt c1
+P_C2 = 49  # [-] 4 Burckhardt c2
+P_C3 = 53  # [-] 4 Burckhardt c3
+P_GPEAK = 57  # [-] 4 resultant slip of the friction peak, derived: ln(c1 c2 / c3) / c2
+N_P = 61
+
+INTEGRATORS = {"euler": 0, "rk4": 1}
+
+# key -> (section, expected type, low, high, unit/meaning, default or None if required)
+_SCALARS: dict[str, tuple[str, str, float, float, str, Any]] = {
+    "mass": ("vehicle", "float", 100.0, 50000.0, "kg", None),
+    "izz": ("vehicle", "float", 10.0, 1.0e6, "kg m^2", None),
+    "lf": ("vehicle", "float", 0.1, 10.0, "m", None),
+    "lr": ("vehicle", "float", 0.1, 10.0, "m", None),
+    "half_track_front": ("vehicle", "float", 0.2, 2.0, "m", None),
+    "half_track_rear": ("vehicle", "float", 0.2, 2.0, "m", None),
+    "cg_height": ("vehicle", "float", 0.05, 3.0, "m", None),
+    "steering_ratio": ("vehicle", "float", 1.0, 50.0, "-", None),
+    "rear_toe_in": ("vehicle", "float", -0.05, 0.05, "rad", 0.0),
+    "gravity": ("vehicle", "float", 9.0, 10.5, "m/s^2", 9.81),
+    "drag_area": ("vehicle", "float", 0.0, 20.0, "m^2 (Cd times frontal area)", 0.0),
+    "air_density": ("vehicle", "float", 0.5, 1.5, "kg/m^3", 1.2),
+    "rolling_resistance": ("vehicle", "float", 0.0, 0.1, "-", 0.0),
+    "g_max": ("tire", "float", 0.1, 10.0, "-", 1.0),
+    "theta": ("observer", "float", 1.0, 1000.0, "1/s", None),
+    "low_speed": ("observer", "float", 0.0, 10.0, "m/s", 1.0),
+    "slip_speed_min": ("observer", "float", 0.01, 10.0, "m/s", 1.0),
+    "conv_tol": ("observer", "float", 1e-4, 10.0, "rad/s", 0.1),
+    "conv_time": ("observer", "float", 0.0, 10.0, "s", 0.3),
+    "ext_gain_yaw": ("observer", "float", 0.0, 1000.0, "1/s", 10.0),
+    "ext_gain_vy": ("observer", "float", 0.0, 1000.0, "1/s", 0.5),
+    "ext_gain_fy": ("observer", "float", 0.0, 1000.0, "1/s", 5.0),
+    "ext_gain_yaw_vy": ("observer", "float", -100.0, 100.0, "m", 0.0),
+    "load_tau": ("observer", "float", 0.0, 2.0, "s", 0.05),
+    "roll_share_front": ("observer", "float", 0.0, 1.0, "-", -1.0),
+}
+_WHEEL: dict[str, tuple[str, float, float, str, Any]] = {
+    "inertia": ("wheels", 0.05, 50.0, "kg m^2", None),
+    "rolling_radius": ("wheels", 0.1, 1.5, "m", None),
+    "loaded_radius": ("wheels", 0.1, 1.5, "m", "rolling_radius"),
+    "sigma_x": ("tire", 0.005, 5.0, "m", None),
+    "sigma_y": ("tire", 0.005, 5.0, "m", None),
+    "c1": ("tire", 0.05, 3.0, "-", None),
+    "c2": ("tire", 0.5, 500.0, "-", None),
+    "c3": ("tire", 0.0, 2.0, "-", None),
+}
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """Validated parameters of one vehicle (SI units; per-wheel tuples are FL, FR, RL, RR)."""
+
+    name: str
+    source: str
+    mass: float
+    izz: float
+    lf: float
+    lr: float
+    half_track_front: float
+    half_track_rear: float
+    cg_height: float
+    steering_ratio: float
+    rear_toe_in: float
+    gravity: float
+    drag_area: float
+    air_density: float
+    rolling_resistance: float
+    g_max: float
+    theta: float
+    integrator: str
+    low_speed: float
+    slip_speed_min: float
+    conv_tol: float
+    conv_time: float
+    ext_gain_yaw: float
+    ext_gain_vy: float
+    ext_gain_fy: float
+    ext_gain_yaw_vy: float
+    load_tau: float
+    roll_share_front: float
+    inertia: tuple[float, float, float, float]
+    rolling_radius: tuple[float, float, float, float]
+    loaded_radius: tuple[float, float, float, float]
+    sigma_x: tuple[float, float, float, float]
+    sigma_y: tuple[float, float, float, float]
+    c1: tuple[float, float, float, float]
+    c2: tuple[float, float, float, float]
+    c3: tuple[float, float, float, float]
+
+    @property
+    def wheelbase(self) -> float:
+        """L = Lf + Lr [m]."""
+        return self.lf + self.lr
+
+    def to_array(self) -> np.ndarray:
+        """The float64 parameter array of the kernels (slots ``P_*``)."""
+        p = np.zeros(N_P, dtype=np.float64)
+        p[P_M] = self.mass
+        p[P_IZZ] = self.izz
+        p[P_LF] = self.lf
+        p[P_LR] = self.lr
+        p[P_EF] = self.half_track_front
+        p[P_ER] = self.half_track_rear
+        p[P_H] = self.cg_height
+        p[P_G] = self.gravity
+        p[P_STEER_RATIO] = self.steering_ratio
+        p[P_REAR_TOE] = self.rear_toe_in
+        p[P_DRAG] = 0.5 * self.air_density * self.drag_area
+        p[P_F_RR] = self.rolling_resistance
+        p[P_THETA] = self.theta
+        p[P_INTEGRATOR] = INTEGRATORS[self.integrator]
+        p[P_V_LOW] = self.low_speed
+        p[P_V_MIN] = self.slip_speed_min
+        p[P_G_MAX] = self.g_max
+        p[P_CONV_TOL] = self.conv_tol
+        p[P_CONV_TIME] = self.conv_time
+        p[P_EXT_K_R] = self.ext_gain_yaw
+        p[P_EXT_K_VY] = self.ext_gain_vy
+        p[P_EXT_K_FY] = self.ext_gain_fy
+        p[P_EXT_K_RVY] = self.ext_gain_yaw_vy
+        p[P_LOAD_TAU] = self.load_tau
+        # Default roll-stiffness share: the static weight split the paper's eq. 16 uses.
+        share = self.roll_share_front
+        p[P_ROLL_SHARE_F] = share if share >= 0.0 else self.lr / self.wheelbase
+        for base, vals in (
+            (P_IW, self.inertia),
+            (P_RR, self.rolling_radius),
+            (P_RL, self.loaded_radius),
+            (P_SIGX, self.sigma_x),
+            (P_SIGY, self.sigma_y),
+            (P_C1, self.c1),
+            (P_C2, self.c2),
+            (P_C3, self.c3),
+        ):
+            p[base : base + 4] = vals
+        for k in range(4):
+            c1, c2, c3 = self.c1[k], self.c2[k], self.c3[k]
+            # d mu / d g = c1 c2 exp(-c2 g) - c3 = 0 -> g_peak; no peak (c3 = 0): never flagged.
+            p[P_GPEAK + k] = math.log(c1 * c2 / c3) / c2 if c3 > 0 and c1 * c2 > c3 else 1e9
+        return p
+
+
+def available_params() -> list[str]:
+    """Names of the shipped parameter files (``ecu/observer/params/*.toml``)."""
+    return sorted(f.stem for f in PARAMS_DIR.glob("*.toml"))
+
+
+def _resolve(name_or_path: str | Path) -> Path:
+    text = str(name_or_path)
+    if text.endswith(".toml") or "/" in text or "\\" in text:
+        path = Path(text)
+    else:
+        path = PARAMS_DIR / f"{text}.toml"
+    if not path.is_file():
+        raise ConfigError(
+            f"vehicle parameter file {path} does not exist; "
+            f"use a path or one of: {', '.join(available_params())}."
+        )
+    return path
+
+
+def _number(
+    fname: str, key: str, val: Any, lo: float, hi: float, unit: str, *, integer: bool = False
+) -> float:
+    if isinstance(val, bool) or not isinstance(val, int | float):
+        raise ConfigError(
+            f"{fname}: key '{key}' must be a number in [{lo}, {hi}] {unit}, "
+            f"got {type(val).__name__} {val!r}."
+        )
+    x = float(val)
+    if not math.isfinite(x) or not lo <= x <= hi:
+        raise ConfigError(f"{fname}: key '{key}' = {val!r} is outside [{lo}, {hi}] {unit}.")
+    return x
+
+
+def _get(fname: str, doc: dict[str, Any], section: str, key: str) -> Any:
+    sec = doc.get(section, {})
+    if not isinstance(sec, dict):
+        raise ConfigError(f"{fname}: '{section}' must be a table ([{section}]).")
+    return sec.get(key)
+
+
+def _wheel(fname: str, key: str, val: Any, lo: float, hi: float, unit: str) -> tuple[float, ...]:
+    vals = val if isinstance(val, list) else [val]
+    if len(vals) not in (1, 2, 4):
+        raise ConfigError(
+            f"{fname}: key '{key}' must be a number, [front, rear] or [FL, FR, RL, RR], "
+            f"got a list of {len(vals)}."
+        )
+    nums = [_number(fname, key, v, lo, hi, unit) for v in vals]
+    if len(nums) == 1:
+        nums = nums * 4
+    elif len(nums) == 2:
+        nums = [nums[0], nums[0], nums[1], nums[1]]
+    return tuple(nums)
+
+
+def params_from_dict(doc: dict[str, Any], fname: str = "<dict>") -> VehicleParams:
+    """Validate a parsed TOML document (sections vehicle, wheels, tire, observer)."""
+    known = {"name", "source", "vehicle", "wheels", "tire", "observer"}
+    for key in doc:
+        if key not in known:
+            raise ConfigError(
+                f"{fname}: unknown top-level key '{key}'; expected one of {sorted(known)}."
+            )
+    out: dict[str, Any] = {
+        "name": str(doc.get("name", Path(fname).stem)),
+        "source": str(doc.get("source", "")),
+    }
+    allowed: dict[str, set[str]] = {"vehicle": set(), "wheels": set(), "tire": set()}
+    allowed["observer"] = {"integrator"}
+    for key, (sec, _t, lo, hi, unit, default) in _SCALARS.items():
+        allowed[sec].add(key)
+        val = _get(fname, doc, sec, key)
+        if val is None:
+            if default is None:
+                raise ConfigError(
+                    f"{fname}: missing key '{key}' in [{sec}] (a number in [{lo}, {hi}] {unit})."
+                )
+            val = default
+            if key == "roll_share_front":
+                out[key] = -1.0
+                continue
+        out[key] = _number(fname, f"{sec}.{key}", val, lo, hi, unit)
+    for key, (sec, lo, hi, unit, default) in _WHEEL.items():
+        allowed[sec].add(key)
+        val = _get(fname, doc, sec, key)
+        if val is None:
+            if default is None:
+                raise ConfigError(
+                    f"{fname}: missing key '{key}' in [{sec}] "
+                    f"(a number in [{lo}, {hi}] {unit}, per axle or per wheel)."
+                )
+            out[key] = out[default]
+            continue
+        out[key] = _wheel(fname, f"{sec}.{key}", val, lo, hi, unit)
+    integ = _get(fname, doc, "observer", "integrator")
+    integ = "euler" if integ is None else integ
+    if integ not in INTEGRATORS:
+        raise ConfigError(
+            f"{fname}: key 'observer.integrator' = {integ!r} must be one of {sorted(INTEGRATORS)}."
+        )
+    out["integrator"] = integ
+    for sec, keys in allowed.items():
+        for key in doc.get(sec, {}):
+            if key not in keys:
+                raise ConfigError(
+                    f"{fname}: unknown key '{key}' in [{sec}]; expected one of {sorted(keys)}."
+                )
+    for k in range(4):
+        c1, c2, c3 = out["c1"][k], out["c2"][k], out["c3"][k]
+        if c1 * c2 <= c3:
+            raise ConfigError(
+                f"{fname}: Burckhardt coefficients give no rising branch (c1*c2 = {c1 * c2:g} "
+                f"must exceed c3 = {c3:g})."
+            )
+    names = {f.name for f in fields(VehicleParams)}
+    assert names == set(out), names ^ set(out)
+    return VehicleParams(**out)
+
+
+def load_params(name_or_path: str | Path) -> VehicleParams:
+    """Load and validate a vehicle parameter file by name (shipped) or path."""
+    path = _resolve(name_or_path)
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML ({exc}).") from None
+    return params_from_dict(doc, str(path))

@@ -1,0 +1,131 @@
+"""Named slots (with units) of the observer's state ``x``, measured input ``u`` and outputs ``y``.
+
+All three are flat float64 arrays preallocated by the caller (``new_state``, ``new_input``,
+``new_output``). Per-wheel quantities are 4 consecutive slots in the order FL, FR, RL, RR
+(``WHEELS``): ``x[FX + k]`` is wheel ``k``. Frame: ISO 8855 (x forward, y left, z up, yaw and
+steering positive to the left), SI units.
+
+State x (paper eq. 18: x = (x1, X), x1 = wheel speeds, X = (Vx, Vy, r, Fx_ij, Fy_ij)):
+    W      4  [rad/s]  wheel-speed estimates w^_ij (x1)
+    VX        [m/s]    longitudinal speed of the CG, body frame
+    VY        [m/s]    lateral speed of the CG, body frame, left positive
+    R         [rad/s]  yaw rate (psi dot)
+    PSI       [rad]    yaw angle, psi^ = integral of r^ (erratum 8, open loop, unwrapped)
+    FX     4  [N]      longitudinal tire forces, wheel frame
+    FY     4  [N]      lateral tire forces, wheel frame
+    T      4  [N m]    unknown-input estimates T^_ij (paper eq. 21); in the open-loop model the
+                       known torques are copied here
+    AXF, AYF  [m/s^2]  low-passed measured accelerations (extended mode's dynamic load transfer)
+    CONV_T    [s]      time the filtered innovation has stayed below the convergence tolerance
+    INNOV_F   [rad/s]  low-passed max_ij |w_ij - w^_ij|
+    WORK..    scratch of the integrator (not state; keeps the step allocation-free)
+
+Measured input u (paper eq. 20, plus the wheel speeds y = x1 of eq. 19 and the yaw rate that
+only the extended mode uses):
+    OMEGA  4  [rad/s]  measured wheel speeds
+    DELTA  4  [rad]    road-wheel steering angles (rear: toe)
+    AX, AY    [m/s^2]  measured accelerations (used by eq. 16 for the loads)
+    YAW_RATE  [rad/s]  measured yaw rate (extended mode only)
+
+Output y (derived each step, overwritten):
+    FZ     4  [N]      vertical loads (eq. 16, corrected; Fz >= 0)
+    SIDESLIP  [rad]    beta = atan2(Vy, Vx) (eq. 6 with atan2)
+    AX_MODEL, AY_MODEL [m/s^2]  kinematic accelerations from the force balance (eq. 1):
+                       ax = sum(Fx cos d - Fy sin d)/M - F_drag/M, ay = sum(Fx sin d + Fy cos d)/M
+    YAW_ACC   [rad/s^2] r dot from eq. 1 (erratum 1)
+    SLIP_L 4  [-]      longitudinal slip g_l (eq. 4 with erratum 5), guarded denominator
+    SLIP_ANGLE 4 [rad] wheel slip angle beta_ij (eq. 9, exact atan2 form, erratum 6)
+    SLIP   4  [-]      resultant slip g (eq. 12)
+    MU     4  [-]      friction coefficient mu(g) (eq. 13)
+    QUALITY 4 [-]      0 OK, 1 past the friction peak, 2 torque not observable (frozen, low speed)
+    CONVERGED [-]      1.0 once the filtered innovation stayed small for ``conv_time``
+    INNOV     [rad/s]  max_ij |w_ij - w^_ij| of this step
+    V_LON  4  [m/s]    wheel-frame longitudinal speed of each wheel centre (erratum 5)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+WHEELS = ("FL", "FR", "RL", "RR")
+N_WHEELS = 4
+
+# ---- state x -------------------------------------------------------------------------------
+W = 0  # [rad/s] 4 wheel-speed estimates
+VX = 4  # [m/s]
+VY = 5  # [m/s]
+R = 6  # [rad/s] yaw rate
+PSI = 7  # [rad] yaw angle (integral of r)
+FX = 8  # [N] 4 longitudinal forces, wheel frame
+FY = 12  # [N] 4 lateral forces, wheel frame
+T = 16  # [N m] 4 torque estimates (unknown input)
+AXF = 20  # [m/s^2] low-passed measured ax (extended mode)
+AYF = 21  # [m/s^2] low-passed measured ay (extended mode)
+N_ODE = 22  # slots 0..N_ODE-1 are integrated by the ODE solver
+CONV_T = 22  # [s] time the innovation has been small
+INNOV_F = 23  # [rad/s] low-passed innovation
+N_STATE = 24  # the persistent state ends here
+# Integrator scratch (RK4 needs x0, an accumulator, a stage state and one derivative).
+WORK_X0 = N_STATE
+WORK_ACC = WORK_X0 + N_ODE
+WORK_STAGE = WORK_ACC + N_ODE
+WORK_DX = WORK_STAGE + N_ODE
+N_X = WORK_DX + N_ODE
+
+# ---- measured input u ----------------------------------------------------------------------
+OMEGA = 0  # [rad/s] 4 measured wheel speeds
+DELTA = 4  # [rad] 4 road-wheel angles
+AX = 8  # [m/s^2] measured longitudinal acceleration
+AY = 9  # [m/s^2] measured lateral acceleration
+YAW_RATE = 10  # [rad/s] measured yaw rate
+N_U = 11
+
+# ---- outputs y -----------------------------------------------------------------------------
+FZ = 0  # [N] 4 vertical loads
+SIDESLIP = 4  # [rad]
+AX_MODEL = 5  # [m/s^2] kinematic, from the force balance
+AY_MODEL = 6  # [m/s^2]
+YAW_ACC = 7  # [rad/s^2]
+SLIP_L = 8  # [-] 4 longitudinal slips
+SLIP_ANGLE = 12  # [rad] 4 wheel slip angles
+SLIP = 16  # [-] 4 resultant slips
+MU = 20  # [-] 4 friction coefficients
+QUALITY = 24  # [-] 4 quality codes
+CONVERGED = 28  # [-] 0/1
+INNOV = 29  # [rad/s]
+V_LON = 30  # [m/s] 4 wheel-frame longitudinal speeds
+N_Y = 34
+
+# Quality codes (y[QUALITY + k])
+Q_OK = 0
+Q_PAST_PEAK = 1
+Q_NOT_OBSERVABLE = 2
+
+# Observer modes
+MODE_PAPER = 0
+MODE_EXTENDED = 1
+
+STATE_NAMES = (
+    [f"w_{w}" for w in WHEELS]
+    + ["vx", "vy", "yaw_rate", "yaw"]
+    + [f"fx_{w}" for w in WHEELS]
+    + [f"fy_{w}" for w in WHEELS]
+    + [f"torque_{w}" for w in WHEELS]
+    + ["axf", "ayf", "conv_t", "innov_f"]
+)
+assert len(STATE_NAMES) == N_STATE
+
+
+def new_state() -> np.ndarray:
+    """A zeroed state vector (float64, ``N_X`` slots including the integrator scratch)."""
+    return np.zeros(N_X, dtype=np.float64)
+
+
+def new_input() -> np.ndarray:
+    """A zeroed measured-input vector (float64, ``N_U`` slots)."""
+    return np.zeros(N_U, dtype=np.float64)
+
+
+def new_output() -> np.ndarray:
+    """A zeroed output vector (float64, ``N_Y`` slots)."""
+    return np.zeros(N_Y, dtype=np.float64)

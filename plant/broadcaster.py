@@ -1,0 +1,213 @@
+"""The plant's CAN broadcaster: sensor frames (vecu_inputs.dbc) and truth frames
+(vecu_truth.dbc) on an injected python-can bus, at the DBC cycle times.
+
+Schedule (absolute, no drift): the k-th frame of message m is due at
+``k * cycle_m + phase_m`` [ns of simulated time], k = 0, 1, ...; ``cycle_m`` is the DBC
+cycle-time attribute (``codec.cycle_ns``). The default phase is 0 for every message: the
+sensors are sampled together at the frame instant and the truth frames carry the truth of
+that same instant, so a log scores estimates without any time alignment. (At 500 kbit/s the
+10 frames of one instant take about 2.5 ms on the wire; pass ``phase_ns`` to spread them.)
+``send_due(t_ns, truth)`` sends every message due at or before t_ns once; if the caller
+was late by more than a cycle the missed slots are skipped (counted in ``skipped``), never
+sent in a burst, and the schedule stays on its grid.
+
+Data path per instant: ``suite.sample(t_ns)`` -> measurement vector -> ``inputs.values``
+(through an index table built once) -> ``inputs.encode`` (DBC rounding, saturation, E2E)
+-> the message's preallocated ``can.Message`` (its ``data`` *is* the codec's bytearray) ->
+``bus.send``. ``Message.timestamp`` is set to the simulated time [s]; buses that keep it
+(virtual with ``preserve_timestamps=True``) deliver it. A ``can.CanOperationError`` on send
+is counted in ``send_errors`` and the frame is lost (its E2E counter has advanced, so a
+receiver sees the loss), never raised.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Mapping
+
+import can
+import numpy as np
+
+from ecu.com.codec import Codec
+from ecu.com.layout import KIND_DATA, S_KIND
+from ecu.errors import ConfigError
+from ecu.jit import kernel
+from plant import truth as T
+from plant.sensors import slots as S
+from plant.sensors.suite import SensorSuite
+
+log = logging.getLogger(__name__)
+
+_W = ("FL", "FR", "RL", "RR")
+_FRONT, _REAR = "WHEEL_SPEED_FRONT", "WHEEL_SPEED_REAR"
+
+# (message, signal, measurement slot): every data signal of vecu_inputs.dbc
+INPUT_SIGNALS: tuple[tuple[str, str, int], ...] = (
+    *((_FRONT if w < 2 else _REAR, f"WS_{_W[w]}", S.WS + w) for w in range(4)),
+    *((_FRONT if w < 2 else _REAR, f"WS_{_W[w]}_QUALITY", S.WS_QUALITY + w) for w in range(4)),
+    ("IMU_ACCEL_YAW", "AX", S.AX),
+    ("IMU_ACCEL_YAW", "AY", S.AY),
+    ("IMU_ACCEL_YAW", "YAW_RATE", S.YAW_RATE),
+    ("IMU_ACCEL_YAW", "IMU_QUALITY", S.IMU_QUALITY),
+    ("STEERING_ANGLE", "SWA", S.SWA),
+    ("STEERING_ANGLE", "SAS_QUALITY", S.SAS_QUALITY),
+)
+
+# (message, signal, truth slot): direct copies from plant.truth
+TRUTH_SIGNALS: tuple[tuple[str, str, int], ...] = (
+    ("TRUTH_VEHICLE_SPEED", "VX", T.VX),
+    ("TRUTH_VEHICLE_SPEED", "VY", T.VY),
+    ("TRUTH_VEHICLE_SPEED", "YAW_RATE", T.YAW_RATE),
+    ("TRUTH_VEHICLE_ANGLES", "SIDESLIP", T.SIDESLIP),
+    *(("TRUTH_WHEEL_TORQUE", f"T_{_W[w]}", T.TORQUE + w) for w in range(4)),
+    *(("TRUTH_TIRE_FX", f"FX_{_W[w]}", T.FX + w) for w in range(4)),
+    *(("TRUTH_TIRE_FY", f"FY_{_W[w]}", T.FY + w) for w in range(4)),
+    *(("TRUTH_TIRE_FZ", f"FZ_{_W[w]}", T.FZ + w) for w in range(4)),
+)
+# derived: YAW_ANGLE = yaw wrapped to [-pi, pi), YAW_TURNS = whole turns (T.YAW unwrapped)
+TRUTH_YAW = ("TRUTH_VEHICLE_ANGLES", "YAW_ANGLE", "YAW_TURNS")
+
+
+@kernel
+def copy_slots(dst, dst_idx, src, src_idx):
+    """dst[dst_idx[k]] = src[src_idx[k]] for every k (no temporaries)."""
+    for k in range(dst_idx.shape[0]):
+        dst[dst_idx[k]] = src[src_idx[k]]
+
+
+def wrap_yaw(yaw: float) -> tuple[float, float]:
+    """(angle in [-pi, pi), whole turns) with yaw = angle + 2 pi turns; NaN stays NaN."""
+    if not math.isfinite(yaw):
+        return math.nan, math.nan
+    turns = math.floor((yaw + math.pi) / (2.0 * math.pi))
+    return yaw - 2.0 * math.pi * turns, float(turns)
+
+
+def _table(codec: Codec, rows) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    dst = np.array([codec.signal_slot(m, s) for m, s, _ in rows], dtype=np.int64)
+    src = np.array([slot for _, _, slot in rows], dtype=np.int64)
+    msgs = list(dict.fromkeys(codec.message_index(m) for m, _, _ in rows))
+    return dst, src, msgs
+
+
+def _check_covered(codec: Codec, msgs: list[int], covered: set[int]) -> None:
+    """Every data signal of a scheduled message must have a source (else it would send 0)."""
+    for mi in msgs:
+        for k in codec.message_slots(mi):
+            if codec.layout.sig_i[k, S_KIND] == KIND_DATA and k not in covered:
+                m, s = codec.layout.signal_names[k]
+                raise ConfigError(
+                    f"signal {s} of message {m} has no source in the plant; "
+                    "use the shipped DBC or map the signal in plant/broadcaster.py"
+                )
+
+
+class Broadcaster:
+    """Sends the sensor frames and (optionally) the truth frames when they are due."""
+
+    def __init__(
+        self,
+        bus: can.BusABC,
+        suite: SensorSuite,
+        inputs: Codec,
+        truth: Codec | None,
+        phase_ns: Mapping[str, int] | None = None,
+    ) -> None:
+        self.bus = bus
+        self.suite = suite
+        self.inputs = inputs
+        self.truth = truth
+        self._in_dst, self._in_src, in_msgs = _table(inputs, INPUT_SIGNALS)
+        _check_covered(inputs, in_msgs, set(self._in_dst.tolist()))
+        entries = [(inputs, mi, True) for mi in in_msgs]
+        if truth is not None:
+            self._tr_dst, self._tr_src, tr_msgs = _table(truth, TRUTH_SIGNALS)
+            self._yaw_slot = truth.signal_slot(TRUTH_YAW[0], TRUTH_YAW[1])
+            self._turns_slot = truth.signal_slot(TRUTH_YAW[0], TRUTH_YAW[2])
+            covered = set(self._tr_dst.tolist()) | {self._yaw_slot, self._turns_slot}
+            _check_covered(truth, tr_msgs, covered)
+            entries += [(truth, mi, False) for mi in tr_msgs]
+        phase_ns = dict(phase_ns or {})
+        self.names: list[str] = []
+        self._codec: list[Codec] = []
+        self._mi: list[int] = []
+        self._is_input: list[bool] = []
+        self._msg: list[can.Message] = []
+        self.cycle_ns: list[int] = []
+        self.phase_ns: list[int] = []
+        for codec, mi, is_input in entries:
+            name = codec.message_names[mi]
+            cycle = int(codec.cycle_ns[mi])
+            phase = int(phase_ns.pop(name, 0))
+            if cycle <= 0:
+                raise ConfigError(f"message {name} has no positive cycle time in the DBC")
+            if not 0 <= phase < cycle:
+                raise ConfigError(f"phase of {name} must be in [0, {cycle}) ns, got {phase}")
+            self.names.append(name)
+            self._codec.append(codec)
+            self._mi.append(mi)
+            self._is_input.append(is_input)
+            self.cycle_ns.append(cycle)
+            self.phase_ns.append(phase)
+            # data is the codec's own bytearray: encode() fills the frame in place
+            self._msg.append(
+                can.Message(
+                    arbitration_id=int(codec.frame_id[mi]),
+                    is_extended_id=False,
+                    dlc=int(codec.length[mi]),
+                    data=codec.tx_bytes[mi],
+                )
+            )
+        if phase_ns:
+            raise ConfigError(f"phase given for unknown message(s): {', '.join(phase_ns)}")
+        n = len(self.names)
+        self._next_k = [0] * n  # index of the next frame of each message
+        self.sent = np.zeros(n, dtype=np.int64)  # frames sent per message
+        self.send_errors = 0  # can.CanOperationError on send
+        self.skipped = 0  # schedule slots missed because send_due was called late
+        self.tick_ns = math.gcd(*self.cycle_ns, *self.phase_ns)  # [ns] finest grid
+
+    def next_due_ns(self) -> int:
+        """The earliest simulated time [ns] at which a frame is due."""
+        return min(k * c + p for k, c, p in zip(self._next_k, self.cycle_ns, self.phase_ns))
+
+    def send_due(self, t_ns: int, truth_vec: np.ndarray | None) -> int:
+        """Send every message due at or before ``t_ns``; returns the frames sent."""
+        sent = 0
+        sampled = False
+        truth_filled = False
+        for e in range(len(self._mi)):
+            cycle, phase, k = self.cycle_ns[e], self.phase_ns[e], self._next_k[e]
+            if k * cycle + phase > t_ns:
+                continue
+            codec = self._codec[e]
+            if self._is_input[e]:
+                if not sampled:
+                    meas = self.suite.sample(t_ns)
+                    copy_slots(codec.values, self._in_dst, meas, self._in_src)
+                    sampled = True
+            elif not truth_filled:
+                if truth_vec is None:
+                    raise ValueError("send_due needs the truth vector when truth frames are on")
+                copy_slots(codec.values, self._tr_dst, truth_vec, self._tr_src)
+                yaw, turns = wrap_yaw(float(truth_vec[T.YAW]))
+                codec.values[self._yaw_slot] = yaw
+                codec.values[self._turns_slot] = turns
+                truth_filled = True
+            codec.encode(self._mi[e])
+            msg = self._msg[e]
+            msg.timestamp = t_ns * 1e-9
+            try:
+                self.bus.send(msg)
+            except can.CanOperationError as exc:
+                if self.send_errors == 0:
+                    log.warning("CAN send failed (counted, not raised from now on): %s", exc)
+                self.send_errors += 1
+            else:
+                self.sent[e] += 1
+                sent += 1
+            k_new = (t_ns - phase) // cycle + 1
+            self.skipped += k_new - k - 1
+            self._next_k[e] = k_new
+        return sent

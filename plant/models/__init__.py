@@ -1,0 +1,29 @@
+"""Vehicle models of the plant behind one interface (``plant.models.base.VehicleModel``).
+
+``make_model(name, vehicle, rolling_resistance)`` builds one by name:
+    "mb"        CommonRoad multi-body model (``plant.models.multibody``), the reference plant
+    "twotrack"  the paper's eq. 17 driven by known torques, the "BO" model
+                (``plant.models.twotrack``, on ``ecu.observer``'s kernel)
+"""
+
+from __future__ import annotations
+
+from ecu.errors import ConfigError
+from plant.models.base import Command, VehicleModel
+
+MODEL_NAMES = ("mb", "twotrack")
+
+__all__ = ["MODEL_NAMES", "Command", "VehicleModel", "make_model"]
+
+
+def make_model(name: str, vehicle: int, rolling_resistance: float) -> VehicleModel:
+    """The vehicle model ``name`` for CommonRoad parameter set ``vehicle``."""
+    if name == "mb":
+        from plant.models.multibody import MultibodyModel
+
+        return MultibodyModel(vehicle, rolling_resistance)
+    if name == "twotrack":
+        from plant.models.twotrack import TwoTrackModel
+
+        return TwoTrackModel(vehicle, rolling_resistance)
+    raise ConfigError(f"unknown vehicle model {name!r}; valid models are: {', '.join(MODEL_NAMES)}")

@@ -1,0 +1,155 @@
+"""Configuration of the sensor models: one frozen dataclass per sensor, two presets and a
+TOML loader.
+
+Every sensor has an ``enabled`` switch: off means *ideal* (the sensor reports the sampled
+truth, no edge timing, no noise, no bias, no gravity). With ``enabled`` on, each effect has its
+own knob (a sigma of 0 switches that effect off). Noise sigmas are per 100 Hz sample (the
+standard deviation of one reported value); a white-noise density ``N`` [unit/sqrt(Hz)] gives
+``sigma = N * sqrt(50 Hz)`` at 100 Hz.
+
+The realistic preset is a mid-range ESC-class sensor set (48-tooth active ABS sensor with
+1 us capture timer and 0.5 % tooth-pitch error, MEMS IMU with a few centi-m/s^2 of noise and
+bias). The numbers are plausible, not a data sheet; change them in a TOML file (``load_toml``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ecu.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class AbsConfig:
+    """Toothed-wheel ABS sensor and the ABS ECU's period measurement (``plant.sensors.abs_wheel``)."""
+
+    enabled: bool = True  # False: ideal |omega| at the sample instant, quality always OK
+    teeth: int = 48  # [-] teeth per revolution (one edge per tooth)
+    pitch_error: float = 0.005  # [-] sigma of each tooth edge's angular error, fraction of pitch
+    window_ns: int = 10_000_000  # [ns] measurement window ending at the sample instant
+    degraded_age_ns: int = 50_000_000  # [ns] a period older than this -> quality DEGRADED
+    timeout_ns: int = 100_000_000  # [ns] no edge for this long -> NOT_AVAILABLE (standstill)
+    timer_res_ns: int = 1_000  # [ns] resolution of the edge capture timer (timestamps floor)
+    ring: int = 256  # [-] edge timestamps kept per wheel (>= edges in one window + 2)
+
+
+@dataclass(frozen=True)
+class ImuConfig:
+    """Body IMU: accelerometers x, y and the yaw-rate gyro (``plant.sensors.imu``)."""
+
+    enabled: bool = True  # False: ideal kinematic ax, ay and yaw rate
+    sigma_ax: float = 0.03  # [m/s^2] white noise per sample
+    sigma_ay: float = 0.03  # [m/s^2]
+    sigma_yaw_rate: float = 0.001  # [rad/s]
+    bias_sigma_ax: float = 0.02  # [m/s^2] sigma of the constant bias drawn once from the seed
+    bias_sigma_ay: float = 0.02  # [m/s^2]
+    bias_sigma_yaw_rate: float = 0.0005  # [rad/s]
+    gravity: bool = True  # add the gravity components of roll and pitch (and the gyro tilt)
+
+
+@dataclass(frozen=True)
+class SasConfig:
+    """Steering-angle sensor at the column (``plant.sensors.sas``)."""
+
+    enabled: bool = True  # False: ideal steering-wheel angle
+    sigma: float = 0.0005  # [rad] white noise per sample
+    resolution: float = 0.0  # [rad] the sensor's own step (0: none; the DBC LSB is the codec's)
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """The whole sensor set."""
+
+    abs: AbsConfig = field(default_factory=AbsConfig)
+    imu: ImuConfig = field(default_factory=ImuConfig)
+    sas: SasConfig = field(default_factory=SasConfig)
+
+    @classmethod
+    def ideal(cls) -> SensorConfig:
+        """Every sensor off: the frames carry the sampled truth (then the DBC quantization)."""
+        return cls(AbsConfig(enabled=False), ImuConfig(enabled=False), SasConfig(enabled=False))
+
+    @classmethod
+    def realistic(cls) -> SensorConfig:
+        """The defaults above: edge timing, pitch error, noise, bias, gravity."""
+        return cls()
+
+
+PRESETS = {"ideal": SensorConfig.ideal, "realistic": SensorConfig.realistic}
+
+
+def _section(cls: type, data: Any, where: str) -> Any:
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where}: [{where.rsplit(':', 1)[-1]}] must be a table of settings.")
+    known = {f.name: f for f in dataclasses.fields(cls)}
+    for key, val in data.items():
+        if key not in known:
+            raise ConfigError(
+                f"{where}: unknown setting {key!r}; known settings: {', '.join(known)}."
+            )
+        want = type(getattr(cls(), key))
+        if want is float and isinstance(val, int) and not isinstance(val, bool):
+            continue
+        if not isinstance(val, want) or (want is int and isinstance(val, bool)):
+            raise ConfigError(
+                f"{where}: {key} must be a {want.__name__}, got {val!r}."
+            )
+        if want in (int, float) and val < 0:
+            raise ConfigError(f"{where}: {key} must not be negative, got {val!r}.")
+    return cls(**data)
+
+
+def load_toml(path: str | Path, base: str = "realistic") -> SensorConfig:
+    """Read a sensor configuration from TOML: optional ``base = "ideal"|"realistic"`` and
+    tables ``[abs]``, ``[imu]``, ``[sas]`` that override the base preset's fields.
+
+    Raises ``ConfigError`` (one sentence) for a missing file, bad TOML or an unknown key.
+    """
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"sensor configuration file {str(p)!r} does not exist.") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot read sensor configuration {str(p)!r}: {exc}.") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"sensor configuration {str(p)!r} is not valid TOML: {exc}.") from None
+    base = data.pop("base", base)
+    if base not in PRESETS:
+        raise ConfigError(f"{p}: base must be one of {', '.join(PRESETS)}, got {base!r}.")
+    cfg = PRESETS[base]()
+    parts = {"abs": AbsConfig, "imu": ImuConfig, "sas": SasConfig}
+    kwargs = {}
+    for key, val in data.items():
+        if key not in parts:
+            raise ConfigError(
+                f"{p}: unknown section {key!r}; expected base, [abs], [imu] or [sas]."
+            )
+        merged = {**dataclasses.asdict(getattr(cfg, key)), **val} if isinstance(val, dict) else val
+        kwargs[key] = _section(parts[key], merged, f"{p}:{key}")
+    cfg = dataclasses.replace(cfg, **kwargs)
+    validate(cfg)
+    return cfg
+
+
+def validate(cfg: SensorConfig) -> None:
+    """Raise ``ConfigError`` for settings the models cannot run with."""
+    a = cfg.abs
+    if a.teeth < 2:
+        raise ConfigError(f"abs.teeth must be at least 2, got {a.teeth}.")
+    if not 0.0 <= a.pitch_error < 0.1:
+        raise ConfigError(
+            f"abs.pitch_error is a fraction of the tooth pitch and must be in [0, 0.1), "
+            f"got {a.pitch_error}."
+        )
+    if a.window_ns <= 0 or a.timer_res_ns <= 0 or a.timeout_ns <= a.window_ns:
+        raise ConfigError(
+            "abs.window_ns and abs.timer_res_ns must be positive and abs.timeout_ns longer "
+            "than the window."
+        )
+    if a.ring < 8:
+        raise ConfigError(f"abs.ring must be at least 8 edges, got {a.ring}.")

@@ -1,0 +1,83 @@
+"""The UIO (eq. 47/48) on data of its own model: it must recover torques and states exactly."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ecu.observer import MODE_EXTENDED, MODE_PAPER
+from ecu.observer import slots as S
+from ecu.observer.params import P_INTEGRATOR
+
+MS = 1000  # samples per second (1 ms steps)
+
+
+def _torque_err(bo, est, sl):
+    return np.abs(est["x"][sl, S.T : S.T + 4] - bo["torque"][sl])
+
+
+def test_profile_is_braking_in_turn(bo):
+    x = bo["x"]
+    turn = slice(3 * MS, 4 * MS)
+    radius = np.mean(x[turn, S.VX] / x[turn, S.R])
+    assert 90.0 < radius < 110.0  # ~100 m radius
+    assert abs(x[0, S.VX] - 70 / 3.6) < 1e-6
+    assert x[-1, S.VX] < x[4 * MS, S.VX] - 3.0  # it brakes
+
+
+def test_paper_mode_recovers_torques_and_states(bo, p_cr2, run_obs):
+    est = run_obs(bo, p_cr2, MODE_PAPER)
+    e = est["x"] - bo["x"]
+    # Exact model, exact start: states match to numerical precision.
+    assert np.abs(e[:, S.VX]).max() < 1e-6  # [m/s]
+    assert np.abs(e[:, S.VY]).max() < 1e-6  # [m/s]
+    assert np.abs(e[:, S.R]).max() < 1e-6  # [rad/s]
+    assert np.abs(e[:, S.PSI]).max() < 1e-6  # [rad]
+    assert np.abs(e[:, S.FX : S.FX + 4]).max() < 1e-3  # [N]
+    assert np.abs(e[:, S.FY : S.FY + 4]).max() < 1e-3  # [N]
+    # Torque: exact while constant; during the 0.2 s brake ramp (2250 N m/s on the front) the
+    # double pole at -theta lags by 2 dT/dt / theta = 45 N m.
+    assert _torque_err(bo, est, slice(0, 4 * MS)).max() < 1e-3  # [N m]
+    assert _torque_err(bo, est, slice(4 * MS + 500, None)).max() < 1e-3
+    assert _torque_err(bo, est, slice(4 * MS, 4 * MS + 500)).max() < 50.0
+    assert np.all(est["y"][2 * MS :, S.QUALITY : S.QUALITY + 4] == S.Q_OK)
+    conv = est["y"][:, S.CONVERGED]
+    # The flag holds in steady phases; a fast torque ramp may drop it (innovation dT/dt / Iw
+    # theta^2 = 0.13 rad/s on the front during the brake ramp).
+    assert np.all(conv[2 * MS : 4 * MS] == 1.0)
+    assert np.all(conv[5 * MS :] == 1.0)
+
+
+def test_converges_from_wrong_initial_guess(bo, p_cr2, run_obs):
+    """Vx off by 2 m/s, T^ = 0: converged within about 1 s (SPEC: 0.3-0.9 s)."""
+    est = run_obs(bo, p_cr2, MODE_PAPER, vx_err=2.0)
+    e = est["x"] - bo["x"]
+    assert abs(e[0, S.VX]) > 1.9
+    assert abs(e[MS // 2, S.VX]) < 0.02  # [m/s] at 0.5 s
+    assert np.abs(e[MS:, S.VX]).max() < 1e-3  # [m/s] from 1 s on
+    assert _torque_err(bo, est, slice(MS, 4 * MS)).max() < 1.0  # [N m] from 1 s on
+    conv = est["y"][:, S.CONVERGED]
+    assert conv[0] == 0.0
+    first = int(np.argmax(conv > 0))
+    assert 0.2 * MS < first < 1.0 * MS  # the flag rises once the innovation settled
+    assert np.all(conv[first : 4 * MS] == 1.0)
+
+
+def test_extended_mode_stays_close_on_its_own_model(bo, p_cr2, run_obs):
+    """Extended mode's lagged loads differ from the BO's quasi-static ones: close, not exact."""
+    est = run_obs(bo, p_cr2, MODE_EXTENDED, vx_err=2.0)
+    e = est["x"] - bo["x"]
+    assert np.abs(e[MS:, S.VX]).max() < 0.02
+    assert np.abs(e[MS:, S.VY]).max() < 0.05
+    assert np.abs(e[MS:, S.R]).max() < 0.01
+    assert _torque_err(bo, est, slice(MS, 4 * MS)).max() < 20.0
+
+
+def test_rk4_matches_euler_at_1ms(bo, p_cr2, run_obs):
+    p = p_cr2.copy()
+    p[P_INTEGRATOR] = 1.0
+    a = run_obs(bo, p, MODE_PAPER, vx_err=2.0)
+    b = run_obs(bo, p_cr2, MODE_PAPER, vx_err=2.0)
+    late = slice(MS, None)
+    assert np.abs(a["x"][late, S.VX] - b["x"][late, S.VX]).max() < 5e-3
+    assert np.abs(a["x"][late, S.T : S.T + 4] - b["x"][late, S.T : S.T + 4]).max() < 60.0
+

@@ -1,0 +1,1 @@
+"""The user's commands: the ``vecu`` entry point and one module per subcommand."""

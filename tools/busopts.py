@@ -1,0 +1,233 @@
+"""Command-line options for the CAN bus, shared by every ``vecu`` command that opens one.
+
+Where the bus settings come from, first match wins per key (python-can's own order, with the
+command line in front and our default at the very end):
+
+1. ``--interface``, ``--channel``, ``--bitrate`` and ``--bus-opt KEY=VALUE`` (repeatable;
+   any keyword of the python-can bus class, e.g. ``--bus-opt receive_own_messages=True``);
+2. python-can's ``can.rc``, then the environment variables ``CAN_INTERFACE``,
+   ``CAN_CHANNEL``, ``CAN_BITRATE`` (and ``CAN_CONFIG``, a JSON dict);
+3. a python-can config file: ``--bus-config FILE[:SECTION]`` (INI, section ``[default]``
+   unless named), else python-can's usual files (``~/can.conf``, ``/etc/can.conf``,
+   ``~/.can``, ``~/.canrc`` on Linux);
+4. only if none of these names an interface: the command's default (``virtual`` on channel
+   ``vecu``, which reaches other buses *in the same process* only).
+
+``open_bus(args)`` opens it and turns every failure into ``tools.errors.UserError`` with one
+sentence that says what was wrong and how to fix it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import errno
+import os
+import socket
+from pathlib import Path
+from typing import Any
+
+import can
+from can.util import cast_from_string, load_config, load_environment_config, load_file_config
+
+from tools.errors import UserError
+
+CHANNEL_EXAMPLES = {
+    "virtual": "vecu",
+    "udp_multicast": "239.74.163.2",
+    "socketcan": "vcan0",
+    "pcan": "PCAN_USBBUS1",
+    "kvaser": "0",
+    "vector": "0",
+    "ixxat": "0",
+    "slcan": "/dev/ttyACM0",
+    "serial": "/dev/ttyUSB0",
+    "seeedstudio": "/dev/ttyUSB0",
+}
+NEEDS_CHANNEL = ("socketcan", "slcan", "serial", "seeedstudio", "socketcand")
+ROUTE_FIX = (
+    "add a multicast route, e.g. sudo ip route add 224.0.0.0/4 dev lo for an IPv4 group or "
+    "sudo ip -6 route add ff00::/8 dev lo table local for an IPv6 group"
+)
+HELP_EPILOG = """\
+bus examples:
+  --interface virtual --channel vecu             in-process only (tests, vecu run)
+  --interface udp_multicast --channel 239.74.163.2   separate processes on one host,
+                                                 no root needed (pip install msgpack)
+  --interface socketcan --channel vcan0          Linux virtual CAN; create it with
+      sudo ip link add dev vcan0 type vcan && sudo ip link set up vcan0
+  --interface pcan --channel PCAN_USBBUS1 --bitrate 500000      a real adapter
+without --interface, python-can's config is used (CAN_INTERFACE/CAN_CHANNEL/CAN_BITRATE,
+~/.canrc or --bus-config FILE[:SECTION]); with none, the command's default bus.
+"""
+
+
+def add_bus_arguments(
+    parser: argparse.ArgumentParser,
+    default_interface: str = "virtual",
+    default_channel: str = "vecu",
+) -> None:
+    """Add the bus options (``--interface --channel --bitrate --bus-config --bus-opt``)."""
+    g = parser.add_argument_group("CAN bus")
+    g.add_argument(
+        "--interface",
+        metavar="NAME",
+        help=f"python-can interface (virtual, udp_multicast, socketcan, pcan, ...); default: "
+        f"python-can's config if it names one, else {default_interface}",
+    )
+    g.add_argument(
+        "--channel",
+        metavar="CH",
+        help=f"channel of the interface (e.g. vcan0, 239.74.163.2, PCAN_USBBUS1); default: "
+        f"python-can's config, else {default_channel} for {default_interface}",
+    )
+    g.add_argument("--bitrate", type=int, metavar="BPS", help="bitrate in bit/s, e.g. 500000")
+    g.add_argument(
+        "--bus-config",
+        metavar="FILE[:SECTION]",
+        help="python-can config file (INI) and optional section (default [default])",
+    )
+    g.add_argument(
+        "--bus-opt",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="extra keyword for the python-can bus, repeatable (e.g. receive_own_messages=True)",
+    )
+    parser.set_defaults(_bus_default=(default_interface, default_channel))
+
+
+def _split_config(spec: str | None) -> tuple[str | None, str]:
+    if not spec:
+        return None, "default"
+    path, section = spec, "default"
+    if not Path(spec).is_file() and ":" in spec:
+        path, section = spec.rsplit(":", 1)
+    if not Path(path).is_file():
+        raise UserError(f"--bus-config: the file {path!r} does not exist; give a python-can INI file")
+    return path, section
+
+
+def _configured_interface(path: str | None, section: str) -> str | None:
+    """The interface python-can's own sources name, in load_config's order (None: none)."""
+    sources = (
+        can.rc,
+        load_environment_config(section),
+        load_environment_config(),
+        load_file_config(path, section),
+        load_file_config(path),
+    )
+    for src in sources:
+        name = src.get("interface") or src.get("bustype")
+        if name:
+            return str(name)
+    return None
+
+
+def resolve_bus_config(args: argparse.Namespace) -> dict[str, Any]:
+    """The keyword arguments for ``can.Bus`` from the options and python-can's config."""
+    default_interface, default_channel = getattr(args, "_bus_default", ("virtual", "vecu"))
+    given: dict[str, Any] = {}
+    for opt in args.bus_opt or []:
+        key, sep, val = opt.partition("=")
+        if not sep or not key.strip():
+            raise UserError(f"--bus-opt {opt!r} is not KEY=VALUE; write e.g. --bus-opt fd=False")
+        given[key.strip()] = cast_from_string(val.strip())
+    for key in ("interface", "channel", "bitrate"):
+        if getattr(args, key, None) is not None:
+            given[key] = getattr(args, key)
+    path, section = _split_config(getattr(args, "bus_config", None))
+    if "interface" not in given and _configured_interface(path, section) is None:
+        given["interface"] = default_interface
+        if "channel" not in given and default_interface == "virtual":
+            given["channel"] = default_channel
+    if given.get("interface") == "virtual" and "channel" not in given:
+        given["channel"] = default_channel
+    try:
+        cfg = dict(load_config(path=path, config=given, context=section))
+    except can.CanInterfaceNotImplementedError:
+        raise UserError(_unknown_interface(given.get("interface"))) from None
+    except (ValueError, TypeError) as exc:
+        raise UserError(f"invalid CAN bus setting: {exc}; fix the option or config file") from None
+    if cfg.get("channel") is None:
+        cfg.pop("channel", None)
+    return cfg
+
+
+def _unknown_interface(name: Any) -> str:
+    known = ", ".join(sorted(can.VALID_INTERFACES))
+    return f"unknown CAN interface {name!r}; use --interface with one of: {known}"
+
+
+def _explain(exc: BaseException, cfg: dict[str, Any]) -> str:
+    """One sentence for a failure of ``can.Bus(**cfg)``."""
+    iface = cfg.get("interface")
+    ch = cfg.get("channel")
+    where = f"CAN interface {iface!r}" + (f" channel {ch!r}" if ch is not None else "")
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    if isinstance(exc, can.CanInterfaceNotImplementedError):
+        if "Unknown interface" in text:
+            return _unknown_interface(iface)
+        hint = " (pip install msgpack)" if iface == "udp_multicast" and "msgpack" in text else ""
+        return (
+            f"the {where} cannot be used here: {text}{hint}; install its driver or "
+            "choose another --interface"
+        )
+    if isinstance(exc, socket.gaierror):
+        return (
+            f"{ch!r} is not a multicast group address; give e.g. --channel 239.74.163.2 "
+            "(IPv4) or --channel ff15:7079:7468:6f6e:6465:6d6f:6d63:6173 (IPv6)"
+        )
+    err = getattr(exc, "errno", None)
+    if isinstance(exc, PermissionError) or err in (errno.EPERM, errno.EACCES):
+        return (
+            f"permission denied opening the {where}; run with the rights the device needs "
+            "(e.g. its group, or sudo) or choose another --interface"
+        )
+    if iface == "socketcan":
+        if err == errno.ENODEV:
+            return _no_device(str(ch))
+        if err == errno.EAFNOSUPPORT:
+            return (
+                "this kernel offers no SocketCAN (address family AF_CAN is not available); "
+                "load it with: sudo modprobe can_raw vcan, or use --interface udp_multicast"
+            )
+        if err == errno.ENETDOWN:
+            return f"CAN device {ch!r} is down; bring it up with: sudo ip link set up {ch}"
+    if iface == "udp_multicast" and err in (
+        errno.ENODEV, errno.ENETUNREACH, errno.EADDRNOTAVAIL, errno.EHOSTUNREACH,
+    ):  # fmt: skip
+        return f"no network route for the multicast group {ch!r} ({text}); {ROUTE_FIX}"
+    if isinstance(exc, OSError) and "library" in text.lower():
+        return f"the driver library of the {where} is missing ({text}); install the vendor driver"
+    return (
+        f"cannot open the {where} ({type(exc).__name__}: {text}); check the adapter, its "
+        "driver and the --channel/--bus-opt settings"
+    )
+
+
+def _no_device(ch: str) -> str:
+    kind = "vcan" if ch.startswith("vcan") else "can"
+    fix = (
+        f"create it with: sudo ip link add dev {ch} type vcan && sudo ip link set up {ch}"
+        if kind == "vcan"
+        else "plug in the adapter and bring it up with: "
+        f"sudo ip link set {ch} up type can bitrate 500000"
+    )
+    return f"CAN device {ch!r} does not exist; {fix}"
+
+
+def open_bus(args: argparse.Namespace) -> can.BusABC:
+    """Open the bus the options name; every failure is a ``UserError`` of one sentence."""
+    cfg = resolve_bus_config(args)
+    iface = cfg.get("interface")
+    ch = cfg.get("channel")
+    if iface in NEEDS_CHANNEL and ch in (None, ""):
+        example = CHANNEL_EXAMPLES.get(str(iface), "NAME")
+        raise UserError(f"the {iface} interface needs a channel; give e.g. --channel {example}")
+    if iface == "socketcan" and os.path.isdir("/sys/class/net"):
+        if not os.path.exists(f"/sys/class/net/{ch}"):
+            raise UserError(_no_device(str(ch)))
+    try:
+        return can.Bus(**cfg)
+    except Exception as exc:  # python-can drivers raise many types; each gets one sentence
+        raise UserError(_explain(exc, cfg)) from None

@@ -1,0 +1,78 @@
+"""``vecu dbc-doc``: the bit layout and quantization table of the DBC files, generated.
+
+The table in ``dbc/LAYOUT.md`` is this command's output; a test fails when it is stale.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Iterable
+from pathlib import Path
+
+import dbc
+from ecu.com.codec import load_database
+
+NAME = "dbc-doc"
+HELP = "print or write the bit-layout and quantization table of the DBC files"
+DESCRIPTION = """\
+Generate the Markdown table of every message and signal: ID, cycle time, E2E Data
+ID, bit position, width, LSB (resolution), range, unit, invalid raw value, meaning.
+
+  vecu dbc-doc                       # write dbc/LAYOUT.md from the shipped DBCs
+  vecu dbc-doc --stdout my_car.dbc   # print the table of any little-endian DBC
+"""
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return ""
+    f = float(v)
+    return f"{int(f)}" if f.is_integer() else f"{f:.10g}"
+
+
+def render_layout(paths: Iterable[Path]) -> str:
+    """The Markdown layout table of the DBC files ``paths``."""
+    out = ["# Bus contract: bit layout and quantization", "",
+           "Generated from the DBC files by `vecu dbc-doc`; do not edit by hand.",
+           "Classic CAN, 11-bit IDs, 8-byte frames, little-endian (Intel) signals; bit k is",
+           "bit k % 8 of byte k // 8. Physical = raw * LSB + offset. Bytes 0-1 of every frame",
+           "are the E2E header (CRC-8, counter 0..14).", ""]
+    for p in paths:
+        db = load_database([p])
+        out += [f"## {Path(p).name}", ""]
+        for m in db.messages:
+            attrs = m.dbc.attributes if m.dbc else {}
+            data_id = attrs["E2E_DataID"].value if "E2E_DataID" in attrs else m.frame_id
+            out += [f"### 0x{m.frame_id:03X} {m.name}", "",
+                    f"{m.comment or ''} Sender: {', '.join(m.senders) or '-'}; cycle "
+                    f"{m.cycle_time} ms; E2E Data ID 0x{int(data_id):04X}; {m.length} bytes.", "",
+                    "| signal | bits | width | signed | LSB | offset | range | unit | invalid raw |",
+                    "|---|---|---|---|---|---|---|---|---|"]
+            for s in m.signals:
+                inv = s.dbc.attributes["InvalidRaw"].value if s.dbc and "InvalidRaw" in s.dbc.attributes else "-"
+                out.append(
+                    f"| {s.name} | {s.start}..{s.start + s.length - 1} | {s.length} | "
+                    f"{'yes' if s.is_signed else 'no'} | {_fmt(s.scale)} | {_fmt(s.offset)} | "
+                    f"{_fmt(s.minimum)} .. {_fmt(s.maximum)} | {s.unit or ''} | {inv} |")
+            out.append("")
+            for s in m.signals:
+                out.append(f"- `{s.name}`: {s.comment}")
+            out.append("")
+    return "\n".join(out).rstrip() + "\n"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("dbc", nargs="*", type=Path, help="DBC files (default: the shipped ones)")
+    p.add_argument("--stdout", action="store_true", help="print instead of writing dbc/LAYOUT.md")
+
+
+def run(args: argparse.Namespace) -> int:
+    paths = args.dbc or dbc.all_paths()
+    text = render_layout(paths)
+    if args.stdout or args.dbc:
+        print(text, end="")
+    else:
+        target = dbc.path(dbc.INPUTS).parent / "LAYOUT.md"
+        target.write_text(text)
+        print(f"wrote {target}")
+    return 0

@@ -1,0 +1,183 @@
+"""``vecu plant``: the plant as its own process (vehicle model, sensors, CAN broadcaster).
+
+Loop (simulated time t, integer ns, on the broadcaster's grid ``tick_ns`` = gcd of the DBC
+cycle times, 10 ms with the shipped DBC):
+    sim.advance_to(t)           plant steps; each step calls suite.on_plant_step (ABS edges)
+    broadcaster.send_due(t)     sample the sensors, encode (DBC + E2E), send what is due
+    realtime: RateKeeper.wait() absolute monotonic deadlines, misses counted
+    lockstep: no waiting, simulated time as fast as the CPU allows (batch runs, tests)
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import time
+from pathlib import Path
+
+import dbc
+from ecu.com.codec import Codec
+from plant import scenarios
+from plant.broadcaster import Broadcaster
+from plant.sensors import SensorConfig, SensorSuite, load_toml
+from plant.sensors.config import PRESETS
+from tools.busopts import HELP_EPILOG, add_bus_arguments, open_bus
+from tools.errors import UserError
+
+log = logging.getLogger(__name__)
+
+NAME = "plant"
+HELP = "run the plant (vehicle model + sensors) and broadcast its CAN frames"
+DESCRIPTION = f"""\
+Run a scenario on a vehicle model, turn the truth into sensor readings (toothed-wheel
+ABS, IMU, steering-angle sensor) and send them at the DBC cycle times: the frames of
+vecu_inputs.dbc for the ECU and, unless --no-truth, the ground truth of vecu_truth.dbc
+for scoring. Start the ECU (vecu ecu ...) on the same bus in another process.
+
+examples:
+  vecu plant --interface udp_multicast --scenario paper_braking_in_turn
+  vecu plant --interface socketcan --channel vcan0 --model twotrack --seed 3
+  vecu plant --lockstep --duration 2 --sensors ideal      # batch, virtual bus
+  vecu plant --sensors my_sensors.toml                     # base = "realistic" + [abs]/[imu]/[sas]
+  vecu dump --interface udp_multicast                      # watch the frames
+
+scenarios: {", ".join(scenarios.names())} (or a path to a scenario .toml)
+
+{HELP_EPILOG}
+The virtual bus only reaches buses of the same process: use udp_multicast or socketcan
+to feed an ECU in another process.
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--scenario",
+        default=scenarios.DEFAULT,
+        metavar="NAME",
+        help=f"shipped scenario name or a scenario .toml file (default {scenarios.DEFAULT})",
+    )
+    parser.add_argument(
+        "--model",
+        choices=("mb", "twotrack"),
+        default="mb",
+        help="vehicle model: CommonRoad multi-body (mb, default) or the paper's two-track",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
+    parser.add_argument(
+        "--sensors",
+        default="realistic",
+        metavar="ideal|realistic|FILE",
+        help="sensor preset or a sensor TOML file (default realistic)",
+    )
+    parser.add_argument("--no-truth", action="store_true", help="do not send the truth frames")
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument(
+        "--realtime",
+        dest="lockstep",
+        action="store_false",
+        help="pace simulated time to the wall clock (default)",
+    )
+    mode.add_argument(
+        "--lockstep",
+        dest="lockstep",
+        action="store_true",
+        help="run simulated time as fast as possible (batch; deterministic)",
+    )
+    parser.add_argument(
+        "--duration",
+        type=float,
+        metavar="S",
+        help="send the frames of [0, S) s of simulated time (default: the scenario's duration)",
+    )
+    parser.set_defaults(lockstep=False)
+    add_bus_arguments(parser)
+
+
+def sensor_config(spec: str) -> SensorConfig:
+    """A preset name or a TOML file (``ConfigError`` for a bad file)."""
+    if spec in PRESETS:
+        return PRESETS[spec]()
+    if spec.endswith(".toml") or Path(spec).exists():
+        return load_toml(spec)
+    raise UserError(
+        f"--sensors must be one of {', '.join(PRESETS)} or a .toml file, got {spec!r}"
+    )
+
+
+def load_scenario(spec: str) -> scenarios.Scenario:
+    """A shipped scenario name or a path to a scenario file (``ConfigError`` if bad)."""
+    if spec.endswith(".toml") or "/" in spec:
+        return scenarios.load_file(spec)
+    return scenarios.load(spec)
+
+
+def make_simulation(scenario: scenarios.Scenario, model: str, seed: int):
+    """The plant simulator (``plant.simulator.Simulation``)."""
+    from plant.simulator import Simulation  # the vehicle models compile on first use
+
+    return Simulation(scenario, model=model, seed=seed)
+
+
+def run(args: argparse.Namespace) -> int:
+    scen = load_scenario(args.scenario)
+    cfg = sensor_config(args.sensors)
+    if args.duration is not None and not args.duration > 0:
+        raise UserError(f"--duration must be a positive number of seconds, got {args.duration}")
+    inputs = Codec.from_dbc([dbc.path(dbc.INPUTS)])
+    truth = None if args.no_truth else Codec.from_dbc([dbc.path(dbc.TRUTH)])
+    sim = make_simulation(scen, args.model, args.seed)
+    suite = SensorSuite(cfg, seed=args.seed)
+    sim.add_step_listener(suite.on_plant_step)
+    end_ns = int(sim.duration_ns)
+    if args.duration is not None:
+        end_ns = min(end_ns, round(args.duration * 1e9))
+    bus = open_bus(args)
+    try:
+        bcast = Broadcaster(bus, suite, inputs, truth)
+        log.info(
+            "plant: scenario %s, model %s, seed %d, %s on %s",
+            scen.name, args.model, args.seed, "lockstep" if args.lockstep else "realtime",
+            bus.channel_info,
+        )  # fmt: skip
+        wall0 = time.perf_counter()
+        misses = _run_lockstep(sim, bcast, end_ns) if args.lockstep else _run_realtime(
+            sim, bcast, end_ns
+        )
+        wall = time.perf_counter() - wall0
+    finally:
+        bus.shutdown()
+    sim_s = min(end_ns, int(sim.t_ns)) * 1e-9
+    print(
+        f"vecu plant: {int(bcast.sent.sum())} frames in {sim_s:.3f} s simulated "
+        f"({wall:.3f} s wall); send errors {bcast.send_errors}, skipped slots "
+        f"{bcast.skipped}, deadline misses {misses}"
+    )
+    return 0
+
+
+def _run_lockstep(sim, bcast: Broadcaster, end_ns: int) -> int:
+    while True:
+        t = bcast.next_due_ns()
+        if t >= end_ns:
+            return 0
+        sim.advance_to(t)
+        bcast.send_due(t, sim.truth)
+        if sim.finished:
+            return 0
+
+
+def _run_realtime(sim, bcast: Broadcaster, end_ns: int) -> int:
+    from ecu.runtime.clock import RateKeeper
+
+    keeper = RateKeeper(bcast.tick_ns)
+    k = 0
+    while True:
+        t = k * bcast.tick_ns
+        if t >= end_ns:
+            return int(keeper.misses)
+        sim.advance_to(t)
+        bcast.send_due(t, sim.truth)
+        if sim.finished:
+            return int(keeper.misses)
+        keeper.wait()
+        k += 1
