@@ -17,7 +17,8 @@ Data path per instant: ``suite.sample(t_ns)`` -> measurement vector -> ``inputs.
 ``bus.send``. ``Message.timestamp`` is set to the simulated time [s]; buses that keep it
 (virtual with ``preserve_timestamps=True``) deliver it. A ``can.CanOperationError`` on send
 is counted in ``send_errors`` and the frame is lost (its E2E counter has advanced, so a
-receiver sees the loss), never raised.
+receiver sees the loss), never raised. The broadcaster owns its codecs' ``values``: give
+a receiver (the ECU) codecs of its own.
 """
 
 from __future__ import annotations
@@ -170,7 +171,8 @@ class Broadcaster:
 
     def next_due_ns(self) -> int:
         """The earliest simulated time [ns] at which a frame is due."""
-        return min(k * c + p for k, c, p in zip(self._next_k, self.cycle_ns, self.phase_ns))
+        due = zip(self._next_k, self.cycle_ns, self.phase_ns, strict=True)
+        return min(k * c + p for k, c, p in due)
 
     def send_due(self, t_ns: int, truth_vec: np.ndarray | None) -> int:
         """Send every message due at or before ``t_ns``; returns the frames sent."""

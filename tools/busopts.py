@@ -103,7 +103,9 @@ def _split_config(spec: str | None) -> tuple[str | None, str]:
     if not Path(spec).is_file() and ":" in spec:
         path, section = spec.rsplit(":", 1)
     if not Path(path).is_file():
-        raise UserError(f"--bus-config: the file {path!r} does not exist; give a python-can INI file")
+        raise UserError(
+            f"--bus-config: the file {path!r} does not exist; give a python-can INI file"
+        )
     return path, section
 
 
@@ -216,6 +218,11 @@ def _no_device(ch: str) -> str:
     return f"CAN device {ch!r} does not exist; {fix}"
 
 
+def _netdev_missing(name: str) -> bool:
+    """True if Linux lists network devices and ``name`` is not one of them."""
+    return os.path.isdir("/sys/class/net") and not os.path.exists(f"/sys/class/net/{name}")
+
+
 def open_bus(args: argparse.Namespace) -> can.BusABC:
     """Open the bus the options name; every failure is a ``UserError`` of one sentence."""
     cfg = resolve_bus_config(args)
@@ -224,9 +231,8 @@ def open_bus(args: argparse.Namespace) -> can.BusABC:
     if iface in NEEDS_CHANNEL and ch in (None, ""):
         example = CHANNEL_EXAMPLES.get(str(iface), "NAME")
         raise UserError(f"the {iface} interface needs a channel; give e.g. --channel {example}")
-    if iface == "socketcan" and os.path.isdir("/sys/class/net"):
-        if not os.path.exists(f"/sys/class/net/{ch}"):
-            raise UserError(_no_device(str(ch)))
+    if iface == "socketcan" and _netdev_missing(str(ch)):
+        raise UserError(_no_device(str(ch)))
     try:
         return can.Bus(**cfg)
     except Exception as exc:  # python-can drivers raise many types; each gets one sentence

@@ -44,8 +44,13 @@ def load_database(paths: Iterable[str | Path]) -> cantools.database.can.Database
 class Codec:
     """Fast, allocation-free codec for the messages of one or more DBC files."""
 
-    def __init__(self, db: cantools.database.can.Database, *, require_cycle_time: bool = True,
-                 required: Mapping[str, Sequence[str]] | None = None) -> None:
+    def __init__(
+        self,
+        db: cantools.database.can.Database,
+        *,
+        require_cycle_time: bool = True,
+        required: Mapping[str, Sequence[str]] | None = None,
+    ) -> None:
         if required:
             check_required(db, required)
         self.db = db
@@ -110,20 +115,42 @@ class Codec:
         ``encode`` of the same message.
         """
         lay = self.layout
-        kernels.encode_frame(mi, self.values, self._tx_views[mi], self.tx_counter, lay.msg_i,
-                             lay.sig_i, lay.sig_f, self.saturations, CRC8_TABLE)
+        kernels.encode_frame(
+            mi,
+            self.values,
+            self._tx_views[mi],
+            self.tx_counter,
+            lay.msg_i,
+            lay.sig_i,
+            lay.sig_f,
+            self.saturations,
+            CRC8_TABLE,
+        )
         return self.tx_bytes[mi]
 
     def decode(self, mi: int, data: bytes | bytearray | np.ndarray, t_ns: int = 0) -> int:
         """Receive one frame of message ``mi``; returns the verdict (``kernels.RESULT_NAMES``)."""
         lay = self.layout
-        return kernels.decode_frame(mi, data, 0, len(data), t_ns, lay.msg_i, lay.sig_i,
-                                    lay.sig_f, self.values, self.rx, CRC8_TABLE)
+        return kernels.decode_frame(
+            mi,
+            data,
+            0,
+            len(data),
+            t_ns,
+            lay.msg_i,
+            lay.sig_i,
+            lay.sig_f,
+            self.values,
+            self.rx,
+            CRC8_TABLE,
+        )
 
     # --- slow helpers for tools and tests -----------------------------------------------
     def message_values(self, mi: int) -> dict[str, float]:
         """The current values of message ``mi`` as {signal: value} (allocates)."""
-        return {self.layout.signal_names[k][1]: float(self.values[k]) for k in self.message_slots(mi)}
+        return {
+            self.layout.signal_names[k][1]: float(self.values[k]) for k in self.message_slots(mi)
+        }
 
     def set_values(self, mi: int, values: Mapping[str, float]) -> None:
         for sig, v in values.items():
@@ -135,8 +162,9 @@ def check_required(db, required: Mapping[str, Sequence[str]]) -> None:
     names = {m.name: m for m in db.messages}
     for msg, sigs in required.items():
         if msg not in names:
-            raise ConfigError(f"the DBC lacks the required message {msg}; use the shipped DBC "
-                              "or add the message")
+            raise ConfigError(
+                f"the DBC lacks the required message {msg}; use the shipped DBC or add the message"
+            )
         have = {s.name for s in names[msg].signals}
         for s in sigs:
             if s not in have:

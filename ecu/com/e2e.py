@@ -13,8 +13,10 @@ Check verdict per received frame (``check_frame``), with d = (counter - last) mo
     OKSOMELOST     2 <= d <= MAX_DELTA_COUNTER
     WRONGSEQUENCE  d > MAX_DELTA_COUNTER (a jump: too many lost, or a replayed/foreign frame)
 
-Only OK and OKSOMELOST frames update the receiver's data and its last counter; a frame
-with any other verdict changes nothing but the verdict counters.
+Only OK and OKSOMELOST frames update the receiver's data. The last counter follows
+every frame whose CRC holds and whose counter moved (OK, OKSOMELOST, WRONGSEQUENCE), so
+a receiver resynchronises after a gap: the first frame after it is WRONGSEQUENCE (data
+not taken), the next is OK. ERROR and REPEATED frames change nothing but the counters.
 
 State machine (``sm_update``), fed with every verdict, over a window of the last
 ``WINDOW`` verdicts (bit histories in int64 slots; no allocation):
@@ -94,8 +96,9 @@ def protect(data: np.ndarray, length: int, data_id: int, counter: int, table: np
 
 
 @kernel
-def check_frame(data: np.ndarray, offset: int, length: int, data_id: int, last_counter: int,
-                table: np.ndarray) -> int:
+def check_frame(
+    data: np.ndarray, offset: int, length: int, data_id: int, last_counter: int, table: np.ndarray
+) -> int:
     """Classify the frame ``data[offset:offset+length]`` (see the module docstring).
 
     Pure: changes nothing.

@@ -7,6 +7,7 @@ k % 8 of byte k // 8, and a signal with start bit s and length n is
 Decode (``decode_frame``), the receive path of one frame, in this order:
     1. ID and length must be the DBC's                       else REJECT_LENGTH
     2. E2E check (``e2e.check_frame``), state machine update  else the verdict
+       (WRONGSEQUENCE still resynchronises the counter: the next frame is OK again)
     3. every raw value inside its DBC range                   else REJECT_RANGE
     4. physical = raw * scale + offset; the invalid raw gives NaN
 A frame is taken (values written, counter and age updated) only after all checks
@@ -75,9 +76,19 @@ def extract_raw(word: np.uint64, start: int, length: int, signed: int) -> int:
 
 
 @kernel
-def decode_frame(mi: int, data: np.ndarray, offset: int, length: int, t_ns: int,
-                 msg_i: np.ndarray, sig_i: np.ndarray, sig_f: np.ndarray,
-                 values: np.ndarray, rx: np.ndarray, table: np.ndarray) -> int:
+def decode_frame(
+    mi: int,
+    data: np.ndarray,
+    offset: int,
+    length: int,
+    t_ns: int,
+    msg_i: np.ndarray,
+    sig_i: np.ndarray,
+    sig_f: np.ndarray,
+    values: np.ndarray,
+    rx: np.ndarray,
+    table: np.ndarray,
+) -> int:
     """Receive one frame of message ``mi`` from ``data[offset:offset+length]``.
 
     Returns an E2E verdict (``e2e.OK`` ... ``e2e.ERROR``) or REJECT_LENGTH / REJECT_RANGE.
@@ -89,10 +100,15 @@ def decode_frame(mi: int, data: np.ndarray, offset: int, length: int, t_ns: int,
         return REJECT_LENGTH
     verdict = e2e.OK
     if msg_i[mi, M_E2E] != 0:
-        verdict = e2e.check_frame(data, offset, length, msg_i[mi, M_DATA_ID],
-                                  row[e2e.RX_LAST_COUNTER], table)
+        verdict = e2e.check_frame(
+            data, offset, length, msg_i[mi, M_DATA_ID], row[e2e.RX_LAST_COUNTER], table
+        )
         e2e.count_verdict(row, verdict)
         e2e.sm_update(row, verdict)
+        if verdict == e2e.WRONGSEQUENCE:
+            # a genuine frame (its CRC holds) after a jump: resynchronise the counter, as
+            # AUTOSAR E2E does, but do not take its data
+            row[e2e.RX_LAST_COUNTER] = data[offset + 1] & 0x0F
         if verdict != e2e.OK and verdict != e2e.OKSOMELOST:
             return verdict
     else:
@@ -147,9 +163,17 @@ def quantize(phys: float, k: int, sig_i: np.ndarray, sig_f: np.ndarray) -> tuple
 
 
 @kernel
-def encode_frame(mi: int, values: np.ndarray, out: np.ndarray, tx_counter: np.ndarray,
-                 msg_i: np.ndarray, sig_i: np.ndarray, sig_f: np.ndarray,
-                 saturations: np.ndarray, table: np.ndarray) -> int:
+def encode_frame(
+    mi: int,
+    values: np.ndarray,
+    out: np.ndarray,
+    tx_counter: np.ndarray,
+    msg_i: np.ndarray,
+    sig_i: np.ndarray,
+    sig_f: np.ndarray,
+    saturations: np.ndarray,
+    table: np.ndarray,
+) -> int:
     """Encode message ``mi`` from ``values`` into ``out`` (length bytes).
 
     Uses and then advances the E2E counter ``tx_counter[mi]``; returns how many
@@ -187,10 +211,21 @@ def encode_frame(mi: int, values: np.ndarray, out: np.ndarray, tx_counter: np.nd
 
 
 @kernel
-def decode_batch(n: int, ids: np.ndarray, lengths: np.ndarray, data: np.ndarray,
-                 t_ns: np.ndarray, id_to_msg: np.ndarray, msg_i: np.ndarray,
-                 sig_i: np.ndarray, sig_f: np.ndarray, values: np.ndarray, rx: np.ndarray,
-                 table: np.ndarray, results: np.ndarray) -> int:
+def decode_batch(
+    n: int,
+    ids: np.ndarray,
+    lengths: np.ndarray,
+    data: np.ndarray,
+    t_ns: np.ndarray,
+    id_to_msg: np.ndarray,
+    msg_i: np.ndarray,
+    sig_i: np.ndarray,
+    sig_f: np.ndarray,
+    values: np.ndarray,
+    rx: np.ndarray,
+    table: np.ndarray,
+    results: np.ndarray,
+) -> int:
     """Receive ``n`` staged frames (frame j: ``ids[j]``, ``data[8*j:8*j+lengths[j]]``).
 
     ``ids[j] < 0`` marks a frame that is not a classic data frame with an 11-bit ID.
@@ -202,8 +237,9 @@ def decode_batch(n: int, ids: np.ndarray, lengths: np.ndarray, data: np.ndarray,
         if fid < 0 or fid >= id_to_msg.size or id_to_msg[fid] < 0:
             results[j] = REJECT_UNKNOWN_ID
             continue
-        r = decode_frame(id_to_msg[fid], data, 8 * j, lengths[j], t_ns[j], msg_i, sig_i,
-                         sig_f, values, rx, table)
+        r = decode_frame(
+            id_to_msg[fid], data, 8 * j, lengths[j], t_ns[j], msg_i, sig_i, sig_f, values, rx, table
+        )
         results[j] = r
         if r == e2e.OK or r == e2e.OKSOMELOST:
             taken += 1
@@ -211,12 +247,20 @@ def decode_batch(n: int, ids: np.ndarray, lengths: np.ndarray, data: np.ndarray,
 
 
 @kernel
-def encode_all(values: np.ndarray, out: np.ndarray, tx_counter: np.ndarray, msg_i: np.ndarray,
-               sig_i: np.ndarray, sig_f: np.ndarray, saturations: np.ndarray,
-               table: np.ndarray) -> int:
+def encode_all(
+    values: np.ndarray,
+    out: np.ndarray,
+    tx_counter: np.ndarray,
+    msg_i: np.ndarray,
+    sig_i: np.ndarray,
+    sig_f: np.ndarray,
+    saturations: np.ndarray,
+    table: np.ndarray,
+) -> int:
     """Encode every message of the table into row ``mi`` of ``out``; returns saturations."""
     n_sat = 0
     for mi in range(msg_i.shape[0]):
-        n_sat += encode_frame(mi, values, out[mi], tx_counter, msg_i, sig_i, sig_f,
-                              saturations, table)
+        n_sat += encode_frame(
+            mi, values, out[mi], tx_counter, msg_i, sig_i, sig_f, saturations, table
+        )
     return n_sat

@@ -88,19 +88,31 @@ def build_layout(db, *, require_cycle_time: bool = True) -> Layout:
         if m.length > 8:
             raise ConfigError(f"{where} is {m.length} bytes long; classic CAN frames are 8 at most")
         if id_to_msg[m.frame_id] >= 0:
-            raise ConfigError(f"{where} reuses an ID already given to {names[id_to_msg[m.frame_id]]}")
+            raise ConfigError(
+                f"{where} reuses an ID already given to {names[id_to_msg[m.frame_id]]}"
+            )
         cycle = m.cycle_time
         if require_cycle_time and not cycle:
             raise ConfigError(f"{where} has no GenMsgCycleTime attribute; add one in the DBC")
         data_id = int(_attr(m, "E2E_DataID", 0)) or m.frame_id
         has_crc = has_ctr = False
-        msg_i[mi] = (m.frame_id, m.length, k, len(m.signals), data_id, int(cycle or 0) * 1_000_000, 0)
+        msg_i[mi] = (
+            m.frame_id,
+            m.length,
+            k,
+            len(m.signals),
+            data_id,
+            int(cycle or 0) * 1_000_000,
+            0,
+        )
         for s in m.signals:
             sw = f"signal {s.name} of {where}"
             if s.byte_order != "little_endian":
                 raise ConfigError(f"{sw} is big-endian; the fast codec supports little-endian only")
             if s.is_float or s.multiplexer_ids or s.is_multiplexer:
-                raise ConfigError(f"{sw} is a float or multiplexed signal, which the codec does not support")
+                raise ConfigError(
+                    f"{sw} is a float or multiplexed signal, which the codec does not support"
+                )
             if s.start + s.length > 8 * m.length:
                 raise ConfigError(f"{sw} runs past the end of the {m.length}-byte frame")
             lo, hi = _raw_bounds(s, sw)
@@ -110,8 +122,16 @@ def build_layout(db, *, require_cycle_time: bool = True) -> Layout:
                 kind, has_crc = KIND_CRC, True
             elif s.name == "COUNTER" and s.start == 8 and s.length == 4:
                 kind, has_ctr = KIND_COUNTER, True
-            sig_i[k] = (s.start, s.length, int(s.is_signed), lo, hi,
-                        int(inv) if inv is not None else 0, int(inv is not None), kind)
+            sig_i[k] = (
+                s.start,
+                s.length,
+                int(s.is_signed),
+                lo,
+                hi,
+                int(inv) if inv is not None else 0,
+                int(inv is not None),
+                kind,
+            )
             sig_f[k] = (float(s.scale), float(s.offset))
             sig_names.append((m.name, s.name))
             units.append(s.unit or "")
@@ -120,5 +140,13 @@ def build_layout(db, *, require_cycle_time: bool = True) -> Layout:
         msg_i[mi, M_E2E] = int(has_crc and has_ctr)
         id_to_msg[m.frame_id] = mi
         names.append(m.name)
-    return Layout(msg_i, sig_i, sig_f, id_to_msg, tuple(names), tuple(sig_names),
-                  tuple(units), tuple(comments))
+    return Layout(
+        msg_i,
+        sig_i,
+        sig_f,
+        id_to_msg,
+        tuple(names),
+        tuple(sig_names),
+        tuple(units),
+        tuple(comments),
+    )

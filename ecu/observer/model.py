@@ -44,6 +44,7 @@ from ecu.observer.params import (
     P_DRAG,
     P_EF,
     P_ER,
+    P_EXT_H,
     P_EXT_K_FY,
     P_EXT_K_R,
     P_EXT_K_RVY,
@@ -58,7 +59,9 @@ from ecu.observer.params import (
     P_LOAD_TAU,
     P_LR,
     P_M,
+    P_PITCH_GRAD,
     P_RL,
+    P_ROLL_GRAD,
     P_ROLL_SHARE_F,
     P_RR,
     P_SIGX,
@@ -134,12 +137,13 @@ def wheel_position(p, k: int):
 
 
 @kernel
-def wheel_load(p, k: int, ax: float, ay: float, share_f: float) -> float:
+def wheel_load(p, k: int, ax: float, ay: float, share_f: float, h_lat: float) -> float:
     """Fz of wheel k from ax, ay (eq. 16 with erratum 4), clamped >= 0 [N].
 
-    Front: Lr M g / (2L) - M h ax / (2L) -/+ share_f M h ay / (2 E_F) (left -, right +);
-    rear:  Lf M g / (2L) + M h ax / (2L) -/+ (1 - share_f) M h ay / (2 E_R). The paper's
-    share_f is Lr / L (erratum 4: E is the half-track, so its lateral term was twice too large).
+    Front: Lr M g / (2L) - M h ax / (2L) -/+ share_f M h_lat ay / (2 E_F) (left -, right +);
+    rear:  Lf M g / (2L) + M h ax / (2L) -/+ (1 - share_f) M h_lat ay / (2 E_R). The paper's
+    share_f is Lr / L and h_lat = h (erratum 4: E is the half-track, so its lateral term was
+    twice too large); the extended mode may set both (roll-stiffness split, roll compliance).
     """
     m = p[P_M]
     h = p[P_H]
@@ -149,19 +153,32 @@ def wheel_load(p, k: int, ax: float, ay: float, share_f: float) -> float:
     side = -1.0 if (k % 2) == 0 else 1.0
     if k < 2:
         fz = lr * m * p[P_G] / (2.0 * wb) - m * h * ax / (2.0 * wb)
-        fz += side * share_f * m * h * ay / (2.0 * p[P_EF])
+        fz += side * share_f * m * h_lat * ay / (2.0 * p[P_EF])
     else:
         fz = lf * m * p[P_G] / (2.0 * wb) + m * h * ax / (2.0 * wb)
-        fz += side * (1.0 - share_f) * m * h * ay / (2.0 * p[P_ER])
+        fz += side * (1.0 - share_f) * m * h_lat * ay / (2.0 * p[P_ER])
     return fz if fz > 0.0 else 0.0  # guard: a lifted wheel carries no load
 
 
 @kernel
+def tilt_compensated(u, p):
+    """(ax, ay) [m/s^2] of the CG from the accelerometers, gravity of body pitch/roll removed.
+
+    Extended mode only. An accelerometer on a body rolled by phi (right side down in a left
+    turn) reads ay + g sin(phi); with phi = k_roll ay (quasi-static roll gradient) the kinematic
+    ay is ay_m / (1 + g k_roll); pitch likewise (nose down by k_pitch per m/s^2 of braking).
+    """
+    ax = u[AX] / (1.0 + p[P_G] * p[P_PITCH_GRAD])
+    ay = u[AY] / (1.0 + p[P_G] * p[P_ROLL_GRAD])
+    return ax, ay
+
+
+@kernel
 def load_inputs(x, s: int, u, p, kind: int):
-    """(ax, ay, front share) used for the loads: measured (paper) or lagged (extended)."""
+    """(ax, ay, front share, lateral height) of the loads: paper eq. 16 or extended mode's."""
     if kind == KIND_EXTENDED:
-        return x[s + AXF], x[s + AYF], p[P_ROLL_SHARE_F]
-    return u[AX], u[AY], p[P_LR] / (p[P_LF] + p[P_LR])
+        return x[s + AXF], x[s + AYF], p[P_ROLL_SHARE_F], p[P_EXT_H]
+    return u[AX], u[AY], p[P_LR] / (p[P_LF] + p[P_LR]), p[P_H]
 
 
 @kernel
@@ -178,7 +195,7 @@ def deriv(x, s: int, d: int, u, p, kind: int, y, write_y: bool) -> None:
     vmin = p[P_V_MIN]
     gmax = p[P_G_MAX]
     theta = p[P_THETA]
-    ax_l, ay_l, share_f = load_inputs(x, s, u, p, kind)
+    ax_l, ay_l, share_f, h_lat = load_inputs(x, s, u, p, kind)
     # T is unobservable at standstill (eq. 2 has no Fx information): freeze T^ below v_low.
     observable = abs(vx) >= p[P_V_LOW]
     sum_fxb = 0.0
@@ -195,7 +212,7 @@ def deriv(x, s: int, d: int, u, p, kind: int, y, write_y: bool) -> None:
         vyb = vy + r * xk
         v_lon = vxb * cd + vyb * sd
         v_lat = -vxb * sd + vyb * cd
-        fz = wheel_load(p, k, ax_l, ay_l, share_f)
+        fz = wheel_load(p, k, ax_l, ay_l, share_f, h_lat)
         sum_fz += fz
         # Observer: f_X uses the MEASURED wheel speed (eq. 47: f(x1 = y, X^, u)); open loop: own.
         w_slip = x[s + W + k] if kind == KIND_OPEN else u[OMEGA + k]
@@ -262,19 +279,20 @@ def deriv(x, s: int, d: int, u, p, kind: int, y, write_y: bool) -> None:
     if kind == KIND_EXTENDED:
         # Beyond the paper: the measured yaw rate and lateral acceleration correct X^.
         e_r = u[YAW_RATE] - r
-        e_ay = u[AY] - ay_m
+        ax_c, ay_c = tilt_compensated(u, p)
+        e_ay = ay_c - ay_m
         x[d + R] += p[P_EXT_K_R] * e_r
         x[d + VY] += p[P_EXT_K_VY] * e_ay + p[P_EXT_K_RVY] * e_r
         kfy = p[P_EXT_K_FY] * m * e_ay
         if sum_fz > 0.0:
             for k in range(4):
                 # Share the missing lateral force by load (the wheels' share of the grip).
-                x[d + FY + k] += kfy * wheel_load(p, k, ax_l, ay_l, share_f) / sum_fz
+                x[d + FY + k] += kfy * wheel_load(p, k, ax_l, ay_l, share_f, h_lat) / sum_fz
         tau = p[P_LOAD_TAU]
         if tau > 0.0:
             # Dynamic load transfer: the body's roll/pitch lag the accelerations.
-            x[d + AXF] = (u[AX] - x[s + AXF]) / tau
-            x[d + AYF] = (u[AY] - x[s + AYF]) / tau
+            x[d + AXF] = (ax_c - x[s + AXF]) / tau
+            x[d + AYF] = (ay_c - x[s + AYF]) / tau
     if write_y:
         y[AX_MODEL] = ax_m
         y[AY_MODEL] = ay_m

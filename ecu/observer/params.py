@@ -60,7 +60,12 @@ P_C1 = 45  # [-] 4 Burckhardt c1
 P_C2 = 49  # [-] 4 Burckhardt c2
 P_C3 = 53  # [-] 4 Burckhardt c3
 P_GPEAK = 57  # [-] 4 resultant slip of the friction peak, derived: ln(c1 c2 / c3) / c2
-N_P = 61
+P_EXT_H = 61  # [m] extended mode: effective height of the lateral load transfer
+P_ROLL_GRAD = 62  # [rad/(m/s^2)] extended mode: body roll per lateral acceleration
+P_PITCH_GRAD = 63  # [rad/(m/s^2)] extended mode: nose-down pitch per deceleration
+N_P = 64
+# Slot numbers only ever get appended: numba's cache keys a kernel on its own file, so a
+# kernel in another module that captured an old slot number would silently read the wrong one.
 
 INTEGRATORS = {"euler": 0, "rk4": 1}
 
@@ -91,6 +96,14 @@ _SCALARS: dict[str, tuple[str, str, float, float, str, Any]] = {
     "ext_gain_yaw_vy": ("observer", "float", -100.0, 100.0, "m", 0.0),
     "load_tau": ("observer", "float", 0.0, 2.0, "s", 0.05),
     "roll_share_front": ("observer", "float", 0.0, 1.0, "-", -1.0),
+    "load_height": ("observer", "float", 0.05, 3.0, "m", -1.0),
+    "roll_gradient": ("observer", "float", 0.0, 0.2, "rad per m/s^2", 0.0),
+    "pitch_gradient": ("observer", "float", 0.0, 0.2, "rad per m/s^2", 0.0),
+}
+# Optional keys whose default is derived from other values (-1.0 above): key -> meaning.
+_DERIVED = {
+    "roll_share_front": "Lr / L, the static split eq. 16 uses",
+    "load_height": "cg_height",
 }
 _WHEEL: dict[str, tuple[str, float, float, str, Any]] = {
     "inertia": ("wheels", 0.05, 50.0, "kg m^2", None),
@@ -136,6 +149,9 @@ class VehicleParams:
     ext_gain_yaw_vy: float
     load_tau: float
     roll_share_front: float
+    load_height: float
+    roll_gradient: float
+    pitch_gradient: float
     inertia: tuple[float, float, float, float]
     rolling_radius: tuple[float, float, float, float]
     loaded_radius: tuple[float, float, float, float]
@@ -180,6 +196,11 @@ class VehicleParams:
         # Default roll-stiffness share: the static weight split the paper's eq. 16 uses.
         share = self.roll_share_front
         p[P_ROLL_SHARE_F] = share if share >= 0.0 else self.lr / self.wheelbase
+        # Extended mode's lateral load-transfer height: a soft roll adds M g h phi to the roll
+        # moment, so the effective height exceeds the CG height (h / (1 - M g h / K_phi)).
+        p[P_EXT_H] = self.load_height if self.load_height > 0.0 else self.cg_height
+        p[P_ROLL_GRAD] = self.roll_gradient
+        p[P_PITCH_GRAD] = self.pitch_gradient
         for base, vals in (
             (P_IW, self.inertia),
             (P_RR, self.rolling_radius),
@@ -276,8 +297,8 @@ def params_from_dict(doc: dict[str, Any], fname: str = "<dict>") -> VehicleParam
                     f"{fname}: missing key '{key}' in [{sec}] (a number in [{lo}, {hi}] {unit})."
                 )
             val = default
-            if key == "roll_share_front":
-                out[key] = -1.0
+            if key in _DERIVED:
+                out[key] = -1.0  # derived in to_array()
                 continue
         out[key] = _number(fname, f"{sec}.{key}", val, lo, hi, unit)
     for key, (sec, lo, hi, unit, default) in _WHEEL.items():

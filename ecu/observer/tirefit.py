@@ -6,11 +6,16 @@
 Samples may come from a tire model (``vecu tirefit --commonroad-vehicle N`` uses the CommonRoad
 Magic Formula) or from logs (a CSV of slip, mu). Slip and mu are taken as magnitudes: the
 Burckhardt curve of the paper is odd-symmetric through its use of g_l / g and g_t / g (eq. 15).
+``fit_burckhardt_combined(g_l, g_t, mu_x, mu_y)`` fits the same three coefficients to combined-
+slip samples through the paper's eq. 15 (mu_x = g_l / g mu(g), mu_y = g_t / g mu(g)): the way
+the observer uses the curve, so a tire whose forces interact differently under combined slip
+(e.g. the Magic Formula's weighting functions) is matched where the observer works.
 Not on the hot path (uses scipy).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -91,6 +96,12 @@ def fit_burckhardt(
     def resid(c: np.ndarray) -> np.ndarray:
         return sw * (burckhardt(g, c[0], c[1], c[2]) - m)
 
+    c = _solve(resid, x0)
+    err = burckhardt(g, *c) - m
+    return _result(c, err, m, float(g.max()))
+
+
+def _solve(resid: Callable[[np.ndarray], np.ndarray], x0: np.ndarray) -> tuple[float, float, float]:
     best = None
     for c2_scale in (1.0, 0.5, 2.0):  # a few starts: the exponential makes the fit non-convex
         start = np.clip(x0 * [1.0, c2_scale, 1.0], C_LOW, C_HIGH)
@@ -99,16 +110,61 @@ def fit_burckhardt(
             best = sol
     assert best is not None
     c1, c2, c3 = (float(v) for v in best.x)
-    err = burckhardt(g, c1, c2, c3) - m
+    return c1, c2, c3
+
+
+def _result(
+    c: tuple[float, float, float], err: np.ndarray, m: np.ndarray, gmax: float
+) -> BurckhardtFit:
     ss_tot = float(np.sum((m - m.mean()) ** 2))
     r2 = 1.0 - float(np.sum(err**2)) / ss_tot if ss_tot > 0 else 1.0
     return BurckhardtFit(
-        c1=c1,
-        c2=c2,
-        c3=c3,
+        c1=c[0],
+        c2=c[1],
+        c3=c[2],
         rms=float(np.sqrt(np.mean(err**2))),
         max_error=float(np.max(np.abs(err))),
         r2=r2,
-        n=int(g.size),
-        slip_max=float(g.max()),
+        n=int(err.size),
+        slip_max=gmax,
     )
+
+
+def combined_mu(
+    g_l: np.ndarray, g_t: np.ndarray, c1: float, c2: float, c3: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(mu_x, mu_y) of eq. 15 divided by Fz: (g_l, g_t) / g mu(g), with the g = 0 limit."""
+    g = np.hypot(g_l, g_t)
+    safe = np.where(g > 1e-12, g, 1.0)
+    mog = np.where(g > 1e-12, burckhardt(g, c1, c2, c3) / safe, c1 * c2 - c3)
+    return g_l * mog, g_t * mog
+
+
+def fit_burckhardt_combined(
+    g_l: np.ndarray, g_t: np.ndarray, mu_x: np.ndarray, mu_y: np.ndarray
+) -> BurckhardtFit:
+    """Fit c1 c2 c3 to combined-slip samples through eq. 15 (magnitudes of all four inputs).
+
+    The fit quality (RMS, max error, R^2) is over the stacked mu_x and mu_y residuals;
+    ``slip_max`` is the largest resultant slip sampled.
+    """
+    gl = np.abs(np.asarray(g_l, dtype=np.float64))
+    gt = np.abs(np.asarray(g_t, dtype=np.float64))
+    mx = np.abs(np.asarray(mu_x, dtype=np.float64))
+    my = np.abs(np.asarray(mu_y, dtype=np.float64))
+    ok = np.isfinite(gl) & np.isfinite(gt) & np.isfinite(mx) & np.isfinite(my)
+    gl, gt, mx, my = gl[ok], gt[ok], mx[ok], my[ok]
+    g = np.hypot(gl, gt)
+    if g.size < 3 or np.ptp(g) <= 0.0:
+        raise ValueError("need at least 3 finite samples spanning a range of slip")
+    m = np.hypot(mx, my)
+    pure = fit_burckhardt(g, m)  # the resultant curve is a good start
+    x0 = np.array([pure.c1, pure.c2, pure.c3])
+
+    def resid(c: np.ndarray) -> np.ndarray:
+        bx, by = combined_mu(gl, gt, c[0], c[1], c[2])
+        return np.concatenate([bx - mx, by - my])
+
+    c = _solve(resid, x0)
+    bx, by = combined_mu(gl, gt, *c)
+    return _result(c, np.concatenate([bx - mx, by - my]), np.concatenate([mx, my]), float(g.max()))

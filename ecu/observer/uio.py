@@ -10,7 +10,9 @@ X = (Vx, Vy, r, Fx_ij, Fy_ij) and psi (erratum 8) follow ``ecu.observer.model.de
     dr^  += k_r (r_meas - r^)                     measured yaw rate injected into r^
     dVy^ += k_vy (ay_meas - ay^) + k_rvy (r_meas - r^)
     dFy^_ij += k_fy M (ay_meas - ay^) Fz_ij / sum Fz
-    loads from ax, ay low-passed with tau_load (suspension lag) and a roll-stiffness front share.
+    loads from ax, ay low-passed with tau_load (suspension lag), a roll-stiffness front share and
+    an effective load-transfer height; ax, ay corrected for the gravity seen by a rolled/pitched
+    body (roll/pitch gradients), also in the ay error above.
 
 All public functions are numba kernels over preallocated arrays (slots in ``slots``, parameters
 from ``VehicleParams.to_array()``), callable from other kernels, allocation-free. Every step
@@ -21,7 +23,7 @@ state, so no NaN or inf comes out for any finite (or even non-finite) input, any
 from __future__ import annotations
 
 from ecu.jit import kernel
-from ecu.observer.model import KIND_EXTENDED, KIND_OPEN, KIND_PAPER, deriv
+from ecu.observer.model import KIND_EXTENDED, KIND_OPEN, KIND_PAPER, deriv, tilt_compensated
 from ecu.observer.params import (
     P_CONV_TIME,
     P_CONV_TOL,
@@ -141,8 +143,7 @@ def _integrate(x, u, p, dt: float, kind: int, y) -> None:
             x[i] += dt * x[WORK_DX + i]
     if kind == KIND_EXTENDED and p[P_LOAD_TAU] <= 2.0 * dt:
         # A lag shorter than the step is no lag: take the measurement (keeps Euler stable).
-        x[AXF] = u[AX]
-        x[AYF] = u[AY]
+        x[AXF], x[AYF] = tilt_compensated(u, p)
 
 
 @kernel

@@ -31,9 +31,14 @@ DEFAULT_SPIN_NS = 200_000  # [ns] busy-wait before a deadline
 class RateKeeper:
     """Absolute-deadline rate keeper on a monotonic clock."""
 
-    def __init__(self, period_ns: int, spin_ns: int = DEFAULT_SPIN_NS,
-                 clock: Callable[[], int] = time.monotonic_ns, jitter_capacity: int = 1 << 16,
-                 sleep: Callable[[float], None] = time.sleep) -> None:
+    def __init__(
+        self,
+        period_ns: int,
+        spin_ns: int = DEFAULT_SPIN_NS,
+        clock: Callable[[], int] = time.monotonic_ns,
+        jitter_capacity: int = 1 << 16,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
         if period_ns <= 0:
             raise ValueError("period_ns must be positive")
         self.period_ns = int(period_ns)

@@ -22,7 +22,13 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from ecu.jit import kernel
+
 N_WHEELS = 4
+
+
+class ModelRangeError(RuntimeError):
+    """The vehicle model left the range it can simulate (e.g. a spin or a stopped wheel)."""
 
 
 class Command:
@@ -37,16 +43,15 @@ class Command:
         self.brake = np.zeros(N_WHEELS)  # [N m] brake torque magnitudes
 
 
-def resultant_torque(
-    cmd: Command, fz: np.ndarray, radius: float, f_rr: float, out: np.ndarray
-) -> None:
+@kernel
+def resultant_torque(drive, brake, fz, radius: float, f_rr: float, out) -> None:
     """``out[k] = drive_k - brake_k - f_rr R Fz_k`` [N m] (the paper's T_ij of eq. 2).
 
     The brake is a friction torque opposing a forward-rolling wheel; no scenario stops a wheel
     (the multi-body model forbids negative spin and clamps a locked wheel at zero).
     """
-    for k in range(N_WHEELS):
-        out[k] = cmd.drive[k] - cmd.brake[k] - f_rr * radius * fz[k]
+    for k in range(4):
+        out[k] = drive[k] - brake[k] - f_rr * radius * fz[k]
 
 
 @runtime_checkable

@@ -19,6 +19,8 @@ Integration. Classical RK4 at a fixed step, inputs held. Default ``DT = 1 ms``: 
 mode is the wheel spin on the tire's slip stiffness, ``lambda ~ -R^2 Kx / (Iw v)``
 (``Kx = p_kx1 Fz ~ 6e4 N``) ~ -4200/v [1/s]; RK4 is stable for ``|lambda dt| < 2.78``, i.e. down
 to v ~ 1.5 m/s at 1 ms (scenarios end above 3 m/s). 1 ms is also the observer's base step.
+Measured on the paper's scenario against 0.5 ms: 1 ms differs by < 1 mm/s in Vx and < 2 N in
+Fx; 2 ms by < 6 N; 4 ms goes unstable below ~6 m/s (Fx error 1.4 kN), as predicted.
 The derivative at the end of a step is kept: its input-free part gives the truth's kinematic
 accelerations and is reused as the first RK4 stage of the next step (4 package calls per step).
 
@@ -27,6 +29,11 @@ quantities positive to the right; pitch positive nose up). ``_to_iso`` is the ON
 converts to ISO 8855 (y left, z up, positive left; pitch positive nose down): y, yaw, yaw rate,
 steering, lateral force and lateral acceleration change sign; x, roll (about the common x axis),
 wheel spin and the vertical load do not. MB's ``Vy`` is the sprung mass's lateral speed.
+
+Range. Below ``MIN_SPEED`` (the package switches to a kinematic model at 0.1 m/s and has no
+standstill) and when a wheel-frame speed reaches zero (a spin: the package divides by it),
+``step`` raises ``ModelRangeError`` with one sentence. Known package trait: its lateral Magic
+Formula uses ``sign(camber)``, so Fy has small steps when a wheel's camber crosses zero.
 """
 
 from __future__ import annotations
@@ -42,12 +49,13 @@ from vehiclemodels.vehicle_dynamics_mb import vehicle_dynamics_mb
 
 from ecu.errors import ConfigError
 from plant import truth as T
-from plant.models.base import Command, resultant_torque
+from plant.models.base import Command, ModelRangeError, resultant_torque
 from plant.models.mb_tires import tire_forces
 
 DT = 1e-3  # [s] default fixed step (see the module docstring)
 SETTLE_TIME = 3.0  # [s] suspension settling before t = 0 (see ``MultibodyModel._settle``)
 _SETTLED: dict[tuple[int, float, float], list[float]] = {}  # settled start states
+MIN_SPEED = 1.0  # [m/s] below it the package heads for its kinematic switch: a ModelRangeError
 MB_SETS = (1, 2, 3)
 N_MB = 29
 # MB state slots (0-based) used at the boundary
@@ -102,9 +110,9 @@ class MultibodyModel:
         """Let the suspension find its equilibrium, then restore the initial motion.
 
         ``init_mb`` is only close to the static equilibrium (a 5 % load bounce at 1.1 Hz, lightly
-        damped, follows); we roll
-        for ``SETTLE_TIME`` with no torque, then put back position, heading and speed (wheel
-        speeds scaled with it) so that every scenario starts from a settled car.
+        damped, follows); we roll for ``SETTLE_TIME`` with no drive or brake torque, then put
+        back position, heading and speed (wheel speeds scaled with it) so that every scenario
+        starts from a settled car. Settled states are cached per (vehicle, speed, f_rr).
         """
         key = (self.vehicle, float(vx0), self.f_rr)
         if key not in _SETTLED:  # deterministic, so one settling per process and start
@@ -122,23 +130,35 @@ class MultibodyModel:
 
     def step(self, dt: float, cmd: Command) -> None:
         p = self.p
-        resultant_torque(cmd, self._fz, self.radius, self.f_rr, self._torque)
+        resultant_torque(cmd.drive, cmd.brake, self._fz, self.radius, self.f_rr, self._torque)
         tq = self._torque.tolist()
         # MB has one steering angle for both front wheels and no rear steering.
         delta_sae = -0.5 * (cmd.delta[0] + cmd.delta[1])
         v_steer = (delta_sae - self.x[DELTA_F]) / dt
         x0 = self.x
         h2, h6 = 0.5 * dt, dt / 6.0
-        k1 = self._with_inputs(x0, self._f0, v_steer, tq)
-        k2 = self._rhs([a + h2 * b for a, b in zip(x0, k1, strict=True)], v_steer, tq)
-        k3 = self._rhs([a + h2 * b for a, b in zip(x0, k2, strict=True)], v_steer, tq)
-        k4 = self._rhs([a + dt * b for a, b in zip(x0, k3, strict=True)], v_steer, tq)
-        x1 = [
-            a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-            for a, b1, b2, b3, b4 in zip(x0, k1, k2, k3, k4, strict=True)
-        ]
-        self._f0 = vehicle_dynamics_mb(x1, _NO_INPUT, p)  # also clamps negative wheel spin
+        try:
+            k1 = self._with_inputs(x0, self._f0, v_steer, tq)
+            k2 = self._rhs([a + h2 * b for a, b in zip(x0, k1, strict=True)], v_steer, tq)
+            k3 = self._rhs([a + h2 * b for a, b in zip(x0, k2, strict=True)], v_steer, tq)
+            k4 = self._rhs([a + dt * b for a, b in zip(x0, k3, strict=True)], v_steer, tq)
+            x1 = [
+                a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+                for a, b1, b2, b3, b4 in zip(x0, k1, k2, k3, k4, strict=True)
+            ]
+            self._f0 = vehicle_dynamics_mb(x1, _NO_INPUT, p)  # also clamps negative wheel spin
+        except (ZeroDivisionError, ValueError, OverflowError) as exc:
+            # The package divides by the wheel-frame speed: a spin or a stop ends its range.
+            raise ModelRangeError(
+                f"the multi-body model cannot continue (vx = {x0[VX]:.2f} m/s): a wheel stopped "
+                f"or rolled backwards, i.e. the car spun or stopped ({exc})"
+            ) from None
         self.x = x1
+        if x1[VX] < MIN_SPEED:
+            raise ModelRangeError(
+                f"the multi-body model cannot simulate standstill (vx = {x1[VX]:.2f} m/s is below "
+                f"{MIN_SPEED} m/s); end the scenario at a higher speed"
+            )
         self._to_iso(cmd.swa)
 
     # -- internals -----------------------------------------------------------------------

@@ -91,7 +91,8 @@ def load(name: str) -> Scenario:
     scenario = load_file(SCENARIO_DIR / f"{name}.toml")
     if scenario.name != name:
         raise ConfigError(
-            f"{scenario.path}: field 'name' is {scenario.name!r} but must be the file's stem {name!r}"
+            f"{scenario.path}: field 'name' is {scenario.name!r} "
+            f"but must be the file's stem {name!r}"
         )
     return scenario
 
@@ -172,7 +173,9 @@ def _parse_long(raw: Any, path: Path) -> tuple[LongitudinalSegment, ...]:
         if mode not in LONG_MODES:
             raise ConfigError(f"{path}: field '{w}mode' must be one of {', '.join(LONG_MODES)}")
         if mode == "speed":
-            segments.append(LongitudinalSegment(t, mode, speed=_num(seg, "speed", 3.0, 60.0, w, path)))
+            segments.append(
+                LongitudinalSegment(t, mode, speed=_num(seg, "speed", 3.0, 60.0, w, path))
+            )
         else:
             thr = _num(seg, "throttle", 0.0, 1.0, w, path, default=0.0)
             brk = _num(seg, "brake_force", 0.0, 2000.0, w, path, default=0.0)

@@ -14,11 +14,15 @@ ECU side (called at every 100 Hz sample, ``measure``):
     rotation harmonics). With fewer than 2 edges in the window the last period is used
     (low speed: the period is longer than the window); quality DEGRADED when that period's
     first edge is older than ``degraded_age_ns``. In every case the speed is capped at
-    p / (t - t_last): no edge for that long means the wheel has turned less than one pitch
-    (this is what makes the estimate fall to zero when the wheel locks). No edge for
+    p / (t - t_last - timer_res): no edge for that long means the wheel has turned less than
+    one pitch (this is what makes the estimate fall to zero when the wheel locks). No edge for
     ``timeout_ns`` or fewer than 2 edges ever: NOT_AVAILABLE and NaN (sent as the invalid raw).
 Output: unsigned speed [rad/s] and quality code per wheel, order FL, FR, RL, RR.
-The measurement averages over the window, so it lags the truth by about half the window.
+The measurement is the mean speed between the first and last edge of the window, so it lags
+the sample instant by half the window plus up to one tooth period (no compensation, as in a
+plain ABS ECU). Error at constant speed without pitch error: |e| <= omega * 3 timer_res /
+window (n edges span (n - 1) periods >= max(1 period, window - 2 periods) >= window / 3),
+i.e. 0.18 rad/s at 600 rad/s, 0.015 rad/s at 50 rad/s with the 1 us timer.
 """
 
 from __future__ import annotations
@@ -89,7 +93,9 @@ def abs_advance(phi, omega_prev, j_next, ring, head, count, bounds, omega, t0_ns
 
 
 @kernel
-def abs_measure(ring, head, count, t_ns, pitch, window_ns, degraded_age_ns, timeout_ns, out, q):
+def abs_measure(
+    ring, head, count, t_ns, pitch, window_ns, degraded_age_ns, timeout_ns, res_ns, out, q
+):
     """Period measurement at t_ns: writes speed [rad/s] (NaN if not available) to out[0:4]
     and the quality code to q[0:4] (both views into the measurement vector)."""
     nring = ring.shape[1]
@@ -127,6 +133,9 @@ def abs_measure(ring, head, count, t_ns, pitch, window_ns, degraded_age_ns, time
             q[w] = Q_NOT_AVAILABLE
             continue
         speed = (k - 1) * pitch / (span * 1e-9)
+        # the last edge may have come up to one timer tick after its latched time: cap with
+        # the shortest possible time since it, so a steady wheel is never capped
+        since -= res_ns
         if since > 0:
             cap = pitch / (since * 1e-9)
             if cap < speed:
@@ -175,7 +184,7 @@ class ToothedWheels:
         c = self.cfg
         abs_measure(
             self.ring, self.head, self.count, t_ns, self.pitch, c.window_ns,
-            c.degraded_age_ns, c.timeout_ns, out, quality,
+            c.degraded_age_ns, c.timeout_ns, c.timer_res_ns, out, quality,
         )  # fmt: skip
 
     def edges(self, w: int) -> np.ndarray:

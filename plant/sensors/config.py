@@ -8,7 +8,7 @@ standard deviation of one reported value); a white-noise density ``N`` [unit/sqr
 ``sigma = N * sqrt(50 Hz)`` at 100 Hz.
 
 The realistic preset is a mid-range ESC-class sensor set (48-tooth active ABS sensor with
-1 us capture timer and 0.5 % tooth-pitch error, MEMS IMU with a few centi-m/s^2 of noise and
+1 us capture timer and 0.3 % tooth-pitch error, MEMS IMU with a few centi-m/s^2 of noise and
 bias). The numbers are plausible, not a data sheet; change them in a TOML file (``load_toml``).
 """
 
@@ -25,11 +25,11 @@ from ecu.errors import ConfigError
 
 @dataclass(frozen=True)
 class AbsConfig:
-    """Toothed-wheel ABS sensor and the ABS ECU's period measurement (``plant.sensors.abs_wheel``)."""
+    """Toothed-wheel ABS sensor and the ABS ECU's period measurement (``abs_wheel``)."""
 
     enabled: bool = True  # False: ideal |omega| at the sample instant, quality always OK
     teeth: int = 48  # [-] teeth per revolution (one edge per tooth)
-    pitch_error: float = 0.005  # [-] sigma of each tooth edge's angular error, fraction of pitch
+    pitch_error: float = 0.003  # [-] sigma of each tooth edge's angular error, fraction of pitch
     window_ns: int = 10_000_000  # [ns] measurement window ending at the sample instant
     degraded_age_ns: int = 50_000_000  # [ns] a period older than this -> quality DEGRADED
     timeout_ns: int = 100_000_000  # [ns] no edge for this long -> NOT_AVAILABLE (standstill)
@@ -95,9 +95,7 @@ def _section(cls: type, data: Any, where: str) -> Any:
         if want is float and isinstance(val, int) and not isinstance(val, bool):
             continue
         if not isinstance(val, want) or (want is int and isinstance(val, bool)):
-            raise ConfigError(
-                f"{where}: {key} must be a {want.__name__}, got {val!r}."
-            )
+            raise ConfigError(f"{where}: {key} must be a {want.__name__}, got {val!r}.")
         if want in (int, float) and val < 0:
             raise ConfigError(f"{where}: {key} must not be negative, got {val!r}.")
     return cls(**data)

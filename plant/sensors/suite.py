@@ -40,6 +40,12 @@ class SensorSuite:
         self.meas = S.new_measurement()
         self.samples = 0  # samples taken
 
+    def attach(self, sim) -> None:
+        """Listen to a ``plant.simulator.Simulation``: take its current state as the first
+        step (so a sample at t = 0 sees the initial truth) and every later plant step."""
+        self.on_plant_step(sim.truth, int(sim.t_ns))
+        sim.add_step_listener(self.on_plant_step)
+
     def on_plant_step(self, truth: np.ndarray, t_ns: int) -> None:
         """Plant step listener: remember ``truth`` at ``t_ns`` and latch the ABS edges."""
         np.copyto(self.truth, truth)

@@ -22,8 +22,11 @@ def _measure(fn, n):
     snap1 = tracemalloc.take_snapshot()
     blocks1 = sys.getallocatedblocks()
     tracemalloc.stop()
-    traced = sum(s.size_diff for s in snap1.compare_to(snap0, "filename")
-                 if "tracemalloc" not in str(s.traceback))
+    traced = sum(
+        s.size_diff
+        for s in snap1.compare_to(snap0, "filename")
+        if "tracemalloc" not in str(s.traceback)
+    )
     return traced, blocks1 - blocks0
 
 

@@ -48,7 +48,9 @@ def test_big_endian_signal_is_refused(tmp_path):
 
 def test_missing_cycle_time_is_refused(tmp_path):
     p = tmp_path / "nocycle.dbc"
-    p.write_text('VERSION ""\nNS_ :\nBS_:\nBU_: A\nBO_ 256 M: 8 A\n SG_ S : 0|16@1+ (1,0) [0|100] "" A\n')
+    p.write_text(
+        'VERSION ""\nNS_ :\nBS_:\nBU_: A\nBO_ 256 M: 8 A\n SG_ S : 0|16@1+ (1,0) [0|100] "" A\n'
+    )
     with pytest.raises(ConfigError, match="GenMsgCycleTime"):
         Codec.from_dbc(p)
     Codec.from_dbc(p, require_cycle_time=False)

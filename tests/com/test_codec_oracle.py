@@ -36,7 +36,9 @@ def codec():
 
 
 @pytest.mark.parametrize("m", MESSAGES, ids=lambda m: m.name)
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(data=st.data())
 def test_our_encode_cantools_decode(codec, m, data):
     mi = codec.message_index(m.name)
@@ -48,7 +50,9 @@ def test_our_encode_cantools_decode(codec, m, data):
     frame = bytes(codec.encode(mi))
     decoded = DB.decode_message(m.frame_id, frame, decode_choices=False)
     for s in _data_signals(m):
-        assert abs(decoded[s.name] - sent[s.name]) <= s.scale / 2 + 1e-9 * max(1, abs(s.scale)), s.name
+        assert abs(decoded[s.name] - sent[s.name]) <= s.scale / 2 + 1e-9 * max(1, abs(s.scale)), (
+            s.name
+        )
     assert e2e.check_bytes(frame, int(codec.data_id[mi])) == e2e.OK
 
 
@@ -177,10 +181,10 @@ def test_counter_sequence_through_decode():
 
 
 def test_batch_decode_matches_single_decode():
+    import can
+
     from ecu.com.crc import CRC8_TABLE
     from ecu.com.rxstage import RxStage
-
-    import can
 
     tx = Codec(DB)
     names = ["WHEEL_SPEED_FRONT", "IMU_ACCEL_YAW", "STEERING_ANGLE"]
@@ -193,15 +197,43 @@ def test_batch_decode_matches_single_decode():
             tx.values[k] = 0.5 * i
         frame = bytearray(tx.encode(mi))
         single.decode(mi, frame, t_ns=i)
-        stage.put(can.Message(arbitration_id=int(tx.frame_id[mi]), data=frame,
-                              is_extended_id=False), i)
+        stage.put(
+            can.Message(arbitration_id=int(tx.frame_id[mi]), data=frame, is_extended_id=False), i
+        )
     stage.put(can.Message(arbitration_id=0x7FF, data=bytes(8), is_extended_id=False), 99)
     stage.put(can.Message(arbitration_id=0xA0, data=bytes(8), is_extended_id=True), 99)
     lay = batch.layout
-    taken = kernels.decode_batch(stage.n, stage.ids, stage.lengths, stage.data, stage.t_ns,
-                                 lay.id_to_msg, lay.msg_i, lay.sig_i, lay.sig_f, batch.values,
-                                 batch.rx, CRC8_TABLE, stage.results)
+    taken = kernels.decode_batch(
+        stage.n,
+        stage.ids,
+        stage.lengths,
+        stage.data,
+        stage.t_ns,
+        lay.id_to_msg,
+        lay.msg_i,
+        lay.sig_i,
+        lay.sig_f,
+        batch.values,
+        batch.rx,
+        CRC8_TABLE,
+        stage.results,
+    )
     assert taken == 9
     assert list(stage.results[9:11]) == [kernels.REJECT_UNKNOWN_ID] * 2
     assert np.array_equal(batch.values, single.values, equal_nan=True)
     assert np.array_equal(batch.rx, single.rx)
+
+
+def test_wrong_sequence_resynchronises_without_taking_data():
+    tx, rx = Codec(DB), Codec(DB)
+    mi = tx.message_index("IMU_ACCEL_YAW")
+    tx.set_values(mi, {"AX": 1.0})
+    assert rx.decode(mi, bytearray(tx.encode(mi))) == e2e.OK
+    for _ in range(6):  # six frames lost: a jump beyond MAX_DELTA_COUNTER
+        tx.encode(mi)
+    tx.set_values(mi, {"AX": 2.0})
+    assert rx.decode(mi, bytearray(tx.encode(mi))) == e2e.WRONGSEQUENCE
+    assert rx.message_values(mi)["AX"] == 1.0  # not taken
+    tx.set_values(mi, {"AX": 3.0})
+    assert rx.decode(mi, bytearray(tx.encode(mi))) == e2e.OK
+    assert rx.message_values(mi)["AX"] == 3.0

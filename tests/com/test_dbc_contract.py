@@ -34,7 +34,19 @@ def test_parses_and_is_hygienic(path):
             has_inv = "InvalidRaw" in s.dbc.attributes
             assert ("Invalid: raw" in s.comment) == has_inv, f"{m.name}.{s.name}"
             assert has_inv or "No invalid value" in s.comment, f"{m.name}.{s.name}"
-            if s.name[:3] in ("WS_", "AX", "AY", "YAW", "SWA", "T_", "FX_", "FY_", "FZ_", "VX", "VY"):
+            if s.name[:3] in (
+                "WS_",
+                "AX",
+                "AY",
+                "YAW",
+                "SWA",
+                "T_",
+                "FX_",
+                "FY_",
+                "FZ_",
+                "VX",
+                "VY",
+            ):
                 assert has_inv or s.name.endswith("QUALITY"), f"{m.name}.{s.name} needs one"
     Codec(db)  # the fast codec accepts every shipped message
 
@@ -56,8 +68,9 @@ def test_resolutions_meet_spec(dbc_paths):
 
 
 def test_ids_do_not_collide(dbc_paths):
-    ids = [m.frame_id for p in dbc_paths.values()
-           for m in cantools.database.load_file(str(p)).messages]
+    ids = [
+        m.frame_id for p in dbc_paths.values() for m in cantools.database.load_file(str(p)).messages
+    ]
     assert len(ids) == len(set(ids))
 
 

@@ -22,8 +22,11 @@ def test_profile11_reference_vectors():
 def test_every_single_bit_flip_is_detected(data_id):
     rng = np.random.default_rng(data_id)
     for _ in range(20):
-        frame = bytearray(e2e.protect_bytes(rng.integers(0, 256, 8, dtype=np.uint8).tobytes(),
-                                            data_id, int(rng.integers(0, 15))))
+        frame = bytearray(
+            e2e.protect_bytes(
+                rng.integers(0, 256, 8, dtype=np.uint8).tobytes(), data_id, int(rng.integers(0, 15))
+            )
+        )
         assert e2e.check_bytes(frame, data_id) == e2e.OK
         for bit in range(64):
             bad = bytearray(frame)

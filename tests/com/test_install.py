@@ -24,21 +24,35 @@ def test_fresh_venv_install(tmp_path):
     venv.EnvBuilder(with_pip=True, system_site_packages=True).create(env_dir)
     py = env_dir / "bin" / "python"
     src = tmp_path / "src"
-    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(
-        ".git", "__pycache__", "*.egg-info", "build", ".venv", "runs", ".pytest_cache"))
+    shutil.copytree(
+        ROOT,
+        src,
+        ignore=shutil.ignore_patterns(
+            ".git", "__pycache__", "*.egg-info", "build", ".venv", "runs", ".pytest_cache"
+        ),
+    )
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH",)}
-    subprocess.run([py, "-m", "pip", "install", "--quiet", "--no-build-isolation", str(src)],
-                   check=True, env=env, cwd=tmp_path, timeout=300)
+    subprocess.run(
+        [py, "-m", "pip", "install", "--quiet", "--no-build-isolation", str(src)],
+        check=True,
+        env=env,
+        cwd=tmp_path,
+        timeout=300,
+    )
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     vecu = env_dir / "bin" / "vecu"
-    out = subprocess.run([vecu, "--help"], capture_output=True, text=True, cwd=elsewhere,
-                         env=env, timeout=120)
+    out = subprocess.run(
+        [vecu, "--help"], capture_output=True, text=True, cwd=elsewhere, env=env, timeout=120
+    )
     assert out.returncode == 0, out.stderr
     assert "vecu run" in out.stdout
-    probe = ("import dbc, ecu, pathlib; p = dbc.path(dbc.INPUTS); "
-             "assert 'site-packages' in str(p), p; print(p)")
-    res = subprocess.run([py, "-c", probe], capture_output=True, text=True, cwd=elsewhere,
-                         env=env, timeout=120)
+    probe = (
+        "import dbc, ecu, pathlib; p = dbc.path(dbc.INPUTS); "
+        "assert 'site-packages' in str(p), p; print(p)"
+    )
+    res = subprocess.run(
+        [py, "-c", probe], capture_output=True, text=True, cwd=elsewhere, env=env, timeout=120
+    )
     assert res.returncode == 0, res.stderr
     assert sys.prefix not in res.stdout or "venv" in res.stdout

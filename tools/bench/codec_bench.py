@@ -47,10 +47,14 @@ def run(out_path: str | Path | None = None, calls: int = 2000, batches: int = 50
     phys = db.decode_message(fid, frame_b, decode_choices=False)
 
     res: dict = {"frame": "WHEEL_SPEED_FRONT (4 data signals + E2E header)"}
-    res["cantools_decode"] = stats(per_call_ns(
-        lambda: db.decode_message(fid, frame_b, decode_choices=False), calls // 4, batches))
-    res["cantools_encode"] = stats(per_call_ns(
-        lambda: db.encode_message(fid, phys), calls // 4, batches))
+    res["cantools_decode"] = stats(
+        per_call_ns(
+            lambda: db.decode_message(fid, frame_b, decode_choices=False), calls // 4, batches
+        )
+    )
+    res["cantools_encode"] = stats(
+        per_call_ns(lambda: db.encode_message(fid, phys), calls // 4, batches)
+    )
     res["single_decode"] = stats(per_call_ns(lambda: rx.decode(mi, frame), calls, batches))
     res["single_encode"] = stats(per_call_ns(lambda: tx.encode(mi), calls, batches))
 
@@ -58,8 +62,11 @@ def run(out_path: str | Path | None = None, calls: int = 2000, batches: int = 50
     msgs = []
     for name in INPUTS:
         k = tx.message_index(name)
-        msgs.append(can.Message(arbitration_id=int(tx.frame_id[k]), data=bytes(tx.encode(k)),
-                                is_extended_id=False))
+        msgs.append(
+            can.Message(
+                arbitration_id=int(tx.frame_id[k]), data=bytes(tx.encode(k)), is_extended_id=False
+            )
+        )
     stage = RxStage(16)
     lay = rx.layout
 
@@ -67,9 +74,21 @@ def run(out_path: str | Path | None = None, calls: int = 2000, batches: int = 50
         stage.clear()
         for m in msgs:
             stage.put(m, 0)
-        kernels.decode_batch(stage.n, stage.ids, stage.lengths, stage.data, stage.t_ns,
-                             lay.id_to_msg, lay.msg_i, lay.sig_i, lay.sig_f, rx.values, rx.rx,
-                             CRC8_TABLE, stage.results)
+        kernels.decode_batch(
+            stage.n,
+            stage.ids,
+            stage.lengths,
+            stage.data,
+            stage.t_ns,
+            lay.id_to_msg,
+            lay.msg_i,
+            lay.sig_i,
+            lay.sig_f,
+            rx.values,
+            rx.rx,
+            CRC8_TABLE,
+            stage.results,
+        )
 
     per_cycle = per_call_ns(cycle_decode, calls // 4, batches)
     res["batch_decode_per_frame"] = stats(per_cycle / len(msgs))
@@ -81,20 +100,41 @@ def run(out_path: str | Path | None = None, calls: int = 2000, batches: int = 50
             stage.put(m, 0)
 
     def kernel_only():
-        kernels.decode_batch(stage.n, stage.ids, stage.lengths, stage.data, stage.t_ns,
-                             lay.id_to_msg, lay.msg_i, lay.sig_i, lay.sig_f, rx.values, rx.rx,
-                             CRC8_TABLE, stage.results)
+        kernels.decode_batch(
+            stage.n,
+            stage.ids,
+            stage.lengths,
+            stage.data,
+            stage.t_ns,
+            lay.id_to_msg,
+            lay.msg_i,
+            lay.sig_i,
+            lay.sig_f,
+            rx.values,
+            rx.rx,
+            CRC8_TABLE,
+            stage.results,
+        )
 
     res["batch_decode_kernel_per_frame"] = stats(
-        per_call_ns(kernel_only, calls // 8, batches) / stage.n)
+        per_call_ns(kernel_only, calls // 8, batches) / stage.n
+    )
 
     n_out = len(outs.message_names)
     views = np.zeros((n_out, 8), dtype=np.uint8)
     olay = outs.layout
 
     def cycle_encode():
-        kernels.encode_all(outs.values, views, outs.tx_counter, olay.msg_i, olay.sig_i,
-                           olay.sig_f, outs.saturations, CRC8_TABLE)
+        kernels.encode_all(
+            outs.values,
+            views,
+            outs.tx_counter,
+            olay.msg_i,
+            olay.sig_i,
+            olay.sig_f,
+            outs.saturations,
+            CRC8_TABLE,
+        )
 
     res["batch_encode_per_frame"] = stats(per_call_ns(cycle_encode, calls // 4, batches) / n_out)
     cd, ce = res["cantools_decode"]["median_us"], res["cantools_encode"]["median_us"]
@@ -113,8 +153,10 @@ def format_table(res: dict) -> str:
     for k, v in res.items():
         if isinstance(v, dict) and "median_us" in v:
             sp = v.get("speedup_vs_cantools")
-            rows.append(f"| {k} | {v['median_us']:.3f} | {v['p99_us']:.3f} | {v['max_us']:.3f} | "
-                        f"{'' if sp is None else f'{sp:.1f}'} |")
+            rows.append(
+                f"| {k} | {v['median_us']:.3f} | {v['p99_us']:.3f} | {v['max_us']:.3f} | "
+                f"{'' if sp is None else f'{sp:.1f}'} |"
+            )
     return "\n".join(rows)
 
 

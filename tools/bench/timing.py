@@ -24,5 +24,9 @@ def per_call_ns(fn: Callable[[], object], calls: int, batches: int) -> np.ndarra
 def stats(samples_ns: np.ndarray) -> dict[str, float]:
     """Median, p99 and max of per-call times, in microseconds."""
     us = np.asarray(samples_ns, dtype=float) / 1000.0
-    return {"median_us": float(np.median(us)), "p99_us": float(np.percentile(us, 99)),
-            "max_us": float(us.max()), "n": int(us.size)}
+    return {
+        "median_us": float(np.median(us)),
+        "p99_us": float(np.percentile(us, 99)),
+        "max_us": float(us.max()),
+        "n": int(us.size),
+    }

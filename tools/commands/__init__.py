@@ -9,6 +9,8 @@ from __future__ import annotations
 
 COMMANDS: list[str] = [
     "tirefit",
+    "run",
+    "ecu",
     "dbc_doc",
     "plant",
 ]

@@ -32,28 +32,41 @@ def _fmt(v) -> str:
 
 def render_layout(paths: Iterable[Path]) -> str:
     """The Markdown layout table of the DBC files ``paths``."""
-    out = ["# Bus contract: bit layout and quantization", "",
-           "Generated from the DBC files by `vecu dbc-doc`; do not edit by hand.",
-           "Classic CAN, 11-bit IDs, 8-byte frames, little-endian (Intel) signals; bit k is",
-           "bit k % 8 of byte k // 8. Physical = raw * LSB + offset. Bytes 0-1 of every frame",
-           "are the E2E header (CRC-8, counter 0..14).", ""]
+    out = [
+        "# Bus contract: bit layout and quantization",
+        "",
+        "Generated from the DBC files by `vecu dbc-doc`; do not edit by hand.",
+        "Classic CAN, 11-bit IDs, 8-byte frames, little-endian (Intel) signals; bit k is",
+        "bit k % 8 of byte k // 8. Physical = raw * LSB + offset. Bytes 0-1 of every frame",
+        "are the E2E header (CRC-8, counter 0..14).",
+        "",
+    ]
     for p in paths:
         db = load_database([p])
         out += [f"## {Path(p).name}", ""]
         for m in db.messages:
             attrs = m.dbc.attributes if m.dbc else {}
             data_id = attrs["E2E_DataID"].value if "E2E_DataID" in attrs else m.frame_id
-            out += [f"### 0x{m.frame_id:03X} {m.name}", "",
-                    f"{m.comment or ''} Sender: {', '.join(m.senders) or '-'}; cycle "
-                    f"{m.cycle_time} ms; E2E Data ID 0x{int(data_id):04X}; {m.length} bytes.", "",
-                    "| signal | bits | width | signed | LSB | offset | range | unit | invalid raw |",
-                    "|---|---|---|---|---|---|---|---|---|"]
+            out += [
+                f"### 0x{m.frame_id:03X} {m.name}",
+                "",
+                f"{m.comment or ''} Sender: {', '.join(m.senders) or '-'}; cycle "
+                f"{m.cycle_time} ms; E2E Data ID 0x{int(data_id):04X}; {m.length} bytes.",
+                "",
+                "| signal | bits | width | signed | LSB | offset | range | unit | invalid raw |",
+                "|---|---|---|---|---|---|---|---|---|",
+            ]
             for s in m.signals:
-                inv = s.dbc.attributes["InvalidRaw"].value if s.dbc and "InvalidRaw" in s.dbc.attributes else "-"
+                inv = (
+                    s.dbc.attributes["InvalidRaw"].value
+                    if s.dbc and "InvalidRaw" in s.dbc.attributes
+                    else "-"
+                )
                 out.append(
                     f"| {s.name} | {s.start}..{s.start + s.length - 1} | {s.length} | "
                     f"{'yes' if s.is_signed else 'no'} | {_fmt(s.scale)} | {_fmt(s.offset)} | "
-                    f"{_fmt(s.minimum)} .. {_fmt(s.maximum)} | {s.unit or ''} | {inv} |")
+                    f"{_fmt(s.minimum)} .. {_fmt(s.maximum)} | {s.unit or ''} | {inv} |"
+                )
             out.append("")
             for s in m.signals:
                 out.append(f"- `{s.name}`: {s.comment}")

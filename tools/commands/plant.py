@@ -35,11 +35,11 @@ vecu_inputs.dbc for the ECU and, unless --no-truth, the ground truth of vecu_tru
 for scoring. Start the ECU (vecu ecu ...) on the same bus in another process.
 
 examples:
-  vecu plant --interface udp_multicast --scenario paper_braking_in_turn
+  vecu plant --interface udp_multicast --channel 239.74.163.2 --scenario step_steer
   vecu plant --interface socketcan --channel vcan0 --model twotrack --seed 3
-  vecu plant --lockstep --duration 2 --sensors ideal      # batch, virtual bus
-  vecu plant --sensors my_sensors.toml                     # base = "realistic" + [abs]/[imu]/[sas]
-  vecu dump --interface udp_multicast                      # watch the frames
+  vecu plant --lockstep --duration 2 --sensors ideal   # batch run on the virtual bus
+  vecu plant --sensors my_sensors.toml   # base = "realistic", then [abs] [imu] [sas] tables
+  python -m can.logger -i udp_multicast -c 239.74.163.2   # watch the frames
 
 scenarios: {", ".join(scenarios.names())} (or a path to a scenario .toml)
 
@@ -99,9 +99,7 @@ def sensor_config(spec: str) -> SensorConfig:
         return PRESETS[spec]()
     if spec.endswith(".toml") or Path(spec).exists():
         return load_toml(spec)
-    raise UserError(
-        f"--sensors must be one of {', '.join(PRESETS)} or a .toml file, got {spec!r}"
-    )
+    raise UserError(f"--sensors must be one of {', '.join(PRESETS)} or a .toml file, got {spec!r}")
 
 
 def load_scenario(spec: str) -> scenarios.Scenario:
@@ -119,36 +117,36 @@ def make_simulation(scenario: scenarios.Scenario, model: str, seed: int):
 
 
 def run(args: argparse.Namespace) -> int:
+    # cheap checks first, so a typo fails before the vehicle model compiles
     scen = load_scenario(args.scenario)
     cfg = sensor_config(args.sensors)
     if args.duration is not None and not args.duration > 0:
         raise UserError(f"--duration must be a positive number of seconds, got {args.duration}")
     inputs = Codec.from_dbc([dbc.path(dbc.INPUTS)])
     truth = None if args.no_truth else Codec.from_dbc([dbc.path(dbc.TRUTH)])
-    sim = make_simulation(scen, args.model, args.seed)
-    suite = SensorSuite(cfg, seed=args.seed)
-    sim.add_step_listener(suite.on_plant_step)
-    end_ns = int(sim.duration_ns)
-    if args.duration is not None:
-        end_ns = min(end_ns, round(args.duration * 1e9))
     bus = open_bus(args)
     try:
+        sim = make_simulation(scen, args.model, args.seed)
+        suite = SensorSuite(cfg, seed=args.seed)
+        suite.attach(sim)
+        end_ns = int(sim.duration_ns)
+        if args.duration is not None:
+            end_ns = min(end_ns, round(args.duration * 1e9))
         bcast = Broadcaster(bus, suite, inputs, truth)
+        mode = "lockstep" if args.lockstep else "realtime"
         log.info(
             "plant: scenario %s, model %s, seed %d, %s on %s",
-            scen.name, args.model, args.seed, "lockstep" if args.lockstep else "realtime",
-            bus.channel_info,
+            scen.name, args.model, args.seed, mode, bus.channel_info,
         )  # fmt: skip
         wall0 = time.perf_counter()
-        misses = _run_lockstep(sim, bcast, end_ns) if args.lockstep else _run_realtime(
-            sim, bcast, end_ns
-        )
+        loop = _run_lockstep if args.lockstep else _run_realtime
+        misses = loop(sim, bcast, end_ns)
         wall = time.perf_counter() - wall0
     finally:
         bus.shutdown()
-    sim_s = min(end_ns, int(sim.t_ns)) * 1e-9
+    sim_s = min(end_ns, bcast.next_due_ns()) * 1e-9  # the frames cover [0, sim_s)
     print(
-        f"vecu plant: {int(bcast.sent.sum())} frames in {sim_s:.3f} s simulated "
+        f"vecu plant: {int(bcast.sent.sum())} frames over {sim_s:.3f} s simulated "
         f"({wall:.3f} s wall); send errors {bcast.send_errors}, skipped slots "
         f"{bcast.skipped}, deadline misses {misses}"
     )
@@ -172,12 +170,15 @@ def _run_realtime(sim, bcast: Broadcaster, end_ns: int) -> int:
     keeper = RateKeeper(bcast.tick_ns)
     k = 0
     while True:
-        t = k * bcast.tick_ns
+        t = k * bcast.tick_ns  # simulated time locked to the keeper's deadlines
         if t >= end_ns:
             return int(keeper.misses)
         sim.advance_to(t)
         bcast.send_due(t, sim.truth)
         if sim.finished:
             return int(keeper.misses)
+        skipped = keeper.skipped
         keeper.wait()
-        k += 1
+        # more than a period late: the keeper skips deadlines, simulated time jumps with it
+        # (the plant catches up in advance_to, the broadcaster counts the missed slots)
+        k += 1 + (keeper.skipped - skipped)

@@ -3,7 +3,9 @@
 The curve is either a CSV file with columns ``slip,mu`` (a header line is required) or samples
 of a CommonRoad vehicle's pure-slip Magic Formula (``--commonroad-vehicle N``), longitudinal
 (mu = |Fx0| / Fz at slip kappa), lateral (mu = |Fy0| / Fz at tan(alpha) = slip, the paper's
-g_t of eq. 8) or both together.
+g_t of eq. 8), both pure curves together, or ``combined``: a grid of (kappa, tan alpha) through
+the Magic Formula's combined-slip functions (what CommonRoad's multi-body model computes),
+fitted through the paper's eq. 15 (``fit_burckhardt_combined``).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ecu.observer.tirefit import BurckhardtFit, fit_burckhardt
+from ecu.observer.tirefit import BurckhardtFit, fit_burckhardt, fit_burckhardt_combined
 from tools.errors import UserError
 
 NAME = "tirefit"
@@ -35,9 +37,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--direction",
-        choices=("longitudinal", "lateral", "both"),
-        default="both",
-        help="which Magic Formula curve(s) to fit (default: both)",
+        choices=("longitudinal", "lateral", "both", "combined"),
+        default="combined",
+        help="which Magic Formula curve(s) to fit (default: combined)",
     )
     parser.add_argument(
         "--slip-max", type=float, default=0.3, help="largest slip sampled (default 0.3)"
@@ -91,6 +93,32 @@ def commonroad_samples(
     return np.concatenate(slips), np.concatenate(mus)
 
 
+def commonroad_combined(
+    vehicle: int, slip_max: float, points: int, fz: float | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(g_l, g_t, mu_x, mu_y) on a grid of the Magic Formula with combined slip (braking side)."""
+    from vehiclemodels.utils import tire_model
+    from vehiclemodels.vehicle_parameters import setup_vehicle_parameters
+
+    par = setup_vehicle_parameters(vehicle_id=vehicle)
+    load = fz if fz is not None else par.m * 9.81 / 4.0
+    n = max(round(math.sqrt(points)), 3)
+    grid = np.linspace(0.0, slip_max, n)
+    gl, gt, mx, my = [], [], [], []
+    for kappa in grid:
+        for tan_a in grid:
+            alpha = math.atan(tan_a)
+            f0x = tire_model.formula_longitudinal(kappa, 0.0, load, par.tire)
+            fx = tire_model.formula_longitudinal_comb(kappa, alpha, f0x, par.tire)
+            f0y, mu_y = tire_model.formula_lateral(alpha, 0.0, load, par.tire)
+            fy = tire_model.formula_lateral_comb(kappa, alpha, 0.0, mu_y, load, f0y, par.tire)
+            gl.append(kappa)
+            gt.append(tan_a)
+            mx.append(abs(fx) / load)
+            my.append(abs(fy) / load)
+    return np.array(gl), np.array(gt), np.array(mx), np.array(my)
+
+
 def report_lines(fit: BurckhardtFit, source: str) -> list[str]:
     return [
         f"# Burckhardt fit to {source}: {fit.n} samples, slip 0..{fit.slip_max:g}",
@@ -104,16 +132,24 @@ def report_lines(fit: BurckhardtFit, source: str) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     if args.slip_max <= 0.0 or args.points < 3:
         raise UserError("--slip-max must be > 0 and --points at least 3")
-    if args.csv is not None:
-        slip, mu = read_csv(args.csv)
-        source = str(args.csv)
-    else:
-        slip, mu = commonroad_samples(
-            args.commonroad_vehicle, args.direction, args.slip_max, args.points, args.fz
-        )
-        source = f"CommonRoad vehicle {args.commonroad_vehicle} Magic Formula ({args.direction})"
     try:
-        fit = fit_burckhardt(slip, mu)
+        if args.csv is not None:
+            fit = fit_burckhardt(*read_csv(args.csv))
+            source = str(args.csv)
+        elif args.direction == "combined":
+            samples = commonroad_combined(
+                args.commonroad_vehicle, args.slip_max, args.points**2 // 4 or 9, args.fz
+            )
+            fit = fit_burckhardt_combined(*samples)
+            source = f"CommonRoad vehicle {args.commonroad_vehicle} Magic Formula (combined slip)"
+        else:
+            slip, mu = commonroad_samples(
+                args.commonroad_vehicle, args.direction, args.slip_max, args.points, args.fz
+            )
+            fit = fit_burckhardt(slip, mu)
+            source = (
+                f"CommonRoad vehicle {args.commonroad_vehicle} Magic Formula ({args.direction})"
+            )
     except ValueError as exc:
         raise UserError(f"cannot fit {source}: {exc}") from None
     print("\n".join(report_lines(fit, source)))

@@ -1,0 +1,353 @@
+"""One ECU cycle as a fixed sequence, compiled: receive -> validate -> observe -> publish.
+
+    1. clock check     a step <= 0 or > 5 periods is counted as a clock jump (ages are
+                       cycle counts, so a jump causes no false timeout)
+    2. receive         every staged frame: one of our own IDs -> own echo (same bytes as
+                       we sent: ignored) or foreign transmitter (counted, flagged 1 s);
+                       an input ID -> ``kernels.decode_frame`` (E2E, length, range);
+                       anything else -> unknown ID (counted, ignored)
+    3. validate        ``validate.validate_inputs``: E2E state, age, quality, plausibility
+    4. observe         all inputs valid: hold u (wheel speeds, ax, ay, yaw rate, road-wheel
+                       angles from the steering-wheel angle) and run G_SUBSTEPS observer
+                       steps of G_DT; any input invalid: the observer is frozen
+    5. publish         estimates into the output codec's values; dependent estimates NaN
+                       (sent as their invalid raw) while inputs are invalid and for
+                       G_RECOVERY_CYCLES cycles after they are valid again; encode every
+                       output frame (round, saturate, E2E) and check each round trip
+Dependencies (paper model): every estimate depends on the wheel speeds, the steering
+angle and the IMU (the loads of eq. 16 feed the tire forces), except FZ, which depends on
+the IMU alone and stays valid when the wheel speeds or the steering angle fail.
+Detection: an input that stops is timed out at the 4th cycle without a frame, so the
+dependent estimates are sent invalid at most 40 ms after its last good frame.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ecu.com import e2e, kernels
+from ecu.com.layout import F_OFFSET, F_SCALE, KIND_DATA, M_FIRST_SIG, M_N_SIG, S_KIND
+from ecu.jit import kernel
+from ecu.observer import slots as ob
+from ecu.observer.model import wheel_load
+from ecu.observer.params import P_H, P_LF, P_LR, P_RR
+from ecu.observer.uio import observer_init, observer_substeps, steering_to_road_wheel
+from ecu.runtime.iomap import (
+    I_AX,
+    I_AY,
+    I_MSG,
+    I_SWA,
+    I_WS,
+    I_YAW,
+    O_BETA,
+    O_CONV,
+    O_CYCLE,
+    O_FOREIGN,
+    O_FX,
+    O_FY,
+    O_FZ,
+    O_MISSES,
+    O_MODE,
+    O_R,
+    O_SAT,
+    O_STATUS_MSG,
+    O_T,
+    O_TURNS,
+    O_TXDEG,
+    O_VALID,
+    O_VX,
+    O_VY,
+    O_WORST,
+    O_WQ,
+    O_YAW,
+)
+from ecu.runtime.slots import (
+    C_AGE,
+    C_CONVERGED,
+    C_CYCLES,
+    C_DEADLINE_MISSES,
+    C_FOREIGN_TX,
+    C_FOREIGN_UNTIL,
+    C_FRAMES_RX,
+    C_FRAMES_TAKEN,
+    C_INVALID_CYCLES,
+    C_LAST_NOW_NS,
+    C_LAST_STEP_NS,
+    C_MAX_QUANT_ERR_PPM,
+    C_NONFINITE,
+    C_OBSERVER_RUN,
+    C_OUTPUTS_VALID,
+    C_OWN_ECHO,
+    C_QUANT_VIOLATIONS,
+    C_RECOVERY_LEFT,
+    C_SATURATIONS,
+    C_TIME_JUMPS,
+    C_TX_DEGRADED_UNTIL,
+    C_UNKNOWN_ID,
+    C_WORST_STEP_NS,
+    C_WORST_STEP_PREV_NS,
+    G_DT,
+    G_FLAG_CYCLES,
+    G_MODE,
+    G_PERIOD_NS,
+    G_RECOVERY_CYCLES,
+    G_SUBSTEPS,
+    G_WINDOW_CYCLES,
+    IN_IMU,
+    N_IN,
+)
+from ecu.runtime.validate import validate_inputs
+
+ALL_VALID = (1 << N_IN) - 1
+TWO_PI = 2.0 * math.pi
+
+
+@kernel
+def _receive(
+    n,
+    st_ids,
+    st_len,
+    st_data,
+    st_res,
+    in_id2msg,
+    in_msg,
+    in_sig,
+    in_sigf,
+    in_val,
+    in_rx,
+    out_id2msg,
+    out_bytes,
+    crc,
+    io,
+    c,
+    cfg,
+    now_ns,
+) -> None:
+    for j in range(n):
+        fid = st_ids[j]
+        c[C_FRAMES_RX] += 1
+        if 0 <= fid < out_id2msg.size and out_id2msg[fid] >= 0:
+            omi = out_id2msg[fid]
+            same = st_len[j] == out_bytes.shape[1]
+            if same:
+                for b in range(out_bytes.shape[1]):
+                    if st_data[8 * j + b] != out_bytes[omi, b]:
+                        same = False
+                        break
+            if same:
+                c[C_OWN_ECHO] += 1
+            else:
+                c[C_FOREIGN_TX] += 1
+                c[C_FOREIGN_UNTIL] = c[C_CYCLES] + np.int64(cfg[G_FLAG_CYCLES])
+            st_res[j] = kernels.REJECT_UNKNOWN_ID
+            continue
+        if fid < 0 or fid >= in_id2msg.size or in_id2msg[fid] < 0:
+            c[C_UNKNOWN_ID] += 1
+            st_res[j] = kernels.REJECT_UNKNOWN_ID
+            continue
+        mi = in_id2msg[fid]
+        r = kernels.decode_frame(
+            mi, st_data, 8 * j, st_len[j], now_ns, in_msg, in_sig, in_sigf, in_val, in_rx, crc
+        )
+        st_res[j] = r
+        if r == e2e.OK or r == e2e.OKSOMELOST:
+            c[C_FRAMES_TAKEN] += 1
+            for m in range(N_IN):
+                if io[I_MSG + m] == mi:
+                    c[C_AGE + m] = 0
+
+
+@kernel
+def _observe(in_val, io, x, u, p, y, c, cfg) -> None:
+    for k in range(4):
+        u[ob.OMEGA + k] = in_val[io[I_WS + k]]
+    u[ob.AX] = in_val[io[I_AX]]
+    u[ob.AY] = in_val[io[I_AY]]
+    u[ob.YAW_RATE] = in_val[io[I_YAW]]
+    steering_to_road_wheel(in_val[io[I_SWA]], p, u)
+    if c[C_OBSERVER_RUN] == 0:
+        vx0 = 0.0
+        for k in range(4):
+            vx0 += 0.25 * u[ob.OMEGA + k] * p[P_RR + k]
+        observer_init(x, p, vx0)
+    observer_substeps(x, u, p, cfg[G_DT], np.int64(cfg[G_SUBSTEPS]), np.int64(cfg[G_MODE]), y)
+    c[C_OBSERVER_RUN] += 1
+    finite = True
+    for i in range(ob.N_STATE):
+        if not math.isfinite(x[i]):
+            finite = False
+    if not finite:  # cannot happen with the guarded model; never let it reach the bus
+        c[C_NONFINITE] += 1
+        vx0 = 0.0
+        for k in range(4):
+            vx0 += 0.25 * u[ob.OMEGA + k] * p[P_RR + k]
+        observer_init(x, p, vx0)
+        c[C_RECOVERY_LEFT] = np.int64(cfg[G_RECOVERY_CYCLES])
+
+
+@kernel
+def _publish(mask, in_val, io, x, y, p, out_val, c, cfg) -> None:
+    valid = mask == ALL_VALID and c[C_RECOVERY_LEFT] == 0 and c[C_OBSERVER_RUN] > 0
+    c[C_OUTPUTS_VALID] = 1 if valid else 0
+    if not valid:
+        c[C_INVALID_CYCLES] += 1
+    nan = np.nan
+    for k in range(4):
+        q = y[ob.QUALITY + k] if valid else 3.0
+        out_val[io[O_WQ + k]] = q
+        out_val[io[O_T + k]] = x[ob.T + k] if (valid and q != ob.Q_NOT_OBSERVABLE) else nan
+        out_val[io[O_FX + k]] = x[ob.FX + k] if valid else nan
+        out_val[io[O_FY + k]] = x[ob.FY + k] if valid else nan
+    imu_ok = (mask >> IN_IMU) & 1
+    for k in range(4):
+        if not imu_ok:
+            out_val[io[O_FZ + k]] = nan
+        elif valid:
+            out_val[io[O_FZ + k]] = y[ob.FZ + k]
+        else:  # observer frozen: the quasi-static loads of eq. 16 from the measured ax, ay
+            share_f = p[P_LR] / (p[P_LF] + p[P_LR])
+            out_val[io[O_FZ + k]] = wheel_load(
+                p, k, in_val[io[I_AX]], in_val[io[I_AY]], share_f, p[P_H]
+            )
+    if valid:
+        psi = x[ob.PSI]
+        turns = math.floor((psi + math.pi) / TWO_PI)
+        out_val[io[O_VX]] = x[ob.VX]
+        out_val[io[O_VY]] = x[ob.VY]
+        out_val[io[O_R]] = x[ob.R]
+        out_val[io[O_YAW]] = psi - turns * TWO_PI
+        out_val[io[O_TURNS]] = turns
+        out_val[io[O_BETA]] = y[ob.SIDESLIP]
+    else:
+        for s in (O_VX, O_VY, O_R, O_YAW, O_TURNS, O_BETA):
+            out_val[io[s]] = nan
+    conv = 1 if (valid and y[ob.CONVERGED] > 0.5) else 0
+    c[C_CONVERGED] = conv
+    # status frame
+    cyc = c[C_CYCLES]
+    out_val[io[O_MODE]] = cfg[G_MODE]
+    for m in range(N_IN):
+        out_val[io[O_VALID + m]] = (mask >> m) & 1
+    out_val[io[O_CONV]] = conv
+    out_val[io[O_TXDEG]] = 1.0 if cyc < c[C_TX_DEGRADED_UNTIL] else 0.0
+    out_val[io[O_FOREIGN]] = 1.0 if cyc < c[C_FOREIGN_UNTIL] else 0.0
+    worst = max(c[C_WORST_STEP_NS], c[C_WORST_STEP_PREV_NS])
+    out_val[io[O_WORST]] = min(worst * 1e-9, 0.065535)
+    out_val[io[O_MISSES]] = min(c[C_DEADLINE_MISSES], 255)
+    out_val[io[O_CYCLE]] = cyc % 256
+
+
+@kernel
+def _check_round_trip(mi, out_val, out_bytes, out_msg, out_sig, out_sigf, c) -> None:
+    """Decode what was just encoded: every finite, unsaturated value within LSB/2."""
+    word = kernels.load_word(out_bytes[mi], 0, out_bytes.shape[1])
+    first = out_msg[mi, M_FIRST_SIG]
+    for k in range(first, first + out_msg[mi, M_N_SIG]):
+        if out_sig[k, S_KIND] != KIND_DATA or not math.isfinite(out_val[k]):
+            continue
+        raw = kernels.extract_raw(word, out_sig[k, 0], out_sig[k, 1], out_sig[k, 2])
+        phys = raw * out_sigf[k, F_SCALE] + out_sigf[k, F_OFFSET]
+        lsb = abs(out_sigf[k, F_SCALE])
+        if raw == out_sig[k, 3] or raw == out_sig[k, 4]:  # at a range end: may be saturated
+            if abs(phys - out_val[k]) > 0.5 * lsb:
+                continue
+        err = abs(phys - out_val[k]) / lsb
+        ppm = np.int64(err * 1e6)
+        if ppm > c[C_MAX_QUANT_ERR_PPM]:
+            c[C_MAX_QUANT_ERR_PPM] = ppm
+        if err > 0.5 + 1e-9:
+            c[C_QUANT_VIOLATIONS] += 1
+
+
+@kernel
+def ecu_cycle(
+    now_ns,
+    n,
+    st_ids,
+    st_len,
+    st_data,
+    st_res,
+    in_id2msg,
+    in_msg,
+    in_sig,
+    in_sigf,
+    in_val,
+    in_rx,
+    out_id2msg,
+    out_msg,
+    out_sig,
+    out_sigf,
+    out_val,
+    out_bytes,
+    out_ctr,
+    out_sat,
+    crc,
+    io,
+    x,
+    u,
+    p,
+    y,
+    c,
+    cfg,
+) -> int:
+    """One ECU cycle (module docstring); returns the number of output frames encoded."""
+    cyc = c[C_CYCLES]
+    if cyc > 0:
+        step = now_ns - c[C_LAST_NOW_NS]
+        if step <= 0 or step > 5 * cfg[G_PERIOD_NS]:
+            c[C_TIME_JUMPS] += 1
+    c[C_LAST_NOW_NS] = now_ns
+    window = np.int64(cfg[G_WINDOW_CYCLES])
+    if cyc % window == 0:
+        c[C_WORST_STEP_PREV_NS] = c[C_WORST_STEP_NS]
+        c[C_WORST_STEP_NS] = 0
+    if c[C_LAST_STEP_NS] > c[C_WORST_STEP_NS]:
+        c[C_WORST_STEP_NS] = c[C_LAST_STEP_NS]
+    for m in range(N_IN):
+        if c[C_AGE + m] < 1_000_000_000:
+            c[C_AGE + m] += 1
+    _receive(
+        n,
+        st_ids,
+        st_len,
+        st_data,
+        st_res,
+        in_id2msg,
+        in_msg,
+        in_sig,
+        in_sigf,
+        in_val,
+        in_rx,
+        out_id2msg,
+        out_bytes,
+        crc,
+        io,
+        c,
+        cfg,
+        now_ns,
+    )
+    mask = validate_inputs(in_val, in_rx, io, c, cfg)
+    if mask == ALL_VALID:
+        _observe(in_val, io, x, u, p, y, c, cfg)
+        if c[C_RECOVERY_LEFT] > 0:
+            c[C_RECOVERY_LEFT] -= 1
+    elif c[C_OBSERVER_RUN] > 0:
+        c[C_RECOVERY_LEFT] = np.int64(cfg[G_RECOVERY_CYCLES])
+    _publish(mask, in_val, io, x, y, p, out_val, c, cfg)
+    status = io[O_STATUS_MSG]
+    n_sat = 0
+    for mi in range(out_msg.shape[0]):
+        if mi != status:
+            n_sat += kernels.encode_frame(
+                mi, out_val, out_bytes[mi], out_ctr, out_msg, out_sig, out_sigf, out_sat, crc
+            )
+            _check_round_trip(mi, out_val, out_bytes, out_msg, out_sig, out_sigf, c)
+    c[C_SATURATIONS] += n_sat
+    out_val[io[O_SAT]] = 1.0 if n_sat > 0 else 0.0
+    kernels.encode_frame(
+        status, out_val, out_bytes[status], out_ctr, out_msg, out_sig, out_sigf, out_sat, crc
+    )
+    c[C_CYCLES] = cyc + 1
+    return out_msg.shape[0]

@@ -1,0 +1,101 @@
+"""Parameter files: the shipped ones load; a bad value is one clear ConfigError sentence."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ecu.errors import ConfigError
+from ecu.observer import available_params, load_params
+from ecu.observer import params as P
+
+SHIPPED = P.PARAMS_DIR / "cr_vehicle2.toml"
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    f = tmp_path / "car.toml"
+    f.write_text(text, encoding="utf-8")
+    return f
+
+
+def _edited(tmp_path: Path, old: str, new: str) -> Path:
+    text = SHIPPED.read_text(encoding="utf-8")
+    assert old in text
+    return _write(tmp_path, text.replace(old, new, 1))
+
+
+def test_shipped_files_load_and_flatten():
+    assert {"cr_vehicle2", "peugeot406"} <= set(available_params())
+    for name in available_params():
+        vp = load_params(name)
+        arr = vp.to_array()
+        assert arr.shape == (P.N_P,) and arr.dtype == np.float64 and np.all(np.isfinite(arr))
+        assert arr[P.P_ROLL_SHARE_F] == pytest.approx(vp.lr / vp.wheelbase)
+        assert np.all(arr[P.P_GPEAK : P.P_GPEAK + 4] > 0.05)
+
+
+def test_cr_vehicle2_matches_commonroad_set_2():
+    from vehiclemodels.parameters_vehicle2 import parameters_vehicle2
+
+    cr = parameters_vehicle2()
+    vp = load_params("cr_vehicle2")
+    assert vp.mass == pytest.approx(cr.m)
+    assert vp.izz == pytest.approx(cr.I_z)
+    assert (vp.lf, vp.lr) == (pytest.approx(cr.a), pytest.approx(cr.b))
+    assert vp.half_track_front == pytest.approx(cr.T_f / 2)
+    assert vp.half_track_rear == pytest.approx(cr.T_r / 2)
+    assert vp.cg_height == pytest.approx(cr.h_cg)
+    assert vp.inertia == (pytest.approx(cr.I_y_w),) * 4
+    assert vp.rolling_radius == (pytest.approx(cr.R_w),) * 4
+
+
+def test_per_axle_and_per_wheel_values(tmp_path):
+    f = _edited(tmp_path, "inertia = 1.7 ", "inertia = [1.5, 1.9] ")
+    assert load_params(f).inertia == (1.5, 1.5, 1.9, 1.9)
+    f = _edited(tmp_path, "c1 = 1.1513", "c1 = [1.1, 1.2, 1.3, 1.4]")
+    assert load_params(f).c1 == (1.1, 1.2, 1.3, 1.4)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "words"),
+    [
+        ("mass = 1093.2952334674046", "", ["missing key 'mass'", "[vehicle]", "kg"]),
+        ("mass = 1093.2952334674046", 'mass = "heavy"', ["vehicle.mass", "must be a number"]),
+        ("mass = 1093.2952334674046", "mass = -5.0", ["vehicle.mass", "-5.0", "outside", "kg"]),
+        ("theta = 100.0", "theta = true", ["observer.theta", "must be a number", "bool"]),
+        ('integrator = "euler"', 'integrator = "leapfrog"', ["observer.integrator", "rk4"]),
+        ("inertia = 1.7", "inertia = [1.7, 1.7, 1.7]", ["wheels.inertia", "list of 3"]),
+        ("sigma_x = 0.1", "sigma_x = 0.0", ["tire.sigma_x", "outside"]),
+        ("c3 = 0.2574", "c3 = 2.0\nc9 = 1.0", ["unknown key 'c9'", "[tire]"]),
+        (
+            "c2 = 23.11                       # [-]\nc3 = 0.2574",
+            "c2 = 0.6\nc3 = 1.0",
+            ["no rising branch", "c3 = 1"],
+        ),
+    ],
+)
+def test_bad_values_give_one_clear_sentence(tmp_path, old, new, words):
+    f = _edited(tmp_path, old, new)
+    with pytest.raises(ConfigError) as exc:
+        load_params(f)
+    msg = str(exc.value)
+    assert str(f) in msg
+    for w in words:
+        assert w in msg, msg
+    assert msg.endswith(".") and "\n" not in msg
+
+
+def test_missing_file_and_bad_toml(tmp_path):
+    with pytest.raises(ConfigError, match="does not exist.*cr_vehicle2"):
+        load_params("no_such_car")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        load_params(_write(tmp_path, "mass = = 3"))
+
+
+def test_shipped_files_are_documented_toml():
+    for name in available_params():
+        doc = tomllib.loads((P.PARAMS_DIR / f"{name}.toml").read_text(encoding="utf-8"))
+        assert doc["source"]

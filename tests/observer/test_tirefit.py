@@ -1,0 +1,62 @@
+"""The Burckhardt fit recovers known coefficients; the CLI prints paste-able TOML."""
+
+from __future__ import annotations
+
+import tomllib
+
+import numpy as np
+import pytest
+
+from ecu.observer.tirefit import burckhardt, fit_burckhardt
+from tools.cli import main
+
+
+@pytest.mark.parametrize(
+    "coeffs", [(1.2801, 23.99, 0.52), (1.1973, 25.168, 0.5373), (0.1946, 94.129, 0.0646)]
+)
+def test_recovers_known_coefficients(coeffs):
+    g = np.linspace(0.0, 1.0, 101)
+    fit = fit_burckhardt(g, burckhardt(g, *coeffs))
+    np.testing.assert_allclose((fit.c1, fit.c2, fit.c3), coeffs, rtol=1e-4, atol=1e-6)
+    assert fit.rms < 1e-6 and fit.r2 > 0.999999
+
+
+def test_noisy_samples_and_signs():
+    rng = np.random.default_rng(0)
+    g = np.linspace(-0.8, 0.8, 161)  # both signs: magnitudes are fitted
+    mu = np.sign(g) * burckhardt(np.abs(g), 1.2801, 23.99, 0.52) + rng.normal(0, 0.005, g.size)
+    fit = fit_burckhardt(g, mu)
+    assert fit.c1 == pytest.approx(1.2801, rel=0.02)
+    assert fit.c2 == pytest.approx(23.99, rel=0.05)
+    assert fit.c3 == pytest.approx(0.52, rel=0.1)
+    assert fit.rms < 0.01
+
+
+def test_rejects_degenerate_samples():
+    with pytest.raises(ValueError):
+        fit_burckhardt(np.array([0.1, 0.1]), np.array([0.5, 0.5]))
+
+
+def test_cli_csv_and_commonroad(tmp_path, capsys):
+    g = np.linspace(0.0, 0.6, 61)
+    f = tmp_path / "curve.csv"
+    f.write_text(
+        "slip,mu\n" + "".join(f"{a},{b}\n" for a, b in zip(g, burckhardt(g, 1.2, 25.0, 0.4))),
+        encoding="utf-8",
+    )
+    assert main(["tirefit", "--csv", str(f)]) == 0
+    out = capsys.readouterr().out
+    doc = tomllib.loads(out)
+    assert doc["tire"]["c1"] == pytest.approx(1.2, rel=1e-3)
+    assert "R^2" in out and "RMS" in out
+    assert main(["tirefit", "--commonroad-vehicle", "2", "--direction", "lateral"]) == 0
+    doc = tomllib.loads(capsys.readouterr().out)
+    assert 0.9 < doc["tire"]["c1"] < 1.4  # the MF lateral peak is 1.05
+
+
+def test_cli_bad_csv_is_one_line_error(tmp_path, capsys):
+    f = tmp_path / "bad.csv"
+    f.write_text("a,b\n1,2\n", encoding="utf-8")
+    assert main(["tirefit", "--csv", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert "slip" in err and err.count("\n") == 1

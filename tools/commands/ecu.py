@@ -1,0 +1,90 @@
+"""``vecu ecu``: the observer ECU as its own process on any python-can bus."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+from ecu.observer import MODE_EXTENDED, MODE_PAPER
+from ecu.runtime.ecu import ObserverEcu
+from ecu.runtime.loop import run_realtime
+from tools import summary
+from tools.busopts import add_bus_arguments, open_bus
+from tools.errors import UserError
+from tools.shutdown import StopFlag
+
+NAME = "ecu"
+HELP = "run the observer ECU on a CAN bus (real time, 10 ms cycle) until stopped"
+DESCRIPTION = """\
+Run the observer ECU alone: every 10 ms it drains the bus, validates the input frames
+(E2E, timeout, plausibility), runs 10 observer steps of 1 ms and sends its seven
+output frames (torques, Fx, Fy, Fz, vehicle speeds, angles, status). It ignores its
+own frames looped back and frames with IDs it does not consume, and flags frames with
+its own IDs sent by another node. Stop it with Ctrl-C or SIGTERM: it shuts the bus
+down cleanly and prints its counters.
+
+Examples:
+  vecu ecu --interface socketcan --channel vcan0
+  vecu ecu --interface udp_multicast --channel 239.74.163.2
+  vecu ecu --interface pcan --channel PCAN_USBBUS1 --bitrate 500000
+Pair it with `vecu plant` on the same bus (see `vecu plant --help`).
+"""
+
+log = logging.getLogger(__name__)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_bus_arguments(p)
+    p.add_argument(
+        "--params",
+        default="cr_vehicle2",
+        metavar="NAME|FILE",
+        help="observer parameter set or TOML file (default cr_vehicle2)",
+    )
+    p.add_argument(
+        "--mode",
+        choices=("paper", "extended"),
+        default="paper",
+        help="observer mode (default paper)",
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        metavar="S",
+        help="stop after S seconds of real time (default: run until stopped)",
+    )
+    p.add_argument(
+        "--summary-json",
+        type=Path,
+        metavar="FILE",
+        help="write the counters at exit to FILE as JSON",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.duration is not None and args.duration <= 0:
+        raise UserError(f"--duration must be positive, got {args.duration}")
+    mode = MODE_EXTENDED if args.mode == "extended" else MODE_PAPER
+    bus = open_bus(args)
+    try:
+        ecu = ObserverEcu(bus, params=args.params, mode=mode)
+        ecu.warm_up()  # compile (or load the cache) before the first deadline
+        max_cycles = None if args.duration is None else round(args.duration * 100)
+        print(f"vecu ecu: running on {bus.channel_info}; Ctrl-C to stop", file=sys.stderr)
+        with StopFlag() as stop:
+            keeper = run_realtime(ecu, stop, max_cycles=max_cycles)
+    finally:
+        bus.shutdown()
+    counters = ecu.counters()
+    rt = keeper.summary()
+    print("\n".join(summary.counters_table(counters)))
+    print(
+        f"real time: {rt['deadline_misses']} deadline misses in {rt['cycles']} cycles, "
+        f"jitter p99 {rt['jitter_p99_us']:.0f} us, max {rt['jitter_max_us']:.0f} us"
+    )
+    if args.summary_json:
+        args.summary_json.write_text(json.dumps({"counters": counters, "realtime": rt}, indent=2))
+    return 0

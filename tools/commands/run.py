@@ -1,0 +1,170 @@
+"""``vecu run``: the embedded default, plant and ECU in one process on the virtual bus."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ecu.observer import MODE_EXTENDED, MODE_PAPER
+from plant import scenarios
+from tools import summary
+from tools.embedded import ESTIMATES, EmbeddedRun
+
+NAME = "run"
+HELP = "run a scenario: plant + observer ECU on the embedded virtual bus, then score it"
+DESCRIPTION = """\
+Run a driving scenario with the plant (vehicle model + sensor models) and the
+observer ECU in one process, on python-can's in-process `virtual` bus, in lockstep
+(simulated time, as fast as possible, deterministic) unless --realtime is given.
+At the end it prints the estimation errors against the plant's ground truth (the
+paper's metrics, SPEC section 5) and the ECU's counters, and writes into --out:
+
+  traffic.log     every frame on the bus, candump -L format (cantools decode, canplayer)
+  estimates.csv   time, the sent estimates and the aligned truth
+  summary.json    metrics, counters, timing
+
+Examples:
+  vecu run                                   # the paper's braking in turn, multibody plant
+  vecu run --scenario sine_with_dwell --model twotrack --seed 3
+  vecu run --sensors ideal --mode extended   # beyond the paper: yaw-rate/ay corrections
+  vecu run --realtime --duration 3           # paced at 100 Hz on the monotonic clock
+"""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--scenario",
+        default=scenarios.DEFAULT,
+        metavar="NAME",
+        help=f"scenario to drive (one of: {', '.join(scenarios.names())}; "
+        f"default {scenarios.DEFAULT})",
+    )
+    p.add_argument(
+        "--model",
+        choices=("mb", "twotrack"),
+        default="mb",
+        help="plant vehicle model: CommonRoad multi-body (mb, default) or the "
+        "paper's two-track model driven by known torques (twotrack)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the sensor models (default 0)")
+    p.add_argument(
+        "--sensors",
+        choices=("realistic", "ideal"),
+        default="realistic",
+        help="sensor models: realistic (ABS edge timing, IMU noise and bias) or "
+        "ideal (true values, DBC quantization only)",
+    )
+    p.add_argument(
+        "--params",
+        metavar="NAME|FILE",
+        help="observer parameter set or TOML file (default: the one matching the "
+        "scenario's vehicle, e.g. cr_vehicle2)",
+    )
+    p.add_argument(
+        "--mode",
+        choices=("paper", "extended"),
+        default="paper",
+        help="observer mode: the paper's eq. 47/48 (default) or extended with the "
+        "measured yaw rate and lateral acceleration",
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        metavar="S",
+        help="stop after S simulated seconds (default: the scenario's duration)",
+    )
+    p.add_argument(
+        "--realtime",
+        action="store_true",
+        help="pace the cycles in real time (10 ms) instead of lockstep",
+    )
+    p.add_argument(
+        "--no-truth",
+        action="store_true",
+        help="do not broadcast the plant's ground-truth frames on the bus",
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        help="output folder (default runs/<scenario>-<model>-seed<N>)",
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+
+def _progress(frac: float) -> None:
+    n = int(frac * 30)
+    sys.stderr.write(f"\r[{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f} %")
+    if frac >= 1.0:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
+def write_estimates_csv(path: Path, result) -> None:
+    keys = [*ESTIMATES, "yaw"]
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["t", "valid", *[f"est_{k}" for k in keys], *[f"true_{k}" for k in keys]])
+        for i in range(result.t.size):
+            w.writerow(
+                [
+                    f"{result.t[i]:.3f}",
+                    int(result.valid[i]),
+                    *[f"{result.est[k][i]:.6g}" for k in keys],
+                    *[f"{result.truth[k][i]:.6g}" for k in keys],
+                ]
+            )
+
+
+def run(args: argparse.Namespace) -> int:
+    out = args.out or Path("runs") / f"{args.scenario}-{args.model}-seed{args.seed}"
+    if args.duration is not None and args.duration <= 0:
+        from tools.errors import UserError
+
+        raise UserError(f"--duration must be positive, got {args.duration}")
+    out.mkdir(parents=True, exist_ok=True)
+    mode = MODE_EXTENDED if args.mode == "extended" else MODE_PAPER
+    run_ = EmbeddedRun(
+        args.scenario,
+        model=args.model,
+        seed=args.seed,
+        sensors=args.sensors,
+        params=args.params,
+        mode=mode,
+        truth=not args.no_truth,
+        log_path=out / "traffic.log",
+        duration=args.duration,
+    )
+    show = not args.no_progress and sys.stderr.isatty()
+    result = run_.run(realtime=args.realtime, progress=_progress if show else None)
+    write_estimates_csv(out / "estimates.csv", result)
+    doc = {
+        "scenario": args.scenario,
+        "model": args.model,
+        "seed": args.seed,
+        "sensors": args.sensors,
+        "mode": args.mode,
+        "metrics": result.metrics,
+        "counters": result.counters,
+        "frames_on_bus": result.frames,
+        "sim_s": result.sim_s,
+        "wall_s": result.wall_s,
+        "realtime": result.realtime,
+    }
+    (out / "summary.json").write_text(json.dumps(doc, indent=2, default=float))
+    if args.json:
+        print(json.dumps(doc, indent=2, default=float))
+    else:
+        title = (
+            f"vecu run: {args.scenario} on the {args.model} plant, {args.sensors} sensors, "
+            f"seed {args.seed}, {args.mode} observer"
+        )
+        print(summary.render(result, title))
+        print(f"\nwrote {out / 'traffic.log'}, {out / 'estimates.csv'}, {out / 'summary.json'}")
+    return 0 if np.isfinite(list(result.metrics.values())).all() else 1

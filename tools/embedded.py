@@ -1,0 +1,254 @@
+"""The embedded default: plant and ECU in one process on python-can's ``virtual`` bus.
+
+One cycle of simulated time t (10 ms apart), in this order:
+    plant.advance_to(t)        plant steps (1 ms) up to t; sensors see every step
+    broadcaster.send_due(t)    input (and truth) frames due at t go on the bus
+    ecu.step(t)                the ECU drains them, validates, observes, sends its frames
+    recorder                   truth and sent estimates of this cycle are kept; the log
+                               writer gets every frame of the cycle stamped with t
+Lockstep (default) runs as fast as possible and is deterministic: the same seed gives
+the same frames bit for bit and the same candump log. ``realtime=True`` paces the
+cycles with ``ecu.runtime.clock.RateKeeper``.
+
+Alignment for scoring: the ECU's cycle at t integrates the observer over the 10 ms
+after t with the inputs sampled at t held (zero-order hold, SPEC section 2), so what
+it sends at t is its estimate for t + 10 ms; it is scored against the truth at t + 10 ms
+(``ALIGN_CYCLES = 1``).
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import can
+import numpy as np
+
+import dbc
+from ecu.com.codec import Codec
+from ecu.runtime import slots as rs
+from ecu.runtime.clock import ECU_CYCLE_NS, NS_PER_MS, RateKeeper
+from ecu.runtime.ecu import ObserverEcu
+from plant import truth as T
+from plant.broadcaster import Broadcaster
+from plant.sensors.config import SensorConfig
+from plant.sensors.suite import SensorSuite
+from plant.simulator import Simulation
+from tools.metrics import paper_metrics
+
+ALIGN_CYCLES = 1
+LOG_CHANNEL = "vcan0"
+_channels = itertools.count()
+
+# estimate name (plant.truth.NAMES style) -> (output message, signal)
+ESTIMATES: dict[str, tuple[str, str]] = {
+    "vx": ("EST_VEHICLE_SPEED", "VX"),
+    "vy": ("EST_VEHICLE_SPEED", "VY"),
+    "yaw_rate": ("EST_VEHICLE_SPEED", "YAW_RATE"),
+    "sideslip": ("EST_VEHICLE_ANGLES", "SIDESLIP"),
+    **{
+        f"{q}_{w}": (msg, f"{sig}_{w}")
+        for q, msg, sig in (
+            ("torque", "EST_WHEEL_TORQUE", "T"),
+            ("fx", "EST_TIRE_FX", "FX"),
+            ("fy", "EST_TIRE_FY", "FY"),
+            ("fz", "EST_TIRE_FZ", "FZ"),
+        )
+        for w in T.WHEELS
+    },
+}
+SCORED_TRUTH = (
+    "vx",
+    "vy",
+    "yaw_rate",
+    "yaw",
+    "sideslip",
+    *[f"{q}_{w}" for q in ("torque", "fx", "fy", "fz") for w in T.WHEELS],
+)
+
+
+def observer_params_for(vehicle: int) -> str:
+    """The shipped observer parameter set that matches a CommonRoad vehicle number."""
+    return f"cr_vehicle{vehicle}"
+
+
+@dataclass
+class RunResult:
+    t: np.ndarray  # [s] time of each ECU cycle
+    truth: dict[str, np.ndarray]  # aligned with the estimates (ALIGN_CYCLES later)
+    est: dict[str, np.ndarray]  # sent estimates (NaN = sent invalid)
+    valid: np.ndarray  # 1 where the dependent estimates were sent valid
+    step_ns: np.ndarray  # execution time of each ECU cycle [ns]
+    counters: dict
+    metrics: dict[str, float]
+    frames: int
+    wall_s: float
+    sim_s: float
+    log_path: Path | None = None
+    realtime: dict = field(default_factory=dict)
+
+
+class EmbeddedRun:
+    """Plant + ECU on one in-process virtual bus."""
+
+    def __init__(
+        self,
+        scenario: str = "paper_braking_in_turn",
+        model: str = "mb",
+        seed: int = 0,
+        sensors: str | SensorConfig = "realistic",
+        params: str | None = None,
+        mode: int = 0,
+        truth: bool = True,
+        log_path: str | Path | None = None,
+        duration: float | None = None,
+        bus_wrapper: Callable | None = None,
+    ) -> None:
+        self.sim = Simulation(scenario, model=model, seed=seed)
+        if duration is not None:
+            self.sim.duration_ns = min(self.sim.duration_ns, round(duration * 1e9))
+        cfg = (
+            sensors
+            if isinstance(sensors, SensorConfig)
+            else (SensorConfig.ideal() if sensors == "ideal" else SensorConfig.realistic())
+        )
+        self.suite = SensorSuite(cfg, seed=seed)
+        self.sim.add_step_listener(self.suite.on_plant_step)
+        channel = f"vecu-embedded-{os.getpid()}-{next(_channels)}"
+        self.plant_bus = can.Bus(interface="virtual", channel=channel, receive_own_messages=True)
+        ecu_bus = can.Bus(interface="virtual", channel=channel)
+        self._buses = [self.plant_bus, ecu_bus]
+        self.ecu_bus = bus_wrapper(ecu_bus) if bus_wrapper else ecu_bus
+        self.broadcaster = Broadcaster(
+            self.plant_bus,
+            self.suite,
+            Codec.from_dbc(dbc.path(dbc.INPUTS)),
+            Codec.from_dbc(dbc.path(dbc.TRUTH)) if truth else None,
+        )
+        self.ecu = ObserverEcu(
+            self.ecu_bus, params=params or observer_params_for(self.sim.scenario.vehicle), mode=mode
+        )
+        self.log_path = Path(log_path) if log_path else None
+        self._writer = None
+        n = self.sim.duration_ns // ECU_CYCLE_NS + 1
+        self._n = n
+        self._t = np.zeros(n)
+        self._truth = np.zeros((n, T.N_TRUTH))
+        self._est_slots = np.array([self.ecu.outputs.signal_slot(*ESTIMATES[k]) for k in ESTIMATES])
+        self._est = np.zeros((n, len(ESTIMATES)))
+        self._yaw = np.zeros(n)
+        self._valid = np.zeros(n, dtype=np.int8)
+        self._step = np.zeros(n, dtype=np.int64)
+        self._yaw_slots = (
+            self.ecu.outputs.signal_slot("EST_VEHICLE_ANGLES", "YAW_ANGLE"),
+            self.ecu.outputs.signal_slot("EST_VEHICLE_ANGLES", "YAW_TURNS"),
+        )
+        self.frames = 0
+        self.cycles_done = 0
+
+    # --- one cycle ------------------------------------------------------------------------
+    def cycle(self, k: int, t_ns: int) -> None:
+        self.sim.advance_to(t_ns)
+        self.broadcaster.send_due(t_ns, self.sim.truth)
+        self.ecu.step(t_ns)
+        self._log_traffic(t_ns)
+        self._t[k] = t_ns * 1e-9
+        self._truth[k] = self.sim.truth
+        vals = self.ecu.outputs.values
+        self._est[k] = vals[self._est_slots]
+        ya, yt = vals[self._yaw_slots[0]], vals[self._yaw_slots[1]]
+        self._yaw[k] = ya + 2 * np.pi * yt
+        self._valid[k] = self.ecu.c[rs.C_OUTPUTS_VALID]
+        self._step[k] = self.ecu.last_step_ns
+        self.cycles_done = k + 1
+
+    def _log_traffic(self, t_ns: int) -> None:
+        bus = self.plant_bus
+        for _ in range(10_000):
+            msg = bus.recv(0.0)
+            if msg is None:
+                break
+            self.frames += 1
+            if self._writer is not None:
+                msg.timestamp = t_ns * 1e-9
+                msg.channel = LOG_CHANNEL
+                self._writer.on_message_received(msg)
+
+    # --- whole runs -----------------------------------------------------------------------
+    def run(
+        self,
+        realtime: bool = False,
+        progress: Callable[[float], None] | None = None,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> RunResult:
+        if self.log_path is not None:
+            self.log_path.parent.mkdir(parents=True, exist_ok=True)
+            self._writer = can.CanutilsLogWriter(str(self.log_path), channel=LOG_CHANNEL)
+        keeper = RateKeeper(ECU_CYCLE_NS) if realtime else None
+        self.ecu.publish_timing = realtime
+        wall0 = time.perf_counter()
+        try:
+            for k in range(self._n):
+                if should_stop is not None and should_stop():
+                    break
+                if keeper is not None and k and keeper.wait():
+                    self.ecu.c[rs.C_DEADLINE_MISSES] += 1
+                self.cycle(k, k * ECU_CYCLE_NS)
+                if progress is not None and k % 50 == 0:
+                    progress(k / (self._n - 1))
+        finally:
+            self.close()
+        wall = time.perf_counter() - wall0
+        if progress is not None:
+            progress(1.0)
+        return self._result(wall, keeper)
+
+    def close(self) -> None:
+        if self._writer is not None:
+            self._writer.stop()
+            self._writer = None
+        for b in self._buses:
+            b.shutdown()
+        self._buses = []
+
+    def _result(self, wall: float, keeper: RateKeeper | None) -> RunResult:
+        n = self.cycles_done
+        a = ALIGN_CYCLES
+        m = max(n - a, 0)
+        truth = {name: self._truth[a:n, i] for i, name in enumerate(T.NAMES)}
+        est = {name: self._est[:m, i] for i, name in enumerate(ESTIMATES)}
+        est["yaw"] = self._yaw[:m]
+        valid = self._valid[:m]
+        scored_truth = {k: truth[k][valid == 1] for k in SCORED_TRUTH}
+        scored_est = {k: est[k][valid == 1] for k in SCORED_TRUTH}
+        # the yaw angle is an open-loop integral (erratum 8): score it from the start of
+        # valid output, as the paper's figure does
+        if scored_truth["yaw"].size:
+            scored_truth["yaw"] = scored_truth["yaw"] - scored_truth["yaw"][0]
+            scored_est["yaw"] = scored_est["yaw"] - scored_est["yaw"][0]
+        metrics = paper_metrics(scored_truth, scored_est) if valid.any() else {}
+        metrics["valid_fraction"] = float(valid.mean()) if m else 0.0
+        steps = self._step[1:n]
+        metrics["ecu_cycle_median_us"] = float(np.median(steps)) / 1e3 if steps.size else 0.0
+        metrics["ecu_cycle_p99_us"] = float(np.percentile(steps, 99)) / 1e3 if steps.size else 0.0
+        return RunResult(
+            t=self._t[:m],
+            truth={k: v[:m] for k, v in truth.items()},
+            est=est,
+            valid=valid,
+            step_ns=self._step[:n],
+            counters=self.ecu.counters(),
+            metrics=metrics,
+            frames=self.frames,
+            wall_s=wall,
+            sim_s=n * ECU_CYCLE_NS / 1e9,
+            log_path=self.log_path,
+            realtime=keeper.summary() if keeper else {},
+        )
+
+
+__all__ = ["ESTIMATES", "NS_PER_MS", "EmbeddedRun", "RunResult"]
