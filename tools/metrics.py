@@ -13,7 +13,9 @@ Metrics returned by ``paper_metrics`` (all floats):
     fx_rel_err_<W>          [-]     max_t |Fx^ - Fx| / max_t |Fx| for wheel W (the paper's
                                     "relative error": error peak over force peak, per wheel)
     fx_rel_err              [-]     the worst wheel of the above
-    fy_rel_err_<W>, fy_rel_err      the same for Fy
+    fx_rel_rms_err_<W>      [-]     RMS_t |Fx^ - Fx| / max_t |Fx| (less sensitive to one noisy
+                                    sample); fx_rel_rms_err the worst wheel
+    fy_rel_err_<W>, fy_rel_err, fy_rel_rms_err_<W>, fy_rel_rms_err   the same for Fy
     fz_max_abs_err_daN_<W>  [daN]   max |Fz^ - Fz| per wheel; fz_max_abs_err_daN the worst wheel
     torque_rms_err_<W>      [N m]   RMS of T^ - T per wheel;  torque_max_abs_err_<W> [N m] its max
     torque_rms_err          [N m]   the worst wheel's RMS
@@ -64,17 +66,23 @@ def paper_metrics(truth: dict[str, np.ndarray], est: dict[str, np.ndarray]) -> d
         if pr is not None and pr[0].size:
             out[name] = float(np.max(np.abs(pr[1] - pr[0]))) * scale
     for q in ("fx", "fy"):
-        worst = None
+        worst = worst_rms = None
         for w in WHEELS:
             pr = _pair(truth, est, f"{q}_{w}")
             if pr is None or not pr[0].size:
                 continue
             peak = float(np.max(np.abs(pr[0])))
-            rel = float(np.max(np.abs(pr[1] - pr[0]))) / peak if peak > 0 else float("inf")
+            err = pr[1] - pr[0]
+            inv = 1.0 / peak if peak > 0 else float("inf")
+            rel = float(np.max(np.abs(err))) * inv
+            rel_rms = float(np.sqrt(np.mean(err**2))) * inv
             out[f"{q}_rel_err_{w}"] = rel
+            out[f"{q}_rel_rms_err_{w}"] = rel_rms
             worst = rel if worst is None else max(worst, rel)
+            worst_rms = rel_rms if worst_rms is None else max(worst_rms, rel_rms)
         if worst is not None:
             out[f"{q}_rel_err"] = worst
+            out[f"{q}_rel_rms_err"] = worst_rms
     worst = None
     for w in WHEELS:
         pr = _pair(truth, est, f"fz_{w}")

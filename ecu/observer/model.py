@@ -282,6 +282,7 @@ def deriv(x, s: int, d: int, u, p, kind: int, y, write_y: bool) -> None:
         ax_c, ay_c = tilt_compensated(u, p)
         e_ay = ay_c - ay_m
         x[d + R] += p[P_EXT_K_R] * e_r
+        # Blend (dimensionless): dVy = (1 - k) ay^ + k ay_meas - r Vx + k_rvy e_r.
         x[d + VY] += p[P_EXT_K_VY] * e_ay + p[P_EXT_K_RVY] * e_r
         kfy = p[P_EXT_K_FY] * m * e_ay
         if sum_fz > 0.0:

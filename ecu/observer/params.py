@@ -46,7 +46,7 @@ P_G_MAX = 16  # [-] resultant slip at which mu(g) is evaluated at most (locked w
 P_CONV_TOL = 17  # [rad/s] innovation below which the observer counts as converging
 P_CONV_TIME = 18  # [s] how long the innovation must stay small for CONVERGED
 P_EXT_K_R = 19  # [1/s] extended mode: yaw-rate error injection into r^
-P_EXT_K_VY = 20  # [1/s] extended mode: ay error injection into Vy^ (blend with measured ay)
+P_EXT_K_VY = 20  # [-] extended mode: blend of the measured ay into dVy^ (0 model .. <1)
 P_EXT_K_FY = 21  # [1/s] extended mode: ay error correction of Fy^
 P_EXT_K_RVY = 22  # [m] extended mode: yaw-rate error injection into Vy^
 P_LOAD_TAU = 23  # [s] extended mode: lag of the load transfer (suspension dynamics)
@@ -90,8 +90,8 @@ _SCALARS: dict[str, tuple[str, str, float, float, str, Any]] = {
     "slip_speed_min": ("observer", "float", 0.01, 10.0, "m/s", 1.0),
     "conv_tol": ("observer", "float", 1e-4, 10.0, "rad/s", 0.1),
     "conv_time": ("observer", "float", 0.0, 10.0, "s", 0.3),
-    "ext_gain_yaw": ("observer", "float", 0.0, 1000.0, "1/s", 10.0),
-    "ext_gain_vy": ("observer", "float", 0.0, 1000.0, "1/s", 0.5),
+    "ext_gain_yaw": ("observer", "float", 0.0, 1000.0, "1/s", 2.0),
+    "ext_gain_vy": ("observer", "float", 0.0, 0.9, "- (blend, < 1 keeps the model's damping)", 0.5),
     "ext_gain_fy": ("observer", "float", 0.0, 1000.0, "1/s", 5.0),
     "ext_gain_yaw_vy": ("observer", "float", -100.0, 100.0, "m", 0.0),
     "load_tau": ("observer", "float", 0.0, 2.0, "s", 0.05),

@@ -8,7 +8,8 @@ Observer (SPEC section 4), per wheel ij, with w the measured wheel speed:
 X = (Vx, Vy, r, Fx_ij, Fy_ij) and psi (erratum 8) follow ``ecu.observer.model.deriv``.
 ``MODE_EXTENDED`` (beyond the paper, kept separate so the paper's observer stays comparable):
     dr^  += k_r (r_meas - r^)                     measured yaw rate injected into r^
-    dVy^ += k_vy (ay_meas - ay^) + k_rvy (r_meas - r^)
+    dVy^ += k_vy (ay_meas - ay^) + k_rvy (r_meas - r^)  (k_vy a blend in [0, 0.9]: with
+                                       k_vy >= 1 the Vy^ loop loses the tires' damping)
     dFy^_ij += k_fy M (ay_meas - ay^) Fz_ij / sum Fz
     loads from ax, ay low-passed with tau_load (suspension lag), a roll-stiffness front share and
     an effective load-transfer height; ax, ay corrected for the gravity seen by a rolled/pitched

@@ -76,10 +76,13 @@ def p_cr2() -> np.ndarray:
     return load_params("cr_vehicle2").to_array()
 
 
-def run_observer(bo: dict, p: np.ndarray, mode: int, vx_err: float = 0.0) -> dict:
+def run_observer(
+    bo: dict, p: np.ndarray, mode: int, vx_err: float = 0.0, r_err: float = 0.0
+) -> dict:
     """Feed the BO data to the observer (1 ms steps); estimates and outputs per step."""
     x, u, y = new_state(), new_input(), new_output()
     observer_init(x, p, bo["x"][0, S.VX] + vx_err)
+    x[S.R] += r_err
     n = len(bo["t"])
     est = np.zeros((n, S.N_STATE))
     out = np.zeros((n, S.N_Y))

@@ -34,6 +34,8 @@ def test_known_errors():
     assert m["fx_rel_err_FL"] == pytest.approx(0.01)
     assert m["fx_rel_err"] == pytest.approx(0.04)
     assert m["fy_rel_err"] == pytest.approx(0.05)
+    assert m["fy_rel_rms_err"] == pytest.approx(0.05)
+    assert m["fx_rel_rms_err_RR"] == pytest.approx(0.04)
     assert m["fz_max_abs_err_daN"] == pytest.approx(15.0)
     assert m["torque_rms_err_RR"] == pytest.approx(3.0)
     assert m["torque_max_abs_err_FL"] == pytest.approx(3.0)

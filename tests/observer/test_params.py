@@ -33,7 +33,11 @@ def test_shipped_files_load_and_flatten():
         vp = load_params(name)
         arr = vp.to_array()
         assert arr.shape == (P.N_P,) and arr.dtype == np.float64 and np.all(np.isfinite(arr))
-        assert arr[P.P_ROLL_SHARE_F] == pytest.approx(vp.lr / vp.wheelbase)
+        share = vp.roll_share_front if vp.roll_share_front >= 0 else vp.lr / vp.wheelbase
+        assert arr[P.P_ROLL_SHARE_F] == pytest.approx(share)
+        assert arr[P.P_EXT_H] == pytest.approx(
+            vp.load_height if vp.load_height > 0 else vp.cg_height
+        )
         assert np.all(arr[P.P_GPEAK : P.P_GPEAK + 4] > 0.05)
 
 
@@ -50,6 +54,14 @@ def test_cr_vehicle2_matches_commonroad_set_2():
     assert vp.cg_height == pytest.approx(cr.h_cg)
     assert vp.inertia == (pytest.approx(cr.I_y_w),) * 4
     assert vp.rolling_radius == (pytest.approx(cr.R_w),) * 4
+
+
+def test_derived_defaults():
+    vp = load_params("peugeot406")  # sets neither roll_share_front nor load_height
+    arr = vp.to_array()
+    assert arr[P.P_ROLL_SHARE_F] == pytest.approx(vp.lr / vp.wheelbase)
+    assert arr[P.P_EXT_H] == vp.cg_height
+    assert arr[P.P_DRAG] == pytest.approx(0.5 * 1.2 * 0.62)
 
 
 def test_per_axle_and_per_wheel_values(tmp_path):
@@ -89,7 +101,7 @@ def test_bad_values_give_one_clear_sentence(tmp_path, old, new, words):
 
 
 def test_missing_file_and_bad_toml(tmp_path):
-    with pytest.raises(ConfigError, match="does not exist.*cr_vehicle2"):
+    with pytest.raises(ConfigError, match=r"does not exist.*cr_vehicle2"):
         load_params("no_such_car")
     with pytest.raises(ConfigError, match="not valid TOML"):
         load_params(_write(tmp_path, "mass = = 3"))

@@ -1,4 +1,4 @@
-"""Guards: standstill, very low speed, tiny or bad dt, huge or non-finite inputs never give NaN/inf."""
+"""Guards: standstill, low speed, tiny or bad dt, huge or non-finite inputs: never NaN or inf."""
 
 from __future__ import annotations
 

@@ -40,10 +40,9 @@ def test_rejects_degenerate_samples():
 def test_cli_csv_and_commonroad(tmp_path, capsys):
     g = np.linspace(0.0, 0.6, 61)
     f = tmp_path / "curve.csv"
-    f.write_text(
-        "slip,mu\n" + "".join(f"{a},{b}\n" for a, b in zip(g, burckhardt(g, 1.2, 25.0, 0.4))),
-        encoding="utf-8",
-    )
+    mu = burckhardt(g, 1.2, 25.0, 0.4)
+    rows = "".join(f"{a},{b}\n" for a, b in zip(g, mu, strict=True))
+    f.write_text("slip,mu\n" + rows, encoding="utf-8")
     assert main(["tirefit", "--csv", str(f)]) == 0
     out = capsys.readouterr().out
     doc = tomllib.loads(out)

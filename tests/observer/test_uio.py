@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ecu.observer import MODE_EXTENDED, MODE_PAPER
+from ecu.observer import params as P
 from ecu.observer import slots as S
 from ecu.observer.params import P_INTEGRATOR
 
@@ -62,14 +63,30 @@ def test_converges_from_wrong_initial_guess(bo, p_cr2, run_obs):
     assert np.all(conv[first : 4 * MS] == 1.0)
 
 
-def test_extended_mode_stays_close_on_its_own_model(bo, p_cr2, run_obs):
-    """Extended mode's lagged loads differ from the BO's quasi-static ones: close, not exact."""
-    est = run_obs(bo, p_cr2, MODE_EXTENDED, vx_err=2.0)
+def test_extended_mode_reduces_to_the_paper_on_its_own_model(bo, p_cr2, run_obs):
+    """With the extended load model set to eq. 16's (no lag, static split, CG height, no tilt),
+    the extended mode recovers the BO data too: its corrections vanish at the truth."""
+    p = p_cr2.copy()
+    p[P.P_LOAD_TAU] = 0.0
+    p[P.P_ROLL_SHARE_F] = p[P.P_LR] / (p[P.P_LF] + p[P.P_LR])
+    p[P.P_EXT_H] = p[P.P_H]
+    p[P.P_ROLL_GRAD] = p[P.P_PITCH_GRAD] = 0.0
+    est = run_obs(bo, p, MODE_EXTENDED, vx_err=2.0)
     e = est["x"] - bo["x"]
-    assert np.abs(e[MS:, S.VX]).max() < 0.02
-    assert np.abs(e[MS:, S.VY]).max() < 0.05
-    assert np.abs(e[MS:, S.R]).max() < 0.01
-    assert _torque_err(bo, est, slice(MS, 4 * MS)).max() < 20.0
+    # Residual: the measured ay of a step is the BO's of the step before (1 ms old).
+    assert np.abs(e[MS:, S.VX]).max() < 2e-3
+    assert np.abs(e[MS:, S.VY]).max() < 2e-3
+    assert np.abs(e[MS:, S.R]).max() < 1e-3
+    assert _torque_err(bo, est, slice(MS, 4 * MS)).max() < 2.0
+
+
+def test_extended_mode_uses_the_yaw_rate(bo, p_cr2, run_obs):
+    """A wrong r^ start is pulled to the measured yaw rate: faster than in the paper mode."""
+    errs = {}
+    for mode in (MODE_PAPER, MODE_EXTENDED):
+        est = run_obs(bo, p_cr2, mode, r_err=0.05)
+        errs[mode] = np.abs(est["x"][200:800, S.R] - bo["x"][200:800, S.R]).max()
+    assert errs[MODE_EXTENDED] < 0.7 * errs[MODE_PAPER]  # ext_gain_yaw = 2 /s on cr_vehicle2
 
 
 def test_rk4_matches_euler_at_1ms(bo, p_cr2, run_obs):
@@ -80,4 +97,3 @@ def test_rk4_matches_euler_at_1ms(bo, p_cr2, run_obs):
     late = slice(MS, None)
     assert np.abs(a["x"][late, S.VX] - b["x"][late, S.VX]).max() < 5e-3
     assert np.abs(a["x"][late, S.T : S.T + 4] - b["x"][late, S.T : S.T + 4]).max() < 60.0
-

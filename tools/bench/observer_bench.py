@@ -13,6 +13,11 @@ Variants (paper mode, explicit Euler, 1 ms, a steady braking-in-turn operating p
     numpy             ``tools.bench.observer_numpy``: a straightforward numpy formulation
 Each sample is one timed call (``time.perf_counter_ns``, whose own cost is measured and reported
 as ``clock_overhead_ns`` and subtracted); medians and p99 in microseconds.
+
+``accuracy(...)`` (``--accuracy``) also runs the observer offline (no CAN) against the plant's
+multi-body model (``plant.simulator.Simulation``) and its sensor models, 100 Hz input frames
+held for 10 x 1 ms substeps as the ECU runs them, and reports ``tools.metrics.paper_metrics``
+next to the SPEC targets.
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from ecu.observer import (
+    MODE_EXTENDED,
     MODE_PAPER,
     load_params,
     new_input,
@@ -41,6 +47,7 @@ from ecu.observer import (
     steering_to_road_wheel,
 )
 from ecu.observer import slots as S
+from ecu.observer.params import P_PITCH_GRAD, P_ROLL_GRAD
 from tools.bench.observer_numpy import numpy_observer_step
 
 TARGET_MEDIAN_US = 3.0  # SPEC section 5: observer step <= 3 us median (compiled)
@@ -115,6 +122,77 @@ def _pure_child(repeats: int) -> dict[str, float]:
     return _stats(_samples(lambda: observer_step(x, u, p, 1e-3, MODE_PAPER, y), repeats, ov))
 
 
+def accuracy(
+    scenario: str = "paper_braking_in_turn",
+    sensors: str = "realistic",
+    mode: int = MODE_PAPER,
+    params: str = "cr_vehicle2",
+    t_skip: float = 1.0,
+    seed: int = 0,
+) -> dict:
+    """Observer vs the multi-body plant: paper metrics after ``t_skip`` [s] (initial transient).
+
+    The observer starts from the measured speed with T^ = 0 and sees only the sensor frames.
+    psi^ is compared as an increment from t_skip (it is open loop from its own start).
+    """
+    from plant import truth as TR
+    from plant.sensors import slots as MS
+    from plant.sensors.config import SensorConfig
+    from plant.sensors.suite import SensorSuite
+    from plant.simulator import Simulation
+    from tools.metrics import compare_to_targets, paper_metrics
+
+    p = load_params(params).to_array()
+    if sensors != "realistic":
+        # Ideal accelerometers carry no gravity of the body's roll/pitch: nothing to remove.
+        p[P_ROLL_GRAD] = p[P_PITCH_GRAD] = 0.0
+    sim = Simulation(scenario, model="mb", seed=seed)
+    cfg = SensorConfig.realistic() if sensors == "realistic" else SensorConfig.ideal()
+    suite = SensorSuite(cfg, seed=seed)
+    sim.add_step_listener(suite.on_plant_step)
+    x, u, y = new_state(), new_input(), new_output()
+    observer_init(x, p, sim.truth[TR.VX])
+    frame_ns = 10_000_000
+    n = sim.duration_ns // frame_ns
+    keys = ["vx", "vy", "yaw_rate", "yaw", "sideslip"]
+    keys += [f"{q}_{w}" for q in ("fx", "fy", "fz", "torque") for w in TR.WHEELS]
+    tru = np.zeros((n, len(keys)))
+    est = np.zeros((n, len(keys)))
+    t = np.zeros(n)
+    idx = [TR.NAMES.index(k) for k in keys]
+    for i in range(n):
+        m = suite.sample(sim.t_ns)
+        u[S.OMEGA : S.OMEGA + 4] = m[MS.WS : MS.WS + 4]  # NaN (no edge yet) -> held estimate
+        swa = m[MS.SWA]
+        steering_to_road_wheel(swa if np.isfinite(swa) else 0.0, p, u)
+        u[S.AX], u[S.AY], u[S.YAW_RATE] = m[MS.AX], m[MS.AY], m[MS.YAW_RATE]
+        observer_substeps(x, u, p, 1e-3, 10, mode, y)
+        sim.advance_to((i + 1) * frame_ns)
+        t[i] = sim.t_ns * 1e-9
+        tru[i] = sim.truth[idx]
+        est[i, :5] = x[S.VX], x[S.VY], x[S.R], x[S.PSI], y[S.SIDESLIP]
+        est[i, 5:] = np.concatenate(
+            [x[S.FX : S.FX + 4], x[S.FY : S.FY + 4], y[S.FZ : S.FZ + 4], x[S.T : S.T + 4]]
+        )
+    keep = t >= t_skip
+    td = {k: tru[keep, j] for j, k in enumerate(keys)}
+    ed = {k: est[keep, j] for j, k in enumerate(keys)}
+    ed["yaw"] = ed["yaw"] - ed["yaw"][0] + td["yaw"][0]
+    met = paper_metrics(td, ed)
+    return {
+        "scenario": scenario,
+        "sensors": sensors,
+        "mode": "extended" if mode else "paper",
+        "params": params,
+        "t_skip_s": t_skip,
+        "metrics": met,
+        "targets": [
+            {"key": k, "measured": v, "target": tg, "met": ok}
+            for k, v, tg, ok in compare_to_targets(met)
+        ],
+    }
+
+
 def run(out_path: str | Path | None = None, repeats: int = 20000) -> dict:
     """Run all variants; returns the result dict and writes it as JSON to ``out_path``."""
     x, u, p, y = _setup()
@@ -158,8 +236,20 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path, help="JSON output file")
     ap.add_argument("--repeats", type=int, default=20000)
+    ap.add_argument(
+        "--accuracy",
+        action="store_true",
+        help="also run the observer against the multi-body plant (paper metrics, both modes)",
+    )
     args = ap.parse_args(argv)
-    res = run(args.out, args.repeats)
+    res = run(None, args.repeats)
+    if args.accuracy:
+        res["accuracy"] = [
+            accuracy(sensors=sens, mode=mode)
+            for sens in ("ideal", "realistic")
+            for mode in (MODE_PAPER, MODE_EXTENDED)
+        ]
+    args.out.write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
     summary = {k: res[k]["median_us"] for k in ("compiled", "compiled_n1000", "numpy")}
     sys.stdout.write(json.dumps(summary) + "\n")
     return 0

@@ -1,0 +1,86 @@
+"""Allocation accounting for the hot loop: net growth and transient allocator calls.
+
+``net_growth(fn, n)``: tracemalloc's traced bytes and ``sys.getallocatedblocks()`` before
+and after ``n`` calls (flat means zero net allocations).
+
+``AllocatorCallCounter``: counts every CPython allocator call (malloc, calloc, realloc in
+the RAW, MEM and OBJ domains, freed or not) by installing a counting wrapper written in C
+(``alloc_counter.c``, built on demand with the system compiler). This is the "transient
+allocator calls per cycle" figure; ``available()`` is False where no compiler exists.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tempfile
+import tracemalloc
+from collections.abc import Callable
+from pathlib import Path
+
+_SRC = Path(__file__).with_name("alloc_counter.c")
+_lib = None
+
+
+def net_growth(fn: Callable[[], object], n: int, warmup: int = 1000) -> dict[str, int]:
+    for _ in range(warmup):
+        fn()
+    tracemalloc.start()
+    snap0 = tracemalloc.take_snapshot()
+    blocks0 = sys.getallocatedblocks()
+    for _ in range(n):
+        fn()
+    blocks1 = sys.getallocatedblocks()
+    snap1 = tracemalloc.take_snapshot()
+    tracemalloc.stop()
+    traced = sum(st.size_diff for st in snap1.compare_to(snap0, "filename"))
+    return {"calls": n, "traced_bytes": int(traced), "allocated_blocks": blocks1 - blocks0}
+
+
+def _build():
+    global _lib
+    if _lib is not None:
+        return _lib
+    cc = shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
+        return None
+    out = Path(tempfile.mkdtemp(prefix="vecu-alloc-")) / "alloc_counter.so"
+    inc = sysconfig.get_paths()["include"]
+    res = subprocess.run([cc, "-O2", "-shared", "-fPIC", f"-I{inc}", str(_SRC), "-o", str(out)],
+                         capture_output=True, text=True, timeout=120)
+    if res.returncode != 0:
+        return None
+    _lib = ctypes.PyDLL(str(out))
+    _lib.vecu_alloc_calls.restype = ctypes.c_ulonglong
+    _lib.vecu_alloc_install.restype = ctypes.c_int
+    _lib.vecu_alloc_install()
+    return _lib
+
+
+def available() -> bool:
+    return _build() is not None
+
+
+def allocator_calls_per_call(fn: Callable[[], object], n: int, warmup: int = 100) -> float:
+    """Mean CPython allocator calls per call of ``fn`` (NaN without a compiler)."""
+    lib = _build()
+    if lib is None:
+        return float("nan")
+
+    def count(f):
+        for _ in range(warmup):
+            f()
+        c0 = lib.vecu_alloc_calls()
+        for _ in range(n):
+            f()
+        return (lib.vecu_alloc_calls() - c0) / n
+
+    # the measuring loop itself allocates (ints past the small-int cache): subtract it
+    return max(count(fn) - count(_noop), 0.0)
+
+
+def _noop() -> None:
+    return None

@@ -1,0 +1,181 @@
+"""ECU benchmarks: cycle time on the virtual bus, real-time jitter, allocations per cycle.
+
+- ``ecu_cycle``: one 10 ms ECU cycle on python-can's virtual bus (drain 4 input frames,
+  validate, 10 observer substeps, encode and send the 7 output frames), median / p99 /
+  max over many cycles; also the compiled part alone (``ecu_compute``) to show what the
+  python-can calls cost. Target: <= 100 us median (SPEC section 5).
+- ``realtime_1ms``: the rate keeper at a 1 ms tick, each tick doing one observer step,
+  deadline-miss rate and wake-up jitter (targets: misses < 1e-3, p99 < 200 us), with and
+  without SCHED_FIFO where the OS allows it (run in a child process so the scheduler
+  change does not outlive it).
+- ``allocations``: net growth over many cycles and allocator calls per cycle, ours alone
+  (a bus double that allocates nothing) and with the virtual bus (python-can's share).
+
+    python3 -m tools.bench.ecu_bench OUT.json [--quick]
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import sys
+import time
+from pathlib import Path
+
+import can
+import numpy as np
+
+import dbc
+from ecu.com.codec import Codec
+from ecu.observer import new_input, new_output, new_state, observer_init, observer_step
+from ecu.runtime.clock import NS_PER_MS, RateKeeper
+from ecu.runtime.ecu import ObserverEcu
+from tools.bench.allocs import allocator_calls_per_call, net_growth
+from tools.bench.ringbus import RingBus
+from tools.bench.timing import stats
+
+INPUTS = ("WHEEL_SPEED_FRONT", "WHEEL_SPEED_REAR", "IMU_ACCEL_YAW", "STEERING_ANGLE")
+
+
+class _Frames:
+    def __init__(self) -> None:
+        self.codec = Codec.from_dbc(dbc.path(dbc.INPUTS))
+        c = self.codec
+        for m, ws in (("WHEEL_SPEED_FRONT", ("FL", "FR")), ("WHEEL_SPEED_REAR", ("RL", "RR"))):
+            c.set_values(c.message_index(m), {f"WS_{w}": 60.0 for w in ws})
+        self.msgs = [can.Message(arbitration_id=int(c.frame_id[c.message_index(n)]),
+                                 data=bytearray(8), is_extended_id=False) for n in INPUTS]
+        self.index = [c.message_index(n) for n in INPUTS]
+
+    def send(self, bus) -> None:
+        for mi, msg in zip(self.index, self.msgs, strict=True):
+            msg.data[:] = self.codec.encode(mi)
+            bus.send(msg)
+
+
+def ecu_cycle(cycles: int = 3000) -> dict:
+    ch = f"vecu-bench-{time.monotonic_ns()}"
+    plant = can.Bus(interface="virtual", channel=ch)
+    bus = can.Bus(interface="virtual", channel=ch)
+    try:
+        ecu = ObserverEcu(bus)
+        ecu.warm_up()
+        frames = _Frames()
+        full = np.empty(cycles, dtype=np.int64)
+        compute = np.empty(cycles, dtype=np.int64)
+        clock = time.perf_counter_ns
+        for k in range(cycles):
+            frames.send(plant)
+            ecu.step(k * 10 * NS_PER_MS)
+            full[k] = ecu.last_step_ns
+            for _ in range(8):  # drain what the ECU sent, off the clock
+                if plant.recv(0.0) is None:
+                    break
+        for k in range(cycles):
+            t0 = clock()
+            ecu.compute((cycles + k) * 10 * NS_PER_MS)
+            compute[k] = clock() - t0
+        return {"ecu_cycle": stats(full[100:]), "ecu_compute": stats(compute[100:]),
+                "target_median_us": 100.0}
+    finally:
+        plant.shutdown()
+        bus.shutdown()
+
+
+def _rt_child(ticks: int, priority: int | None, q) -> None:
+    from tools.rtsetup import prepare_realtime
+
+    setup = prepare_realtime(priority=priority)
+    x, u, y = new_state(), new_input(), new_output()
+    from ecu.observer import load_params
+
+    p = load_params("cr_vehicle2").to_array()
+    observer_init(x, p, 20.0)
+    for k in range(4):
+        u[k] = 20.0 / p[29 + k]
+    observer_step(x, u, p, 1e-3, 0, y)
+    keeper = RateKeeper(NS_PER_MS)
+    for _ in range(ticks):
+        keeper.wait()
+        observer_step(x, u, p, 1e-3, 0, y)
+    q.put({"setup": setup, **keeper.summary()})
+
+
+def realtime_1ms(ticks: int = 20_000, priority: int | None = None) -> dict:
+    ctx = mp.get_context("spawn")
+    q = ctx.Queue()
+    proc = ctx.Process(target=_rt_child, args=(ticks, priority, q))
+    proc.start()
+    res = q.get(timeout=ticks / 1000 * 3 + 120)
+    proc.join(30)
+    res["targets"] = {"miss_rate": 1e-3, "jitter_p99_us": 200.0}
+    return res
+
+
+def _input_cycles(n: int = 15) -> list[list[can.Message]]:
+    frames = _Frames()
+    out = []
+    for _ in range(n):
+        cyc = []
+        for mi, msg in zip(frames.index, frames.msgs, strict=True):
+            cyc.append(can.Message(arbitration_id=msg.arbitration_id, is_extended_id=False,
+                                   data=bytes(frames.codec.encode(mi))))
+        out.append(cyc)
+    return out
+
+
+def allocation_figures(cycles: int = 20_000) -> dict:
+    """Net growth and allocator calls per cycle: ours alone, then with the virtual bus."""
+    ring = RingBus(_input_cycles())
+    ecu = ObserverEcu(ring, publish_timing=False)
+    ecu.warm_up()
+    t = [0]
+
+    def step():
+        ecu.step(t[0])
+        t[0] += 10 * NS_PER_MS
+
+    res = {"ours_net": net_growth(step, cycles, warmup=500),
+           "ours_allocator_calls_per_cycle": allocator_calls_per_call(step, cycles // 4)}
+    ring.shutdown()
+    ch = f"vecu-bench-alloc-{time.monotonic_ns()}"
+    plant = can.Bus(interface="virtual", channel=ch)
+    bus = can.Bus(interface="virtual", channel=ch)
+    try:
+        vecu = ObserverEcu(bus, publish_timing=False)
+        vecu.warm_up()
+        frames = _Frames()
+
+        def vstep():
+            frames.send(plant)
+            vecu.step(t[0])
+            t[0] += 10 * NS_PER_MS
+            for _ in range(8):
+                if plant.recv(0.0) is None:
+                    break
+
+        calls = allocator_calls_per_call(vstep, cycles // 4)
+        res["virtual_bus_allocator_calls_per_cycle"] = calls
+        res["python_can_allocator_calls_per_frame"] = (
+            (calls - res["ours_allocator_calls_per_cycle"]) / (2 * (len(INPUTS) + 7)))
+        res["note"] = ("python-can's share counts the plant's sends and drains too: per frame "
+                       "= (virtual - ours) / (2 x 11 frames a cycle, each sent and received)")
+    finally:
+        plant.shutdown()
+        bus.shutdown()
+    return res
+
+
+def run(out_path: str | Path | None = None, quick: bool = False) -> dict:
+    res = {"ecu": ecu_cycle(1000 if quick else 3000)}
+    res["realtime_1ms"] = realtime_1ms(3000 if quick else 20_000)
+    res["realtime_1ms_fifo"] = realtime_1ms(3000 if quick else 20_000, priority=50)
+    res["allocations"] = allocation_figures(5000 if quick else 20_000)
+    if out_path:
+        Path(out_path).write_text(json.dumps(res, indent=2))
+    return res
+
+
+if __name__ == "__main__":
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    print(json.dumps(run(args[0] if args else None, quick="--quick" in sys.argv), indent=2))
