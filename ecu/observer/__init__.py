@@ -8,6 +8,9 @@ Public API (all kernels compiled with ``ecu.jit.kernel``, callable from other nu
     open_loop_step(x, torque, u, p, dt, y)       the paper's open-loop BO model (known torques)
 Arrays: ``new_state()``, ``new_input()``, ``new_output()`` (slots in ``ecu.observer.slots``);
 parameters: ``load_params(name_or_path).to_array()`` (``ecu.observer.params``).
+Modules: ``slots`` (x, u, y slots with units), ``params`` (TOML loading, ``P_*`` slots),
+``model`` (paper sec. 2 with the SPEC errata, one right-hand side for all users), ``uio``
+(eq. 47/48, integrators, guards, the open-loop BO step), ``tirefit`` (Burckhardt fitting).
 """
 
 from ecu.observer.params import VehicleParams, available_params, load_params

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import tomllib
 from pathlib import Path
 
@@ -21,10 +22,13 @@ def _write(tmp_path: Path, text: str) -> Path:
     return f
 
 
-def _edited(tmp_path: Path, old: str, new: str) -> Path:
+def _edited(tmp_path: Path, *edits: tuple[str, str]) -> Path:
+    """The shipped file with each ``key = ...`` line replaced by ``new`` ("" deletes it)."""
     text = SHIPPED.read_text(encoding="utf-8")
-    assert old in text
-    return _write(tmp_path, text.replace(old, new, 1))
+    for key, new in edits:
+        text, n = re.subn(rf"^{key} = .*$", new, text, count=1, flags=re.M)
+        assert n == 1, key
+    return _write(tmp_path, text)
 
 
 def test_shipped_files_load_and_flatten():
@@ -65,32 +69,29 @@ def test_derived_defaults():
 
 
 def test_per_axle_and_per_wheel_values(tmp_path):
-    f = _edited(tmp_path, "inertia = 1.7 ", "inertia = [1.5, 1.9] ")
+    f = _edited(tmp_path, ("inertia", "inertia = [1.5, 1.9]"))
     assert load_params(f).inertia == (1.5, 1.5, 1.9, 1.9)
-    f = _edited(tmp_path, "c1 = 1.1513", "c1 = [1.1, 1.2, 1.3, 1.4]")
+    f = _edited(tmp_path, ("c1", "c1 = [1.1, 1.2, 1.3, 1.4]"))
     assert load_params(f).c1 == (1.1, 1.2, 1.3, 1.4)
 
 
 @pytest.mark.parametrize(
-    ("old", "new", "words"),
+    ("edits", "words"),
     [
-        ("mass = 1093.2952334674046", "", ["missing key 'mass'", "[vehicle]", "kg"]),
-        ("mass = 1093.2952334674046", 'mass = "heavy"', ["vehicle.mass", "must be a number"]),
-        ("mass = 1093.2952334674046", "mass = -5.0", ["vehicle.mass", "-5.0", "outside", "kg"]),
-        ("theta = 100.0", "theta = true", ["observer.theta", "must be a number", "bool"]),
-        ('integrator = "euler"', 'integrator = "leapfrog"', ["observer.integrator", "rk4"]),
-        ("inertia = 1.7", "inertia = [1.7, 1.7, 1.7]", ["wheels.inertia", "list of 3"]),
-        ("sigma_x = 0.1", "sigma_x = 0.0", ["tire.sigma_x", "outside"]),
-        ("c3 = 0.2574", "c3 = 2.0\nc9 = 1.0", ["unknown key 'c9'", "[tire]"]),
-        (
-            "c2 = 23.11                       # [-]\nc3 = 0.2574",
-            "c2 = 0.6\nc3 = 1.0",
-            ["no rising branch", "c3 = 1"],
-        ),
+        ([("mass", "")], ["missing key 'mass'", "[vehicle]", "kg"]),
+        ([("mass", 'mass = "heavy"')], ["vehicle.mass", "must be a number"]),
+        ([("mass", "mass = -5.0")], ["vehicle.mass", "-5.0", "outside", "kg"]),
+        ([("theta", "theta = true")], ["observer.theta", "must be a number", "bool"]),
+        ([("integrator", 'integrator = "leapfrog"')], ["observer.integrator", "rk4"]),
+        ([("inertia", "inertia = [1.7, 1.7, 1.7]")], ["wheels.inertia", "list of 3"]),
+        ([("sigma_x", "sigma_x = 0.0")], ["tire.sigma_x", "outside"]),
+        ([("c3", "c3 = 0.4\nc9 = 1.0")], ["unknown key 'c9'", "[tire]"]),
+        ([("c2", "c2 = 0.6"), ("c3", "c3 = 1.0")], ["no rising branch", "c3 = 1"]),
+        ([("ext_gain_vy", "ext_gain_vy = 1.5")], ["observer.ext_gain_vy", "outside"]),
     ],
 )
-def test_bad_values_give_one_clear_sentence(tmp_path, old, new, words):
-    f = _edited(tmp_path, old, new)
+def test_bad_values_give_one_clear_sentence(tmp_path, edits, words):
+    f = _edited(tmp_path, *edits)
     with pytest.raises(ConfigError) as exc:
         load_params(f)
     msg = str(exc.value)
