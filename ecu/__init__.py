@@ -1,4 +1,6 @@
-"""vecu observer ECU: communication (``ecu.com``), observer (``ecu.observer``), runtime (``ecu.runtime``).
+"""vecu observer ECU.
+
+Communication (``ecu.com``), observer (``ecu.observer``), runtime (``ecu.runtime``).
 
 ``ecu`` imports nothing from ``plant`` or ``tools``; the bus is always injected.
 """

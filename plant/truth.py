@@ -35,7 +35,8 @@ TORQUE = 32  # [N m] resultant wheel torque T = drive - brake - rolling resistan
 N_TRUTH = 36
 
 NAMES = (
-    "vx vy yaw_rate yaw sideslip ax ay roll pitch pos_x pos_y swa".split()
+    ["vx", "vy", "yaw_rate", "yaw", "sideslip", "ax", "ay", "roll", "pitch", "pos_x", "pos_y"]
+    + ["swa"]
     + [f"{q}_{w}" for q in ("omega", "delta", "fx", "fy", "fz", "torque") for w in WHEELS]
 )
 assert len(NAMES) == N_TRUTH

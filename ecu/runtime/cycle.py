@@ -250,9 +250,9 @@ def _check_round_trip(mi, out_val, out_bytes, out_msg, out_sig, out_sigf, c) -> 
         raw = kernels.extract_raw(word, out_sig[k, 0], out_sig[k, 1], out_sig[k, 2])
         phys = raw * out_sigf[k, F_SCALE] + out_sigf[k, F_OFFSET]
         lsb = abs(out_sigf[k, F_SCALE])
-        if raw == out_sig[k, 3] or raw == out_sig[k, 4]:  # at a range end: may be saturated
-            if abs(phys - out_val[k]) > 0.5 * lsb:
-                continue
+        at_end = raw == out_sig[k, 3] or raw == out_sig[k, 4]
+        if at_end and abs(phys - out_val[k]) > 0.5 * lsb:  # saturated: counted elsewhere
+            continue
         err = abs(phys - out_val[k]) / lsb
         ppm = np.int64(err * 1e6)
         if ppm > c[C_MAX_QUANT_ERR_PPM]:

@@ -1,4 +1,4 @@
-"""`pip install .` into a fresh venv, then `vecu --help` and the shipped DBCs from another directory."""
+"""`pip install .` into a fresh venv; then `vecu --help` and the DBCs from another directory."""
 
 from __future__ import annotations
 

@@ -29,8 +29,11 @@ class NetNs:
         if r.returncode != 0:
             self.why = f"ip netns add is not permitted here ({r.stderr.strip()})"
             return self
-        for cmd in (["link", "set", "lo", "up"], ["link", "set", "lo", "multicast", "on"],
-                    ["route", "add", "224.0.0.0/4", "dev", "lo"]):
+        for cmd in (
+            ["link", "set", "lo", "up"],
+            ["link", "set", "lo", "multicast", "on"],
+            ["route", "add", "224.0.0.0/4", "dev", "lo"],
+        ):
             r = _ip("netns", "exec", self.name, "ip", *cmd)
             if r.returncode != 0:
                 self.why = f"cannot set up loopback multicast in the namespace ({r.stderr.strip()})"

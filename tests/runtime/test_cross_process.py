@@ -24,7 +24,7 @@ import dbc
 from tools.embedded import EmbeddedRun
 
 sys.path.insert(0, os.path.dirname(__file__))
-from netns import NetNs  # noqa: E402
+from netns import NetNs
 
 GROUP = "239.74.163.7"
 DURATION = 6.0
@@ -62,7 +62,8 @@ def _series(log_path):
         except KeyError:
             continue
         out.setdefault(m.name, []).append(
-            (msg.timestamp, DB.decode_message(msg.arbitration_id, msg.data, decode_choices=False)))
+            (msg.timestamp, DB.decode_message(msg.arbitration_id, msg.data, decode_choices=False))
+        )
     return out
 
 
@@ -72,8 +73,9 @@ def _score(series):
     tt = np.array([t for t, _ in truth])
     ev, et = [], []
     tq_truth = series["TRUTH_WHEEL_TORQUE"]
-    for (t, sp), (_, tq) in zip(series["EST_VEHICLE_SPEED"], series["EST_WHEEL_TORQUE"],
-                                strict=False):
+    for (t, sp), (_, tq) in zip(
+        series["EST_VEHICLE_SPEED"], series["EST_WHEEL_TORQUE"], strict=False
+    ):
         k = np.searchsorted(tt, t) - 1
         if k < 1 or sp["VX"] <= -327 or tq["T_FL"] <= -4096:
             continue
@@ -91,18 +93,58 @@ def test_plant_and_ecu_as_two_processes_on_udp_multicast(tmp_path):
         bus = ["--interface", "udp_multicast", "--channel", GROUP]
         log = tmp_path / "traffic.log"
         env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-        rec = subprocess.Popen([*ns.prefix(), sys.executable, "-m", "can.logger", "-i",
-                                "udp_multicast", "-c", GROUP, "-f", str(log)],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
-        ecu = subprocess.Popen([*ns.prefix(), *VECU, "ecu", *bus, "--duration",
-                                str(DURATION + 4), "--summary-json", str(tmp_path / "ecu.json")],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                               env=env)
+        rec = subprocess.Popen(
+            [
+                *ns.prefix(),
+                sys.executable,
+                "-m",
+                "can.logger",
+                "-i",
+                "udp_multicast",
+                "-c",
+                GROUP,
+                "-f",
+                str(log),
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            env=env,
+        )
+        ecu = subprocess.Popen(
+            [
+                *ns.prefix(),
+                *VECU,
+                "ecu",
+                *bus,
+                "--duration",
+                str(DURATION + 4),
+                "--summary-json",
+                str(tmp_path / "ecu.json"),
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+        )
         try:
             _wait_for(ecu, "running on", timeout=180)
-            plant = subprocess.run([*ns.prefix(), *VECU, "plant", *bus, "--model", "twotrack",
-                                    "--realtime", "--duration", str(DURATION)],
-                                   capture_output=True, text=True, timeout=180, env=env)
+            plant = subprocess.run(
+                [
+                    *ns.prefix(),
+                    *VECU,
+                    "plant",
+                    *bus,
+                    "--model",
+                    "twotrack",
+                    "--realtime",
+                    "--duration",
+                    str(DURATION),
+                ],
+                capture_output=True,
+                text=True,
+                timeout=180,
+                env=env,
+            )
             assert plant.returncode == 0, plant.stderr
             ecu.wait(timeout=60)
             assert ecu.returncode == 0
@@ -150,13 +192,22 @@ def _has_vcan() -> str | None:
 def test_plant_and_ecu_on_socketcan_vcan0(tmp_path):
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     bus_args = ["--interface", "socketcan", "--channel", "vcan0"]
-    ecu = subprocess.Popen([*VECU, "ecu", *bus_args, "--duration", "6"],
-                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
+    ecu = subprocess.Popen(
+        [*VECU, "ecu", *bus_args, "--duration", "6"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
     listener = can.Bus(interface="socketcan", channel="vcan0")
     try:
         _wait_for(ecu, "running on", timeout=180)
-        plant = subprocess.run([*VECU, "plant", *bus_args, "--model", "twotrack", "--realtime",
-                                "--duration", "3"], capture_output=True, text=True, timeout=120)
+        plant = subprocess.run(
+            [*VECU, "plant", *bus_args, "--model", "twotrack", "--realtime", "--duration", "3"],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
         assert plant.returncode == 0, plant.stderr
         est = []
         t_end = time.monotonic() + 1.0

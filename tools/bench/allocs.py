@@ -49,8 +49,12 @@ def _build():
         return None
     out = Path(tempfile.mkdtemp(prefix="vecu-alloc-")) / "alloc_counter.so"
     inc = sysconfig.get_paths()["include"]
-    res = subprocess.run([cc, "-O2", "-shared", "-fPIC", f"-I{inc}", str(_SRC), "-o", str(out)],
-                         capture_output=True, text=True, timeout=120)
+    res = subprocess.run(
+        [cc, "-O2", "-shared", "-fPIC", f"-I{inc}", str(_SRC), "-o", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     if res.returncode != 0:
         return None
     _lib = ctypes.PyDLL(str(out))

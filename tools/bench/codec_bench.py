@@ -1,14 +1,15 @@
 """Codec benchmark: our decode/encode against cantools' decode_message/encode_message.
 
 Three ways of ours are measured in the same run as cantools:
-- ``single``: one ``Codec.decode``/``Codec.encode`` call per frame from Python. This
-  is bound by numba's dispatch cost (~0.3 us per call on a 2-core VM) and is what
-  tools use.
+- ``single``: one ``Codec.decode``/``Codec.encode`` call per frame from Python.
+  This is bound by numba's dispatch cost (~0.3 us per call on a 2-core VM) and is
+  what tools use.
 - ``batch``: what the ECU does every cycle: the drain loop stages each received
   ``can.Message`` (``RxStage.put``) and one ``decode_batch`` call decodes all of them;
   ``batch_decode_per_frame`` includes the staging from Python (4 frames a cycle),
-  ``batch_decode_kernel_per_frame`` is the decode kernel alone on staged frames. Encode likewise encodes all output
-  messages in one kernel call per cycle (``encode_all``).
+  ``batch_decode_kernel_per_frame`` is the decode kernel alone on staged frames.
+  Encode likewise encodes all output messages in one kernel call per cycle
+  (``encode_all``).
 Targets (SPEC section 5): decode <= 0.5 us, encode <= 1 us per frame median, and each
 >= 5x faster than cantools.
 

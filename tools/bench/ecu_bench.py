@@ -43,8 +43,14 @@ class _Frames:
         c = self.codec
         for m, ws in (("WHEEL_SPEED_FRONT", ("FL", "FR")), ("WHEEL_SPEED_REAR", ("RL", "RR"))):
             c.set_values(c.message_index(m), {f"WS_{w}": 60.0 for w in ws})
-        self.msgs = [can.Message(arbitration_id=int(c.frame_id[c.message_index(n)]),
-                                 data=bytearray(8), is_extended_id=False) for n in INPUTS]
+        self.msgs = [
+            can.Message(
+                arbitration_id=int(c.frame_id[c.message_index(n)]),
+                data=bytearray(8),
+                is_extended_id=False,
+            )
+            for n in INPUTS
+        ]
         self.index = [c.message_index(n) for n in INPUTS]
 
     def send(self, bus) -> None:
@@ -75,8 +81,11 @@ def ecu_cycle(cycles: int = 3000) -> dict:
             t0 = clock()
             ecu.compute((cycles + k) * 10 * NS_PER_MS)
             compute[k] = clock() - t0
-        return {"ecu_cycle": stats(full[100:]), "ecu_compute": stats(compute[100:]),
-                "target_median_us": 100.0}
+        return {
+            "ecu_cycle": stats(full[100:]),
+            "ecu_compute": stats(compute[100:]),
+            "target_median_us": 100.0,
+        }
     finally:
         plant.shutdown()
         bus.shutdown()
@@ -118,8 +127,13 @@ def _input_cycles(n: int = 15) -> list[list[can.Message]]:
     for _ in range(n):
         cyc = []
         for mi, msg in zip(frames.index, frames.msgs, strict=True):
-            cyc.append(can.Message(arbitration_id=msg.arbitration_id, is_extended_id=False,
-                                   data=bytes(frames.codec.encode(mi))))
+            cyc.append(
+                can.Message(
+                    arbitration_id=msg.arbitration_id,
+                    is_extended_id=False,
+                    data=bytes(frames.codec.encode(mi)),
+                )
+            )
         out.append(cyc)
     return out
 
@@ -135,8 +149,10 @@ def allocation_figures(cycles: int = 20_000) -> dict:
         ecu.step(t[0])
         t[0] += 10 * NS_PER_MS
 
-    res = {"ours_net": net_growth(step, cycles, warmup=500),
-           "ours_allocator_calls_per_cycle": allocator_calls_per_call(step, cycles // 4)}
+    res = {
+        "ours_net": net_growth(step, cycles, warmup=500),
+        "ours_allocator_calls_per_cycle": allocator_calls_per_call(step, cycles // 4),
+    }
     ring.shutdown()
     ch = f"vecu-bench-alloc-{time.monotonic_ns()}"
     plant = can.Bus(interface="virtual", channel=ch)
@@ -157,9 +173,12 @@ def allocation_figures(cycles: int = 20_000) -> dict:
         calls = allocator_calls_per_call(vstep, cycles // 4)
         res["virtual_bus_allocator_calls_per_cycle"] = calls
         res["python_can_allocator_calls_per_frame"] = (
-            (calls - res["ours_allocator_calls_per_cycle"]) / (2 * (len(INPUTS) + 7)))
-        res["note"] = ("python-can's share counts the plant's sends and drains too: per frame "
-                       "= (virtual - ours) / (2 x 11 frames a cycle, each sent and received)")
+            calls - res["ours_allocator_calls_per_cycle"]
+        ) / (2 * (len(INPUTS) + 7))
+        res["note"] = (
+            "python-can's share counts the plant's sends and drains too: per frame "
+            "= (virtual - ours) / (2 x 11 frames a cycle, each sent and received)"
+        )
     finally:
         plant.shutdown()
         bus.shutdown()

@@ -13,4 +13,7 @@ COMMANDS: list[str] = [
     "ecu",
     "dbc_doc",
     "plant",
+    "dump",
+    "replay",
+    "report",
 ]

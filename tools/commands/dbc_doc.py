@@ -69,7 +69,11 @@ def render_layout(paths: Iterable[Path]) -> str:
                 )
             out.append("")
             for s in m.signals:
-                out.append(f"- `{s.name}`: {s.comment}")
+                values = ""
+                if s.choices:
+                    pairs = ", ".join(f"{k} = {v}" for k, v in s.choices.items())
+                    values = f" Values: {pairs}."
+                out.append(f"- `{s.name}`: {s.comment}{values}")
             out.append("")
     return "\n".join(out).rstrip() + "\n"
 

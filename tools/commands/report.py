@@ -1,0 +1,10 @@
+NAME = "report"
+HELP = "todo"
+
+
+def add_arguments(p):
+    pass
+
+
+def run(args):
+    return 0
