@@ -50,7 +50,8 @@ from ecu.jit import kernel
 REJECT_LENGTH = 5
 REJECT_RANGE = 6
 REJECT_UNKNOWN_ID = 7
-RESULT_NAMES = (*e2e.VERDICT_NAMES, "BAD_LENGTH", "OUT_OF_RANGE", "UNKNOWN_ID")
+REJECT_BABBLING = 8  # set by the ECU cycle: more frames of one input in a cycle than allowed
+RESULT_NAMES = (*e2e.VERDICT_NAMES, "BAD_LENGTH", "OUT_OF_RANGE", "UNKNOWN_ID", "BABBLING")
 
 
 @kernel

@@ -5,7 +5,7 @@ receive time, 8 data bytes) of preallocated buffers; one ``kernels.decode_batch`
 call then checks and decodes them all. The buffers are bytearrays written through
 typed memoryviews (cheap from Python) and read through numpy views (by numba).
 
-Frames that cannot be ours get ID -1 (29-bit IDs, remote frames); error frames are
+Frames that cannot be ours get ID -1 (29-bit IDs, remote frames, FD frames); error frames are
 counted and not staged. Only the first 8 data bytes are kept, the real length is
 recorded, so an FD or over-long frame is rejected on its length.
 """
@@ -47,7 +47,9 @@ class RxStage:
             return False
         data = msg.data
         n = len(data)
-        if msg.is_extended_id or msg.is_remote_frame:
+        # classic data frames with an 11-bit ID only: the DBC contract is classic CAN, so
+        # an FD frame is not an expected (ID, length) pair even with 8 bytes
+        if msg.is_extended_id or msg.is_remote_frame or msg.is_fd:
             self._ids_mv[k] = -1
         else:
             self._ids_mv[k] = msg.arbitration_id

@@ -2,7 +2,7 @@
 
 One right-hand side, ``deriv``, serves three users (``kind``):
     KIND_PAPER     the UIO of eq. 47/48 (slip from the MEASURED wheel speeds, G_X = 0)
-    KIND_EXTENDED  the same plus yaw-rate / lateral-acceleration corrections and lagged loads
+    KIND_EXTENDED  the same plus yaw-rate / acceleration corrections, lagged loads, slip from w^
     KIND_OPEN      the open-loop "BO" model of eq. 17: known torques, wheel speeds integrate freely
 
 Equations (paper numbering), state/input/output slots in ``ecu.observer.slots``, parameters in
@@ -28,6 +28,39 @@ Departures from the paper (SPEC section 4 errata), each also commented where it 
     9 aerodynamic drag acts on the body (Vx equation), not on the wheels
    10 hypothesis 3 (contraction of X) needs v_lon > 0 and the rising branch of mu(g): the slip
       denominators are guarded and wheels past the friction peak are flagged (``QUALITY``)
+Extended mode (KIND_EXTENDED, beyond the paper; each term is commented where it is coded):
+    slip    g_l = (w^ R_r - v_lon) / v_lon with the observer's OWN wheel speed w^ instead of the
+            measured w: the toothed-wheel speed carries ~0.09 rad/s RMS of period-measurement
+            and tooth-pitch ripple, which eq. 15 turns into ~+-300 N of F^x (slip stiffness
+            ~80 kN); w^ follows w through the 2 theta / theta^2 correction (a double pole at
+            -theta), so the ripple above ~theta is attenuated. In steady phases w^ = w (no
+            bias); at a torque step w^ lags w while T^ is learnt, which the ax force balance
+            and the Vx blend below cover (measured: F^x error halved on the realistic sensors).
+    relax   dFx = (|v_lon| / sigma_x,ext) (F_x0 - Fx) + k_fx M e_ax Fz_ij / sum Fz, with its own
+            relaxation length (a low-pass of the remaining ripple, in distance: 1 m is 50 ms at
+            70 km/h) and the longitudinal force balance (eq. 1, first line, as a measurement):
+            e_ax = (ax_meas,c - b_ax) - (sum Fxb - F_drag) / M. The ax error is shared by load
+            like the ay error of Fy (the grip each wheel can give). Left/right split by load
+            measured better (yaw) than per axle.
+    offset  db_ax = (ax_meas,c - ax_tire - b_ax) / tau_b, ax_tire = (sum Fxb0 - F_drag) / M
+            from eq. 15 with the MEASURED wheel speeds (the paper's slip: noisy, which tau_b
+            averages, but free of w^'s lag at torque steps, which would otherwise leak into
+            b_ax): b_ax is the slow disagreement of the accelerometer with the tire model
+            (sensor bias, the pitch-gravity model on a sensor without gravity, tire-fit bias).
+            Removing it, the ax correction acts only on the content faster than tau_b (a
+            complementary filter): the wheel speeds stay the speed anchor and an ax bias cannot
+            drive Vx^ away (an uncorrected bias b would offset Vx^ by ~(sigma k_fx / v) M b v /
+            (4 C_s), C_s the slip stiffness).
+    Vx      dVx = (1 - k_vx) ax^ + k_vx (ax_meas,c - b_ax) + r Vy (a blend like k_vy's): the
+            speed follows the accelerometer through torque steps, where F^x lags.
+    tilt    ax_meas,c = ax_m - g k_pitch AXF, ay_meas,c = ay_m - g k_roll AYF: the body's pitch
+            and roll follow the low-passed accelerations (the load-transfer lag tau_load), not
+            the present ones (``tilt_compensated_lagged``; quasi-static when tau_load = 0).
+    yaw/ay  dr += k_r (r_meas - r), dVy += k_vy e_ay + k_rvy e_r, dFy_ij += k_fy M e_ay Fz_ij/sum Fz
+    loads   eq. 16 from ax, ay low-passed with tau_load, roll-stiffness front share, effective
+            load-transfer height; ax, ay compensated for the gravity of body pitch and roll.
+Every extended term is zero in the paper mode (the paper observer is unchanged) and vanishes at
+the truth in steady phases (tests/observer/test_uio.py, test_extended_longitudinal.py).
 Guards: max(|v_lon|, v_min) in slip denominators and the relaxation speed, Fz >= 0, mu(g) evaluated
 at g <= g_max and never negative (the c3 g term would turn it negative for huge slips).
 """
@@ -44,11 +77,15 @@ from ecu.observer.params import (
     P_DRAG,
     P_EF,
     P_ER,
+    P_EXT_AX_TAU,
     P_EXT_H,
+    P_EXT_K_FX,
     P_EXT_K_FY,
     P_EXT_K_R,
     P_EXT_K_RVY,
+    P_EXT_K_VX,
     P_EXT_K_VY,
+    P_EXT_SIGX,
     P_G,
     P_G_MAX,
     P_GPEAK,
@@ -77,6 +114,7 @@ from ecu.observer.slots import (
     AY,
     AY_MODEL,
     AYF,
+    BAX,
     DELTA,
     FX,
     FY,
@@ -174,6 +212,20 @@ def tilt_compensated(u, p):
 
 
 @kernel
+def tilt_compensated_lagged(x, s: int, u, p):
+    """(ax, ay) [m/s^2] like ``tilt_compensated``, with the body's pitch and roll lagging.
+
+    The body pitches and rolls on its suspension with the same lag as the load transfer: the
+    angles follow the low-passed accelerations x[AXF], x[AYF] (tau_load), not the present ones,
+    so ax = ax_m - g k_pitch AXF, ay = ay_m - g k_roll AYF (the quasi-static form when settled).
+    Beyond the paper (extended mode only).
+    """
+    ax = u[AX] - p[P_G] * p[P_PITCH_GRAD] * x[s + AXF]
+    ay = u[AY] - p[P_G] * p[P_ROLL_GRAD] * x[s + AYF]
+    return ax, ay
+
+
+@kernel
 def load_inputs(x, s: int, u, p, kind: int):
     """(ax, ay, front share, lateral height) of the loads: paper eq. 16 or extended mode's."""
     if kind == KIND_EXTENDED:
@@ -202,6 +254,7 @@ def deriv(x, s: int, d: int, u, p, kind: int, y, write_y: bool) -> None:
     sum_fyb = 0.0
     mz = 0.0
     sum_fz = 0.0
+    sum_fx0b = 0.0
     for k in range(4):
         xk, yk = wheel_position(p, k)
         dl = u[DELTA + k]
@@ -214,8 +267,10 @@ def deriv(x, s: int, d: int, u, p, kind: int, y, write_y: bool) -> None:
         v_lat = -vxb * sd + vyb * cd
         fz = wheel_load(p, k, ax_l, ay_l, share_f, h_lat)
         sum_fz += fz
-        # Observer: f_X uses the MEASURED wheel speed (eq. 47: f(x1 = y, X^, u)); open loop: own.
-        w_slip = x[s + W + k] if kind == KIND_OPEN else u[OMEGA + k]
+        # Paper observer: f_X uses the MEASURED wheel speed (eq. 47: f(x1 = y, X^, u)); open
+        # loop: its own. Extended mode (departure): the estimate w^, a filtered measurement,
+        # because the ABS ripple enters the slip directly (module docstring, "slip").
+        w_slip = u[OMEGA + k] if kind == KIND_PAPER else x[s + W + k]
         # Guard (hypothesis 3, erratum 10): slip denominator and relaxation speed >= v_min.
         den = abs(v_lon)
         if den < vmin:
@@ -231,9 +286,18 @@ def deriv(x, s: int, d: int, u, p, kind: int, y, write_y: bool) -> None:
         fy0 = gt * mog * fz
         fx = x[s + FX + k]
         fy = x[s + FY + k]
+        if kind == KIND_EXTENDED:
+            # The ax offset's reference: eq. 15 with the MEASURED wheel speed (the paper's
+            # slip), noisy but without w^'s lag at torque steps; tau_b averages the noise.
+            glm = (u[OMEGA + k] * p[P_RR + k] - v_lon) / den
+            gm = math.sqrt(glm * glm + gt * gt)
+            mogm = mu_over_g(gm, c1, c2, c3, gmax)
+            sum_fx0b += (glm * cd - gt * sd) * mogm * fz
         # Erratum 2: both forces relax with the rolling speed |v_lon| / sigma (eq. 14 as printed
         # uses Vx and Vy; Vy freezes Fy when driving straight).
-        x[d + FX + k] = den / p[P_SIGX + k] * (fx0 - fx)
+        # Extended mode: its own longitudinal relaxation length (a low-pass of the ABS ripple).
+        sigx = p[P_EXT_SIGX + k] if kind == KIND_EXTENDED else p[P_SIGX + k]
+        x[d + FX + k] = den / sigx * (fx0 - fx)
         x[d + FY + k] = den / p[P_SIGY + k] * (fy0 - fy)
         fxb = fx * cd - fy * sd
         fyb = fx * sd + fy * cd
@@ -276,24 +340,42 @@ def deriv(x, s: int, d: int, u, p, kind: int, y, write_y: bool) -> None:
     x[d + PSI] = r  # erratum 8: psi^ = integral of r^ (open loop)
     x[d + AXF] = 0.0
     x[d + AYF] = 0.0
+    x[d + BAX] = 0.0
     if kind == KIND_EXTENDED:
-        # Beyond the paper: the measured yaw rate and lateral acceleration correct X^.
+        # Beyond the paper: the measured yaw rate and accelerations correct X^.
         e_r = u[YAW_RATE] - r
-        ax_c, ay_c = tilt_compensated(u, p)
+        tau = p[P_LOAD_TAU]
+        if tau > 0.0:
+            # The body pitches/rolls with the load-transfer lag: gravity seen with that lag.
+            ax_c, ay_c = tilt_compensated_lagged(x, s, u, p)
+        else:
+            ax_c, ay_c = tilt_compensated(u, p)
         e_ay = ay_c - ay_m
+        # Longitudinal force balance: the compensated ax minus its slow offset b_ax.
+        e_ax = ax_c - x[s + BAX] - ax_m
+        # Blend (dimensionless): dVx = (1 - k) ax^ + k (ax_meas - b_ax) + r Vy.
+        x[d + VX] += p[P_EXT_K_VX] * e_ax
         x[d + R] += p[P_EXT_K_R] * e_r
         # Blend (dimensionless): dVy = (1 - k) ay^ + k ay_meas - r Vx + k_rvy e_r.
         x[d + VY] += p[P_EXT_K_VY] * e_ay + p[P_EXT_K_RVY] * e_r
         kfy = p[P_EXT_K_FY] * m * e_ay
+        kfx = p[P_EXT_K_FX] * m * e_ax
         if sum_fz > 0.0:
             for k in range(4):
-                # Share the missing lateral force by load (the wheels' share of the grip).
-                x[d + FY + k] += kfy * wheel_load(p, k, ax_l, ay_l, share_f, h_lat) / sum_fz
-        tau = p[P_LOAD_TAU]
+                # Share the missing lateral and longitudinal force by load (each wheel's share
+                # of the grip).
+                sh = wheel_load(p, k, ax_l, ay_l, share_f, h_lat) / sum_fz
+                x[d + FY + k] += kfy * sh
+                x[d + FX + k] += kfx * sh  # wheel frame; body frame x cos(delta) ~ 1
         if tau > 0.0:
             # Dynamic load transfer: the body's roll/pitch lag the accelerations.
             x[d + AXF] = (ax_c - x[s + AXF]) / tau
             x[d + AYF] = (ay_c - x[s + AYF]) / tau
+        tau_b = p[P_EXT_AX_TAU]
+        if tau_b > 0.0:
+            # Slow offset of the accelerometer against the tire model's force balance.
+            ax_tire = (sum_fx0b - p[P_DRAG] * vx * abs(vx)) / m
+            x[d + BAX] = (ax_c - ax_tire - x[s + BAX]) / tau_b
     if write_y:
         y[AX_MODEL] = ax_m
         y[AY_MODEL] = ay_m

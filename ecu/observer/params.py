@@ -63,7 +63,11 @@ P_GPEAK = 57  # [-] 4 resultant slip of the friction peak, derived: ln(c1 c2 / c
 P_EXT_H = 61  # [m] extended mode: effective height of the lateral load transfer
 P_ROLL_GRAD = 62  # [rad/(m/s^2)] extended mode: body roll per lateral acceleration
 P_PITCH_GRAD = 63  # [rad/(m/s^2)] extended mode: nose-down pitch per deceleration
-N_P = 64
+P_EXT_K_FX = 64  # [1/s] extended mode: ax error correction of Fx^ (force balance)
+P_EXT_SIGX = 65  # [m] 4 extended mode: longitudinal relaxation lengths (noise low-pass)
+P_EXT_AX_TAU = 69  # [s] extended mode: time constant of the accelerometer-offset estimate
+P_EXT_K_VX = 70  # [-] extended mode: blend of the measured ax into dVx^ (0 model .. <1)
+N_P = 71
 # Slot numbers only ever get appended: numba's cache keys a kernel on its own file, so a
 # kernel in another module that captured an old slot number would silently read the wrong one.
 
@@ -99,6 +103,9 @@ _SCALARS: dict[str, tuple[str, str, float, float, str, Any]] = {
     "load_height": ("observer", "float", 0.05, 3.0, "m", -1.0),
     "roll_gradient": ("observer", "float", 0.0, 0.2, "rad per m/s^2", 0.0),
     "pitch_gradient": ("observer", "float", 0.0, 0.2, "rad per m/s^2", 0.0),
+    "ext_gain_fx": ("observer", "float", 0.0, 1000.0, "1/s", 0.0),
+    "ax_offset_tau": ("observer", "float", 0.0, 100.0, "s (0: no offset estimate)", 0.0),
+    "ext_gain_vx": ("observer", "float", 0.0, 0.9, "- (blend, < 1 keeps the wheel anchor)", 0.0),
 }
 # Optional keys whose default is derived from other values (-1.0 above): key -> meaning.
 _DERIVED = {
@@ -114,6 +121,7 @@ _WHEEL: dict[str, tuple[str, float, float, str, Any]] = {
     "c1": ("tire", 0.05, 3.0, "-", None),
     "c2": ("tire", 0.5, 500.0, "-", None),
     "c3": ("tire", 0.0, 2.0, "-", None),
+    "ext_sigma_x": ("observer", 0.005, 5.0, "m", "sigma_x"),
 }
 
 
@@ -152,6 +160,9 @@ class VehicleParams:
     load_height: float
     roll_gradient: float
     pitch_gradient: float
+    ext_gain_fx: float
+    ax_offset_tau: float
+    ext_gain_vx: float
     inertia: tuple[float, float, float, float]
     rolling_radius: tuple[float, float, float, float]
     loaded_radius: tuple[float, float, float, float]
@@ -160,6 +171,7 @@ class VehicleParams:
     c1: tuple[float, float, float, float]
     c2: tuple[float, float, float, float]
     c3: tuple[float, float, float, float]
+    ext_sigma_x: tuple[float, float, float, float]
 
     @property
     def wheelbase(self) -> float:
@@ -201,6 +213,9 @@ class VehicleParams:
         p[P_EXT_H] = self.load_height if self.load_height > 0.0 else self.cg_height
         p[P_ROLL_GRAD] = self.roll_gradient
         p[P_PITCH_GRAD] = self.pitch_gradient
+        p[P_EXT_K_FX] = self.ext_gain_fx
+        p[P_EXT_AX_TAU] = self.ax_offset_tau
+        p[P_EXT_K_VX] = self.ext_gain_vx
         for base, vals in (
             (P_IW, self.inertia),
             (P_RR, self.rolling_radius),
@@ -210,6 +225,7 @@ class VehicleParams:
             (P_C1, self.c1),
             (P_C2, self.c2),
             (P_C3, self.c3),
+            (P_EXT_SIGX, self.ext_sigma_x),
         ):
             p[base : base + 4] = vals
         for k in range(4):

@@ -16,6 +16,8 @@ State x (paper eq. 18: x = (x1, X), x1 = wheel speeds, X = (Vx, Vy, r, Fx_ij, Fy
     T      4  [N m]    unknown-input estimates T^_ij (paper eq. 21); in the open-loop model the
                        known torques are copied here
     AXF, AYF  [m/s^2]  low-passed measured accelerations (extended mode's dynamic load transfer)
+    BAX       [m/s^2]  extended mode: slow offset of the tilt-compensated ax against the tire
+                       model's force balance (sensor bias, gravity-model error), removed from ax
     CONV_T    [s]      time the filtered innovation has stayed below the convergence tolerance
     INNOV_F   [rad/s]  low-passed max_ij |w_ij - w^_ij|
     WORK..    scratch of the integrator (not state; keeps the step allocation-free)
@@ -61,10 +63,11 @@ FY = 12  # [N] 4 lateral forces, wheel frame
 T = 16  # [N m] 4 torque estimates (unknown input)
 AXF = 20  # [m/s^2] low-passed measured ax (extended mode)
 AYF = 21  # [m/s^2] low-passed measured ay (extended mode)
-N_ODE = 22  # slots 0..N_ODE-1 are integrated by the ODE solver
-CONV_T = 22  # [s] time the innovation has been small
-INNOV_F = 23  # [rad/s] low-passed innovation
-N_STATE = 24  # the persistent state ends here
+BAX = 22  # [m/s^2] offset of the compensated ax against the tire model (extended mode)
+N_ODE = 23  # slots 0..N_ODE-1 are integrated by the ODE solver
+CONV_T = 23  # [s] time the innovation has been small
+INNOV_F = 24  # [rad/s] low-passed innovation
+N_STATE = 25  # the persistent state ends here
 # Integrator scratch (RK4 needs x0, an accumulator, a stage state and one derivative).
 WORK_X0 = N_STATE
 WORK_ACC = WORK_X0 + N_ODE
@@ -111,7 +114,7 @@ STATE_NAMES = (
     + [f"fx_{w}" for w in WHEELS]
     + [f"fy_{w}" for w in WHEELS]
     + [f"torque_{w}" for w in WHEELS]
-    + ["axf", "ayf", "conv_t", "innov_f"]
+    + ["axf", "ayf", "bax", "conv_t", "innov_f"]
 )
 assert len(STATE_NAMES) == N_STATE
 

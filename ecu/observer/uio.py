@@ -14,6 +14,14 @@ X = (Vx, Vy, r, Fx_ij, Fy_ij) and psi (erratum 8) follow ``ecu.observer.model.de
     loads from ax, ay low-passed with tau_load (suspension lag), a roll-stiffness front share and
     an effective load-transfer height; ax, ay corrected for the gravity seen by a rolled/pitched
     body (roll/pitch gradients), also in the ay error above.
+    Longitudinal channel (the ABS ripple, ~0.09 rad/s RMS, would otherwise reach F^x directly):
+    slips from w^ (not the measured w), their own relaxation length sigma_x,ext, and
+    dFx^_ij += k_fx M (ax_meas - b_ax - ax^) Fz_ij / sum Fz        (force balance, eq. 1)
+    db_ax = (ax_meas - ax_tires - b_ax) / tau_b                     (slow accelerometer offset)
+    dVx^ += k_vx (ax_meas - b_ax - ax^)                             (blend, k_vx < 1)
+    with ax_meas, ay_meas compensated for a pitch and roll that lag like the loads.
+    (equations and reasons: ``ecu.observer.model`` docstring). Explicit Euler needs
+    (v / sigma_x,ext + k_fx) dt < 1 for a non-oscillating F^x (1 ms: k_fx up to ~500 /s).
 
 All public functions are numba kernels over preallocated arrays (slots in ``slots``, parameters
 from ``VehicleParams.to_array()``), callable from other kernels, allocation-free. Every step
@@ -40,6 +48,7 @@ from ecu.observer.slots import (
     AXF,
     AY,
     AYF,
+    BAX,
     CONV_T,
     CONVERGED,
     DELTA,
@@ -111,6 +120,7 @@ def _clamp_state(x) -> None:
     x[PSI] = _clamp(x[PSI], -PSI_MAX, PSI_MAX, 0.0)
     x[AXF] = _clamp(x[AXF], -A_MAX, A_MAX, 0.0)
     x[AYF] = _clamp(x[AYF], -A_MAX, A_MAX, 0.0)
+    x[BAX] = _clamp(x[BAX], -A_MAX, A_MAX, 0.0)
 
 
 @kernel

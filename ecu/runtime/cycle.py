@@ -4,12 +4,15 @@
                        cycle counts, so a jump causes no false timeout)
     2. receive         every staged frame: one of our own IDs -> own echo (same bytes as
                        we sent: ignored) or foreign transmitter (counted, flagged 1 s);
-                       an input ID -> ``kernels.decode_frame`` (E2E, length, range);
+                       an input ID -> ``kernels.decode_frame`` (E2E, length, range),
+                       except frames beyond the G_MAX_RX_PER_CYCLE-th of one input in
+                       this cycle (babbling: counted, ignored unchecked);
                        anything else -> unknown ID (counted, ignored)
     3. validate        ``validate.validate_inputs``: E2E state, age, quality, plausibility
     4. observe         all inputs valid: hold u (wheel speeds, ax, ay, yaw rate, road-wheel
                        angles from the steering-wheel angle) and run G_SUBSTEPS observer
-                       steps of G_DT; any input invalid: the observer is frozen
+                       steps of G_DT; any input invalid: the observer coasts on the last
+                       valid u for G_COAST_CYCLES cycles, then is frozen
     5. publish         estimates into the output codec's values; dependent estimates NaN
                        (sent as their invalid raw) while inputs are invalid and for
                        G_RECOVERY_CYCLES cycles after they are valid again; encode every
@@ -18,7 +21,10 @@ Dependencies (paper model): every estimate depends on the wheel speeds, the stee
 angle and the IMU (the loads of eq. 16 feed the tire forces), except FZ, which depends on
 the IMU alone and stays valid when the wheel speeds or the steering angle fail.
 Detection: an input that stops is timed out at the 4th cycle without a frame, so the
-dependent estimates are sent invalid at most 40 ms after its last good frame.
+dependent estimates are sent invalid at most 40 ms after the cycle that took its last
+good frame. Measured from when the producer sent that frame, add the reception
+latency: up to one cycle when producer and ECU run on unaligned clocks, so < 50 ms
+(zero in lockstep, where the ECU drains the frames of its own instant).
 """
 
 from __future__ import annotations
@@ -65,6 +71,10 @@ from ecu.runtime.iomap import (
 )
 from ecu.runtime.slots import (
     C_AGE,
+    C_BABBLING,
+    C_BABBLING_CYCLES,
+    C_COAST_LEFT,
+    C_COASTED,
     C_CONVERGED,
     C_CYCLES,
     C_DEADLINE_MISSES,
@@ -82,14 +92,17 @@ from ecu.runtime.slots import (
     C_OWN_ECHO,
     C_QUANT_VIOLATIONS,
     C_RECOVERY_LEFT,
+    C_RX_THIS_CYCLE,
     C_SATURATIONS,
     C_TIME_JUMPS,
     C_TX_DEGRADED_UNTIL,
     C_UNKNOWN_ID,
     C_WORST_STEP_NS,
     C_WORST_STEP_PREV_NS,
+    G_COAST_CYCLES,
     G_DT,
     G_FLAG_CYCLES,
+    G_MAX_RX_PER_CYCLE,
     G_MODE,
     G_PERIOD_NS,
     G_RECOVERY_CYCLES,
@@ -148,15 +161,31 @@ def _receive(
             st_res[j] = kernels.REJECT_UNKNOWN_ID
             continue
         mi = in_id2msg[fid]
+        m = 0
+        while m < N_IN and io[I_MSG + m] != mi:
+            m += 1
+        if m < N_IN:
+            c[C_RX_THIS_CYCLE + m] += 1
+            if c[C_RX_THIS_CYCLE + m] > cfg[G_MAX_RX_PER_CYCLE]:
+                # babbling: ignored before any check, so the flood neither changes the
+                # E2E state nor costs more than G_MAX_RX_PER_CYCLE decodes per input
+                c[C_BABBLING + m] += 1
+                st_res[j] = kernels.REJECT_BABBLING
+                continue
         r = kernels.decode_frame(
             mi, st_data, 8 * j, st_len[j], now_ns, in_msg, in_sig, in_sigf, in_val, in_rx, crc
         )
         st_res[j] = r
         if r == e2e.OK or r == e2e.OKSOMELOST:
             c[C_FRAMES_TAKEN] += 1
-            for m in range(N_IN):
-                if io[I_MSG + m] == mi:
-                    c[C_AGE + m] = 0
+            if m < N_IN:
+                c[C_AGE + m] = 0
+    babbled = False
+    for m in range(N_IN):
+        if c[C_RX_THIS_CYCLE + m] > cfg[G_MAX_RX_PER_CYCLE]:
+            babbled = True
+    if babbled:
+        c[C_BABBLING_CYCLES] += 1
 
 
 @kernel
@@ -174,6 +203,19 @@ def _observe(in_val, io, x, u, p, y, c, cfg) -> None:
         observer_init(x, p, vx0)
     observer_substeps(x, u, p, cfg[G_DT], np.int64(cfg[G_SUBSTEPS]), np.int64(cfg[G_MODE]), y)
     c[C_OBSERVER_RUN] += 1
+    _guard(x, u, p, c, cfg)
+
+
+@kernel
+def _coast(x, u, p, y, c, cfg) -> None:
+    """Observer steps on the last valid inputs (u as the last all-valid cycle left it)."""
+    observer_substeps(x, u, p, cfg[G_DT], np.int64(cfg[G_SUBSTEPS]), np.int64(cfg[G_MODE]), y)
+    c[C_COASTED] += 1
+    _guard(x, u, p, c, cfg)
+
+
+@kernel
+def _guard(x, u, p, c, cfg) -> None:
     finite = True
     for i in range(ob.N_STATE):
         if not math.isfinite(x[i]):
@@ -308,6 +350,7 @@ def ecu_cycle(
     for m in range(N_IN):
         if c[C_AGE + m] < 1_000_000_000:
             c[C_AGE + m] += 1
+        c[C_RX_THIS_CYCLE + m] = 0
     _receive(
         n,
         st_ids,
@@ -331,9 +374,18 @@ def ecu_cycle(
     mask = validate_inputs(in_val, in_rx, io, c, cfg)
     if mask == ALL_VALID:
         _observe(in_val, io, x, u, p, y, c, cfg)
+        c[C_COAST_LEFT] = np.int64(cfg[G_COAST_CYCLES])
         if c[C_RECOVERY_LEFT] > 0:
             c[C_RECOVERY_LEFT] -= 1
     elif c[C_OBSERVER_RUN] > 0:
+        # Departure from a plain freeze: through a short outage the observer coasts on
+        # the last valid inputs (a zero-order hold, as during the 3-cycle timeout), so
+        # that its states keep pace with the vehicle. Frozen, the speeds (which the
+        # paper's observer does not correct, G_X = 0) lag by the outage and were still
+        # up to 0.25 m/s off when the estimates turned valid again (the fault soak).
+        if c[C_COAST_LEFT] > 0:
+            _coast(x, u, p, y, c, cfg)
+            c[C_COAST_LEFT] -= 1
         c[C_RECOVERY_LEFT] = np.int64(cfg[G_RECOVERY_CYCLES])
     _publish(mask, in_val, io, x, y, p, out_val, c, cfg)
     status = io[O_STATUS_MSG]

@@ -193,7 +193,14 @@ class ObserverEcu:
         out = {}
         for n in sorted(names, key=lambda n: getattr(s, n)):
             idx = getattr(s, n)
-            if n in ("C_AGE", "C_TIMEOUTS", "C_PLAUSIBILITY", "C_INVALIDATIONS"):
+            if n in (
+                "C_AGE",
+                "C_TIMEOUTS",
+                "C_PLAUSIBILITY",
+                "C_INVALIDATIONS",
+                "C_RX_THIS_CYCLE",
+                "C_BABBLING",
+            ):
                 for m, name in enumerate(s.INPUT_MESSAGES):
                     out[f"{n[2:].lower()}_{name}"] = int(self.c[idx + m])
             else:

@@ -49,7 +49,12 @@ C_TIME_JUMPS = 41  # cycles whose clock step was <= 0 or more than 5 periods
 C_LAST_NOW_NS = 42  # clock of the previous cycle [ns]
 C_MAX_QUANT_ERR_PPM = 43  # worst |round-trip error| / LSB seen, in parts per million
 C_CONVERGED = 44  # observer convergence flag as sent
-N_COUNTERS = 45
+C_RX_THIS_CYCLE = 45  # 4: frames of input m received in the current cycle
+C_BABBLING = 49  # 4: frames of input m ignored, more than G_MAX_RX_PER_CYCLE in one cycle
+C_BABBLING_CYCLES = 53  # cycles in which some input sent more than G_MAX_RX_PER_CYCLE frames
+C_COAST_LEFT = 54  # cycles the observer may still coast on the last valid inputs
+C_COASTED = 55  # cycles the observer coasted (inputs invalid, last valid inputs held)
+N_COUNTERS = 56
 
 # --- configuration (float64) ------------------------------------------------------------
 G_TIMEOUT_CYCLES = 0  # an input older than this many cycles is timed out (3 periods)
@@ -66,7 +71,9 @@ G_MODE = 10  # observer mode (MODE_PAPER / MODE_EXTENDED)
 G_FLAG_CYCLES = 11  # how long TX_DEGRADED / FOREIGN_TX stay set after an event [cycles]
 G_WINDOW_CYCLES = 12  # length of the worst-step-time window [cycles]
 G_PERIOD_NS = 13  # [ns] ECU cycle period (for clock-jump detection)
-N_CONFIG = 14
+G_MAX_RX_PER_CYCLE = 14  # frames of one input message decoded per cycle; more = babbling
+G_COAST_CYCLES = 15  # cycles the observer coasts on the last valid inputs in an outage
+N_CONFIG = 16
 
 DEFAULTS = {
     G_TIMEOUT_CYCLES: 3.0,
@@ -83,6 +90,11 @@ DEFAULTS = {
     G_FLAG_CYCLES: 100.0,
     G_WINDOW_CYCLES: 100.0,
     G_PERIOD_NS: 10_000_000.0,
+    # one frame per 10 ms period, plus one for the phase jitter between two free-running
+    # 10 ms clocks (producer and ECU): two frames of one message can land in one cycle
+    G_MAX_RX_PER_CYCLE: 2.0,
+    # an E2E error burst keeps an input INVALID for ~6 frames; coast through such outages
+    G_COAST_CYCLES: 10.0,
 }
 
 

@@ -88,6 +88,9 @@ def test_per_axle_and_per_wheel_values(tmp_path):
         ([("c3", "c3 = 0.4\nc9 = 1.0")], ["unknown key 'c9'", "[tire]"]),
         ([("c2", "c2 = 0.6"), ("c3", "c3 = 1.0")], ["no rising branch", "c3 = 1"]),
         ([("ext_gain_vy", "ext_gain_vy = 1.5")], ["observer.ext_gain_vy", "outside"]),
+        ([("ext_gain_vx", "ext_gain_vx = 1.0")], ["observer.ext_gain_vx", "outside"]),
+        ([("ext_sigma_x", "ext_sigma_x = [1.0, 0.0]")], ["observer.ext_sigma_x", "outside"]),
+        ([("ax_offset_tau", "ax_offset_tau = -1.0")], ["observer.ax_offset_tau", "outside"]),
     ],
 )
 def test_bad_values_give_one_clear_sentence(tmp_path, edits, words):

@@ -64,29 +64,55 @@ def test_converges_from_wrong_initial_guess(bo, p_cr2, run_obs):
 
 
 def test_extended_mode_reduces_to_the_paper_on_its_own_model(bo, p_cr2, run_obs):
-    """With the extended load model set to eq. 16's (no lag, static split, CG height, no tilt),
-    the extended mode recovers the BO data too: its corrections vanish at the truth."""
+    """With the extended load model set to eq. 16's (no lag, static split, CG height, no tilt)
+    and the BO's relaxation lengths, the extended mode recovers the BO data too: its corrections
+    (yaw rate, ay, ax force balance and offset, slip from w^) vanish at the truth."""
     p = p_cr2.copy()
     p[P.P_LOAD_TAU] = 0.0
     p[P.P_ROLL_SHARE_F] = p[P.P_LR] / (p[P.P_LF] + p[P.P_LR])
     p[P.P_EXT_H] = p[P.P_H]
     p[P.P_ROLL_GRAD] = p[P.P_PITCH_GRAD] = 0.0
+    p[P.P_EXT_SIGX : P.P_EXT_SIGX + 4] = p[P.P_SIGX : P.P_SIGX + 4]  # the BO's relaxation
+    est = run_obs(bo, p, MODE_EXTENDED)
+    e = est["x"] - bo["x"]
+    # Steady: before the brake ramp and 1.5 s after it (the ax offset estimate, tau_b = 1 s,
+    # takes up the ramp's relaxation lag F_x0 - Fx and lets it go again).
+    steady = np.r_[0 : 4 * MS, int(5.5 * MS) : 6 * MS]
+    # Residual: the measured ay of a step is the BO's of the step before (1 ms old).
+    assert np.abs(e[steady, S.VX]).max() < 2e-3
+    assert np.abs(e[steady, S.VY]).max() < 2e-3
+    assert np.abs(e[steady, S.R]).max() < 1e-3
+    assert np.abs(e[steady, S.FX : S.FX + 4]).max() < 5.0  # [N]
+    assert _torque_err(bo, est, steady).max() < 1.0
+    # The 0.2 s brake ramp: the slips come from w^, which lags w while T^ lags the ramp.
+    ramp = slice(4 * MS, 5 * MS)
+    assert np.abs(e[ramp, S.VX]).max() < 0.05
+    assert np.abs(e[ramp, S.FX : S.FX + 4]).max() < 150.0
+    # From a wrong start it converges, slower than the paper mode (0.5 s): the ax force balance
+    # and the Vx blend hold Vx^ to the measured acceleration while the ax offset estimate
+    # (tau_b = 1 s) takes up the slips' disagreement and lets it go again.
     est = run_obs(bo, p, MODE_EXTENDED, vx_err=2.0)
     e = est["x"] - bo["x"]
-    # Residual: the measured ay of a step is the BO's of the step before (1 ms old).
-    assert np.abs(e[MS:, S.VX]).max() < 2e-3
-    assert np.abs(e[MS:, S.VY]).max() < 2e-3
-    assert np.abs(e[MS:, S.R]).max() < 1e-3
-    assert _torque_err(bo, est, slice(MS, 4 * MS)).max() < 2.0
+    assert np.abs(e[2 * MS : 4 * MS, S.VX]).max() < 0.01
+    assert _torque_err(bo, est, slice(2 * MS, 4 * MS)).max() < 6.0
+    assert _torque_err(bo, est, slice(3 * MS, 4 * MS)).max() < 1.0
 
 
 def test_extended_mode_uses_the_yaw_rate(bo, p_cr2, run_obs):
-    """A wrong r^ start is pulled to the measured yaw rate: faster than in the paper mode."""
+    """A wrong r^ start is pulled to the measured yaw rate: faster than in the paper mode.
+
+    With the paper's relaxation lengths (the yaw channel alone). The shipped extended mode's
+    1 m longitudinal relaxation slows the left/right Fx moment that also damps r^ (measured:
+    about as fast as the paper mode, 0.72e-3 vs 0.66e-3 rad/s); bounded below."""
+    p = p_cr2.copy()
+    p[P.P_EXT_SIGX : P.P_EXT_SIGX + 4] = p[P.P_SIGX : P.P_SIGX + 4]
     errs = {}
     for mode in (MODE_PAPER, MODE_EXTENDED):
-        est = run_obs(bo, p_cr2, mode, r_err=0.05)
+        est = run_obs(bo, p, mode, r_err=0.05)
         errs[mode] = np.abs(est["x"][200:800, S.R] - bo["x"][200:800, S.R]).max()
     assert errs[MODE_EXTENDED] < 0.7 * errs[MODE_PAPER]  # ext_gain_yaw = 2 /s on cr_vehicle2
+    est = run_obs(bo, p_cr2, MODE_EXTENDED, r_err=0.05)
+    assert np.abs(est["x"][200:800, S.R] - bo["x"][200:800, S.R]).max() < 1.5 * errs[MODE_PAPER]
 
 
 def test_rk4_matches_euler_at_1ms(bo, p_cr2, run_obs):

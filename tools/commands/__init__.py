@@ -16,4 +16,6 @@ COMMANDS: list[str] = [
     "dump",
     "replay",
     "report",
+    "hil_check",
+    "bench",
 ]

@@ -1,4 +1,4 @@
-"""``vecu dump``: candump-style lines with decoded signals and E2E verdicts, a live table, logging."""
+"""``vecu dump``: candump-style lines with decoded signals and E2E verdicts, live table, logging."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from tools.busopts import HELP_EPILOG, add_bus_arguments, open_bus
 from tools.errors import UserError
 from tools.inspect.decoder import FrameDecoder
 from tools.inspect.lines import format_line
-from tools.inspect.logio import read_log, open_writer
+from tools.inspect.logio import open_writer, read_log
 from tools.inspect.table import CLEAR, MonitorTable
 from tools.shutdown import StopFlag
 
@@ -88,14 +88,17 @@ def _live(bus: can.BusABC, stop: Callable[[], bool], duration: float | None) -> 
         yield msg  # None: nothing arrived (lets the table refresh)
 
 
-def _bounded_log(frames: Iterable[can.Message], duration: float | None) -> Iterator:
+def _bounded_log(frames: Iterator[can.Message], duration: float | None) -> Iterator:
     t0 = None
-    for msg in frames:
-        if duration is not None:
-            t0 = msg.timestamp if t0 is None else t0
-            if msg.timestamp - t0 > duration:
-                return
-        yield msg
+    try:
+        for msg in frames:
+            if duration is not None:
+                t0 = msg.timestamp if t0 is None else t0
+                if msg.timestamp - t0 > duration:
+                    return
+            yield msg
+    finally:
+        frames.close()
 
 
 def dump(
@@ -145,10 +148,11 @@ def run(args: argparse.Namespace) -> int:
     table = MonitorTable() if args.table else None
     bus = None
     writer = None
+    frames: Iterable = ()
     with StopFlag() as stop:
         try:
             if args.source is not None:
-                frames: Iterable = _bounded_log(read_log(args.source), args.duration)
+                frames = _bounded_log(read_log(args.source), args.duration)
             else:
                 bus = open_bus(args)
                 frames = _live(bus, stop, args.duration)
@@ -168,6 +172,9 @@ def run(args: argparse.Namespace) -> int:
             sys.stderr.close()
             return 0
         finally:
+            close = getattr(frames, "close", None)
+            if close is not None:  # a log's generator: closes the file
+                close()
             if writer is not None:
                 writer.stop()
             if bus is not None:

@@ -8,12 +8,14 @@ import logging
 import sys
 from pathlib import Path
 
-from ecu.observer import MODE_EXTENDED, MODE_PAPER
+from ecu.observer import MODE_EXTENDED, MODE_PAPER, load_params
 from ecu.runtime.ecu import ObserverEcu
 from ecu.runtime.loop import run_realtime
 from tools import summary
 from tools.busopts import add_bus_arguments, open_bus
 from tools.errors import UserError
+from tools.faults import FaultBus, load_faults
+from tools.faults.report import reaction_lines
 from tools.shutdown import StopFlag
 
 NAME = "ecu"
@@ -57,6 +59,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="stop after S seconds of real time (default: run until stopped)",
     )
     p.add_argument(
+        "--faults",
+        metavar="SPEC|FILE",
+        help="inject bus faults between the bus and the ECU (spec or TOML file, as vecu run)",
+    )
+    p.add_argument(
         "--summary-json",
         type=Path,
         metavar="FILE",
@@ -68,23 +75,36 @@ def run(args: argparse.Namespace) -> int:
     if args.duration is not None and args.duration <= 0:
         raise UserError(f"--duration must be positive, got {args.duration}")
     mode = MODE_EXTENDED if args.mode == "extended" else MODE_PAPER
+    # cheap checks first: a bad file fails with one sentence before the bus is opened
+    faults = load_faults(args.faults) if args.faults else None
+    load_params(args.params)
     bus = open_bus(args)
-    try:
-        ecu = ObserverEcu(bus, params=args.params, mode=mode)
-        ecu.warm_up()  # compile (or load the cache) before the first deadline
-        max_cycles = None if args.duration is None else round(args.duration * 100)
-        print(f"vecu ecu: running on {bus.channel_info}; Ctrl-C to stop", file=sys.stderr)
-        with StopFlag() as stop:
+    if faults is not None:
+        bus = FaultBus(bus, faults)
+    # the stop flag is armed before the compile, so a signal during start-up still ends
+    # in the summary below rather than in a traceback
+    with StopFlag() as stop:
+        try:
+            ecu = ObserverEcu(bus, params=args.params, mode=mode)
+            ecu.warm_up()  # compile (or load the cache) before the first deadline
+            max_cycles = None if args.duration is None else round(args.duration * 100)
+            print(f"vecu ecu: running on {bus.channel_info}; Ctrl-C to stop", file=sys.stderr)
             keeper = run_realtime(ecu, stop, max_cycles=max_cycles)
-    finally:
-        bus.shutdown()
+        finally:
+            bus.shutdown()
     counters = ecu.counters()
     rt = keeper.summary()
+    fault_summary = bus.summary() if faults is not None else None
     print("\n".join(summary.counters_table(counters)))
+    print("\n".join(reaction_lines(counters, fault_summary)))
+    if stop():
+        print(f"stopped by {stop.signal_name}")
     print(
         f"real time: {rt['deadline_misses']} deadline misses in {rt['cycles']} cycles, "
         f"jitter p99 {rt['jitter_p99_us']:.0f} us, max {rt['jitter_max_us']:.0f} us"
     )
     if args.summary_json:
-        args.summary_json.write_text(json.dumps({"counters": counters, "realtime": rt}, indent=2))
+        args.summary_json.write_text(
+            json.dumps({"counters": counters, "realtime": rt, "faults": fault_summary}, indent=2)
+        )
     return 0

@@ -23,6 +23,7 @@ from plant.sensors import SensorConfig, SensorSuite, load_toml
 from plant.sensors.config import PRESETS
 from tools.busopts import HELP_EPILOG, add_bus_arguments, open_bus
 from tools.errors import UserError
+from tools.shutdown import StopFlag
 
 log = logging.getLogger(__name__)
 
@@ -125,38 +126,41 @@ def run(args: argparse.Namespace) -> int:
     inputs = Codec.from_dbc([dbc.path(dbc.INPUTS)])
     truth = None if args.no_truth else Codec.from_dbc([dbc.path(dbc.TRUTH)])
     bus = open_bus(args)
-    try:
-        sim = make_simulation(scen, args.model, args.seed)
-        suite = SensorSuite(cfg, seed=args.seed)
-        suite.attach(sim)
-        end_ns = int(sim.duration_ns)
-        if args.duration is not None:
-            end_ns = min(end_ns, round(args.duration * 1e9))
-        bcast = Broadcaster(bus, suite, inputs, truth)
-        mode = "lockstep" if args.lockstep else "realtime"
-        log.info(
-            "plant: scenario %s, model %s, seed %d, %s on %s",
-            scen.name, args.model, args.seed, mode, bus.channel_info,
-        )  # fmt: skip
-        wall0 = time.perf_counter()
-        loop = _run_lockstep if args.lockstep else _run_realtime
-        misses = loop(sim, bcast, end_ns)
-        wall = time.perf_counter() - wall0
-    finally:
-        bus.shutdown()
+    # SIGINT/SIGTERM end the loop after its current slot; the summary is still printed
+    with StopFlag() as stop:
+        try:
+            sim = make_simulation(scen, args.model, args.seed)
+            suite = SensorSuite(cfg, seed=args.seed)
+            suite.attach(sim)
+            end_ns = int(sim.duration_ns)
+            if args.duration is not None:
+                end_ns = min(end_ns, round(args.duration * 1e9))
+            bcast = Broadcaster(bus, suite, inputs, truth)
+            mode = "lockstep" if args.lockstep else "realtime"
+            log.info(
+                "plant: scenario %s, model %s, seed %d, %s on %s",
+                scen.name, args.model, args.seed, mode, bus.channel_info,
+            )  # fmt: skip
+            wall0 = time.perf_counter()
+            loop = _run_lockstep if args.lockstep else _run_realtime
+            misses = loop(sim, bcast, end_ns, stop)
+            wall = time.perf_counter() - wall0
+        finally:
+            bus.shutdown()
     sim_s = min(end_ns, bcast.next_due_ns()) * 1e-9  # the frames cover [0, sim_s)
     print(
         f"vecu plant: {int(bcast.sent.sum())} frames over {sim_s:.3f} s simulated "
         f"({wall:.3f} s wall); send errors {bcast.send_errors}, skipped slots "
         f"{bcast.skipped}, deadline misses {misses}"
+        + (f"; stopped by {stop.signal_name}" if stop() else "")
     )
     return 0
 
 
-def _run_lockstep(sim, bcast: Broadcaster, end_ns: int) -> int:
+def _run_lockstep(sim, bcast: Broadcaster, end_ns: int, stop=lambda: False) -> int:
     while True:
         t = bcast.next_due_ns()
-        if t >= end_ns:
+        if t >= end_ns or stop():
             return 0
         sim.advance_to(t)
         bcast.send_due(t, sim.truth)
@@ -164,14 +168,14 @@ def _run_lockstep(sim, bcast: Broadcaster, end_ns: int) -> int:
             return 0
 
 
-def _run_realtime(sim, bcast: Broadcaster, end_ns: int) -> int:
+def _run_realtime(sim, bcast: Broadcaster, end_ns: int, stop=lambda: False) -> int:
     from ecu.runtime.clock import RateKeeper
 
     keeper = RateKeeper(bcast.tick_ns)
     k = 0
     while True:
         t = k * bcast.tick_ns  # simulated time locked to the keeper's deadlines
-        if t >= end_ns:
+        if t >= end_ns or stop():
             return int(keeper.misses)
         sim.advance_to(t)
         bcast.send_due(t, sim.truth)

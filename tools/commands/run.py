@@ -10,10 +10,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ecu.observer import MODE_EXTENDED, MODE_PAPER
+from ecu.observer import MODE_EXTENDED, MODE_PAPER, load_params
 from plant import scenarios
 from tools import summary
 from tools.embedded import ESTIMATES, EmbeddedRun
+from tools.faults import bus_wrapper, load_faults
+from tools.faults.report import reaction_lines
+from tools.shutdown import StopFlag
 
 NAME = "run"
 HELP = "run a scenario: plant + observer ECU on the embedded virtual bus, then score it"
@@ -27,12 +30,16 @@ paper's metrics, SPEC section 5) and the ECU's counters, and writes into --out:
   traffic.log     every frame on the bus, candump -L format (cantools decode, canplayer)
   estimates.csv   time, the sent estimates and the aligned truth
   summary.json    metrics, counters, timing
+  report/         the paper's figures and a metrics page (vecu report; --no-report skips it)
 
 Examples:
   vecu run                                   # the paper's braking in turn, multibody plant
   vecu run --scenario sine_with_dwell --model twotrack --seed 3
   vecu run --sensors ideal --mode extended   # beyond the paper: yaw-rate/ay corrections
   vecu run --realtime --duration 3           # paced at 100 Hz on the monotonic clock
+  vecu run --faults "seed=1; drop=0.01; corrupt=0.01"   # fault injection (tools.faults)
+SIGINT or SIGTERM stops the run after the current cycle; the log, the CSV and the
+summary are still written, for the cycles run.
 """
 
 
@@ -94,8 +101,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="DIR",
         help="output folder (default runs/<scenario>-<model>-seed<N>)",
     )
+    p.add_argument(
+        "--faults",
+        metavar="SPEC|FILE",
+        help="inject bus faults between the bus and the ECU: a spec such as "
+        "'seed=1; drop=0.01; corrupt=0.01; flood:id=0x123,count=50' or a TOML file "
+        "(see tools/faults/config.py)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument(
+        "--no-report", action="store_true", help="skip the report (figures and page, vecu report)"
+    )
 
 
 def _progress(frac: float) -> None:
@@ -128,8 +145,13 @@ def run(args: argparse.Namespace) -> int:
         from tools.errors import UserError
 
         raise UserError(f"--duration must be positive, got {args.duration}")
+    # cheap checks first: a bad file fails with one sentence before any bus is opened
+    faults = load_faults(args.faults) if args.faults else None
+    if args.params:
+        load_params(args.params)
     out.mkdir(parents=True, exist_ok=True)
     mode = MODE_EXTENDED if args.mode == "extended" else MODE_PAPER
+    wrap = bus_wrapper(faults) if faults else None
     run_ = EmbeddedRun(
         args.scenario,
         model=args.model,
@@ -140,9 +162,14 @@ def run(args: argparse.Namespace) -> int:
         truth=not args.no_truth,
         log_path=out / "traffic.log",
         duration=args.duration,
+        bus_wrapper=wrap,
     )
     show = not args.no_progress and sys.stderr.isatty()
-    result = run_.run(realtime=args.realtime, progress=_progress if show else None)
+    with StopFlag() as stop:
+        result = run_.run(
+            realtime=args.realtime, progress=_progress if show else None, should_stop=stop
+        )
+    fault_summary = wrap.last.summary() if wrap else None
     write_estimates_csv(out / "estimates.csv", result)
     doc = {
         "scenario": args.scenario,
@@ -150,12 +177,15 @@ def run(args: argparse.Namespace) -> int:
         "seed": args.seed,
         "sensors": args.sensors,
         "mode": args.mode,
+        "params": args.params or run_.ecu.params.name,
         "metrics": result.metrics,
         "counters": result.counters,
         "frames_on_bus": result.frames,
         "sim_s": result.sim_s,
         "wall_s": result.wall_s,
         "realtime": result.realtime,
+        "faults": fault_summary,
+        "stopped_by": stop.signal_name,
     }
     (out / "summary.json").write_text(json.dumps(doc, indent=2, default=float))
     if args.json:
@@ -166,5 +196,16 @@ def run(args: argparse.Namespace) -> int:
             f"seed {args.seed}, {args.mode} observer"
         )
         print(summary.render(result, title))
+        print("\n".join(reaction_lines(result.counters, fault_summary)))
+        if stop():
+            print(f"stopped by {stop.signal_name} after {result.sim_s:.2f} s simulated")
         print(f"\nwrote {out / 'traffic.log'}, {out / 'estimates.csv'}, {out / 'summary.json'}")
+    if not args.no_report:
+        from tools.report.build import build_report  # matplotlib only when a report is made
+
+        rep = build_report(out)
+        if not args.json:
+            print(f"report: {rep.html} ({len(rep.figures)} figures in {rep.out_dir / 'figures'})")
+    if stop():  # cut short on request: a partial run's metrics may be undefined (no peak)
+        return 0
     return 0 if np.isfinite(list(result.metrics.values())).all() else 1

@@ -19,12 +19,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import can
+import numpy as np
 
 import dbc
 from ecu.com import e2e
 from ecu.com.codec import Codec, load_database
 from ecu.com.kernels import RESULT_NAMES
-from ecu.com.layout import M_E2E, S_HAS_INVALID, S_INVALID, S_KIND, KIND_CRC
+from ecu.com.layout import KIND_CRC, M_E2E, S_HAS_INVALID, S_INVALID, S_KIND
 from ecu.errors import ConfigError
 
 
@@ -80,7 +81,8 @@ class FrameDecoder:
         if self.codec is not None and not msg.is_extended_id:
             mi = self.codec.index_of_id(msg.arbitration_id)
         if mi >= 0 and self.codec.layout.msg_i[mi, M_E2E]:
-            r = self.codec.decode(mi, data, t_ns)
+            # a writable uint8 array: the signature the ECU's own calls compiled (numba cache)
+            r = self.codec.decode(mi, np.frombuffer(bytearray(data), dtype=np.uint8), t_ns)
             out.verdict = RESULT_NAMES[r]
             out.state = e2e.STATE_NAMES[int(self.codec.rx[mi, e2e.RX_SM_STATE])]
         try:

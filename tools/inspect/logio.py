@@ -1,4 +1,4 @@
-"""Log files in and out through python-can's readers and writers (``can.LogReader``, ``can.Logger``).
+"""Log files in and out through python-can's readers and writers (``LogReader``, ``Logger``).
 
 Readable: ``.log`` (candump -L), ``.asc``, ``.blf``, ``.csv``, ``.mf4``, ``.trc``; writable:
 ``.log``, ``.asc``, ``.blf``, ``.mf4``. MF4 needs asammdf (``pip install vecu[mf4]``). An unknown
@@ -46,16 +46,16 @@ def check_readable(path: str | Path) -> Path:
 
 
 def read_log(path: str | Path) -> Iterator[can.Message]:
-    """The frames of a log file, in file order (a lazy iterator)."""
-    path = check_readable(path)
+    """The frames of a log file, in file order (a lazy iterator: the file is opened on the
+    first ``next`` and closed when the iterator ends or is closed)."""
+    return _frames(check_readable(path))
+
+
+def _frames(path: Path) -> Iterator[can.Message]:
     try:
         reader = can.LogReader(str(path))
     except Exception as exc:  # python-can's readers raise several types on a broken file
         raise UserError(f"cannot read the log {path} ({_first_line(exc)})") from None
-    return _frames(reader, path)
-
-
-def _frames(reader, path: Path) -> Iterator[can.Message]:
     try:
         yield from reader
     except (ValueError, OSError, EOFError) as exc:
@@ -71,9 +71,8 @@ def open_writer(path: str | Path) -> can.Listener:
     path = Path(path)
     suffix = _suffix(path)
     if suffix not in WRITE_SUFFIXES:
-        raise UserError(
-            f"cannot write a log as {suffix or 'no suffix'!r}; use one of {', '.join(WRITE_SUFFIXES)}"
-        )
+        kinds = ", ".join(WRITE_SUFFIXES)
+        raise UserError(f"cannot write a log as {suffix or 'no suffix'!r}; use one of {kinds}")
     if suffix == ".mf4":
         _need_asammdf()
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,74 @@
+"""Clock jumps, dt <= 0 and bus-timestamp jumps: no false timeouts, no NaN or inf (SPEC 6).
+
+The ECU stamps frames with its own cycle time and counts ages in cycles, so a jumping
+clock (``tools.faults.JumpingClock``) changes nothing but the clock-jump counter, and bus
+timestamps are not read at all.
+
+Pass criteria:
+  * ``now_ns`` jumping +1000 s, -10 s, dt = 0 and dt < 0 several times: every jump counted
+    (C_TIME_JUMPS), no timeout, estimates valid every cycle, every sent frame decodes to
+    finite values, and the estimates are bit-identical to a run on a regular clock;
+  * every bus timestamp shifted (``timestamp`` fault, +1000 s): estimates bit-identical to
+    the clean lockstep run.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import cantools
+import numpy as np
+
+import dbc
+from ecu.runtime import slots as s
+from ecu.runtime.clock import LockstepClock
+from ecu.runtime.ecu import ObserverEcu
+from tools.embedded import EmbeddedRun
+from tools.faults import JumpingClock, bus_wrapper
+
+sys.path.insert(0, os.path.dirname(__file__))
+from ecu_harness import PERIOD_NS, Inputs, ListBus
+
+OUT = cantools.database.load_file(str(dbc.path(dbc.OUTPUTS)))
+JUMPS = {60: 10**12, 80: -(10**10), 100: -PERIOD_NS, 101: -PERIOD_NS, 120: -3 * PERIOD_NS}
+
+
+def _run(clock, cycles=200):
+    bus = ListBus(keep=True)
+    ecu = ObserverEcu(bus, publish_timing=False)
+    inputs = Inputs()
+    est, valid = [], []
+    for _ in range(cycles):
+        bus.queue.extend(inputs.cycle())
+        ecu.step(clock())
+        clock.base.advance(PERIOD_NS)
+        est.append(ecu.outputs.values.copy())
+        valid.append(int(ecu.c[s.C_OUTPUTS_VALID]))
+    bus.shutdown()
+    return ecu, bus, np.array(est), np.array(valid)
+
+
+def test_clock_jumps_and_non_positive_steps():
+    ecu, bus, est, valid = _run(JumpingClock(LockstepClock(), JUMPS))
+    _, _, ref_est, _ = _run(JumpingClock(LockstepClock(), {}))
+    # +1000 s, -10 s, two dt = 0 and one dt < 0 (a step back of 2 periods)
+    assert ecu.c[s.C_TIME_JUMPS] == len(JUMPS)
+    assert sum(ecu.c[s.C_TIMEOUTS : s.C_TIMEOUTS + 4]) == 0
+    assert valid[20:].all()
+    assert np.array_equal(est, ref_est, equal_nan=True)
+    for m in bus.sent:
+        vals = OUT.decode_message(m.arbitration_id, m.data, decode_choices=False)
+        assert all(np.isfinite(v) for v in vals.values())
+    assert np.isfinite(ecu.x).all()
+
+
+def test_bus_timestamp_jumps_are_ignored():
+    args = dict(scenario="step_steer", model="twotrack", truth=False)
+    ref = EmbeddedRun(**args).run()
+    wrap = bus_wrapper("timestamp:jump=1000,start=0")
+    res = EmbeddedRun(**args, bus_wrapper=wrap).run()
+    assert wrap.last.injected["timestamp"] == wrap.last.frames_in > 0
+    for k in ref.est:
+        assert np.array_equal(ref.est[k], res.est[k], equal_nan=True), k
+    assert res.counters["time_jumps"] == 0

@@ -1,0 +1,181 @@
+"""``vecu hil-check``: the plant as the test bench against an ECU under test on a bus."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import time
+from pathlib import Path
+
+from plant import scenarios
+from tools.busopts import HELP_EPILOG, add_bus_arguments, open_bus
+from tools.errors import UserError
+
+log = logging.getLogger(__name__)
+
+NAME = "hil-check"
+HELP = "check an ECU on a bus against its contract (the plant as the test bench)"
+DESCRIPTION = f"""\
+Play scenarios in real time from the plant to the ECU under test (ours, `vecu ecu`, or
+any ECU that implements vecu_inputs.dbc / vecu_outputs.dbc) and check its contract:
+  cycle_time.MSG         every output message at its DBC cycle time (period, jitter, gaps)
+  e2e_crc.MSG, e2e_counter.MSG   CRC and counter sequence of every output frame
+  response_latency, processing_latency   IMU fault probes swept across the ECU's cycle
+  timeout_reaction.MSG, recovery.MSG   wheel-speed frames stopped for --gap s at --gap-at s:
+                         dependent estimates invalid in time, valid again in time
+  timeout_independent.MSG   estimates that do not need the wheel speeds (FZ) stay valid
+  values.NAME            estimates against the plant's truth within the tolerances
+Limits: --tolerances FILE (TOML; keys you omit keep the shipped default, see
+tools/hil/tolerances/default.toml). Writes JUnit XML (--junit) and JSON (--json); the exit
+status is 0 when every check passes, 1 when any fails, 2 for a usage error.
+
+examples:
+  vecu hil-check --interface socketcan --channel can0 --junit hil.xml --json hil.json
+  vecu hil-check --interface udp_multicast --channel 239.74.163.2 --model twotrack \\
+      --duration 6 --gap-at 2.5
+
+{HELP_EPILOG}"""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--scenario",
+        action="append",
+        metavar="NAME",
+        help=f"scenario to play, repeatable (default {scenarios.DEFAULT}); "
+        f"shipped: {', '.join(scenarios.names())} or a .toml file",
+    )
+    p.add_argument(
+        "--model",
+        choices=("mb", "twotrack"),
+        default="mb",
+        help="plant model (default mb; twotrack is lighter)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="sensor noise seed (default 0)")
+    p.add_argument(
+        "--sensors",
+        default="realistic",
+        metavar="ideal|realistic|FILE",
+        help="sensor preset or TOML file (default realistic)",
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        metavar="S",
+        help="seconds of each scenario to play (default: all of it)",
+    )
+    p.add_argument(
+        "--gap-at",
+        type=float,
+        metavar="S",
+        help="when the wheel-speed frames stop (default: 3 s before the end, at least 1.5 s; "
+        "the scenario is scored before and after)",
+    )
+    p.add_argument(
+        "--gap", type=float, default=0.5, metavar="S", help="how long they stay off (default 0.5 s)"
+    )
+    p.add_argument("--tolerances", type=Path, metavar="FILE", help="contract limits (TOML)")
+    p.add_argument(
+        "--wait",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="wait this long for the ECU's first status frame (default 10 s)",
+    )
+    p.add_argument("--junit", type=Path, metavar="FILE", help="write a JUnit XML report")
+    p.add_argument("--json", type=Path, metavar="FILE", help="write a JSON report")
+    add_bus_arguments(p)
+
+
+def _check_args(args: argparse.Namespace) -> None:
+    for opt in ("duration", "gap", "wait"):
+        v = getattr(args, opt)
+        if v is not None and not v > 0:
+            raise UserError(f"--{opt} must be a positive number of seconds, got {v}")
+    if args.gap_at is not None and args.gap_at < 0:
+        raise UserError(f"--gap-at must not be negative, got {args.gap_at}")
+    gap_end = None if args.gap_at is None else args.gap_at + args.gap
+    if args.duration is not None and gap_end is not None and gap_end >= args.duration:
+        raise UserError(
+            f"the wheel-speed gap ({args.gap_at} + {args.gap} s) must end before --duration "
+            f"{args.duration} s"
+        )
+
+
+def run(args: argparse.Namespace) -> int:
+    from tools.hil import report, tolerances
+    from tools.hil.checks import run_checks
+    from tools.hil.rig import HilRig
+    from tools.rtsetup import prepare_realtime
+    from tools.shutdown import StopFlag
+
+    _check_args(args)
+    tol = tolerances.load(args.tolerances)
+    names = args.scenario or [scenarios.DEFAULT]
+    bus = open_bus(args)
+    sessions = []
+    wall0 = time.perf_counter()
+    try:
+        rigs = [
+            HilRig(
+                bus, s, args.model, args.seed, args.sensors, args.duration, args.gap_at, args.gap
+            )
+            for s in names
+        ]
+        prepare_realtime(None)
+        with StopFlag() as stop:
+            for name, rig in zip(names, rigs, strict=True):
+                where = args.channel or bus.channel_info
+                print(
+                    f"vecu hil-check: {name} ({rig.duration_s:.1f} s) on {where}", file=sys.stderr
+                )
+                t0 = time.perf_counter()
+                rec = rig.run(stop) if rig.wait_for_ecu(args.wait) else rig.rec
+                results = run_checks(rec, rig.outputs, tol)
+                sessions.append(
+                    (
+                        name,
+                        results,
+                        time.perf_counter() - t0,
+                        rig.timeline.as_dict(),
+                        {
+                            "late": rec.late_periods,
+                            "skipped": rec.skipped_periods,
+                            "bus_timestamps": rec.bus_timestamps,
+                        },
+                    )
+                )
+                if stop():
+                    break
+    finally:
+        bus.shutdown()
+    settings = {
+        "model": args.model,
+        "seed": args.seed,
+        "sensors": args.sensors,
+        "duration_s": args.duration,
+        "gap_at_s": args.gap_at,
+        "gap_s": args.gap,
+        "tolerances": tol.as_dict(),
+        "wall_s": time.perf_counter() - wall0,
+    }
+    failed = 0
+    for name, results, _, _, bench in sessions:
+        print(
+            f"== {name} (bench periods > 1 ms late: {bench['late']}, skipped: {bench['skipped']})"
+        )
+        print(report.table(results))
+        failed += sum(not r.passed for r in results)
+    if args.junit:
+        report.write_junit(args.junit, sessions, settings)
+    if args.json:
+        report.write_json(args.json, sessions, settings)
+    total = sum(len(s[1]) for s in sessions)
+    print(
+        f"vecu hil-check: {total - failed} of {total} checks passed"
+        + (f"; FAILED: {failed}" if failed else "")
+    )
+    log.debug("settings: %s", json.dumps(settings, default=str))
+    return 1 if failed else 0

@@ -1,0 +1,2 @@
+"""Running the ECU on recorded logs: cycle grouping (``cycles``), the mapping of another car's
+signals onto the observer's inputs (``mapping``, ``convert``) and the replay loop (``runner``)."""

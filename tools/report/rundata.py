@@ -1,0 +1,167 @@
+"""A run's time series for the report, from a ``vecu run`` folder or from a log with truth frames.
+
+Rows i = 0..n-1 follow the ECU's cycles: ``t[i]`` is the cycle time t_i [s], ``est`` what the
+ECU sent at t_i (its estimate for t_i + 10 ms, NaN where sent invalid) and ``truth`` the plant
+at t_(i+1) (``tools.embedded.ALIGN_CYCLES``), keys as ``tools.embedded.ESTIMATES`` plus
+``yaw`` (unwrapped). ``valid[i]`` is 1 where the dependent estimates were valid.
+``swa[i]`` and ``ws[i]`` are the steering-wheel angle [rad] and the four wheel speeds [rad/s]
+the sensors sent at t_i (input frames of the log), for the open-loop model.
+
+Sources:
+    folder   estimates.csv (t, valid, est_*, true_*) + traffic.log (the input frames) +
+             summary.json (scenario, params) when present
+    log      a candump log of our bus with truth frames: estimates from the ECU's frames,
+             truth from the TRUTH_* frames, valid where VX was sent valid
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+import dbc
+from ecu.com.codec import Codec
+from tools.embedded import ALIGN_CYCLES, ESTIMATES
+from tools.errors import UserError
+from tools.inspect.logio import read_log
+from tools.replay.cycles import cycle_groups, log_start
+
+KEYS = (*ESTIMATES, "yaw")
+WHEELS = ("FL", "FR", "RL", "RR")
+# truth key -> (truth message, signal)
+TRUTH_SIGNALS = {
+    "vx": ("TRUTH_VEHICLE_SPEED", "VX"),
+    "vy": ("TRUTH_VEHICLE_SPEED", "VY"),
+    "yaw_rate": ("TRUTH_VEHICLE_SPEED", "YAW_RATE"),
+    "sideslip": ("TRUTH_VEHICLE_ANGLES", "SIDESLIP"),
+    **{
+        f"{q}_{w}": (msg, f"{sig}_{w}")
+        for q, msg, sig in (
+            ("torque", "TRUTH_WHEEL_TORQUE", "T"),
+            ("fx", "TRUTH_TIRE_FX", "FX"),
+            ("fy", "TRUTH_TIRE_FY", "FY"),
+            ("fz", "TRUTH_TIRE_FZ", "FZ"),
+        )
+        for w in WHEELS
+    },
+}
+
+
+@dataclass
+class RunData:
+    t: np.ndarray
+    valid: np.ndarray
+    est: dict[str, np.ndarray]
+    truth: dict[str, np.ndarray]
+    swa: np.ndarray
+    ws: np.ndarray  # (n, 4)
+    meta: dict = field(default_factory=dict)
+    source: str = ""
+
+
+def _log_series(path: Path) -> dict[str, np.ndarray]:
+    """Per-cycle held values of inputs, outputs and truth decoded from a log of our bus."""
+    frames = list(read_log(path))
+    if not frames:
+        raise UserError(f"the log {path} holds no CAN frames")
+    codec = Codec.from_dbc(dbc.all_paths(), require_cycle_time=False)
+    cols: dict[str, tuple[int, str]] = {"swa": (codec.signal_slot("STEERING_ANGLE", "SWA"), "in")}
+    for k, w in enumerate(WHEELS):
+        msg = "WHEEL_SPEED_FRONT" if k < 2 else "WHEEL_SPEED_REAR"
+        cols[f"ws_{w}"] = (codec.signal_slot(msg, f"WS_{w}"), "in")
+    for key, (msg, sig) in ESTIMATES.items():
+        cols[f"est_{key}"] = (codec.signal_slot(msg, sig), "est")
+    for key, (msg, sig) in TRUTH_SIGNALS.items():
+        cols[f"true_{key}"] = (codec.signal_slot(msg, sig), "truth")
+    extra = {
+        "est_yaw_angle": ("EST_VEHICLE_ANGLES", "YAW_ANGLE"),
+        "est_yaw_turns": ("EST_VEHICLE_ANGLES", "YAW_TURNS"),
+        "true_yaw_angle": ("TRUTH_VEHICLE_ANGLES", "YAW_ANGLE"),
+        "true_yaw_turns": ("TRUTH_VEHICLE_ANGLES", "YAW_TURNS"),
+    }
+    for key, (msg, sig) in extra.items():
+        cols[key] = (codec.signal_slot(msg, sig), "x")
+    codec.values[:] = np.nan
+    slots = np.array([s for s, _ in cols.values()])
+    rows = []
+    seen = np.zeros(len(codec.message_names), dtype=bool)
+    for _k, t_ns, group in cycle_groups(frames, log_start(frames)):
+        for msg in group:
+            mi = codec.index_of_id(msg.arbitration_id) if not msg.is_extended_id else -1
+            if mi >= 0:
+                codec.decode(mi, np.frombuffer(bytearray(msg.data), dtype=np.uint8), t_ns)
+                seen[mi] = True
+        rows.append(np.concatenate(([t_ns * 1e-9], codec.values[slots])))
+    if not seen[codec.message_index("STEERING_ANGLE")]:
+        raise UserError(f"the log {path} has no STEERING_ANGLE frames; it is not a log of our bus")
+    table = np.array(rows)
+    out = {"t": table[:, 0]}
+    for j, key in enumerate(cols):
+        out[key] = table[:, j + 1]
+    for side in ("est", "true"):
+        out[f"{side}_yaw"] = out[f"{side}_yaw_angle"] + 2.0 * math.pi * out[f"{side}_yaw_turns"]
+    return out
+
+
+def _read_csv(path: Path) -> dict[str, np.ndarray]:
+    with path.open(newline="") as f:
+        rows = list(csv.reader(f))
+    if len(rows) < 2:
+        raise UserError(f"{path} holds no rows")
+    head = rows[0]
+    need = ["t", "valid", *[f"{p}_{k}" for p in ("est", "true") for k in KEYS]]
+    missing = [c for c in need if c not in head]
+    if missing:
+        raise UserError(f"{path} lacks the column {missing[0]!r}; is it a vecu run estimates.csv?")
+    data = np.array([[float(x) for x in r] for r in rows[1:] if r], dtype=np.float64)
+    return {name: data[:, j] for j, name in enumerate(head)}
+
+
+def load_run(path: str | Path) -> RunData:
+    """The report's data from a run folder or a log file (see the module docstring)."""
+    path = Path(path)
+    if path.is_dir():
+        csv_path, log_path = path / "estimates.csv", path / "traffic.log"
+        for p in (csv_path, log_path):
+            if not p.is_file():
+                raise UserError(f"{path} is not a vecu run folder: {p.name} is missing")
+        c = _read_csv(csv_path)
+        series = _log_series(log_path)
+        meta = {}
+        if (path / "summary.json").is_file():
+            meta = json.loads((path / "summary.json").read_text())
+        n = c["t"].size
+        idx = np.clip(np.searchsorted(series["t"], c["t"] - 1e-6), 0, series["t"].size - 1)
+        return RunData(
+            t=c["t"],
+            valid=c["valid"].astype(np.int8),
+            est={k: c[f"est_{k}"] for k in KEYS},
+            truth={k: c[f"true_{k}"] for k in KEYS},
+            swa=series["swa"][idx][:n],
+            ws=np.stack([series[f"ws_{w}"][idx] for w in WHEELS], axis=1)[:n],
+            meta=meta,
+            source=str(path),
+        )
+    if not path.exists():
+        raise UserError(f"{path} does not exist; give a vecu run folder or a log with truth frames")
+    s = _log_series(path)
+    if np.isnan(s["true_vx"]).all():
+        raise UserError(f"the log {path} has no truth frames (TRUTH_*); run with truth on")
+    a = ALIGN_CYCLES
+    m = s["t"].size - a
+    est = {k: s[f"est_{k}"][:m] for k in KEYS}
+    return RunData(
+        t=s["t"][:m],
+        valid=np.isfinite(est["vx"]).astype(np.int8),
+        est=est,
+        truth={k: s[f"true_{k}"][a : a + m] for k in KEYS},
+        swa=s["swa"][:m],
+        ws=np.stack([s[f"ws_{w}"][:m] for w in WHEELS], axis=1),
+        meta={},
+        source=str(path),
+    )
