@@ -297,13 +297,11 @@ def check_values(rec: Recording, dec: Decoded, tol: Tolerances) -> list[CheckRes
             inwin = np.zeros(t.size, dtype=bool)
             for a, b in wins:
                 inwin |= (ts >= a) & (ts < b)
-            inwin &= ok
-            n_frames += int(inwin.sum())
             col = T.NAMES.index(tname)
             known = np.zeros(t.size, dtype=bool)  # truth exists (the period was played)
             known[ok] = np.isfinite(rec.truth[k1[ok], col])
-            inwin &= known
-            n_frames += int(inwin.sum()) - int((inwin & ~known).sum())
+            inwin &= ok & known
+            n_frames += int(inwin.sum())
             fin = inwin & np.isfinite(est)
             n_valid += int(fin.sum())
             errs.append(est[fin] - rec.truth[k1[fin], col])
