@@ -12,7 +12,8 @@
     4. observe         all inputs valid: hold u (wheel speeds, ax, ay, yaw rate, road-wheel
                        angles from the steering-wheel angle) and run G_SUBSTEPS observer
                        steps of G_DT; any input invalid: the observer coasts on the last
-                       valid u for G_COAST_CYCLES cycles, then is frozen
+                       valid u for G_COAST_CYCLES cycles, then is frozen; after a freeze
+                       the speed states are re-synchronised from the measurements
     5. publish         estimates into the output codec's values; dependent estimates NaN
                        (sent as their invalid raw) while inputs are invalid and for
                        G_RECOVERY_CYCLES cycles after they are valid again; encode every
@@ -80,6 +81,7 @@ from ecu.runtime.slots import (
     C_DEADLINE_MISSES,
     C_FOREIGN_TX,
     C_FOREIGN_UNTIL,
+    C_FROZEN,
     C_FRAMES_RX,
     C_FRAMES_TAKEN,
     C_INVALID_CYCLES,
@@ -92,6 +94,7 @@ from ecu.runtime.slots import (
     C_OWN_ECHO,
     C_QUANT_VIOLATIONS,
     C_RECOVERY_LEFT,
+    C_RESYNCS,
     C_RX_THIS_CYCLE,
     C_SATURATIONS,
     C_TIME_JUMPS,
@@ -212,6 +215,28 @@ def _coast(x, u, p, y, c, cfg) -> None:
     observer_substeps(x, u, p, cfg[G_DT], np.int64(cfg[G_SUBSTEPS]), np.int64(cfg[G_MODE]), y)
     c[C_COASTED] += 1
     _guard(x, u, p, c, cfg)
+
+
+@kernel
+def _resync(in_val, io, x, p, c) -> None:
+    """After the observer was frozen: speed states from the measurements again.
+
+    Departure from the paper: its observer does not correct Vx, Vy, r (G_X = 0), so after
+    a freeze they keep the values of the outage's start; a vehicle braking at 8 m/s^2 is
+    4 m/s off after 0.5 s, and the slip dynamics pull that in only slowly. The wheel-speed
+    estimates take the measured ones, Vx their mean times the rolling radius (free
+    rolling) and r the measured yaw rate; Vy, the forces and T^ keep their values (the
+    high-gain loop re-converges T^ within ~5 / theta once the speeds are right).
+    """
+    vx = 0.0
+    for k in range(4):
+        w = in_val[io[I_WS + k]]
+        x[ob.W + k] = w
+        vx += 0.25 * w * p[P_RR + k]
+    x[ob.VX] = vx
+    x[ob.R] = in_val[io[I_YAW]]
+    c[C_FROZEN] = 0
+    c[C_RESYNCS] += 1
 
 
 @kernel
@@ -373,6 +398,8 @@ def ecu_cycle(
     )
     mask = validate_inputs(in_val, in_rx, io, c, cfg)
     if mask == ALL_VALID:
+        if c[C_FROZEN] > 0:
+            _resync(in_val, io, x, p, c)
         _observe(in_val, io, x, u, p, y, c, cfg)
         c[C_COAST_LEFT] = np.int64(cfg[G_COAST_CYCLES])
         if c[C_RECOVERY_LEFT] > 0:
@@ -386,6 +413,8 @@ def ecu_cycle(
         if c[C_COAST_LEFT] > 0:
             _coast(x, u, p, y, c, cfg)
             c[C_COAST_LEFT] -= 1
+        else:
+            c[C_FROZEN] += 1
         c[C_RECOVERY_LEFT] = np.int64(cfg[G_RECOVERY_CYCLES])
     _publish(mask, in_val, io, x, y, p, out_val, c, cfg)
     status = io[O_STATUS_MSG]

@@ -54,7 +54,9 @@ C_BABBLING = 49  # 4: frames of input m ignored, more than G_MAX_RX_PER_CYCLE in
 C_BABBLING_CYCLES = 53  # cycles in which some input sent more than G_MAX_RX_PER_CYCLE frames
 C_COAST_LEFT = 54  # cycles the observer may still coast on the last valid inputs
 C_COASTED = 55  # cycles the observer coasted (inputs invalid, last valid inputs held)
-N_COUNTERS = 56
+C_FROZEN = 56  # cycles the observer has been frozen in the current outage (coast spent)
+C_RESYNCS = 57  # outages after which the speed states were re-synchronised
+N_COUNTERS = 58
 
 # --- configuration (float64) ------------------------------------------------------------
 G_TIMEOUT_CYCLES = 0  # an input older than this many cycles is timed out (3 periods)

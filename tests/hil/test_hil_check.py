@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 import threading
@@ -21,8 +20,7 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "runtime"))
-from netns import NetNs
+from tools.netns import NetNs, rt_prefix
 
 GROUP = "239.74.163.11"
 BUS = ["--interface", "udp_multicast", "--channel", GROUP]
@@ -46,13 +44,6 @@ HIL = [
     VM_TOLERANCES,
 ]
 ENV = {**os.environ, "PYTHONUNBUFFERED": "1"}
-
-
-def _rt(priority: int) -> list[str]:
-    if shutil.which("chrt") is None:
-        return []
-    ok = subprocess.run(["chrt", "-f", str(priority), "true"], capture_output=True).returncode == 0
-    return ["chrt", "-f", str(priority)] if ok else []
 
 
 def _start(cmd: list[str]) -> tuple[subprocess.Popen, list[str]]:
@@ -86,11 +77,20 @@ def _session(tmp_path, ecu_cmd: list[str]) -> tuple[subprocess.CompletedProcess,
     with NetNs() as ns:
         if not ns.ok:
             pytest.skip(f"no network namespace for the udp_multicast test: {ns.why}")
-        ecu, ecu_err = _start([*ns.prefix(), *_rt(20), *ecu_cmd, *BUS, "--duration", "60"])
+        ecu, ecu_err = _start([*ns.prefix(), *rt_prefix(20), *ecu_cmd, *BUS, "--duration", "60"])
         try:
             junit, js = tmp_path / "hil.xml", tmp_path / "hil.json"
             res = subprocess.run(
-                [*ns.prefix(), *_rt(10), *VECU, *HIL, "--junit", str(junit), "--json", str(js)],
+                [
+                    *ns.prefix(),
+                    *rt_prefix(10),
+                    *VECU,
+                    *HIL,
+                    "--junit",
+                    str(junit),
+                    "--json",
+                    str(js),
+                ],
                 capture_output=True,
                 text=True,
                 timeout=150,

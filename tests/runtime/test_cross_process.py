@@ -22,9 +22,7 @@ import pytest
 
 import dbc
 from tools.embedded import EmbeddedRun
-
-sys.path.insert(0, os.path.dirname(__file__))
-from netns import NetNs
+from tools.netns import NetNs, rt_prefix
 
 GROUP = "239.74.163.7"
 DURATION = 6.0
@@ -93,58 +91,22 @@ def test_plant_and_ecu_as_two_processes_on_udp_multicast(tmp_path):
         bus = ["--interface", "udp_multicast", "--channel", GROUP]
         log = tmp_path / "traffic.log"
         env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-        rec = subprocess.Popen(
-            [
-                *ns.prefix(),
-                sys.executable,
-                "-m",
-                "can.logger",
-                "-i",
-                "udp_multicast",
-                "-c",
-                GROUP,
-                "-f",
-                str(log),
-            ],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-            env=env,
-        )
-        ecu = subprocess.Popen(
-            [
-                *ns.prefix(),
-                *VECU,
-                "ecu",
-                *bus,
-                "--duration",
-                str(DURATION + 4),
-                "--summary-json",
-                str(tmp_path / "ecu.json"),
-            ],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE,
-            text=True,
-            env=env,
-        )
+        # SCHED_FIFO where permitted: two real-time processes on a loaded 2-core machine
+        # keep their 10 ms period only with it, as on a real rig
+        rt = rt_prefix(50)
+        logger = [sys.executable, "-m", "can.logger", "-i", "udp_multicast", "-c", GROUP]
+        rec = subprocess.Popen([*ns.prefix(), *logger, "-f", str(log)], env=env,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+        ecu_cmd = [*VECU, "ecu", *bus, "--duration", str(DURATION + 4),
+                   "--summary-json", str(tmp_path / "ecu.json")]  # fmt: skip
+        ecu = subprocess.Popen([*ns.prefix(), *rt, *ecu_cmd], stdout=subprocess.DEVNULL,
+                               stderr=subprocess.PIPE, text=True, env=env)  # fmt: skip
         try:
             _wait_for(ecu, "running on", timeout=180)
-            plant = subprocess.run(
-                [
-                    *ns.prefix(),
-                    *VECU,
-                    "plant",
-                    *bus,
-                    "--model",
-                    "twotrack",
-                    "--realtime",
-                    "--duration",
-                    str(DURATION),
-                ],
-                capture_output=True,
-                text=True,
-                timeout=180,
-                env=env,
-            )
+            plant_cmd = [*VECU, "plant", *bus, "--model", "twotrack", "--realtime",
+                         "--duration", str(DURATION)]  # fmt: skip
+            plant = subprocess.run([*ns.prefix(), *rt, *plant_cmd], capture_output=True,
+                                   text=True, timeout=180, env=env)  # fmt: skip
             assert plant.returncode == 0, plant.stderr
             ecu.wait(timeout=60)
             assert ecu.returncode == 0

@@ -136,3 +136,21 @@ def test_clock_jumps_cause_no_false_timeouts(scripted_bus, inputs):
     assert sum(ecu.c[s.C_TIMEOUTS : s.C_TIMEOUTS + 4]) == 0
     assert ecu.c[s.C_OUTPUTS_VALID] == 1
     assert all(math.isfinite(v) for v in ecu.x[:24])
+
+
+def test_after_a_long_outage_the_speeds_are_resynchronised(scripted_bus, inputs):
+    ecu = ObserverEcu(scripted_bus)
+    radius = ecu.params.to_array()[29]
+    t = _run(ecu, scripted_bus, inputs, 60)
+    for k in range(200):  # 2 s without any input frame (a bench switching scenarios)
+        ecu.step(t + k * 10_000_000)
+    t += 200 * 10_000_000
+    assert ecu.c[s.C_OUTPUTS_VALID] == 0
+    inputs.set(ws=20.0)  # the vehicle is now much slower
+    t = _run(ecu, scripted_bus, inputs, 20, t0=t)
+    assert ecu.c[s.C_OUTPUTS_VALID] == 1
+    assert ecu.c[s.C_RESYNCS] == 1
+    sp = _last(scripted_bus, "EST_VEHICLE_SPEED")
+    assert abs(sp["VX"] - 20.0 * radius) < 0.1
+    tq = _last(scripted_bus, "EST_WHEEL_TORQUE")
+    assert abs(tq["T_FL"]) < 40  # constant speed: ~rolling resistance only

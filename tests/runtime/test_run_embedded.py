@@ -45,7 +45,16 @@ def test_vecu_run_paper_scenario_end_to_end(tmp_path, capsys):
 
 
 def test_same_seed_same_log(tmp_path):
-    args = ["run", "--model", "twotrack", "--duration", "3", "--no-progress", "--no-report", "--seed"]
+    args = [
+        "run",
+        "--model",
+        "twotrack",
+        "--duration",
+        "3",
+        "--no-progress",
+        "--no-report",
+        "--seed",
+    ]
     assert main([*args, "7", "--out", str(tmp_path / "a")]) == 0
     assert main([*args, "7", "--out", str(tmp_path / "b")]) == 0
     assert main([*args, "8", "--out", str(tmp_path / "c")]) == 0

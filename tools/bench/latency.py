@@ -37,7 +37,6 @@ import subprocess
 import sys
 import tempfile
 import time
-import uuid
 from pathlib import Path
 
 import can
@@ -47,6 +46,7 @@ from ecu.runtime.clock import ECU_CYCLE_NS
 from ecu.runtime.ecu import ObserverEcu
 from tools.bench.ecu_bench import _Frames
 from tools.bench.timing import stats
+from tools.netns import NetNs, rt_prefix
 
 GROUP = "239.74.163.21"
 STATUS_ID = 0x320
@@ -96,46 +96,6 @@ def in_process(cycles: int = 3000) -> dict:
 
 
 # --- across processes ---------------------------------------------------------------------
-def _ip(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(["ip", *args], capture_output=True, text=True, timeout=30)
-
-
-class _Namespace:
-    """A throw-away network namespace with multicast on loopback (nothing leaves the host)."""
-
-    def __init__(self) -> None:
-        self.name = f"vecu-bench-{os.getpid()}-{uuid.uuid4().hex[:6]}"
-        self.why = ""
-
-    def __enter__(self) -> _Namespace:
-        if shutil.which("ip") is None:
-            self.why = "the ip command (iproute2) is not installed"
-            return self
-        r = _ip("netns", "add", self.name)
-        if r.returncode != 0:
-            self.why = f"ip netns add is not permitted here ({r.stderr.strip()})"
-            return self
-        for cmd in (
-            ["link", "set", "lo", "up"],
-            ["link", "set", "lo", "multicast", "on"],
-            ["route", "add", "224.0.0.0/4", "dev", "lo"],
-        ):
-            r = _ip("netns", "exec", self.name, "ip", *cmd)
-            if r.returncode != 0:
-                self.why = f"cannot set up loopback multicast ({r.stderr.strip()})"
-        return self
-
-    def __exit__(self, *exc) -> None:
-        _ip("netns", "del", self.name)
-
-
-def _rt_prefix(priority: int) -> list[str]:
-    if shutil.which("chrt") is None:
-        return []
-    r = subprocess.run(["chrt", "-f", str(priority), "true"], capture_output=True)
-    return ["chrt", "-f", str(priority)] if r.returncode == 0 else []
-
-
 def _open(channel: str) -> can.BusABC:
     return can.Bus(interface="udp_multicast", channel=channel)
 
@@ -264,8 +224,8 @@ def combine(ecu: dict, stim: dict) -> dict:
 
 def cross_process(duration_s: float = 4.0) -> dict:
     """ECU and stimulus as two processes in a network namespace (skipped with a reason)."""
-    with _Namespace() as ns:
-        if ns.why:
+    with NetNs("vecu-bench") as ns:
+        if not ns.ok:
             return {"skipped": ns.why}
         tmp = Path(tempfile.mkdtemp(prefix="vecu-latency-"))
         env = {**os.environ, "PYTHONUNBUFFERED": "1"}
@@ -273,7 +233,7 @@ def cross_process(duration_s: float = 4.0) -> dict:
         env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
         me = [sys.executable, "-m", "tools.bench.latency"]
         pre = ["ip", "netns", "exec", ns.name]
-        rt_ecu, rt_stim = _rt_prefix(20), _rt_prefix(10)
+        rt_ecu, rt_stim = rt_prefix(20), rt_prefix(10)
         periods = round(duration_s * 100)
         ecu = subprocess.Popen(
             [*pre, *rt_ecu, *me, "_ecu", GROUP, str(duration_s + 3.0), str(tmp / "ecu.json")],
