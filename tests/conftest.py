@@ -14,8 +14,11 @@ _channel_ids = itertools.count()
 
 @pytest.fixture
 def dbc_paths():
-    return {"inputs": dbc.path(dbc.INPUTS), "outputs": dbc.path(dbc.OUTPUTS),
-            "truth": dbc.path(dbc.TRUTH)}
+    return {
+        "inputs": dbc.path(dbc.INPUTS),
+        "outputs": dbc.path(dbc.OUTPUTS),
+        "truth": dbc.path(dbc.TRUTH),
+    }
 
 
 @pytest.fixture

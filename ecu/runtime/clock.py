@@ -9,9 +9,10 @@ spin makes the wake-up precise). The spin margin adapts: a sleep that overshoots
 the margin widens it to 1.5 x that overshoot (at most half a period), and it shrinks
 back by 0.2 % of the excess per tick. On a virtual machine whose timer wake-ups are
 late by several hundred microseconds now and then, this keeps the p99 wake-up jitter
-at ~10 us where a fixed 200 us margin gives ~900 us (measured on the 2-core CI VM). A tick whose deadline has already
-passed when ``wait`` is called is a deadline miss; if the loop is more than a whole
-period behind, the missed ticks are skipped (counted, not run back to back).
+at ~10 us where a fixed 200 us margin gives ~900 us (measured on the 2-core CI VM).
+A tick whose deadline has already passed when ``wait`` is called is a deadline miss;
+if the loop is more than a whole period behind, the missed ticks are skipped (counted,
+not run back to back).
 Wake-up jitter (actual wake - deadline) goes into a preallocated ring for statistics.
 
 ``LockstepClock`` is simulated time for deterministic runs: the caller advances it.

@@ -10,10 +10,9 @@ from collections import deque
 import can
 import numpy as np
 
-import dbc
-from ecu.com.codec import Codec
 from ecu.runtime import slots as s
 from ecu.runtime.ecu import ObserverEcu
+from tools.inputframes import InputFrames
 
 PERIOD_NS = 10_000_000
 INPUT_NAMES = s.INPUT_MESSAGES
@@ -54,33 +53,11 @@ class ListBus(can.BusABC):
             )
 
 
-class Inputs:
+class Inputs(InputFrames):
     """Plausible input frames with consecutive E2E counters (constant straight driving)."""
 
     def __init__(self, ws: float = 60.0) -> None:
-        self.codec = Codec.from_dbc(dbc.path(dbc.INPUTS))
-        c = self.codec
-        for m, wheels in (("WHEEL_SPEED_FRONT", ("FL", "FR")), ("WHEEL_SPEED_REAR", ("RL", "RR"))):
-            c.set_values(
-                c.message_index(m),
-                {f"WS_{w}": ws for w in wheels} | {f"WS_{w}_QUALITY": 0 for w in wheels},
-            )
-        c.set_values(c.message_index("IMU_ACCEL_YAW"), {"AX": 0.5, "AY": 0.3, "YAW_RATE": 0.01})
-        c.set_values(c.message_index("STEERING_ANGLE"), {"SWA": 0.05})
-
-    def frame(self, name: str) -> can.Message:
-        mi = self.codec.message_index(name)
-        return can.Message(
-            arbitration_id=int(self.codec.frame_id[mi]),
-            data=bytes(self.codec.encode(mi)),
-            is_extended_id=False,
-        )
-
-    def cycle(self, skip: tuple[str, ...] = ()) -> list[can.Message]:
-        return [self.frame(n) for n in INPUT_NAMES if n not in skip]
-
-    def frame_id(self, name: str) -> int:
-        return int(self.codec.frame_id[self.codec.message_index(name)])
+        super().__init__(ws=ws, ax=0.5, ay=0.3, yaw=0.01, swa=0.05)
 
 
 STATE_ARRAYS = ("x", "u", "y", "c")

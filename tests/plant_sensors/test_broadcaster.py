@@ -146,7 +146,9 @@ def test_schedule_e2e_and_values_against_cantools(virtual_pair, drain_bus):
     assert bcast.send_errors == 0 and bcast.skipped == 0
     assert np.all(bcast.sent == 200)
     # the first frame of the ABS has no edges yet: not available, sent as the invalid raw
-    first = db.get_message_by_frame_id(0xA0).decode(by_id[0xA0][0].data, scaling=False, decode_choices=False)
+    first = db.get_message_by_frame_id(0xA0).decode(
+        by_id[0xA0][0].data, scaling=False, decode_choices=False
+    )
     assert first["WS_FL"] == 65535 and first["WS_FL_QUALITY"] == S.Q_NOT_AVAILABLE
 
 
@@ -174,7 +176,11 @@ def test_quantization_step_is_the_dbc_lsb(
     truths = _run(bcast, suite, 1_000_000_000, fill)
     spec = _oracle().get_message_by_name(message)
     got = np.array(
-        [spec.decode(f.data, decode_choices=False)[signal] for f in drain_bus(rx) if f.arbitration_id == spec.frame_id]
+        [
+            spec.decode(f.data, decode_choices=False)[signal]
+            for f in drain_bus(rx)
+            if f.arbitration_id == spec.frame_id
+        ]
     )
     want = np.array([truths[t][slot] for t in range(0, 1_000_000_000, 10_000_000)])
     assert got.size == 100

@@ -5,8 +5,7 @@ from __future__ import annotations
 import can
 import pytest
 
-import dbc
-from ecu.com.codec import Codec
+from tools.inputframes import InputFrames
 
 
 class ScriptedBus(can.BusABC):
@@ -38,47 +37,6 @@ class ScriptedBus(can.BusABC):
 
     def shutdown(self):
         super().shutdown()
-
-
-class InputFrames:
-    """Encodes plausible input frames with consecutive E2E counters."""
-
-    def __init__(self) -> None:
-        self.codec = Codec.from_dbc(dbc.path(dbc.INPUTS))
-        self.set(ws=60.0, ax=0.0, ay=0.0, yaw=0.0, swa=0.0)
-
-    def set(self, ws=None, ax=None, ay=None, yaw=None, swa=None) -> None:
-        c = self.codec
-        if ws is not None:
-            for m, wheels in (
-                ("WHEEL_SPEED_FRONT", ("FL", "FR")),
-                ("WHEEL_SPEED_REAR", ("RL", "RR")),
-            ):
-                c.set_values(
-                    c.message_index(m),
-                    {f"WS_{w}": ws for w in wheels} | {f"WS_{w}_QUALITY": 0 for w in wheels},
-                )
-        mi = c.message_index("IMU_ACCEL_YAW")
-        for k, v in (("AX", ax), ("AY", ay), ("YAW_RATE", yaw)):
-            if v is not None:
-                c.set_values(mi, {k: v})
-        if swa is not None:
-            c.set_values(c.message_index("STEERING_ANGLE"), {"SWA": swa})
-
-    def frame(self, name: str) -> can.Message:
-        mi = self.codec.message_index(name)
-        return can.Message(
-            arbitration_id=int(self.codec.frame_id[mi]),
-            data=bytes(self.codec.encode(mi)),
-            is_extended_id=False,
-        )
-
-    def cycle(self, skip: tuple[str, ...] = ()) -> list[can.Message]:
-        return [
-            self.frame(n)
-            for n in ("WHEEL_SPEED_FRONT", "WHEEL_SPEED_REAR", "IMU_ACCEL_YAW", "STEERING_ANGLE")
-            if n not in skip
-        ]
 
 
 @pytest.fixture

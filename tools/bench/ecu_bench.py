@@ -25,38 +25,14 @@ from pathlib import Path
 import can
 import numpy as np
 
-import dbc
-from ecu.com.codec import Codec
 from ecu.observer import new_input, new_output, new_state, observer_init, observer_step
 from ecu.runtime.clock import NS_PER_MS, RateKeeper
 from ecu.runtime.ecu import ObserverEcu
+from ecu.runtime.slots import INPUT_MESSAGES
 from tools.bench.allocs import allocator_calls_per_call, net_growth
 from tools.bench.ringbus import RingBus
 from tools.bench.timing import stats
-
-INPUTS = ("WHEEL_SPEED_FRONT", "WHEEL_SPEED_REAR", "IMU_ACCEL_YAW", "STEERING_ANGLE")
-
-
-class _Frames:
-    def __init__(self) -> None:
-        self.codec = Codec.from_dbc(dbc.path(dbc.INPUTS))
-        c = self.codec
-        for m, ws in (("WHEEL_SPEED_FRONT", ("FL", "FR")), ("WHEEL_SPEED_REAR", ("RL", "RR"))):
-            c.set_values(c.message_index(m), {f"WS_{w}": 60.0 for w in ws})
-        self.msgs = [
-            can.Message(
-                arbitration_id=int(c.frame_id[c.message_index(n)]),
-                data=bytearray(8),
-                is_extended_id=False,
-            )
-            for n in INPUTS
-        ]
-        self.index = [c.message_index(n) for n in INPUTS]
-
-    def send(self, bus) -> None:
-        for mi, msg in zip(self.index, self.msgs, strict=True):
-            msg.data[:] = self.codec.encode(mi)
-            bus.send(msg)
+from tools.inputframes import InputFrames
 
 
 def ecu_cycle(cycles: int = 3000) -> dict:
@@ -66,7 +42,7 @@ def ecu_cycle(cycles: int = 3000) -> dict:
     try:
         ecu = ObserverEcu(bus)
         ecu.warm_up()
-        frames = _Frames()
+        frames = InputFrames()
         full = np.empty(cycles, dtype=np.int64)
         compute = np.empty(cycles, dtype=np.int64)
         clock = time.perf_counter_ns
@@ -122,20 +98,9 @@ def realtime_1ms(ticks: int = 20_000, priority: int | None = None) -> dict:
 
 
 def _input_cycles(n: int = 15) -> list[list[can.Message]]:
-    frames = _Frames()
-    out = []
-    for _ in range(n):
-        cyc = []
-        for mi, msg in zip(frames.index, frames.msgs, strict=True):
-            cyc.append(
-                can.Message(
-                    arbitration_id=msg.arbitration_id,
-                    is_extended_id=False,
-                    data=bytes(frames.codec.encode(mi)),
-                )
-            )
-        out.append(cyc)
-    return out
+    """15 cycles of input frames: one per E2E counter value, replayed forever by RingBus."""
+    frames = InputFrames()
+    return [frames.cycle() for _ in range(n)]
 
 
 def allocation_figures(cycles: int = 20_000) -> dict:
@@ -160,7 +125,7 @@ def allocation_figures(cycles: int = 20_000) -> dict:
     try:
         vecu = ObserverEcu(bus, publish_timing=False)
         vecu.warm_up()
-        frames = _Frames()
+        frames = InputFrames()
 
         def vstep():
             frames.send(plant)
@@ -174,7 +139,7 @@ def allocation_figures(cycles: int = 20_000) -> dict:
         res["virtual_bus_allocator_calls_per_cycle"] = calls
         res["python_can_allocator_calls_per_frame"] = (
             calls - res["ours_allocator_calls_per_cycle"]
-        ) / (2 * (len(INPUTS) + 7))
+        ) / (2 * (len(INPUT_MESSAGES) + 7))
         res["note"] = (
             "python-can's share counts the plant's sends and drains too: per frame "
             "= (virtual - ours) / (2 x 11 frames a cycle, each sent and received)"

@@ -44,8 +44,8 @@ import numpy as np
 
 from ecu.runtime.clock import ECU_CYCLE_NS
 from ecu.runtime.ecu import ObserverEcu
-from tools.bench.ecu_bench import _Frames
 from tools.bench.timing import stats
+from tools.inputframes import InputFrames
 from tools.netns import NetNs, rt_prefix
 
 GROUP = "239.74.163.21"
@@ -59,7 +59,7 @@ def in_process(cycles: int = 3000) -> dict:
     try:
         ecu = ObserverEcu(bus)
         ecu.warm_up()
-        frames = _Frames()
+        frames = InputFrames()
         clock = time.perf_counter_ns
         t_tx = [0]
 
@@ -144,7 +144,7 @@ def _ecu_child(channel: str, duration_s: float, out: str) -> None:
 
 def _stimulus_child(channel: str, periods: int, out: str) -> None:
     bus = _open(channel)
-    frames = _Frames()
+    frames = InputFrames()
     clock = time.monotonic_ns
     arr_mono, arr_bus, arr_cyc = [], [], []
 

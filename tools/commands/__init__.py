@@ -8,14 +8,14 @@ Each module exports ``NAME`` (the subcommand), ``HELP`` (one line),
 from __future__ import annotations
 
 COMMANDS: list[str] = [
-    "tirefit",
     "run",
-    "ecu",
-    "dbc_doc",
     "plant",
+    "ecu",
     "dump",
     "replay",
     "report",
-    "hil_check",
     "bench",
+    "hil_check",
+    "tirefit",
+    "dbc_doc",
 ]
