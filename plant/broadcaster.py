@@ -166,6 +166,7 @@ class Broadcaster:
         self._next_k = [0] * n  # index of the next frame of each message
         self.sent = np.zeros(n, dtype=np.int64)  # frames sent per message
         self.send_errors = 0  # can.CanOperationError on send
+        self.listeners: list = []  # callables(msg) called with each frame sent (logging)
         self.skipped = 0  # schedule slots missed because send_due was called late
         self.tick_ns = math.gcd(*self.cycle_ns, *self.phase_ns)  # [ns] finest grid
 
@@ -209,6 +210,8 @@ class Broadcaster:
             else:
                 self.sent[e] += 1
                 sent += 1
+                for fn in self.listeners:
+                    fn(msg)
             k_new = (t_ns - phase) // cycle + 1
             self.skipped += k_new - k - 1
             self._next_k[e] = k_new

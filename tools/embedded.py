@@ -119,7 +119,7 @@ class EmbeddedRun:
         self.suite = SensorSuite(cfg, seed=seed)
         self.sim.add_step_listener(self.suite.on_plant_step)
         channel = f"vecu-embedded-{os.getpid()}-{next(_channels)}"
-        self.plant_bus = can.Bus(interface="virtual", channel=channel, receive_own_messages=True)
+        self.plant_bus = can.Bus(interface="virtual", channel=channel)
         ecu_bus = can.Bus(interface="virtual", channel=channel)
         self._buses = [self.plant_bus, ecu_bus]
         self.ecu_bus = bus_wrapper(ecu_bus) if bus_wrapper else ecu_bus
@@ -132,6 +132,13 @@ class EmbeddedRun:
         self.ecu = ObserverEcu(
             self.ecu_bus, params=params or observer_params_for(self.sim.scenario.vehicle), mode=mode
         )
+        # The log sees every frame put on the bus, from the senders' side: the plant's
+        # frames before any fault injection between the bus and the ECU, the ECU's frames
+        # once sent. (Receiving its own frames on the plant's bus instead would cost one
+        # more deep copy per frame in python-can's virtual bus.)
+        self.broadcaster.listeners.append(self._on_frame)
+        self.ecu.frame_listeners.append(self._on_frame)
+        self._t_now = 0.0
         self.log_path = Path(log_path) if log_path else None
         self._writer = None
         n = self.sim.duration_ns // ECU_CYCLE_NS + 1
@@ -152,6 +159,7 @@ class EmbeddedRun:
 
     # --- one cycle ------------------------------------------------------------------------
     def cycle(self, k: int, t_ns: int) -> None:
+        self._t_now = t_ns * 1e-9
         self.sim.advance_to(t_ns)
         self.broadcaster.send_due(t_ns, self.sim.truth)
         self.ecu.step(t_ns)
@@ -166,19 +174,20 @@ class EmbeddedRun:
         self._step[k] = self.ecu.last_step_ns
         self.cycles_done = k + 1
 
+    def _on_frame(self, msg: can.Message) -> None:
+        """Every frame put on the bus (plant and ECU), stamped with the cycle's sim time."""
+        self.frames += 1
+        if self._writer is not None:
+            msg.timestamp = self._t_now
+            self._writer.on_message_received(msg)
+
     def _log_traffic(self, t_ns: int) -> None:
+        """Discard the ECU's frames that reached the plant's bus (it has no receiver)."""
         bus = self.plant_bus
         for _ in range(10_000):
-            msg = bus.recv(0.0)
-            if msg is None:
+            if bus.recv(0.0) is None:
                 break
-            self.frames += 1
-            if self._writer is not None:
-                msg.timestamp = t_ns * 1e-9
-                msg.channel = LOG_CHANNEL
-                self._writer.on_message_received(msg)
 
-    # --- whole runs -----------------------------------------------------------------------
     def run(
         self,
         realtime: bool = False,
@@ -208,6 +217,10 @@ class EmbeddedRun:
         return self._result(wall, keeper)
 
     def close(self) -> None:
+        # the listeners are bound methods of this run: drop them so that the run, its
+        # ECU and its broadcaster are freed by reference counting, not by a later GC pass
+        self.broadcaster.listeners.clear()
+        self.ecu.frame_listeners.clear()
         if self._writer is not None:
             self._writer.stop()
             self._writer = None

@@ -75,7 +75,7 @@ class ObserverEcu:
         # is kept in ``last_step_ns`` but not published in the status frame.
         self.publish_timing = publish_timing
         self.last_step_ns = 0
-        self.frame_listeners: list = []  # callables(msg) called with each sent frame (logging)
+        self.frame_listeners: list = []  # callables(msg) called with each frame sent (logging)
         self._out_ids = frozenset(int(f) for f in self.outputs.frame_id)
 
     def reset(self) -> None:
@@ -166,11 +166,12 @@ class ObserverEcu:
             msg.data[:] = self._tx_rows[k]
             try:
                 self.bus.send(msg, self.send_timeout)
-                sent += 1
             except (can.CanError, OSError) as exc:
                 c[s.C_TX_ERRORS] += 1
                 c[s.C_TX_DEGRADED_UNTIL] = c[s.C_CYCLES] + int(self.cfg[s.G_FLAG_CYCLES])
                 log.debug("send of 0x%X failed: %s", msg.arbitration_id, exc)
+                continue
+            sent += 1
             for fn in self.frame_listeners:
                 fn(msg)
         c[s.C_TX_FRAMES] += sent
