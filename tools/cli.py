@@ -12,6 +12,7 @@ import logging
 import sys
 
 from ecu.errors import ConfigError
+from plant.models.base import ModelRangeError
 from tools.commands import COMMANDS
 from tools.errors import UserError
 
@@ -64,6 +65,10 @@ def main(argv: list[str] | None = None) -> int:
         return int(args._run(args) or 0)
     except (UserError, ConfigError) as exc:
         print(f"vecu {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except ModelRangeError as exc:  # a scenario that drives the model out of its range
+        print(f"vecu {args.command}: error: {exc}; make the scenario milder (it must end "
+              "above ~3 m/s without a spin)", file=sys.stderr)  # fmt: skip
         return 2
     except FileNotFoundError as exc:
         print(f"vecu {args.command}: error: file not found: {exc.filename or exc}", file=sys.stderr)

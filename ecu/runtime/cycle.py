@@ -14,7 +14,7 @@
                        steps of G_DT; any input invalid: the observer coasts on the last
                        valid u for G_COAST_CYCLES cycles, then is frozen; after a freeze
                        the speed states are re-synchronised from the measurements
-    5. publish         estimates into the output codec's values; dependent estimates NaN
+    5. publish         (``publish.py``) estimates into the output codec's values; dependent estimates NaN
                        (sent as their invalid raw) while inputs are invalid and for
                        G_RECOVERY_CYCLES cycles after they are valid again; encode every
                        output frame (round, saturate, E2E) and check each round trip
@@ -35,11 +35,9 @@ import math
 import numpy as np
 
 from ecu.com import e2e, kernels
-from ecu.com.layout import F_OFFSET, F_SCALE, KIND_DATA, M_FIRST_SIG, M_N_SIG, S_KIND
 from ecu.jit import kernel
 from ecu.observer import slots as ob
-from ecu.observer.model import wheel_load
-from ecu.observer.params import P_H, P_LF, P_LR, P_RR
+from ecu.observer.params import P_RR
 from ecu.observer.uio import observer_init, observer_substeps, steering_to_road_wheel
 from ecu.runtime.iomap import (
     I_AX,
@@ -48,57 +46,32 @@ from ecu.runtime.iomap import (
     I_SWA,
     I_WS,
     I_YAW,
-    O_BETA,
-    O_CONV,
-    O_CYCLE,
-    O_FOREIGN,
-    O_FX,
-    O_FY,
-    O_FZ,
-    O_MISSES,
-    O_MODE,
-    O_R,
     O_SAT,
     O_STATUS_MSG,
-    O_T,
-    O_TURNS,
-    O_TXDEG,
-    O_VALID,
-    O_VX,
-    O_VY,
-    O_WORST,
-    O_WQ,
-    O_YAW,
 )
+from ecu.runtime.publish import check_round_trip, publish
 from ecu.runtime.slots import (
     C_AGE,
     C_BABBLING,
     C_BABBLING_CYCLES,
     C_COAST_LEFT,
     C_COASTED,
-    C_CONVERGED,
     C_CYCLES,
-    C_DEADLINE_MISSES,
     C_FOREIGN_TX,
     C_FOREIGN_UNTIL,
     C_FRAMES_RX,
     C_FRAMES_TAKEN,
     C_FROZEN,
-    C_INVALID_CYCLES,
     C_LAST_NOW_NS,
     C_LAST_STEP_NS,
-    C_MAX_QUANT_ERR_PPM,
     C_NONFINITE,
     C_OBSERVER_RUN,
-    C_OUTPUTS_VALID,
     C_OWN_ECHO,
-    C_QUANT_VIOLATIONS,
     C_RECOVERY_LEFT,
     C_RESYNCS,
     C_RX_THIS_CYCLE,
     C_SATURATIONS,
     C_TIME_JUMPS,
-    C_TX_DEGRADED_UNTIL,
     C_UNKNOWN_ID,
     C_WORST_STEP_NS,
     C_WORST_STEP_PREV_NS,
@@ -111,7 +84,6 @@ from ecu.runtime.slots import (
     G_RECOVERY_CYCLES,
     G_SUBSTEPS,
     G_WINDOW_CYCLES,
-    IN_IMU,
     N_IN,
 )
 from ecu.runtime.validate import validate_inputs
@@ -255,80 +227,6 @@ def _guard(x, u, p, c, cfg) -> None:
 
 
 @kernel
-def _publish(mask, in_val, io, x, y, p, out_val, c, cfg) -> None:
-    valid = mask == ALL_VALID and c[C_RECOVERY_LEFT] == 0 and c[C_OBSERVER_RUN] > 0
-    c[C_OUTPUTS_VALID] = 1 if valid else 0
-    if not valid:
-        c[C_INVALID_CYCLES] += 1
-    nan = np.nan
-    for k in range(4):
-        q = y[ob.QUALITY + k] if valid else 3.0
-        out_val[io[O_WQ + k]] = q
-        out_val[io[O_T + k]] = x[ob.T + k] if (valid and q != ob.Q_NOT_OBSERVABLE) else nan
-        out_val[io[O_FX + k]] = x[ob.FX + k] if valid else nan
-        out_val[io[O_FY + k]] = x[ob.FY + k] if valid else nan
-    imu_ok = (mask >> IN_IMU) & 1
-    for k in range(4):
-        if not imu_ok:
-            out_val[io[O_FZ + k]] = nan
-        elif valid:
-            out_val[io[O_FZ + k]] = y[ob.FZ + k]
-        else:  # observer frozen: the quasi-static loads of eq. 16 from the measured ax, ay
-            share_f = p[P_LR] / (p[P_LF] + p[P_LR])
-            out_val[io[O_FZ + k]] = wheel_load(
-                p, k, in_val[io[I_AX]], in_val[io[I_AY]], share_f, p[P_H]
-            )
-    if valid:
-        psi = x[ob.PSI]
-        turns = math.floor((psi + math.pi) / TWO_PI)
-        out_val[io[O_VX]] = x[ob.VX]
-        out_val[io[O_VY]] = x[ob.VY]
-        out_val[io[O_R]] = x[ob.R]
-        out_val[io[O_YAW]] = psi - turns * TWO_PI
-        out_val[io[O_TURNS]] = turns
-        out_val[io[O_BETA]] = y[ob.SIDESLIP]
-    else:
-        for s in (O_VX, O_VY, O_R, O_YAW, O_TURNS, O_BETA):
-            out_val[io[s]] = nan
-    conv = 1 if (valid and y[ob.CONVERGED] > 0.5) else 0
-    c[C_CONVERGED] = conv
-    # status frame
-    cyc = c[C_CYCLES]
-    out_val[io[O_MODE]] = cfg[G_MODE]
-    for m in range(N_IN):
-        out_val[io[O_VALID + m]] = (mask >> m) & 1
-    out_val[io[O_CONV]] = conv
-    out_val[io[O_TXDEG]] = 1.0 if cyc < c[C_TX_DEGRADED_UNTIL] else 0.0
-    out_val[io[O_FOREIGN]] = 1.0 if cyc < c[C_FOREIGN_UNTIL] else 0.0
-    worst = max(c[C_WORST_STEP_NS], c[C_WORST_STEP_PREV_NS])
-    out_val[io[O_WORST]] = min(worst * 1e-9, 0.065535)
-    out_val[io[O_MISSES]] = min(c[C_DEADLINE_MISSES], 255)
-    out_val[io[O_CYCLE]] = cyc % 256
-
-
-@kernel
-def _check_round_trip(mi, out_val, out_bytes, out_msg, out_sig, out_sigf, c) -> None:
-    """Decode what was just encoded: every finite, unsaturated value within LSB/2."""
-    word = kernels.load_word(out_bytes[mi], 0, out_bytes.shape[1])
-    first = out_msg[mi, M_FIRST_SIG]
-    for k in range(first, first + out_msg[mi, M_N_SIG]):
-        if out_sig[k, S_KIND] != KIND_DATA or not math.isfinite(out_val[k]):
-            continue
-        raw = kernels.extract_raw(word, out_sig[k, 0], out_sig[k, 1], out_sig[k, 2])
-        phys = raw * out_sigf[k, F_SCALE] + out_sigf[k, F_OFFSET]
-        lsb = abs(out_sigf[k, F_SCALE])
-        at_end = raw == out_sig[k, 3] or raw == out_sig[k, 4]
-        if at_end and abs(phys - out_val[k]) > 0.5 * lsb:  # saturated: counted elsewhere
-            continue
-        err = abs(phys - out_val[k]) / lsb
-        ppm = np.int64(err * 1e6)
-        if ppm > c[C_MAX_QUANT_ERR_PPM]:
-            c[C_MAX_QUANT_ERR_PPM] = ppm
-        if err > 0.5 + 1e-9:
-            c[C_QUANT_VIOLATIONS] += 1
-
-
-@kernel
 def ecu_cycle(
     now_ns,
     n,
@@ -416,7 +314,7 @@ def ecu_cycle(
         else:
             c[C_FROZEN] += 1
         c[C_RECOVERY_LEFT] = np.int64(cfg[G_RECOVERY_CYCLES])
-    _publish(mask, in_val, io, x, y, p, out_val, c, cfg)
+    publish(mask, in_val, io, x, y, p, out_val, c, cfg)
     status = io[O_STATUS_MSG]
     n_sat = 0
     for mi in range(out_msg.shape[0]):
@@ -424,7 +322,7 @@ def ecu_cycle(
             n_sat += kernels.encode_frame(
                 mi, out_val, out_bytes[mi], out_ctr, out_msg, out_sig, out_sigf, out_sat, crc
             )
-            _check_round_trip(mi, out_val, out_bytes, out_msg, out_sig, out_sigf, c)
+            check_round_trip(mi, out_val, out_bytes, out_msg, out_sig, out_sigf, c)
     c[C_SATURATIONS] += n_sat
     out_val[io[O_SAT]] = 1.0 if n_sat > 0 else 0.0
     kernels.encode_frame(

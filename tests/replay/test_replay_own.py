@@ -129,4 +129,12 @@ def test_realtime_replay_paces_frames_onto_a_bus(lockstep_run, tmp_path, capsys,
     assert len(ecu_frames) == 7 * 21
     assert sum(m.arbitration_id == 0x0A0 for m in got) == 21  # inputs are replayed too
     recorded = [f[1:] for f in _ecu_frames(_read(short))]
-    assert [(m.arbitration_id, bytes(m.data)) for m in ecu_frames] == recorded
+    # Paced in real time on a shared machine a cycle can miss its deadline: ECU_STATUS then
+    # counts it (byte 6, and so its CRC differs). Every estimate frame must be identical,
+    # and the status frames identical apart from the deadline-miss count.
+    got_pairs = [(m.arbitration_id, bytes(m.data)) for m in ecu_frames]
+    assert [p for p in got_pairs if p[0] != 0x320] == [p for p in recorded if p[0] != 0x320]
+    strip = lambda d: d[1:6] + d[7:]  # noqa: E731  (without CRC and DEADLINE_MISSES)
+    assert [strip(d) for i, d in got_pairs if i == 0x320] == [
+        strip(d) for i, d in recorded if i == 0x320
+    ]

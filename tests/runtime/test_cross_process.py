@@ -97,7 +97,9 @@ def test_plant_and_ecu_as_two_processes_on_udp_multicast(tmp_path):
         logger = [sys.executable, "-m", "can.logger", "-i", "udp_multicast", "-c", GROUP]
         rec = subprocess.Popen([*ns.prefix(), *logger, "-f", str(log)], env=env,
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
-        ecu_cmd = [*VECU, "ecu", *bus, "--duration", str(DURATION + 4),
+        # the ECU runs until stopped (SIGINT once the plant is done): a plant that compiles
+        # its kernels on a cold cache may take many seconds before its first frame
+        ecu_cmd = [*VECU, "ecu", *bus, "--duration", "300",
                    "--summary-json", str(tmp_path / "ecu.json")]  # fmt: skip
         ecu = subprocess.Popen([*ns.prefix(), *rt, *ecu_cmd], stdout=subprocess.DEVNULL,
                                stderr=subprocess.PIPE, text=True, env=env)  # fmt: skip
@@ -108,6 +110,8 @@ def test_plant_and_ecu_as_two_processes_on_udp_multicast(tmp_path):
             plant = subprocess.run([*ns.prefix(), *rt, *plant_cmd], capture_output=True,
                                    text=True, timeout=180, env=env)  # fmt: skip
             assert plant.returncode == 0, plant.stderr
+            time.sleep(0.2)  # the last frames reach the ECU and the recorder
+            ecu.send_signal(signal.SIGINT)
             ecu.wait(timeout=60)
             assert ecu.returncode == 0
         finally:

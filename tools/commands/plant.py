@@ -129,6 +129,8 @@ def run(args: argparse.Namespace) -> int:
     # SIGINT/SIGTERM end the loop after its current slot; the summary is still printed
     with StopFlag() as stop:
         try:
+            if not args.lockstep:
+                _warm_up(scen, args.model, cfg, args.seed)
             sim = make_simulation(scen, args.model, args.seed)
             suite = SensorSuite(cfg, seed=args.seed)
             suite.attach(sim)
@@ -155,6 +157,20 @@ def run(args: argparse.Namespace) -> int:
         + (f"; stopped by {stop.signal_name}" if stop() else "")
     )
     return 0
+
+
+def _warm_up(scen, model: str, cfg, seed: int) -> None:
+    """Compile (or load from numba's cache) every kernel of the loop before its first
+    deadline: a throw-away plant, sensors and codecs run 20 ms. Without it a cold start
+    spends seconds compiling inside the real-time loop, which then skips its slots."""
+    sim = make_simulation(scen, model, seed)
+    suite = SensorSuite(cfg, seed=seed)
+    suite.attach(sim)
+    sim.advance_to(20_000_000)
+    codecs = [Codec.from_dbc([dbc.path(dbc.INPUTS)]), Codec.from_dbc([dbc.path(dbc.TRUTH)])]
+    for codec in codecs:
+        codec.encode(0)
+    suite.sample(sim.t_ns)
 
 
 def _run_lockstep(sim, bcast: Broadcaster, end_ns: int, stop=lambda: False) -> int:
