@@ -1,6 +1,6 @@
 """Test helpers for the fault tests: a list bus, an input-frame source, ECU snapshots.
 
-Imported by the tests with ``sys.path`` (no package, as ``tests/runtime/netns.py``).
+Imported by the tests with ``sys.path`` (the tests folders are not packages).
 """
 
 from __future__ import annotations
