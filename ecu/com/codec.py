@@ -145,6 +145,16 @@ class Codec:
             CRC8_TABLE,
         )
 
+    def decode_staged(self, stage) -> int:
+        """Receive every frame staged in ``stage`` (an ``RxStage``) in one kernel call.
+
+        ``stage.results`` gets each frame's verdict; returns the number of frames taken.
+        """
+        lay = self.layout
+        return kernels.decode_batch(stage.n, stage.ids, stage.lengths, stage.data, stage.t_ns,
+                                    lay.id_to_msg, lay.msg_i, lay.sig_i, lay.sig_f, self.values,
+                                    self.rx, CRC8_TABLE, stage.results)  # fmt: skip
+
     # --- slow helpers for tools and tests -----------------------------------------------
     def message_values(self, mi: int) -> dict[str, float]:
         """The current values of message ``mi`` as {signal: value} (allocates)."""

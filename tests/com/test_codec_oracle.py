@@ -183,7 +183,6 @@ def test_counter_sequence_through_decode():
 def test_batch_decode_matches_single_decode():
     import can
 
-    from ecu.com.crc import CRC8_TABLE
     from ecu.com.rxstage import RxStage
 
     tx = Codec(DB)
@@ -202,22 +201,7 @@ def test_batch_decode_matches_single_decode():
         )
     stage.put(can.Message(arbitration_id=0x7FF, data=bytes(8), is_extended_id=False), 99)
     stage.put(can.Message(arbitration_id=0xA0, data=bytes(8), is_extended_id=True), 99)
-    lay = batch.layout
-    taken = kernels.decode_batch(
-        stage.n,
-        stage.ids,
-        stage.lengths,
-        stage.data,
-        stage.t_ns,
-        lay.id_to_msg,
-        lay.msg_i,
-        lay.sig_i,
-        lay.sig_f,
-        batch.values,
-        batch.rx,
-        CRC8_TABLE,
-        stage.results,
-    )
+    taken = batch.decode_staged(stage)
     assert taken == 9
     assert list(stage.results[9:11]) == [kernels.REJECT_UNKNOWN_ID] * 2
     assert np.array_equal(batch.values, single.values, equal_nan=True)

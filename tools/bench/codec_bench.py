@@ -69,27 +69,12 @@ def run(out_path: str | Path | None = None, calls: int = 2000, batches: int = 50
             )
         )
     stage = RxStage(16)
-    lay = rx.layout
 
     def cycle_decode():
         stage.clear()
         for m in msgs:
             stage.put(m, 0)
-        kernels.decode_batch(
-            stage.n,
-            stage.ids,
-            stage.lengths,
-            stage.data,
-            stage.t_ns,
-            lay.id_to_msg,
-            lay.msg_i,
-            lay.sig_i,
-            lay.sig_f,
-            rx.values,
-            rx.rx,
-            CRC8_TABLE,
-            stage.results,
-        )
+        rx.decode_staged(stage)
 
     per_cycle = per_call_ns(cycle_decode, calls // 4, batches)
     res["batch_decode_per_frame"] = stats(per_cycle / len(msgs))
@@ -101,21 +86,7 @@ def run(out_path: str | Path | None = None, calls: int = 2000, batches: int = 50
             stage.put(m, 0)
 
     def kernel_only():
-        kernels.decode_batch(
-            stage.n,
-            stage.ids,
-            stage.lengths,
-            stage.data,
-            stage.t_ns,
-            lay.id_to_msg,
-            lay.msg_i,
-            lay.sig_i,
-            lay.sig_f,
-            rx.values,
-            rx.rx,
-            CRC8_TABLE,
-            stage.results,
-        )
+        rx.decode_staged(stage)
 
     res["batch_decode_kernel_per_frame"] = stats(
         per_call_ns(kernel_only, calls // 8, batches) / stage.n
