@@ -14,10 +14,11 @@
                        steps of G_DT; any input invalid: the observer coasts on the last
                        valid u for G_COAST_CYCLES cycles, then is frozen; after a freeze
                        the speed states are re-synchronised from the measurements
-    5. publish         (``publish.py``) estimates into the output codec's values; dependent estimates NaN
-                       (sent as their invalid raw) while inputs are invalid and for
-                       G_RECOVERY_CYCLES cycles after they are valid again; encode every
-                       output frame (round, saturate, E2E) and check each round trip
+    5. publish         (``publish.py``) estimates into the output codec's values;
+                       dependent estimates NaN (sent as their invalid raw) while inputs
+                       are invalid and for G_RECOVERY_CYCLES cycles after they are valid
+                       again; encode every output frame (round, saturate, E2E) and check
+                       each round trip
 Dependencies (paper model): every estimate depends on the wheel speeds, the steering
 angle and the IMU (the loads of eq. 16 feed the tire forces), except FZ, which depends on
 the IMU alone and stays valid when the wheel speeds or the steering angle fail.
