@@ -35,6 +35,7 @@ from ecu.runtime.clock import ECU_CYCLE_NS, NS_PER_MS, RateKeeper
 from ecu.runtime.ecu import ObserverEcu
 from plant import truth as T
 from plant.broadcaster import Broadcaster
+from plant.scenarios import Scenario
 from plant.sensors.config import SensorConfig
 from plant.sensors.suite import SensorSuite
 from plant.simulator import Simulation
@@ -97,7 +98,7 @@ class EmbeddedRun:
 
     def __init__(
         self,
-        scenario: str = "paper_braking_in_turn",
+        scenario: str | Scenario = "paper_braking_in_turn",
         model: str = "mb",
         seed: int = 0,
         sensors: str | SensorConfig = "realistic",

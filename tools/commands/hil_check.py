@@ -12,6 +12,7 @@ from pathlib import Path
 from plant import scenarios
 from tools.busopts import HELP_EPILOG, add_bus_arguments, open_bus
 from tools.errors import UserError
+from tools.plantopts import add_plant_arguments
 
 log = logging.getLogger(__name__)
 
@@ -40,26 +41,7 @@ examples:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--scenario",
-        action="append",
-        metavar="NAME",
-        help=f"scenario to play, repeatable (default {scenarios.DEFAULT}); "
-        f"shipped: {', '.join(scenarios.names())} or a .toml file",
-    )
-    p.add_argument(
-        "--model",
-        choices=("mb", "twotrack"),
-        default="mb",
-        help="plant model (default mb; twotrack is lighter)",
-    )
-    p.add_argument("--seed", type=int, default=0, help="sensor noise seed (default 0)")
-    p.add_argument(
-        "--sensors",
-        default="realistic",
-        metavar="ideal|realistic|FILE",
-        help="sensor preset or TOML file (default realistic)",
-    )
+    add_plant_arguments(p, repeat_scenario=True)
     p.add_argument(
         "--duration",
         type=float,

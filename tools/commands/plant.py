@@ -13,16 +13,15 @@ from __future__ import annotations
 import argparse
 import logging
 import time
-from pathlib import Path
 
 import dbc
 from ecu.com.codec import Codec
 from plant import scenarios
 from plant.broadcaster import Broadcaster
-from plant.sensors import SensorConfig, SensorSuite, load_toml
-from plant.sensors.config import PRESETS
+from plant.sensors import SensorSuite
 from tools.busopts import HELP_EPILOG, add_bus_arguments, open_bus
 from tools.errors import UserError
+from tools.plantopts import add_plant_arguments, load_scenario, make_simulation, sensor_config
 from tools.shutdown import StopFlag
 
 log = logging.getLogger(__name__)
@@ -51,25 +50,7 @@ to feed an ECU in another process.
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--scenario",
-        default=scenarios.DEFAULT,
-        metavar="NAME",
-        help=f"shipped scenario name or a scenario .toml file (default {scenarios.DEFAULT})",
-    )
-    parser.add_argument(
-        "--model",
-        choices=("mb", "twotrack"),
-        default="mb",
-        help="vehicle model: CommonRoad multi-body (mb, default) or the paper's two-track",
-    )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
-    parser.add_argument(
-        "--sensors",
-        default="realistic",
-        metavar="ideal|realistic|FILE",
-        help="sensor preset or a sensor TOML file (default realistic)",
-    )
+    add_plant_arguments(parser)
     parser.add_argument("--no-truth", action="store_true", help="do not send the truth frames")
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument(
@@ -92,29 +73,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.set_defaults(lockstep=False)
     add_bus_arguments(parser)
-
-
-def sensor_config(spec: str) -> SensorConfig:
-    """A preset name or a TOML file (``ConfigError`` for a bad file)."""
-    if spec in PRESETS:
-        return PRESETS[spec]()
-    if spec.endswith(".toml") or Path(spec).exists():
-        return load_toml(spec)
-    raise UserError(f"--sensors must be one of {', '.join(PRESETS)} or a .toml file, got {spec!r}")
-
-
-def load_scenario(spec: str) -> scenarios.Scenario:
-    """A shipped scenario name or a path to a scenario file (``ConfigError`` if bad)."""
-    if spec.endswith(".toml") or "/" in spec:
-        return scenarios.load_file(spec)
-    return scenarios.load(spec)
-
-
-def make_simulation(scenario: scenarios.Scenario, model: str, seed: int):
-    """The plant simulator (``plant.simulator.Simulation``)."""
-    from plant.simulator import Simulation  # the vehicle models compile on first use
-
-    return Simulation(scenario, model=model, seed=seed)
 
 
 def run(args: argparse.Namespace) -> int:

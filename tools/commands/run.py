@@ -11,11 +11,12 @@ from pathlib import Path
 import numpy as np
 
 from ecu.observer import MODE_EXTENDED, MODE_PAPER, load_params
-from plant import scenarios
 from tools import summary
 from tools.embedded import ESTIMATES, EmbeddedRun
+from tools.errors import UserError
 from tools.faults import bus_wrapper, load_faults
 from tools.faults.report import reaction_lines
+from tools.plantopts import add_plant_arguments, load_scenario, sensor_config
 from tools.shutdown import StopFlag
 
 NAME = "run"
@@ -44,28 +45,7 @@ summary are still written, for the cycles run.
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--scenario",
-        default=scenarios.DEFAULT,
-        metavar="NAME",
-        help=f"scenario to drive (one of: {', '.join(scenarios.names())}; "
-        f"default {scenarios.DEFAULT})",
-    )
-    p.add_argument(
-        "--model",
-        choices=("mb", "twotrack"),
-        default="mb",
-        help="plant vehicle model: CommonRoad multi-body (mb, default) or the "
-        "paper's two-track model driven by known torques (twotrack)",
-    )
-    p.add_argument("--seed", type=int, default=0, help="seed of the sensor models (default 0)")
-    p.add_argument(
-        "--sensors",
-        choices=("realistic", "ideal"),
-        default="realistic",
-        help="sensor models: realistic (ABS edge timing, IMU noise and bias) or "
-        "ideal (true values, DBC quantization only)",
-    )
+    add_plant_arguments(p)
     p.add_argument(
         "--params",
         metavar="NAME|FILE",
@@ -140,12 +120,12 @@ def write_estimates_csv(path: Path, result) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    out = args.out or Path("runs") / f"{args.scenario}-{args.model}-seed{args.seed}"
     if args.duration is not None and args.duration <= 0:
-        from tools.errors import UserError
-
         raise UserError(f"--duration must be positive, got {args.duration}")
     # cheap checks first: a bad file fails with one sentence before any bus is opened
+    scenario = load_scenario(args.scenario)
+    sensors = sensor_config(args.sensors)
+    out = args.out or Path("runs") / f"{scenario.name}-{args.model}-seed{args.seed}"
     faults = load_faults(args.faults) if args.faults else None
     if args.params:
         load_params(args.params)
@@ -153,10 +133,10 @@ def run(args: argparse.Namespace) -> int:
     mode = MODE_EXTENDED if args.mode == "extended" else MODE_PAPER
     wrap = bus_wrapper(faults) if faults else None
     run_ = EmbeddedRun(
-        args.scenario,
+        scenario,
         model=args.model,
         seed=args.seed,
-        sensors=args.sensors,
+        sensors=sensors,
         params=args.params,
         mode=mode,
         truth=not args.no_truth,
@@ -172,7 +152,7 @@ def run(args: argparse.Namespace) -> int:
     fault_summary = wrap.last.summary() if wrap else None
     write_estimates_csv(out / "estimates.csv", result)
     doc = {
-        "scenario": args.scenario,
+        "scenario": scenario.name,
         "model": args.model,
         "seed": args.seed,
         "sensors": args.sensors,
@@ -192,7 +172,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(doc, indent=2, default=float))
     else:
         title = (
-            f"vecu run: {args.scenario} on the {args.model} plant, {args.sensors} sensors, "
+            f"vecu run: {scenario.name} on the {args.model} plant, {args.sensors} sensors, "
             f"seed {args.seed}, {args.mode} observer"
         )
         print(summary.render(result, title))

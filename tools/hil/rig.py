@@ -34,7 +34,7 @@ from ecu.com.codec import Codec
 from ecu.com.e2e import protect_bytes
 from plant.broadcaster import Broadcaster
 from plant.sensors import SensorSuite
-from tools.commands.plant import load_scenario, make_simulation, sensor_config
+from tools.plantopts import load_scenario, make_simulation, sensor_config
 
 log = logging.getLogger(__name__)
 
