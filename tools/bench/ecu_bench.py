@@ -32,27 +32,21 @@ from ecu.runtime.slots import INPUT_MESSAGES
 from tools.bench.allocs import allocator_calls_per_call, net_growth
 from tools.bench.ringbus import RingBus
 from tools.bench.timing import stats
+from tools.bench.virtual_rig import virtual_rig
 from tools.inputframes import InputFrames
 
 
 def ecu_cycle(cycles: int = 3000) -> dict:
-    ch = f"vecu-bench-{time.monotonic_ns()}"
-    plant = can.Bus(interface="virtual", channel=ch)
-    bus = can.Bus(interface="virtual", channel=ch)
-    try:
-        ecu = ObserverEcu(bus)
-        ecu.warm_up()
-        frames = InputFrames()
+    with virtual_rig("bench") as rig:
+        ecu = rig.ecu
         full = np.empty(cycles, dtype=np.int64)
         compute = np.empty(cycles, dtype=np.int64)
         clock = time.perf_counter_ns
         for k in range(cycles):
-            frames.send(plant)
+            rig.frames.send(rig.plant)
             ecu.step(k * 10 * NS_PER_MS)
             full[k] = ecu.last_step_ns
-            for _ in range(8):  # drain what the ECU sent, off the clock
-                if plant.recv(0.0) is None:
-                    break
+            rig.drain()  # what the ECU sent, off the clock
         for k in range(cycles):
             t0 = clock()
             ecu.compute((cycles + k) * 10 * NS_PER_MS)
@@ -62,9 +56,6 @@ def ecu_cycle(cycles: int = 3000) -> dict:
             "ecu_compute": stats(compute[100:]),
             "target_median_us": 100.0,
         }
-    finally:
-        plant.shutdown()
-        bus.shutdown()
 
 
 def _rt_child(ticks: int, priority: int | None, q) -> None:
@@ -119,21 +110,13 @@ def allocation_figures(cycles: int = 20_000) -> dict:
         "ours_allocator_calls_per_cycle": allocator_calls_per_call(step, cycles // 4),
     }
     ring.shutdown()
-    ch = f"vecu-bench-alloc-{time.monotonic_ns()}"
-    plant = can.Bus(interface="virtual", channel=ch)
-    bus = can.Bus(interface="virtual", channel=ch)
-    try:
-        vecu = ObserverEcu(bus, publish_timing=False)
-        vecu.warm_up()
-        frames = InputFrames()
+    with virtual_rig("bench-alloc", publish_timing=False) as rig:
 
         def vstep():
-            frames.send(plant)
-            vecu.step(t[0])
+            rig.frames.send(rig.plant)
+            rig.ecu.step(t[0])
             t[0] += 10 * NS_PER_MS
-            for _ in range(8):
-                if plant.recv(0.0) is None:
-                    break
+            rig.drain()
 
         calls = allocator_calls_per_call(vstep, cycles // 4)
         res["virtual_bus_allocator_calls_per_cycle"] = calls
@@ -144,9 +127,6 @@ def allocation_figures(cycles: int = 20_000) -> dict:
             "python-can's share counts the plant's sends and drains too: per frame "
             "= (virtual - ours) / (2 x 11 frames a cycle, each sent and received)"
         )
-    finally:
-        plant.shutdown()
-        bus.shutdown()
     return res
 
 

@@ -45,6 +45,7 @@ import numpy as np
 from ecu.runtime.clock import ECU_CYCLE_NS
 from ecu.runtime.ecu import ObserverEcu
 from tools.bench.timing import stats
+from tools.bench.virtual_rig import virtual_rig
 from tools.inputframes import InputFrames
 from tools.netns import NetNs, rt_prefix
 
@@ -53,13 +54,8 @@ STATUS_ID = 0x320
 
 
 def in_process(cycles: int = 3000) -> dict:
-    ch = f"vecu-latency-{os.getpid()}-{time.monotonic_ns()}"
-    plant = can.Bus(interface="virtual", channel=ch)
-    bus = can.Bus(interface="virtual", channel=ch)
-    try:
-        ecu = ObserverEcu(bus)
-        ecu.warm_up()
-        frames = InputFrames()
+    with virtual_rig("latency") as rig:
+        ecu, frames, plant = rig.ecu, rig.frames, rig.plant
         clock = time.perf_counter_ns
         t_tx = [0]
 
@@ -90,9 +86,6 @@ def in_process(cycles: int = 3000) -> dict:
             "e2e_rx": stats(e2e_rx[skip:]),
             "processing": stats(proc[skip:]),
         }
-    finally:
-        plant.shutdown()
-        bus.shutdown()
 
 
 # --- across processes ---------------------------------------------------------------------

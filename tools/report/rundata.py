@@ -33,22 +33,9 @@ from tools.replay.cycles import cycle_groups, log_start
 
 KEYS = (*ESTIMATES, "yaw")
 WHEELS = ("FL", "FR", "RL", "RR")
-# truth key -> (truth message, signal)
+# truth key -> (truth message, signal): the truth DBC mirrors the estimates' (EST_* -> TRUTH_*)
 TRUTH_SIGNALS = {
-    "vx": ("TRUTH_VEHICLE_SPEED", "VX"),
-    "vy": ("TRUTH_VEHICLE_SPEED", "VY"),
-    "yaw_rate": ("TRUTH_VEHICLE_SPEED", "YAW_RATE"),
-    "sideslip": ("TRUTH_VEHICLE_ANGLES", "SIDESLIP"),
-    **{
-        f"{q}_{w}": (msg, f"{sig}_{w}")
-        for q, msg, sig in (
-            ("torque", "TRUTH_WHEEL_TORQUE", "T"),
-            ("fx", "TRUTH_TIRE_FX", "FX"),
-            ("fy", "TRUTH_TIRE_FY", "FY"),
-            ("fz", "TRUTH_TIRE_FZ", "FZ"),
-        )
-        for w in WHEELS
-    },
+    k: ("TRUTH_" + msg.removeprefix("EST_"), sig) for k, (msg, sig) in ESTIMATES.items()
 }
 
 
