@@ -30,7 +30,9 @@ YAW_RATE. One call of ``ekf_cycle`` per 10 ms ECU cycle, in this order:
   5. yaw angle: the gyro integrated (offset and tilt removed), not r^: a model error in r^
      would otherwise integrate into psi (0.6 deg over 4 s in an accelerating turn)
   6. outputs into the shared slots (W, VX, ..., T of ``slots``) and y (FZ, SIDESLIP, SD_*,
-     OFS_*, GATED, QUALITY, CONVERGED)
+     OFS_*, GATED, QUALITY, CONVERGED), for the estimate instant t + 10 ms: the states are
+     predicted to it; Fy gets the tire model's change over the cycle (``STEER_LEAD``); the
+     load model is fitted one cycle ahead (``tools.identify.loads.LEAD``)
 Everything runs on views of ``x`` (no allocation); a non-finite or runaway state re-initialises
 the filter from the measurements (counted in A_RESETS; the offsets it learnt are kept).
 """
@@ -46,6 +48,7 @@ from ecu.observer.ekf_model import (
     process_step,
     suspension_step,
     tilt_compensated,
+    tire_of_state,
     wheel_load_dynamic,
 )
 from ecu.observer.ekf_params import (
@@ -55,6 +58,9 @@ from ecu.observer.ekf_params import (
 )
 from ecu.observer.ekf_slots import (
     A_CONV_T,
+    A_DP,
+    A_F0,
+    A_F0_SET,
     A_FZ,
     A_LEARN_T,
     A_NIS,
@@ -116,6 +122,12 @@ V_MAX = 150.0  # [m/s] beyond: a runaway state, re-initialise
 F_MAX = 1.0e5  # [N]
 T_MAX = 5.0e4  # [N m]
 USAGE_PEAK = 0.9  # [-] a tire using this share of its friction peak is flagged Q_PAST_PEAK
+# [cycles] the lateral forces are sent for the estimate instant (t + 10 ms, step 6): the tire
+# model at the predicted slips and at the road-wheel angle extrapolated by its last change
+# over STEER_LEAD cycles (the filter's own lag is in it too). Chosen on the training set
+# (step_steer, calibration_drive, vehicles 1 and 2): Fy relative RMS 0.025 -> 0.016-0.020;
+# 1 cycle gave 0.019-0.022; a plain extrapolation of Fy by its own rate made it worse.
+STEER_LEAD = 2.0
 
 
 @kernel
@@ -246,8 +258,6 @@ def _publish(x, u, p, y, dtc: float) -> None:
     aux = x[XAUX : XAUX + S.N_AUX]
     for k in range(4):
         x[S.W + k] = xk[KW + k]
-        x[S.FX + k] = xk[KFX + k]
-        x[S.FY + k] = xk[KFY + k]
         x[S.T + k] = xk[KT + k]
         y[S.SD_FX + k] = math.sqrt(max(P[KFX + k, KFX + k], 0.0))
         y[S.SD_FY + k] = math.sqrt(max(P[KFY + k, KFY + k], 0.0))
@@ -265,9 +275,25 @@ def _publish(x, u, p, y, dtc: float) -> None:
     ay_c -= xk[KBAY]
     t = P_K_TIRE
     observable = abs(xk[KVX]) >= p[P_V_LOW]
+    roll, _ = body_tilt(aux, p)
+    d_lead = _vec(x, 0)  # road-wheel angles at the estimate instant (work vector, free here)
+    for k in range(4):
+        d_lead[k] = u[S.DELTA + k]
+        if aux[A_F0_SET] != 0.0:
+            d_lead[k] += STEER_LEAD * (u[S.DELTA + k] - aux[A_DP + k])
     for k in range(4):
         fz = wheel_load_dynamic(p, aux, k, ax_c, ay_c)
         y[S.FZ + k] = fz
+        # Fy is a random walk in the prediction: what the tire model says changed over the
+        # cycle (predicted slips, the lead steering angle, the instant's load) is added to
+        # it (STEER_LEAD). Fx is not: its tire-model change is mostly wheel-speed noise
+        # (measured: Fx relative RMS 0.067 -> 0.110 in a braking turn).
+        x[S.FX + k] = xk[KFX + k]
+        x[S.FY + k] = xk[KFY + k]
+        if aux[A_F0_SET] != 0.0:  # (not right after a re-initialisation)
+            _, f0y = tire_of_state(xk, p, k, d_lead, fz, roll)
+            x[S.FY + k] += f0y - aux[A_F0 + k]
+        aux[A_DP + k] = u[S.DELTA + k]
         # friction use of the tire model's peaks: near the peak the slip-force map is flat
         # and the tire pseudo-measurement carries little; flagged like the paper's Q_PAST_PEAK
         q = S.Q_OK
@@ -340,6 +366,9 @@ def ekf_cycle(x, u, p, y, coast: bool) -> None:
         for k in range(4):
             y[S.GATED + k] = 0.0
     # 4. suspension filters on the kinematic accelerations, then the prediction
+    for k in range(4):  # the base of Fy's extrapolation to the estimate instant (step 6)
+        aux[A_F0 + k] = tire_of_state(xk, p, k, u[S.DELTA :], aux[A_FZ + k], roll)[1]
+    aux[A_F0_SET] = 1.0
     suspension_step(aux, ax_c, ay_c, p, 0.001, 10)
     r0 = xk[KR]
     _predict(x, u, p)

@@ -31,6 +31,10 @@ Auxiliaries (relative to ``XAUX``):
     A_CONV_T           [s]      time the filter has been consistent (CONVERGED)
     A_RESETS           [-]      re-initialisations after a divergence (never seen in tests)
     A_NIS_TIRE         [-]      low-passed NIS of the tire pseudo-measurements, worst of 8
+    A_F0 4             [N]      Fy of the tire model at the updated state: the base of the
+                                lateral forces' extrapolation to the estimate instant
+    A_F0_SET           [-]      1 once A_F0 and A_DP hold this filter's values (0 after a restart)
+    A_DP 4             [rad]    the previous cycle's road-wheel angles (the steering's lead)
 """
 
 from __future__ import annotations
@@ -75,7 +79,10 @@ A_REJ = 20  # 4: consecutive cycles wheel k's speed failed the innovation gate
 A_CONV_T = 24  # [s] time the filter has been consistent (CONVERGED)
 A_RESETS = 25  # [-] re-initialisations after a divergence
 A_NIS_TIRE = 26  # [-] low-passed NIS of the tire pseudo-measurements (worst wheel and axis)
-assert A_NIS_TIRE < N_AUX
+A_F0 = 27  # 4: Fy FL..RR of the tire model at the updated state
+A_F0_SET = 31
+A_DP = 32  # 4
+assert A_DP + 4 <= N_AUX
 
 # Measurements in A_NIS order
 M_WHEEL = 0  # 4

@@ -86,7 +86,9 @@ P_KNOWN = _known_params()
 
 def _kernel_model(ax: np.ndarray, ay: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(roll, nose-down pitch, Fz (n, 4)) from the ECU's kernels, the filters at rest at the
-    first sample and read after each cycle's steps (as the ECU publishes its loads)."""
+    first sample and read after each cycle's steps (as the ECU publishes its loads); the
+    model's load of cycle k is the truth of cycle k + 1 (the ECU's estimate instant,
+    ``tools.identify.loads.LEAD``)."""
     aux = np.zeros(40)
     aux[A_AYF], aux[A_AXF] = ay[0], ax[0]
     roll, pitch, fz = np.zeros(ax.size), np.zeros(ax.size), np.zeros((ax.size, 4))
@@ -94,7 +96,9 @@ def _kernel_model(ax: np.ndarray, ay: np.ndarray) -> tuple[np.ndarray, np.ndarra
         suspension_step(aux, ax[k], ay[k], P_KNOWN, 0.001, 10)
         roll[k], pitch[k] = body_tilt(aux, P_KNOWN)
         for w in range(4):
-            fz[k, w] = wheel_load_dynamic(P_KNOWN, aux, w, ax[k], ay[k])
+            if k + 1 < ax.size:
+                fz[k + 1, w] = wheel_load_dynamic(P_KNOWN, aux, w, ax[k], ay[k])
+    fz[0] = fz[1]
     return roll, pitch, fz
 
 

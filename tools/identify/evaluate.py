@@ -3,7 +3,7 @@
 Each part is scored alone, on the truth of its inputs (the errors do not chain):
     suspension   roll, pitch: RMS error [rad] of the filters on the truth accelerations
     loads        Fz: RMS and max |error| [N], pooled over the four wheels, on the truth
-                 accelerations (``loads.predict``)
+                 accelerations (``loads.predict``, against the truth ``loads.LEAD`` later)
     tire         Fx, Fy: RMS error [N] and relative RMS error (over samples whose |truth|
                  exceeds 300 N, as the SPEC 5 metric) on the truth slips, loads and roll
 Rows: the scored rows of every run (complete truth, after the warm-up).
@@ -16,8 +16,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ecu.observer import VehicleParams
-from plant import truth as T
-from tools.identify.loads import LoadFit, predict, scored_rows
+from tools.identify.loads import LoadFit, ahead, predict, scored_rows
 from tools.identify.suspension import SuspensionFit, tilt_error
 from tools.identify.table import RunTable
 from tools.identify.tire import force_errors, samples
@@ -40,9 +39,10 @@ def score(
         return out
     tilt = tilt_error(tables, susp)
     out["roll_rms"], out["pitch_rms"] = tilt["roll"], tilt["pitch"]
-    errs = [
-        (predict(tb, susp, loads) - tb.truth[:, T.FZ : T.FZ + 4])[scored_rows(tb)] for tb in tables
-    ]
+    errs = []
+    for tb in tables:  # the load model predicts the next cycle's load (loads.LEAD)
+        ok, later = ahead(tb)
+        errs.append((predict(tb, susp, loads) - later)[ok])
     e = np.concatenate(errs)
     out["fz_rms"] = float(np.sqrt(np.mean(e**2)))
     out["fz_max"] = float(np.abs(e).max())

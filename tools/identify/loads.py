@@ -11,7 +11,12 @@ load [N], c1..c4 the direct and the lagged (suspension) transfer [N per m/s^2], 
 dampers' share, c7, c8 the nonlinearity (the prototype's ``ident2.py``, kind 2).
 
 Method: ordinary least squares of the truth Fz on the 9 features, per wheel, over every
-scored row of the training runs (the first ``WARMUP`` s of each run skipped). The intercept c0
+scored row of the training runs (the first ``WARMUP`` s of each run skipped). The truth is
+the one of the NEXT cycle (``LEAD``): the ECU's cycle at t runs on the inputs sampled at t
+and what it sends is its estimate for t + 10 ms (``tools.embedded``, ALIGN_CYCLES), so the
+model is fitted to predict the load of that instant. (Fitted on the same instant instead, the
+ECU's loads lagged by one cycle: 12 daN of the worst error on a sine with dwell, where the
+load of the outer front wheel moves 12 kN/s.) The intercept c0
 is fitted with the rest: the static loads are the model at rest (``tools.identify.static``
 reports them per axle and checks them against the quiet stretches of the runs).
 """
@@ -30,6 +35,7 @@ from tools.identify.suspension import WARMUP, SuspensionFit
 from tools.identify.table import RunTable, held
 
 N_LOAD = 9
+LEAD = 1  # [cycles] the load model's features at cycle k predict the truth at k + LEAD
 FEATURES = ("1", "ax", "axf", "ay", "ayf", "axf'/wp", "ayf'/wr", "ayf|ayf|", "axf ayf")
 
 
@@ -67,13 +73,24 @@ def scored_rows(tb: RunTable) -> np.ndarray:
     return ok
 
 
+def ahead(tb: RunTable) -> tuple[np.ndarray, np.ndarray]:
+    """(rows k whose features and truth LEAD cycles later are both scored, the truth Fz
+    (n, 4) LEAD cycles after each row (the last LEAD rows repeat the last truth))."""
+    ok = scored_rows(tb)
+    pair = np.zeros_like(ok)
+    pair[:-LEAD] = ok[:-LEAD] & ok[LEAD:]
+    fz = tb.truth[:, T.FZ : T.FZ + 4]
+    later = np.concatenate([fz[LEAD:], np.repeat(fz[-1:], LEAD, axis=0)])
+    return pair, later
+
+
 def design(tables: Sequence[RunTable], susp: SuspensionFit) -> tuple[np.ndarray, np.ndarray]:
-    """(A (n, 9), Fz (n, 4)) over the scored rows of ``tables``."""
+    """(A (n, 9), Fz (n, 4)) over the scored rows of ``tables``, Fz ``LEAD`` cycles later."""
     a_rows, y_rows = [], []
     for tb in tables:
-        ok = scored_rows(tb)
+        ok, later = ahead(tb)
         a_rows.append(features(tb.truth[:, T.AX], tb.truth[:, T.AY], susp)[ok])
-        y_rows.append(tb.truth[ok, T.FZ : T.FZ + 4])
+        y_rows.append(later[ok])
     return np.concatenate(a_rows), np.concatenate(y_rows)
 
 
@@ -93,6 +110,7 @@ def fit_loads(tables: Sequence[RunTable], susp: SuspensionFit) -> LoadFit:
 
 
 def predict(tb: RunTable, susp: SuspensionFit, fit: LoadFit) -> np.ndarray:
-    """(n, 4) loads [N] of the model on one run's kinematic accelerations (clamped >= 0)."""
+    """(n, 4) loads [N] of the model on one run's kinematic accelerations (clamped >= 0):
+    row k is the model's load for the instant of row k + LEAD (compare with ``ahead``)."""
     f = features(tb.truth[:, T.AX], tb.truth[:, T.AY], susp)
     return np.maximum(f @ fit.coef.T, 0.0)
