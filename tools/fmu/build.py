@@ -1,0 +1,107 @@
+"""``vecu fmu build``: the observer ECU packed as an FMI 2.0 co-simulation FMU by pythonfmu.
+
+The FMU holds (pythonfmu's layout):
+    modelDescription.xml              the variables of ``tools.fmu.ports``, DBC units
+    binaries/linux64/VecuEcu.so       pythonfmu's prebuilt FMI layer (also win64)
+    resources/vecu_ecu.py             the slave script: a subclass of ``tools.fmu.slave``
+    resources/vecu_fmu.json           the build's defaults of the params and mode parameters
+    resources/params/NAME.toml        the vehicle parameter set given at build time
+It runs in a Python that has vecu installed with its ``fmu`` extra (the ECU's code is not
+copied into the FMU: it is the installed ``ecu``, the same as ``vecu ecu`` runs).
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+from common.errors import ConfigError
+from ecu.observer import load_params
+from ecu.observer.params import PARAMS_DIR
+from tools.errors import UserError
+from tools.fileio import PendingFile
+from tools.fmu import FMU_EXTRA
+from tools.fmu.slave import CONFIG_FILE
+from tools.fmu.slave import PARAMS_DIR as PACKED_PARAMS
+from tools.modes import CHOICES
+
+MODULE = "vecu_ecu"  # the slave script's module name (resources/vecu_ecu.py)
+MODEL_IDENTIFIER = "VecuEcu"  # its class: the FMU's model identifier
+SCRIPT = f'''"""The vecu observer ECU as an FMI 2.0 slave; the code is tools.fmu.slave (vecu[fmu])."""
+
+from tools.fmu.slave import EcuSlave, pin_namespace
+
+pin_namespace(globals())  # on each run of this script: see tools.fmu.slave.pin_namespace
+
+
+class {MODEL_IDENTIFIER}(EcuSlave):
+    """vecu observer ECU: one 10 ms cycle per communication step."""
+'''
+
+
+def require_pythonfmu():
+    """pythonfmu's builder, or a UserError naming the extra that installs it."""
+    try:
+        from pythonfmu import FmuBuilder
+    except ImportError:
+        raise UserError(f"building an FMU needs pythonfmu, which is not installed: {FMU_EXTRA}")
+    return FmuBuilder
+
+
+def params_file(name_or_path: str) -> Path:
+    """The TOML file of a parameter set (a shipped name or a path); ConfigError if it does
+    not load."""
+    load_params(name_or_path)
+    text = str(name_or_path)
+    if text.endswith(".toml") or "/" in text or "\\" in text:
+        return Path(text)
+    return PARAMS_DIR / f"{text}.toml"
+
+
+def check_mode(mode: str, params: str) -> None:
+    if mode not in CHOICES:
+        raise UserError(f"--mode {mode!r} is not a mode; give one of {', '.join(CHOICES)}")
+    if mode == "ekf" and not load_params(params).has_estimator:
+        raise UserError(
+            f"--mode ekf needs an [estimator] section in {params}, which has none; run "
+            "`vecu identify` for this vehicle or give --mode paper"
+        )
+
+
+def build_fmu(out: str | Path, params: str = "cr_vehicle2", mode: str = "auto") -> Path:
+    """Write the FMU to ``out`` (through a temporary name; a failed build leaves no file)."""
+    builder = require_pythonfmu()
+    src = params_file(params)
+    check_mode(mode, str(src))
+    out = Path(out)
+    with tempfile.TemporaryDirectory(prefix="vecu-fmu-") as tmp:
+        work = Path(tmp)
+        script = work / f"{MODULE}.py"
+        script.write_text(SCRIPT, encoding="utf-8")
+        cfg = work / CONFIG_FILE
+        cfg.write_text(json.dumps({"params": src.stem, "mode": mode}) + "\n", encoding="utf-8")
+        packed = work / PACKED_PARAMS
+        packed.mkdir()
+        shutil.copyfile(src, packed / f"{src.stem}.toml")
+        fmu = work / "out" / f"{MODEL_IDENTIFIER}.fmu"
+        fmu.parent.mkdir()
+        try:
+            builder.build_FMU(
+                script,
+                dest=fmu,
+                project_files=[cfg, packed],
+                canHandleVariableCommunicationStepSize=False,
+            )
+        except ConfigError as exc:
+            raise UserError(f"the FMU cannot be built: {exc}") from None
+        finally:
+            # pythonfmu leaves the script's folder on sys.path and its module imported
+            if str(work) in sys.path:
+                sys.path.remove(str(work))
+            sys.modules.pop(MODULE, None)
+        with PendingFile(out) as pending:
+            shutil.copyfile(fmu, pending.tmp)
+    return out
