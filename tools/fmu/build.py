@@ -30,7 +30,7 @@ from tools.modes import CHOICES
 
 MODULE = "vecu_ecu"  # the slave script's module name (resources/vecu_ecu.py)
 MODEL_IDENTIFIER = "VecuEcu"  # its class: the FMU's model identifier
-SCRIPT = f'''"""The vecu observer ECU as an FMI 2.0 slave; the code is tools.fmu.slave (vecu[fmu])."""
+SCRIPT = f'''"""The vecu observer ECU as an FMI 2.0 slave (the code: tools.fmu.slave)."""
 
 from tools.fmu.slave import EcuSlave, pin_namespace
 
@@ -47,7 +47,9 @@ def require_pythonfmu():
     try:
         from pythonfmu import FmuBuilder
     except ImportError:
-        raise UserError(f"building an FMU needs pythonfmu, which is not installed: {FMU_EXTRA}")
+        raise UserError(
+            f"building an FMU needs pythonfmu, which is not installed: {FMU_EXTRA}"
+        ) from None
     return FmuBuilder
 
 

@@ -177,7 +177,7 @@ def cosimulate(
     fmu.set("port_set", port_set)
     fmu.initialize()
     feed = PlantFeed(scenario, model, seed)
-    n = int(round(duration / STEP_S)) + 1
+    n = round(duration / STEP_S) + 1
     sl = fmu.slave
     sig_real = fmu.names("input", False, "Real")
     sig_int = fmu.names("input", False, "Integer")

@@ -24,6 +24,7 @@ chosen port set never set before the first doStep; a communication step other th
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
@@ -38,8 +39,8 @@ from pythonfmu.default_experiment import DefaultExperiment
 
 import dbc
 from common.errors import ConfigError
-from ecu.observer import load_params
 from ecu.com.layout import S_INVALID
+from ecu.observer import load_params
 from ecu.runtime.clock import ECU_CYCLE_NS
 from ecu.runtime.ecu import ObserverEcu
 from plant.contract import dbcfile
@@ -105,10 +106,9 @@ class EcuSlave(Fmi2Slave):
         self.mode = str(cfg["mode"])
         self.port_set = PORT_SETS[0]
         self.theta = 100.0
-        try:
+        # a set that does not load is told at exitInitializationMode (a master may fix it)
+        with contextlib.suppress(ConfigError):
             self.theta = float(load_params(self._params_path(self.params)).theta)
-        except ConfigError:
-            pass  # told at exitInitializationMode, where a master can still fix it
         self._theta_set = False
         self.ecu: ObserverEcu | None = None
         self.bus: MemoryBus | None = None
@@ -210,7 +210,7 @@ class EcuSlave(Fmi2Slave):
         v = self._rx.values[k]
         if math.isnan(v):  # sent as its invalid raw (LSB 1, offset 0: the raw is the value)
             return int(self._rx.layout.sig_i[k, S_INVALID])
-        return int(round(v))
+        return round(float(v))
 
     # --- setters --------------------------------------------------------------------------
     def _set_signal(self, i: int, name: str, v: float) -> None:
