@@ -57,6 +57,9 @@ COMMANDS: dict[str, Command] = {
         "identify",
         "calibrate the ekf estimator ([estimator] of a vehicle file) from runs with truth",
     ),
+    "fmu": Command(
+        "fmu", "build the observer ECU as an FMI 2.0 co-simulation FMU, or document its variables"
+    ),
     "dbc-doc": Command(
         "dbc_doc", "print or write the bit-layout and quantization table of the DBC files"
     ),

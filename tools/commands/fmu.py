@@ -1,0 +1,96 @@
+"""``vecu fmu``: the observer ECU as an FMI 2.0 co-simulation FMU (``tools/fmu/``)."""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from pathlib import Path
+
+from tools.errors import UserError
+from tools.fileio import check_input, check_output_file, spec_file, write_text
+from tools.modes import CHOICES
+from tools.modes import HELP as MODE_HELP
+
+NAME = "fmu"
+HELP = "build the observer ECU as an FMI 2.0 co-simulation FMU, or document its variables"
+DESCRIPTION = """\
+Build the observer ECU as an FMI 2.0 co-simulation FMU (pythonfmu), to place it beside a
+vehicle model in a SIL tool; or write the table of its variables.
+
+The FMU runs the same ECU cycle as `vecu ecu`, one 10 ms cycle per communication step,
+with two port sets: signal level (the physical inputs and every estimate with its validity,
+in the DBC's names and SI units) and bus level (each input and output message as its
+payload bytes plus a frame counter, E2E-protected as on the bus). Its parameters: params
+(the vehicle set), mode, theta, port_set (signal or bus). It needs vecu installed with the
+fmu extra where it runs: pip install "vecu[fmu]".
+
+Examples:
+  vecu fmu build -o vecu_ecu.fmu                         # cr_vehicle2, mode auto
+  vecu fmu build --params cr_vehicle1 --mode paper -o ecu_v1.fmu
+  vecu fmu build --params my_car.toml -o my_car.fmu      # packs my_car.toml in the FMU
+  vecu fmu doc -o docs/FMU.md                            # the variables table (Markdown)
+  vecu fmu doc vecu_ecu.fmu                              # print the table of a built FMU
+docs/FMU.md says how to load the FMU in a co-simulation master (FMPy, Simulink, ...).
+"""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    sub = p.add_subparsers(dest="action", metavar="build|doc", required=True)
+    b = sub.add_parser("build", help="write the FMU", description=DESCRIPTION,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    b.add_argument(
+        "--params",
+        default="cr_vehicle2",
+        metavar="NAME|FILE",
+        help="observer parameter set or TOML file, packed in the FMU as the default of its "
+        "params parameter (default cr_vehicle2)",
+    )
+    b.add_argument("--mode", choices=CHOICES, default="auto", help=MODE_HELP)
+    b.add_argument("-o", "--out", type=Path, required=True, metavar="FILE.fmu",
+                   help="the FMU to write (written under a temporary name, then renamed)")  # fmt: skip
+    d = sub.add_parser("doc", help="print or write the variables table of an FMU",
+                       description=DESCRIPTION,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    d.add_argument("fmu", nargs="?", type=Path,
+                   help="a built FMU (default: the one `vecu fmu build` makes by default)")  # fmt: skip
+    d.add_argument("-o", "--out", type=Path, metavar="FILE.md", help="write to FILE.md")
+
+
+def _build(args: argparse.Namespace) -> int:
+    from tools.fmu.build import build_fmu
+
+    params = spec_file(args.params, "--params")
+    if args.out.suffix.lower() != ".fmu":
+        raise UserError(f"-o {str(args.out)!r} does not end in .fmu; name the FMU FILE.fmu")
+    out = check_output_file(args.out, "-o", [(params, "--params")])
+    build_fmu(out, params=args.params, mode=args.mode)
+    print(f"wrote {out}")
+    return 0
+
+
+def _doc(args: argparse.Namespace) -> int:
+    from tools.fmu import doc
+
+    out = check_output_file(args.out, "-o") if args.out else None
+    if args.fmu is not None:
+        check_input(args.fmu, "FMU", text=False)
+        try:
+            xml = doc.model_description(args.fmu)
+        except (OSError, KeyError, ValueError) as exc:
+            raise UserError(f"{args.fmu} is not an FMU ({exc}); give a .fmu file") from None
+    else:
+        from tools.fmu.build import build_fmu
+
+        with tempfile.TemporaryDirectory(prefix="vecu-fmu-doc-") as tmp:
+            xml = doc.model_description(build_fmu(Path(tmp) / "vecu_ecu.fmu"))
+    text = doc.render(xml)
+    if out is None:
+        print(text, end="")
+    else:
+        write_text(out, text)
+        print(f"wrote {out}")
+    return 0
+
+
+def run(args: argparse.Namespace) -> int:
+    return _build(args) if args.action == "build" else _doc(args)
