@@ -47,12 +47,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     b.add_argument("--mode", choices=CHOICES, default="auto", help=MODE_HELP)
     b.add_argument("-o", "--out", type=Path, required=True, metavar="FILE.fmu",
-                   help="the FMU to write (written under a temporary name, then renamed)")  # fmt: skip
+                   help="the FMU to write (a temporary name, then renamed)")  # fmt: skip
     d = sub.add_parser("doc", help="print or write the variables table of an FMU",
                        description=DESCRIPTION,
                        formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     d.add_argument("fmu", nargs="?", type=Path,
-                   help="a built FMU (default: the one `vecu fmu build` makes by default)")  # fmt: skip
+                   help="a built FMU (default: the default `vecu fmu build`)")  # fmt: skip
     d.add_argument("-o", "--out", type=Path, metavar="FILE.md", help="write to FILE.md")
 
 

@@ -76,6 +76,7 @@ class FmuInstance:
             addLoggerProxy(ctypes.byref(callbacks))
         self._callbacks = callbacks  # kept alive while the FMU may call it
         self._live = False
+        self.failed = False
         self.slave.instantiate(loggingOn=log, callbacks=callbacks)
         self._live = True
         self.slave.setupExperiment(startTime=0.0)
@@ -83,8 +84,20 @@ class FmuInstance:
         for name, value in start.items():
             self.set(name, value)
 
+    def _call(self, fn: Any, *args: Any) -> Any:
+        """An FMI call; one that fails leaves the instance for freeInstance only (FMI 2.0:
+        after an error or fatal status, terminate must not be called)."""
+        try:
+            return fn(*args)
+        except Exception:
+            self.failed = True
+            raise
+
     def initialize(self) -> None:
-        self.slave.exitInitializationMode()
+        self._call(self.slave.exitInitializationMode)
+
+    def step(self, t: float, h: float = STEP_S) -> None:
+        self._call(self.slave.doStep, t, h)
 
     def vr(self, names: list[str]) -> list[int]:
         return [self.vars[n].valueReference for n in names]
@@ -97,7 +110,7 @@ class FmuInstance:
             "Boolean": self.slave.setBoolean,
             "String": self.slave.setString,
         }[v.type]
-        setter([v.valueReference], [value])
+        self._call(setter, [v.valueReference], [value])
 
     def names(self, causality: str, prefix_bus: bool, kind: str | None = None) -> list[str]:
         return [
@@ -110,8 +123,9 @@ class FmuInstance:
 
     def close(self) -> None:
         if self._live:
-            with contextlib.suppress(Exception):
-                self.slave.terminate()
+            if not self.failed:
+                with contextlib.suppress(Exception):
+                    self.slave.terminate()
             with contextlib.suppress(Exception):
                 self.slave.freeInstance()
             self._live = False
@@ -207,7 +221,7 @@ def cosimulate(
                     values += [*data, counts[msg]]
                 if names:
                     sl.setInteger(fmu.vr(names), values)
-            sl.doStep(currentCommunicationPoint=t_ns / 1e9, communicationStepSize=STEP_S)
+            fmu.step(t_ns / 1e9)
             real[k] = sl.getReal(vr_or)
             integer[k] = sl.getInteger(vr_oi)
             valid[k] = sl.getBoolean(vr_ob)

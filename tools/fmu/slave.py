@@ -89,6 +89,20 @@ def pin_namespace(namespace: dict[str, Any]) -> None:
     _PINNED.append(namespace)
 
 
+_FAILED: list[Any] = []
+
+
+def keep_on_failure(slave: Fmi2Slave) -> None:
+    """Keep one more reference to a slave whose FMI call is about to raise.
+
+    When a call raises, pythonfmu 0.7's FMI layer releases its references to the instance,
+    its log queue and its class, and releases them again when the instance is freed: the
+    second release would free live objects (a crash in a later garbage collection). The
+    references kept here balance it; a failed instance stays allocated.
+    """
+    _FAILED.extend((slave, slave.log_queue, type(slave)))
+
+
 class EcuSlave(Fmi2Slave):
     """The vecu observer ECU, one 10 ms cycle per communication step."""
 
@@ -206,6 +220,10 @@ class EcuSlave(Fmi2Slave):
         if port.unit:
             self._units[port.name] = port.unit
 
+    def _fail(self, text: str) -> FmuError:
+        keep_on_failure(self)
+        return FmuError(text)
+
     def _integer_output(self, k: int) -> int:
         v = self._rx.values[k]
         if math.isnan(v):  # sent as its invalid raw (LSB 1, offset 0: the raw is the value)
@@ -219,7 +237,7 @@ class EcuSlave(Fmi2Slave):
 
     def _set_byte(self, mi: int, b: int, name: str, v: int) -> None:
         if not 0 <= int(v) <= 255:
-            raise FmuError(f"input {name} = {int(v)} is not a byte; give 0 .. 255")
+            raise self._fail(f"input {name} = {int(v)} is not a byte; give 0 .. 255")
         self._bus_bytes[mi, b] = int(v)
         self._unset["bus"].discard(name)
 
@@ -258,13 +276,22 @@ class EcuSlave(Fmi2Slave):
         return name
 
     def exit_initialization_mode(self) -> None:
+        try:
+            self._initialize()
+        except FmuError:
+            raise
+        except Exception:
+            keep_on_failure(self)
+            raise
+
+    def _initialize(self) -> None:
         if self.port_set not in PORT_SETS:
-            raise FmuError(f"parameter port_set is {self.port_set!r}; give signal or bus")
+            raise self._fail(f"parameter port_set is {self.port_set!r}; give signal or bus")
         if self.mode not in CHOICES:
-            raise FmuError(f"parameter mode is {self.mode!r}; give one of {', '.join(CHOICES)}")
+            raise self._fail(f"parameter mode is {self.mode!r}; give one of {', '.join(CHOICES)}")
         lo, hi = THETA_RANGE
         if self._theta_set and not lo <= self.theta <= hi:
-            raise FmuError(f"parameter theta is {self.theta:g} 1/s; give {lo:g} .. {hi:g} 1/s")
+            raise self._fail(f"parameter theta is {self.theta:g} 1/s; give {lo:g} .. {hi:g} 1/s")
         path = self._params_path(self.params)
         try:
             vehicle = load_params(path)
@@ -272,7 +299,7 @@ class EcuSlave(Fmi2Slave):
             self.bus = MemoryBus()
             self.ecu = ObserverEcu(self.bus, params=path, mode=mode, publish_timing=False)
         except ConfigError as exc:
-            raise FmuError(f"parameter params: {exc}") from None
+            raise self._fail(f"parameter params: {exc}") from None
         if self._theta_set:
             self.ecu.params = dataclasses.replace(vehicle, theta=self.theta)
             self.ecu.p[:] = self.ecu.params.to_array()  # in place: the cycle's bundle holds p
@@ -304,20 +331,29 @@ class EcuSlave(Fmi2Slave):
         missing = sorted(self._unset[self.port_set])
         if missing:
             more = f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""
-            raise FmuError(
+            raise self._fail(
                 f"input {missing[0]}{more} of the {self.port_set} port set was never set "
                 "before the first step; connect every input of that set"
             )
         self._checked = True
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        try:
+            return self._step(current_time, step_size)
+        except FmuError:
+            raise
+        except Exception:
+            keep_on_failure(self)
+            raise
+
+    def _step(self, current_time: float, step_size: float) -> bool:
         if abs(step_size - STEP_S) > STEP_TOL_S:
-            raise FmuError(
+            raise self._fail(
                 f"the communication step is {step_size * 1e3:g} ms but the ECU runs a "
                 f"{STEP_S * 1e3:g} ms cycle; set the master's step size to {STEP_S:g} s"
             )
         if self.ecu is None or self.bus is None:
-            raise FmuError("doStep before exitInitializationMode; initialize the FMU first")
+            raise self._fail("doStep before exitInitializationMode; initialize the FMU first")
         if not self._checked:
             self._check_inputs()
         t_ns = round(current_time * 1e9)
