@@ -7,8 +7,23 @@
 - ``doc``: ``docs/FMU.md``, the variables table generated from ``modelDescription.xml``.
 - ``bench``: the wall time of one 10 ms step through FMPy beside ``ecu.cycle``.
 
-pythonfmu and FMPy are the optional extra ``vecu[fmu]``; only ``slave``, ``build`` and
-``bench`` import them, and the command imports those lazily.
+pythonfmu and FMPy are the optional extra ``vecu[fmu]``, imported through
+``require_pythonfmu`` (one sentence naming the extra when missing) or inside functions.
 """
 
+from __future__ import annotations
+
+from types import ModuleType
+
+from tools.errors import UserError
+
 FMU_EXTRA = 'pip install "vecu[fmu]"'
+
+
+def require_pythonfmu() -> ModuleType:
+    """The pythonfmu package, or a UserError naming the extra that installs it."""
+    try:
+        import pythonfmu
+    except ImportError:
+        raise UserError(f"the FMU needs pythonfmu, which is not installed: {FMU_EXTRA}") from None
+    return pythonfmu

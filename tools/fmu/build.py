@@ -23,7 +23,7 @@ from ecu.observer import load_params
 from ecu.observer.params import PARAMS_DIR
 from tools.errors import UserError
 from tools.fileio import PendingFile
-from tools.fmu import FMU_EXTRA
+from tools.fmu import require_pythonfmu
 from tools.fmu.slave import CONFIG_FILE
 from tools.fmu.slave import PARAMS_DIR as PACKED_PARAMS
 from tools.modes import CHOICES
@@ -40,17 +40,6 @@ pin_namespace(globals())  # on each run of this script: see tools.fmu.slave.pin_
 class {MODEL_IDENTIFIER}(EcuSlave):
     """vecu observer ECU: one 10 ms cycle per communication step."""
 '''
-
-
-def require_pythonfmu():
-    """pythonfmu's builder, or a UserError naming the extra that installs it."""
-    try:
-        from pythonfmu import FmuBuilder
-    except ImportError:
-        raise UserError(
-            f"building an FMU needs pythonfmu, which is not installed: {FMU_EXTRA}"
-        ) from None
-    return FmuBuilder
 
 
 def params_file(name_or_path: str) -> Path:
@@ -75,7 +64,7 @@ def check_mode(mode: str, params: str) -> None:
 
 def build_fmu(out: str | Path, params: str = "cr_vehicle2", mode: str = "auto") -> Path:
     """Write the FMU to ``out`` (through a temporary name; a failed build leaves no file)."""
-    builder = require_pythonfmu()
+    builder = require_pythonfmu().FmuBuilder
     src = params_file(params)
     check_mode(mode, str(src))
     out = Path(out)

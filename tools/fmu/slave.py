@@ -34,8 +34,6 @@ from xml.etree.ElementTree import Element, SubElement
 
 import can
 import numpy as np
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
-from pythonfmu.default_experiment import DefaultExperiment
 
 import dbc
 from common.errors import ConfigError
@@ -46,9 +44,22 @@ from ecu.runtime.ecu import ObserverEcu
 from plant.contract import dbcfile
 from plant.contract.encoder import Encoder
 from tools.fmu import ports as P
+from tools.fmu import require_pythonfmu
 from tools.fmu.memorybus import MemoryBus
 from tools.modes import CHOICES, resolve_mode
 
+pythonfmu = require_pythonfmu()  # the slave's base class: needed when this module loads
+Fmi2Slave, Fmi2Causality, Fmi2Variability = (
+    pythonfmu.Fmi2Slave,
+    pythonfmu.Fmi2Causality,
+    pythonfmu.Fmi2Variability,
+)
+Boolean, Integer, Real, String = (
+    pythonfmu.Boolean,
+    pythonfmu.Integer,
+    pythonfmu.Real,
+    pythonfmu.String,
+)
 STEP_S = ECU_CYCLE_NS / 1e9  # [s] the communication step: one ECU cycle
 STEP_TOL_S = 1e-9  # [s] a step this close to 10 ms is 10 ms
 CONFIG_FILE = "vecu_fmu.json"  # in resources/: the build's defaults (params, mode)
@@ -111,7 +122,7 @@ class EcuSlave(Fmi2Slave):
         "vecu observer ECU (Ouahi & Saka tire-force / wheel-torque observer): signal-level "
         "and bus-level ports, 10 ms communication step"
     )
-    default_experiment = DefaultExperiment(start_time=0.0, step_size=STEP_S)
+    default_experiment = pythonfmu.DefaultExperiment(start_time=0.0, step_size=STEP_S)
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
