@@ -108,3 +108,12 @@ def test_build_refuses_params_that_do_not_load(tmp_path: Path, params: str, expe
     assert r.stderr.startswith(expected) and r.stderr.count("\n") == 1, r.stderr
     assert not (tmp_path / "x.fmu").exists()
     assert [p.name for p in tmp_path.iterdir()] == ["bad.toml"]  # no temporary left
+
+
+def test_build_refuses_ekf_without_an_estimator(tmp_path: Path) -> None:
+    r = _vecu(
+        "fmu", "build", "--params", "peugeot406", "--mode", "ekf", "-o", "x.fmu", cwd=tmp_path
+    )
+    assert r.returncode == 2
+    assert r.stderr.startswith("vecu fmu: error: --mode ekf needs an [estimator] section")
+    assert list(tmp_path.iterdir()) == []
