@@ -36,8 +36,15 @@ With FMPy (the tests' master, `tools/fmu/cosim.py`):
 
 ```python
 from fmpy import simulate_fmu
-result = simulate_fmu("vecu_ecu.fmu", step_size=0.01, output_interval=0.01, stop_time=3.0,
-                      start_values={"mode": "paper"}, input=signals)  # a numpy structured array
+
+result = simulate_fmu(
+    "vecu_ecu.fmu",
+    step_size=0.01,
+    output_interval=0.01,
+    stop_time=3.0,
+    start_values={"mode": "paper"},
+    input=signals,
+)  # a numpy structured array
 ```
 
 Other masters (FMI 2.0 co-simulation: Simulink's FMU block, Dymola, OpenModelica's OMSimulator,
