@@ -1,0 +1,29 @@
+"""The observer ECU as an FMI 2.0 co-simulation FMU (``vecu fmu``), built with pythonfmu.
+
+- ``ports``: the FMU's variables, read from the DBC files (signal level and bus level).
+- ``memorybus``: the in-memory ``can.BusABC`` between the FMU's ports and the ECU.
+- ``slave``: the ``Fmi2Slave`` that drives ``ecu.runtime.ecu.ObserverEcu`` one cycle per step.
+- ``build``: packs the slave into an ``.fmu`` with pythonfmu (``vecu fmu build``).
+- ``doc``: ``docs/FMU.md``, the variables table generated from ``modelDescription.xml``.
+- ``bench``: the wall time of one 10 ms step through FMPy beside ``ecu.cycle``.
+
+pythonfmu and FMPy are the optional extra ``vecu[fmu]``, imported through
+``require_pythonfmu`` (one sentence naming the extra when missing) or inside functions.
+"""
+
+from __future__ import annotations
+
+from types import ModuleType
+
+from tools.errors import UserError
+
+FMU_EXTRA = 'pip install "vecu[fmu]"'
+
+
+def require_pythonfmu() -> ModuleType:
+    """The pythonfmu package, or a UserError naming the extra that installs it."""
+    try:
+        import pythonfmu
+    except ImportError:
+        raise UserError(f"the FMU needs pythonfmu, which is not installed: {FMU_EXTRA}") from None
+    return pythonfmu
