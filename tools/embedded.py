@@ -44,9 +44,11 @@ from plant.sensors.config import PRESETS, SensorConfig
 from plant.sensors.suite import SensorSuite
 from plant.simulator import Simulation
 from tools import rtsetup
+from tools.lockstep_bus import lockstep_pair
 from tools.metrics import paper_metrics
 
 ALIGN_CYCLES = 1
+BUSES = ("virtual", "lockstep")  # python-can's virtual bus (vecu run), tools.lockstep_bus
 LOG_CHANNEL = "vcan0"
 # [s] the log's time of t = 0: fixed (the log stays deterministic) and not 0, which
 # can-utils' log2asc takes for "no time yet" (it repeats its header for every such frame)
@@ -155,6 +157,8 @@ class EmbeddedRun:
     ``vehicle`` (a CommonRoad parameter set, ``plant.scenarios.VEHICLES``) replaces the
     scenario's own vehicle: the same manoeuvre on another car (identification, accuracy
     bench); the ECU's default parameters follow it (``observer_params_for``).
+    ``bus``: ``"virtual"`` (python-can's, the default of ``vecu run``) or ``"lockstep"``
+    (``tools.lockstep_bus``, no copies; the same frames, so the same estimates bit for bit).
     """
 
     def __init__(
@@ -170,6 +174,7 @@ class EmbeddedRun:
         duration: float | None = None,
         bus_wrapper: Callable | None = None,
         vehicle: int | None = None,
+        bus: str = "virtual",
     ) -> None:
         if vehicle is not None:
             if vehicle not in scenarios.VEHICLES:
@@ -185,8 +190,13 @@ class EmbeddedRun:
         self.suite = SensorSuite(cfg, seed=seed)
         self.sim.add_step_listener(self.suite.on_plant_step)
         channel = f"vecu-embedded-{os.getpid()}-{next(_channels)}"
-        self.plant_bus = can.Bus(interface="virtual", channel=channel)
-        ecu_bus = can.Bus(interface="virtual", channel=channel)
+        if bus == "lockstep":  # copy-free (tools.lockstep_bus); what campaigns use
+            self.plant_bus, ecu_bus = lockstep_pair(channel)
+        elif bus == "virtual":
+            self.plant_bus = can.Bus(interface="virtual", channel=channel)
+            ecu_bus = can.Bus(interface="virtual", channel=channel)
+        else:
+            raise ConfigError(f"unknown embedded bus {bus!r}; use one of {', '.join(BUSES)}")
         self._buses = [self.plant_bus, ecu_bus]
         self.ecu_bus = bus_wrapper(ecu_bus) if bus_wrapper else ecu_bus
         self.broadcaster = Broadcaster(
