@@ -27,6 +27,7 @@ from plant.driver import Driver
 from plant.models import make_model
 from plant.models.base import Command
 from plant.scenarios import Scenario
+from plant.variation import Variation
 
 DEFAULT_DT = 1e-3  # [s] both models (MB: stability and accuracy, see plant.models.multibody)
 DT_RANGE = (1e-5, 1e-2)  # [s]
@@ -42,6 +43,7 @@ class Simulation:
         model: str = "mb",
         seed: int = 0,
         dt: float | None = None,
+        variation: Variation | None = None,
     ) -> None:
         self.scenario = scenarios.load(scenario) if isinstance(scenario, str) else scenario
         dt = DEFAULT_DT if dt is None else float(dt)
@@ -50,7 +52,9 @@ class Simulation:
         self.dt_ns = round(dt * 1e9)
         self.dt = self.dt_ns * 1e-9  # [s] exactly the integer step
         self.params = load_plant_params(self.scenario.vehicle)
-        self.model = make_model(model, self.scenario.vehicle, self.params.rolling_resistance)
+        self.variation = variation  # the car of a Monte Carlo draw (plant.variation), or None
+        rr = self.params.rolling_resistance
+        self.model = make_model(model, self.scenario.vehicle, rr, variation)
         self.truth = self.model.truth
         self.duration_ns = round(self.scenario.duration * 1e9)
         self.seed = seed

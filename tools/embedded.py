@@ -43,6 +43,7 @@ from plant.scenarios import Scenario
 from plant.sensors.config import PRESETS, SensorConfig
 from plant.sensors.suite import SensorSuite
 from plant.simulator import Simulation
+from plant.variation import Variation
 from tools import rtsetup
 from tools.lockstep_bus import lockstep_pair
 from tools.metrics import paper_metrics
@@ -159,6 +160,8 @@ class EmbeddedRun:
     bench); the ECU's default parameters follow it (``observer_params_for``).
     ``bus``: ``"virtual"`` (python-can's, the default of ``vecu run``) or ``"lockstep"``
     (``tools.lockstep_bus``, no copies; the same frames, so the same estimates bit for bit).
+    ``variation``: the plant's car of a Monte Carlo draw (``plant.variation``); the ECU keeps
+    its calibration.
     """
 
     def __init__(
@@ -175,6 +178,7 @@ class EmbeddedRun:
         bus_wrapper: Callable | None = None,
         vehicle: int | None = None,
         bus: str = "virtual",
+        variation: Variation | None = None,
     ) -> None:
         if vehicle is not None:
             if vehicle not in scenarios.VEHICLES:
@@ -183,7 +187,7 @@ class EmbeddedRun:
             if isinstance(scenario, str):
                 scenario = scenarios.load(scenario)
             scenario = dataclasses.replace(scenario, vehicle=vehicle)
-        self.sim = Simulation(scenario, model=model, seed=seed)
+        self.sim = Simulation(scenario, model=model, seed=seed, variation=variation)
         if duration is not None:
             self.sim.duration_ns = min(self.sim.duration_ns, round(duration * 1e9))
         cfg = sensors if isinstance(sensors, SensorConfig) else PRESETS[sensors]()

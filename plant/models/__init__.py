@@ -10,20 +10,28 @@ from __future__ import annotations
 
 from common.errors import ConfigError
 from plant.models.base import Command, VehicleModel
+from plant.variation import Variation
 
 MODEL_NAMES = ("mb", "twotrack")
 
 __all__ = ["MODEL_NAMES", "Command", "VehicleModel", "make_model"]
 
 
-def make_model(name: str, vehicle: int, rolling_resistance: float) -> VehicleModel:
-    """The vehicle model ``name`` for CommonRoad parameter set ``vehicle``."""
+def make_model(
+    name: str, vehicle: int, rolling_resistance: float, variation: Variation | None = None
+) -> VehicleModel:
+    """The vehicle model ``name`` for CommonRoad parameter set ``vehicle`` (``variation``:
+    the car of a Monte Carlo draw, ``plant.variation``)."""
     if name == "mb":
         from plant.models.multibody import MultibodyModel
 
-        return MultibodyModel(vehicle, rolling_resistance)
+        return MultibodyModel(vehicle, rolling_resistance, variation)
     if name == "twotrack":
         from plant.models.twotrack import TwoTrackModel
+        from plant.models.twotrack_params import load_twotrack_params
 
-        return TwoTrackModel(vehicle, rolling_resistance)
+        params = load_twotrack_params(vehicle)
+        if variation is not None:
+            params = variation.apply_twotrack(params)
+        return TwoTrackModel(vehicle, rolling_resistance, params)
     raise ConfigError(f"unknown vehicle model {name!r}; valid models are: {', '.join(MODEL_NAMES)}")

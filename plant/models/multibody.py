@@ -51,10 +51,12 @@ from common.errors import ConfigError
 from plant import truth as T
 from plant.models.base import Command, ModelRangeError, resultant_torque
 from plant.models.mb_tires import tire_forces
+from plant.variation import Variation
 
 DT = 1e-3  # [s] default fixed step (see the module docstring)
 SETTLE_TIME = 3.0  # [s] suspension settling before t = 0 (see ``MultibodyModel._settle``)
-_SETTLED: dict[tuple[int, float, float], list[float]] = {}  # settled start states
+_SETTLED: dict[tuple, list[float]] = {}  # settled start states
+MAX_SETTLED = 64  # kept at most (oldest dropped)
 MIN_SPEED = 1.0  # [m/s] below it the package heads for its kinematic switch: a ModelRangeError
 MB_SETS = (1, 2, 3)
 N_MB = 29
@@ -81,8 +83,11 @@ class MultibodyModel:
 
     name = "mb"
 
-    def __init__(self, vehicle: int = 2, rolling_resistance: float = 0.0) -> None:
-        self.p = mb_parameters(vehicle)
+    def __init__(
+        self, vehicle: int = 2, rolling_resistance: float = 0.0, variation: Variation | None = None
+    ) -> None:
+        self.variation = variation or Variation()
+        self.p = self.variation.apply_mb(mb_parameters(vehicle))
         self.vehicle = vehicle
         self.f_rr = float(rolling_resistance)  # [-] rolling-resistance coefficient
         self.truth = T.new_truth()
@@ -112,13 +117,16 @@ class MultibodyModel:
         ``init_mb`` is only close to the static equilibrium (a 5 % load bounce at 1.1 Hz, lightly
         damped, follows); we roll for ``SETTLE_TIME`` with no drive or brake torque, then put
         back position, heading and speed (wheel speeds scaled with it) so that every scenario
-        starts from a settled car. Settled states are cached per (vehicle, speed, f_rr).
+        starts from a settled car. Settled states are cached per (vehicle, speed, f_rr,
+        variation).
         """
-        key = (self.vehicle, float(vx0), self.f_rr)
+        key = (self.vehicle, float(vx0), self.f_rr, self.variation.key())
         if key not in _SETTLED:  # deterministic, so one settling per process and start
             cmd = Command()
             for _ in range(round(SETTLE_TIME / DT)):
                 self.step(DT, cmd)
+            if len(_SETTLED) >= MAX_SETTLED:  # a campaign's worker sees many varied cars
+                _SETTLED.pop(next(iter(_SETTLED)))
             _SETTLED[key] = list(self.x)
         x = self.x = list(_SETTLED[key])
         scale = vx0 / x[VX] if x[VX] > 0.0 else 1.0

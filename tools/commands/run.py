@@ -19,6 +19,7 @@ from tools.modes import add_mode_argument, resolve_mode
 from tools.plantopts import add_plant_arguments, load_scenario, sensor_config
 from tools.progress import KERNELS_ECU, KERNELS_PLANT, KERNELS_TWOTRACK, Progress, compile_notice
 from tools.shutdown import StopFlag
+from tools.vary import parse_vary
 from tools.verdict import run_verdict
 
 NAME = "run"
@@ -42,6 +43,7 @@ Examples:
   vecu run --sensors offsets                 # a gyro and an ay offset (0.5 deg/s, 0.1 m/s^2)
   vecu run --realtime --duration 3           # paced at 100 Hz on the monotonic clock
   vecu run --faults "seed=1; drop=0.01; corrupt=0.01"   # fault injection (tools.faults)
+  vecu run --vary "mass=1.08; friction=0.9"  # a heavier car on a slipperier road
 SIGINT or SIGTERM stops the run after the current cycle; the log, the CSV and the
 summary are still written, for the cycles run. The files are written under temporary names
 and renamed into --out when the run ends (a crash leaves the previous results whole), and
@@ -90,6 +92,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "(see tools/faults/config.py)",
     )
     p.add_argument(
+        "--vary",
+        metavar="SPEC",
+        help="vary the plant's car and the sensor offsets (one Monte Carlo draw of vecu "
+        "campaign), e.g. 'mass=1.05; cg_height=0.97; friction=0.9; tire_stiffness=1.1; "
+        "gyro_offset=0.2; ay_offset=0.05; ax_offset=0.02' (factors; offsets in deg/s and "
+        "m/s^2, added to --sensors'); the ECU keeps its calibration (tools/vary.py)",
+    )
+    p.add_argument(
         "--no-progress",
         action="store_true",
         help="no progress (a bar on a terminal, a line every 10 s otherwise) and no notice "
@@ -121,6 +131,9 @@ def run(args: argparse.Namespace) -> int:
     # cheap checks first: a bad file fails with one sentence before any bus is opened
     scenario = load_scenario(args.scenario)
     sensors = sensor_config(args.sensors)
+    vary = parse_vary(args.vary) if args.vary else None
+    if vary is not None:
+        sensors = vary.sensors(sensors)
     out = args.out or Path("runs") / f"{scenario.name}-{args.model}-seed{args.seed}"
     inputs = [
         (spec_file(args.faults, "--faults", by_path=False), "--faults"),
@@ -133,10 +146,12 @@ def run(args: argparse.Namespace) -> int:
         load_params(args.params)
     mode = resolve_mode(args.mode, args.params or observer_params_for(scenario.vehicle))
     with OutputDir(out, "--out", inputs) as outdir:  # checked, locked; written at the end
-        return _run(args, scenario, sensors, faults, outdir, mode)
+        return _run(args, scenario, sensors, faults, outdir, mode, vary)
 
 
-def _run(args: argparse.Namespace, scenario, sensors, faults, outdir: OutputDir, mode) -> int:
+def _run(
+    args: argparse.Namespace, scenario, sensors, faults, outdir: OutputDir, mode, vary=None
+) -> int:
     out = outdir.path
     wrap = bus_wrapper(faults) if faults else None
     if not args.no_progress:  # the kernels compile on the first cycle of a cold cache
@@ -155,6 +170,7 @@ def _run(args: argparse.Namespace, scenario, sensors, faults, outdir: OutputDir,
         log_path=outdir.pending("traffic.log"),
         duration=args.duration,
         bus_wrapper=wrap,
+        variation=vary.plant if vary else None,
     )
     total_s = run_.sim.duration_ns / 1e9
     bar = Progress("vecu run", total_s, "s simulated", enabled=not args.no_progress)
@@ -173,6 +189,7 @@ def _run(args: argparse.Namespace, scenario, sensors, faults, outdir: OutputDir,
         "sensors": args.sensors,
         "mode": MODE_NAMES[mode],
         "params": args.params or run_.ecu.params.name,
+        "vary": args.vary,
         "metrics": result.metrics,
         "counters": result.counters,
         "frames_on_bus": result.frames,
