@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import sys
 from pathlib import Path
 
 from ecu.observer import MODE_NAMES, load_params
+from plant import scenarios
 from plant.sensors.config import PRESETS
 from tools import summary
 from tools.argtypes import positive_seconds
@@ -55,6 +57,14 @@ reason is printed; such figures are null in summary.json); 2 for a usage error.
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_plant_arguments(p)
+    p.add_argument(
+        "--vehicle",
+        type=int,
+        choices=scenarios.VEHICLES,
+        metavar="N",
+        help="drive the scenario with CommonRoad vehicle N (1, 2, 3) instead of its own; "
+        "the observer's default parameters follow (cr_vehicleN)",
+    )
     p.add_argument(
         "--params",
         metavar="NAME|FILE",
@@ -130,6 +140,8 @@ def write_estimates_csv(path: Path, result) -> None:
 def run(args: argparse.Namespace) -> int:
     # cheap checks first: a bad file fails with one sentence before any bus is opened
     scenario = load_scenario(args.scenario)
+    if args.vehicle is not None:
+        scenario = dataclasses.replace(scenario, vehicle=args.vehicle)
     sensors = sensor_config(args.sensors)
     vary = parse_vary(args.vary) if args.vary else None
     if vary is not None:

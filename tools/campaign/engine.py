@@ -1,0 +1,122 @@
+"""Running a campaign's cells on Dask's distributed scheduler, results kept as they finish.
+
+``open_client(scheduler, workers)``: with ``scheduler`` (``tcp://HOST:8786``) a client of that
+cluster (its workers need this same vecu installed); without, an embedded ``LocalCluster`` of
+``workers`` worker processes (default: one per core), one thread each (the runs are
+CPU-bound Python: processes, not threads). ``execute(client, cells, store, ...)`` submits every
+cell not already in the store as one task (key ``vecu-<run_id>``: the scheduler never runs a
+key twice at once), keeps each row as its task finishes and flushes the store at the end.
+
+Failures: a worker that dies takes its running tasks with it; the scheduler runs them again
+elsewhere (its nanny restarts the worker) and the row arrives once. A task that fails for
+another reason (a bug, or the same worker death more than the scheduler allows) leaves no
+row: it is counted in ``Outcome.failed`` and runs again when the campaign is resumed. Each
+worker compiles the numba kernels once (or loads them from the cache) and then runs many cells.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+
+from tools.campaign.cell import run_cell
+from tools.campaign.spec import Cell
+from tools.campaign.store import ResultStore
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class Outcome:
+    total: int  # runs in the spec
+    skipped: int  # already in the results
+    ran: int = 0  # rows added now
+    errors: int = 0  # rows whose run could not be done (their ``error`` column)
+    failed: list[str] = field(default_factory=list)  # tasks lost: no row, rerun on resume
+    stopped: bool = False
+    wall_s: float = 0.0
+
+
+def open_client(scheduler: str | None = None, workers: int | None = None):
+    """A dask client: of the cluster at ``scheduler``, or of a new local cluster."""
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        return Client(scheduler, timeout="10s")
+    n = workers or os.cpu_count() or 1
+    cluster = LocalCluster(
+        n_workers=n,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=logging.ERROR,
+    )
+    return Client(cluster)
+
+
+def close_client(client) -> None:
+    cluster = client.cluster
+    client.close()
+    if cluster is not None:
+        cluster.close()
+
+
+def _eta(done: int, total: int, elapsed: float) -> str:
+    if not done:
+        return "rate -"
+    rate = done / elapsed
+    left = (total - done) / rate
+    return f"{rate:.2f} runs/s, ETA {left:.0f} s"
+
+
+def execute(
+    client,
+    cells: Iterable[Cell],
+    store: ResultStore,
+    progress: Callable[[int, int, str], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
+) -> Outcome:
+    """Run every cell without a row in ``store``; rows are added as they finish."""
+    from dask.distributed import as_completed
+
+    cells = list(cells)
+    done = store.done
+    todo = [c for c in cells if c.run_id not in done]
+    out = Outcome(total=len(cells), skipped=len(cells) - len(todo))
+    t0 = time.monotonic()
+    if not todo:
+        store.flush()
+        return out
+    keys = [f"vecu-{c.run_id}" for c in todo]
+    futures = client.map(run_cell, todo, key=keys, pure=False)
+    by_key = dict(zip(keys, todo, strict=True))
+    if progress is not None:
+        progress(0, len(todo), _eta(0, len(todo), 0.0))
+    try:
+        for fut in as_completed(futures):
+            if should_stop is not None and should_stop():
+                out.stopped = True
+                break
+            try:
+                row = fut.result()
+            except Exception as exc:  # the task is lost, not the campaign: resume reruns it
+                out.failed.append(by_key[fut.key].run_id)
+                log.warning("run %s failed: %s: %s", fut.key, type(exc).__name__, exc)
+                continue
+            finally:
+                fut.release()
+            if store.add(row):
+                out.ran += 1
+                out.errors += bool(row.get("error"))
+            if progress is not None:
+                n = out.ran + len(out.failed)
+                progress(n, len(todo), _eta(n, len(todo), time.monotonic() - t0))
+    finally:
+        if out.stopped:
+            client.cancel(futures)
+        store.flush()
+        out.wall_s = time.monotonic() - t0
+    return out
