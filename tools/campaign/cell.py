@@ -99,6 +99,7 @@ def _sweep_row(cell: Cell) -> dict[str, Any]:
     res = run.run()
     row: dict[str, Any] = dict(res.metrics)
     row |= _scalars("c_", res.counters)
+    row["vehicle_run"] = run.sim.scenario.vehicle  # the CommonRoad set that ran
     row["frames"] = res.frames
     row["sim_s"] = res.sim_s
     if wrap is not None:

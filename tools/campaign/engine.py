@@ -44,6 +44,9 @@ def open_client(scheduler: str | None = None, workers: int | None = None):
     """A dask client: of the cluster at ``scheduler``, or of a new local cluster."""
     from dask.distributed import Client, LocalCluster
 
+    # distributed logs every connection at INFO and a closing cluster's comms at ERROR: the
+    # campaign reports its own outcome (lost runs included), so only the critical is shown
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
     if scheduler:
         return Client(scheduler, timeout="10s")
     n = workers or os.cpu_count() or 1
@@ -51,7 +54,7 @@ def open_client(scheduler: str | None = None, workers: int | None = None):
         n_workers=n,
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
+        dashboard_address=":0",  # a free port: two campaigns (or tests) never collide
         silence_logs=logging.ERROR,
     )
     return Client(cluster)

@@ -57,6 +57,10 @@ COMMANDS: dict[str, Command] = {
         "identify",
         "calibrate the ekf estimator ([estimator] of a vehicle file) from runs with truth",
     ),
+    "campaign": Command(
+        "campaign",
+        "run a sweep or a fleet of logs on dask.distributed (Parquet results, resumable, report)",
+    ),
     "dbc-doc": Command(
         "dbc_doc", "print or write the bit-layout and quantization table of the DBC files"
     ),

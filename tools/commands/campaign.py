@@ -1,0 +1,154 @@
+"""``vecu campaign SPEC.toml`` and ``vecu campaign report DIR``: sweeps on dask.distributed."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from tools.errors import UserError
+
+NAME = "campaign"
+HELP = "run a sweep or a fleet of logs on dask.distributed (Parquet results, resumable, report)"
+EXTRA = 'pip install "vecu[campaign]"'
+DESCRIPTION = f"""\
+Run every run a campaign spec describes (scenarios x vehicles x models x modes x sensor
+presets x seeds x fault specs x Monte Carlo draws of the car, and/or every log of a
+folder with one mapping) on Dask's distributed scheduler, one row per run in
+DIR/results.parquet, written as runs finish. Each run is the same as `vecu run` with the
+same options (lockstep, deterministic from its seed), on a copy-free in-process bus.
+
+  vecu campaign SPEC.toml [--out DIR] [--workers N | --scheduler tcp://HOST:8786]
+  vecu campaign report DIR [--out REPORT_DIR]
+
+A campaign is resumable: started again on the same DIR it runs only what is missing (an
+interrupted one, or a spec with more runs); a run is never counted twice; a worker that
+dies has its runs done again elsewhere. The spec format is in tools/campaign/spec.py, an
+example with every key in tools/campaign/examples/demo.toml. Monte Carlo spreads vary the
+plant's car (mass, CG height, friction, tire stiffness) and the sensor offsets; the ECU
+keeps its calibration. The report (DIR/report/index.html) shows each metric's distribution
+per mode, scenario and vehicle, the worst runs with the `vecu run ...` line that redoes
+each alone, and the medians against the paper's figures.
+
+Examples:
+  vecu campaign tools/campaign/examples/demo.toml              # local cluster, one worker a core
+  vecu campaign demo.toml --workers 2 --out campaigns/demo
+  dask scheduler --port 8786 & dask worker tcp://127.0.0.1:8786 --nworkers 2 &
+  vecu campaign demo.toml --scheduler tcp://127.0.0.1:8786      # an existing cluster
+  vecu campaign report campaigns/demo                           # campaigns/demo/report/
+
+Needs the extra {EXTRA} (dask[distributed], pyarrow).
+Exit status: 0 every run has its row; 1 some runs failed (no row: they run again when the
+campaign is resumed) or could not be done (their `error` column); 2 a usage error.
+"""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("spec", metavar="SPEC.toml|report", help="the campaign spec, or `report`")
+    p.add_argument("results", nargs="?", metavar="DIR", help="report: the campaign's folder")
+    p.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        help="campaign: results folder (default campaigns/<spec name>); report: the "
+        "report's folder (default DIR/report)",
+    )
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="worker processes of the local cluster (default one per core)")  # fmt: skip
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="submit to this dask scheduler instead of starting a local cluster "
+                   "(its workers need the same vecu installed)")  # fmt: skip
+    p.add_argument("--worst", type=int, default=10, metavar="N",
+                   help="report: list the N worst runs of each headline metric (10)")  # fmt: skip
+    p.add_argument("--no-progress", action="store_true", help="no progress bar or lines")
+
+
+def require_campaign_extra() -> None:
+    """A one-sentence UserError naming the extra when dask or pyarrow is missing."""
+    try:
+        import dask.distributed  # noqa: F401
+        import pyarrow  # noqa: F401
+    except ImportError as exc:
+        raise UserError(f"vecu campaign needs {exc.name}, not installed: {EXTRA}") from None
+
+
+def run(args: argparse.Namespace) -> int:
+    require_campaign_extra()
+    if args.spec == "report":
+        return _report(args)
+    if args.results is not None:
+        raise UserError(f"unexpected argument {args.results!r}: give one SPEC.toml")
+    if args.workers is not None and not 1 <= args.workers <= 256:
+        raise UserError("--workers must be 1 .. 256")
+    if args.workers is not None and args.scheduler:
+        raise UserError("--workers is for the local cluster; not with --scheduler")
+    if args.scheduler and "://" not in args.scheduler:
+        raise UserError(f"--scheduler must be like tcp://HOST:8786, got {args.scheduler!r}")
+    return _campaign(args)
+
+
+def _campaign(args: argparse.Namespace) -> int:
+    from tools.campaign.engine import close_client, execute, open_client
+    from tools.campaign.spec import load_spec
+    from tools.campaign.store import ResultStore
+    from tools.fileio import OutputDir, check_input
+    from tools.progress import KERNELS_ECU, KERNELS_PLANT, Progress, kernels_cold
+    from tools.shutdown import StopFlag
+
+    check_input(args.spec, "SPEC")
+    spec = load_spec(args.spec)
+    out = args.out or Path("campaigns") / spec.name
+    with OutputDir(out, "--out", [(spec.path, "SPEC")]) as outdir:
+        store = ResultStore(outdir.path)
+        todo = sum(c.run_id not in store.done for c in spec.cells)
+        print(f"vecu campaign: {spec.name}: {len(spec.cells)} runs, {len(spec.cells) - todo} "
+              f"already done, {todo} to run -> {outdir.path / 'results.parquet'}")  # fmt: skip
+        if todo and not args.scheduler and kernels_cold(KERNELS_ECU + KERNELS_PLANT):
+            print("vecu campaign: compiling the numba kernels once (15-30 s)", file=sys.stderr)
+            _warm()
+        if not todo:
+            store.flush()
+            print("vecu campaign: nothing to run; `vecu campaign report` shows the results")
+            return 0
+        try:
+            client = open_client(args.scheduler, args.workers)
+        except OSError as exc:
+            raise UserError(f"--scheduler {args.scheduler}: cannot connect ({exc})") from None
+        bar = Progress("vecu campaign", todo, "runs", enabled=not args.no_progress)
+        try:
+            with StopFlag() as stop, bar:
+                res = execute(client, spec.cells, store,
+                              progress=lambda n, _t, note: bar.update_to(n, note),
+                              should_stop=stop)  # fmt: skip
+        finally:
+            close_client(client)
+    print(f"vecu campaign: {res.ran} runs done in {res.wall_s:.1f} s, {res.skipped} skipped "
+          f"(already done), {res.errors} could not run, {len(res.failed)} failed")  # fmt: skip
+    if res.stopped:
+        print("vecu campaign: stopped; start it again to run what is missing")
+        return 0
+    if res.failed or res.errors:
+        print(f"vecu campaign: {len(res.failed) + res.errors} runs without a result (see the "
+              "error column; failed runs run again on resume)", file=sys.stderr)  # fmt: skip
+        return 1
+    return 0
+
+
+def _warm() -> None:
+    """Fill the numba cache once here, so that the local workers load instead of compiling."""
+    from tools.embedded import EmbeddedRun
+
+    for model in ("twotrack", "mb"):
+        EmbeddedRun(model=model, duration=0.05, bus="lockstep").run()
+
+
+def _report(args: argparse.Namespace) -> int:
+    from tools.campaign.report import write_report
+
+    if args.results is None:
+        raise UserError("vecu campaign report needs the campaign's folder: report DIR")
+    if not 1 <= args.worst <= 1000:
+        raise UserError("--worst must be 1 .. 1000")
+    html = write_report(Path(args.results), args.out, worst=args.worst)
+    print(f"vecu campaign report: {html}")
+    return 0
