@@ -137,8 +137,9 @@ def _ints(path: Path, key: str, v: Any, lo: int, hi: int) -> list[int]:
 
 
 def _file_or_name(base: Path, value: str, names: tuple[str, ...] | list[str]) -> str:
-    """A shipped name as it is; anything else a path, made absolute against the spec."""
-    if value in names or not value:
+    """A shipped name as it is; a file (``.toml`` or with a ``/``) made absolute against the
+    spec's folder; anything else stays a name (its loader names the valid ones)."""
+    if value in names or not value or not (value.endswith(".toml") or "/" in value):
         return value
     return str((base / value).resolve())
 

@@ -1,0 +1,28 @@
+"""A real dask LocalCluster of 2 worker processes, shared by the module's tests."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("dask.distributed")
+pytest.importorskip("pyarrow")
+
+
+@pytest.fixture(scope="package")
+def client():
+    from tools.campaign.engine import close_client, open_client
+    from tools.embedded import EmbeddedRun
+
+    # fill the numba cache here first: two workers compiling at once would only be slower
+    EmbeddedRun(model="twotrack", duration=0.05, bus="lockstep").run()
+    c = open_client(workers=2)
+    try:
+        c.wait_for_workers(2, timeout=60)
+        yield c
+    finally:
+        close_client(c)
+
+
+def write_spec(path, body: str):
+    path.write_text(body, encoding="utf-8")
+    return path
