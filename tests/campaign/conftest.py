@@ -4,9 +4,6 @@ from __future__ import annotations
 
 import pytest
 
-pytest.importorskip("dask.distributed")
-pytest.importorskip("pyarrow")
-
 
 @pytest.fixture(scope="package")
 def client():

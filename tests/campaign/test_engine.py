@@ -33,11 +33,12 @@ TIMING = ("ecu_cycle_median_us", "ecu_cycle_p99_us", "wall_s", "worker")
 
 
 def _same(a, b) -> bool:
-    return a == b or (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b))
+    nan = isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b)
+    return a == b or nan
 
 
 def _vecu_run(line: str, out) -> dict:
-    argv = shlex.split(line)[1:] + ["--json", "--no-report", "--no-progress", "--out", str(out)]
+    argv = [*shlex.split(line)[1:], "--json", "--no-report", "--no-progress", "--out", str(out)]
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
         assert main(argv) == 0
@@ -74,8 +75,9 @@ def test_resume_runs_only_what_is_missing(client, tmp_path):
     rows = read_rows(tmp_path / "results.parquet")
     assert len(rows) == 12 and len({r["run_id"] for r in rows}) == 12
     for r in rows:  # the first five were not run again (same wall time, same worker)
-        if r["run_id"] in before:
-            assert (r["wall_s"], r["worker"]) == (before[r["run_id"]]["wall_s"], before[r["run_id"]]["worker"])
+        old = before.get(r["run_id"])
+        if old is not None:
+            assert (r["wall_s"], r["worker"]) == (old["wall_s"], old["worker"])
     assert execute(client, spec.cells, ResultStore(tmp_path)).ran == 0
 
 

@@ -72,16 +72,20 @@ def test_campaign_on_an_existing_cluster(dask_cluster, tmp_path, capsys):
             assert time.monotonic() < deadline, "the dask scheduler did not start"
             assert all(p.poll() is None for p in procs)
             time.sleep(0.3)
-    spec = write_spec(tmp_path / "s.toml", """
+    spec = write_spec(
+        tmp_path / "s.toml",
+        """
 duration = 1.0
 [sweep]
 scenarios = ["step_steer"]
 models = ["twotrack"]
 modes = ["paper"]
 seeds = [0, 1, 2]
-""")
+""",
+    )
     out = tmp_path / "out"
-    assert main(["campaign", str(spec), "--scheduler", addr, "--out", str(out), "--no-progress"]) == 0
+    argv = ["campaign", str(spec), "--scheduler", addr, "--out", str(out), "--no-progress"]
+    assert main(argv) == 0
     rows = read_rows(out / "results.parquet")
     assert len(rows) == 3 and not any(r["error"] for r in rows)
     # the runs ran in the separate worker process, not here
