@@ -43,10 +43,13 @@ from plant.scenarios import Scenario
 from plant.sensors.config import PRESETS, SensorConfig
 from plant.sensors.suite import SensorSuite
 from plant.simulator import Simulation
+from plant.variation import Variation
 from tools import rtsetup
+from tools.lockstep_bus import lockstep_pair
 from tools.metrics import paper_metrics
 
 ALIGN_CYCLES = 1
+BUSES = ("virtual", "lockstep")  # python-can's virtual bus (vecu run), tools.lockstep_bus
 LOG_CHANNEL = "vcan0"
 # [s] the log's time of t = 0: fixed (the log stays deterministic) and not 0, which
 # can-utils' log2asc takes for "no time yet" (it repeats its header for every such frame)
@@ -155,6 +158,10 @@ class EmbeddedRun:
     ``vehicle`` (a CommonRoad parameter set, ``plant.scenarios.VEHICLES``) replaces the
     scenario's own vehicle: the same manoeuvre on another car (identification, accuracy
     bench); the ECU's default parameters follow it (``observer_params_for``).
+    ``bus``: ``"virtual"`` (python-can's, the default of ``vecu run``) or ``"lockstep"``
+    (``tools.lockstep_bus``, no copies; the same frames, so the same estimates bit for bit).
+    ``variation``: the plant's car of a Monte Carlo draw (``plant.variation``); the ECU keeps
+    its calibration.
     """
 
     def __init__(
@@ -170,6 +177,8 @@ class EmbeddedRun:
         duration: float | None = None,
         bus_wrapper: Callable | None = None,
         vehicle: int | None = None,
+        bus: str = "virtual",
+        variation: Variation | None = None,
     ) -> None:
         if vehicle is not None:
             if vehicle not in scenarios.VEHICLES:
@@ -178,15 +187,20 @@ class EmbeddedRun:
             if isinstance(scenario, str):
                 scenario = scenarios.load(scenario)
             scenario = dataclasses.replace(scenario, vehicle=vehicle)
-        self.sim = Simulation(scenario, model=model, seed=seed)
+        self.sim = Simulation(scenario, model=model, seed=seed, variation=variation)
         if duration is not None:
             self.sim.duration_ns = min(self.sim.duration_ns, round(duration * 1e9))
         cfg = sensors if isinstance(sensors, SensorConfig) else PRESETS[sensors]()
         self.suite = SensorSuite(cfg, seed=seed)
         self.sim.add_step_listener(self.suite.on_plant_step)
         channel = f"vecu-embedded-{os.getpid()}-{next(_channels)}"
-        self.plant_bus = can.Bus(interface="virtual", channel=channel)
-        ecu_bus = can.Bus(interface="virtual", channel=channel)
+        if bus == "lockstep":  # copy-free (tools.lockstep_bus); what campaigns use
+            self.plant_bus, ecu_bus = lockstep_pair(channel)
+        elif bus == "virtual":
+            self.plant_bus = can.Bus(interface="virtual", channel=channel)
+            ecu_bus = can.Bus(interface="virtual", channel=channel)
+        else:
+            raise ConfigError(f"unknown embedded bus {bus!r}; use one of {', '.join(BUSES)}")
         self._buses = [self.plant_bus, ecu_bus]
         self.ecu_bus = bus_wrapper(ecu_bus) if bus_wrapper else ecu_bus
         self.broadcaster = Broadcaster(

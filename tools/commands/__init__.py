@@ -60,6 +60,10 @@ COMMANDS: dict[str, Command] = {
     "fmu": Command(
         "fmu", "build the observer ECU as an FMI 2.0 co-simulation FMU, or document its variables"
     ),
+    "campaign": Command(
+        "campaign",
+        "run a sweep or a fleet of logs on dask.distributed (Parquet results, resumable, report)",
+    ),
     "dbc-doc": Command(
         "dbc_doc", "print or write the bit-layout and quantization table of the DBC files"
     ),
