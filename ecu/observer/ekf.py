@@ -284,6 +284,7 @@ def _publish(x, u, p, y, dtc: float) -> None:
     for k in range(4):
         fz = wheel_load_dynamic(p, aux, k, ax_c, ay_c)
         y[S.FZ + k] = fz
+        aux[A_FZ + k] = fz  # (the loads of the next cycle's instant, step 1)
         # Fy is a random walk in the prediction: what the tire model says changed over the
         # cycle (predicted slips, the lead steering angle, the instant's load) is added to
         # it (STEER_LEAD). Fx is not: its tire-model change is mostly wheel-speed noise
@@ -341,12 +342,14 @@ def ekf_cycle(x, u, p, y, coast: bool) -> None:
         if aux[A_STARTED] != 0.0:
             aux[A_RESETS] += 1.0
         ekf_init(x, u, p)
-    # 1. loads of this instant (the filters of the previous cycle)
+    # 1. loads of this instant: what the previous cycle sent for it (the load model predicts
+    # one cycle ahead, tools.identify.loads.LEAD); right after a (re)start, the model now
     ax_c, ay_c = tilt_compensated(u[S.AX], u[S.AY], aux, p)
     ax_c -= xk[KBAX]
     ay_c -= xk[KBAY]
-    for k in range(4):
-        aux[A_FZ + k] = wheel_load_dynamic(p, aux, k, ax_c, ay_c)
+    if aux[A_F0_SET] == 0.0:
+        for k in range(4):
+            aux[A_FZ + k] = wheel_load_dynamic(p, aux, k, ax_c, ay_c)
     roll, pitch = body_tilt(aux, p)
     aux[A_ROLL], aux[A_PITCH] = roll, pitch
     # 3. learning condition: straight and steady

@@ -36,8 +36,8 @@ MEASURED: dict[str, dict[str, dict[str, float]]] = {
         "extended": dict(vx_max_abs_err=0.0262, vy_max_abs_err=0.0309, yaw_max_abs_err_deg=0.433,
                          fx_rel_rms_err=0.0763, fy_rel_rms_err=0.042, fz_max_abs_err_daN=13.25,
                          torque_rms_err=19.61),
-        "ekf": dict(vx_max_abs_err=0.0221, vy_max_abs_err=0.0229, yaw_max_abs_err_deg=0.189,
-                    fx_rel_rms_err=0.0666, fy_rel_rms_err=0.033, fz_max_abs_err_daN=4.32,
+        "ekf": dict(vx_max_abs_err=0.0200, vy_max_abs_err=0.0230, yaw_max_abs_err_deg=0.187,
+                    fx_rel_rms_err=0.0666, fy_rel_rms_err=0.0315, fz_max_abs_err_daN=3.44,
                     torque_rms_err=15.76),
     },
     "double_lane_change": {
@@ -45,8 +45,8 @@ MEASURED: dict[str, dict[str, dict[str, float]]] = {
                       fy_rel_rms_err=0.0499, fz_max_abs_err_daN=29.53, torque_rms_err=27.42),
         "extended": dict(vx_max_abs_err=0.012, vy_max_abs_err=0.0183, yaw_max_abs_err_deg=0.181,
                          fy_rel_rms_err=0.0658, fz_max_abs_err_daN=30.95, torque_rms_err=15.76),
-        "ekf": dict(vx_max_abs_err=0.0193, vy_max_abs_err=0.0236, yaw_max_abs_err_deg=0.153,
-                    fy_rel_rms_err=0.0704, fz_max_abs_err_daN=14.03, torque_rms_err=10.70),
+        "ekf": dict(vx_max_abs_err=0.0194, vy_max_abs_err=0.0241, yaw_max_abs_err_deg=0.153,
+                    fy_rel_rms_err=0.0373, fz_max_abs_err_daN=8.89, torque_rms_err=10.68),
     },
 }  # fmt: skip
 
