@@ -8,7 +8,8 @@ Checks run from another directory, so nothing is imported from the copy by accid
 Pass criteria, after ``pip install . && vecu run`` (the README's first line, run as is):
   * ``vecu --help`` and every ``vecu NAME --help`` exit 0;
   * every module of the installed ecu, plant, tools, common and dbc packages imports (an
-    undeclared run-time dependency fails here: it is not in the venv);
+    undeclared run-time dependency fails here: it is not in the venv), but the FMU slave,
+    whose base class is pythonfmu's: it says in one sentence which extra it needs;
   * a short ``vecu run`` writes its summary; the DBC files and the benchmark's C source are
     found in site-packages; python-can's udp_multicast packing works (msgpack);
   * a kernel run from the installed copy caches under VECU_CACHE_DIR, and no .nbi/.nbc file
@@ -55,16 +56,22 @@ for top in {packages!r}:
     pkg = importlib.import_module(top)
     names.append(top)
     names += [m.name for m in pkgutil.walk_packages(pkg.__path__, top + ".")]
-failed = []
+failed, extra_only = [], []
 for name in names:
     try:
         mod = importlib.import_module(name)
     except Exception as exc:
-        failed.append(f"{{name}}: {{exc!r}}")
+        # a module that cannot exist without its extra (the FMU slave's base class) says so
+        # in one sentence naming it
+        if 'pip install "vecu[' in str(exc):
+            extra_only.append(name)
+        else:
+            failed.append(f"{{name}}: {{exc!r}}")
         continue
     assert "site-packages" in (mod.__file__ or ""), (name, mod.__file__)
 print(len(names), "modules")
 assert not failed, failed
+assert extra_only == ["tools.fmu.slave"], extra_only
 """
 
 INSTALLED_FILES = """\

@@ -18,6 +18,8 @@ from types import ModuleType
 from tools.errors import UserError
 
 FMU_EXTRA = 'pip install "vecu[fmu]"'
+CONFIG_FILE = "vecu_fmu.json"  # in the FMU's resources/: the build's defaults (params, mode)
+PARAMS_DIR = "params"  # in resources/: the vehicle files packed at build time
 
 
 def require_pythonfmu() -> ModuleType:

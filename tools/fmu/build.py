@@ -23,9 +23,8 @@ from ecu.observer import load_params
 from ecu.observer.params import PARAMS_DIR
 from tools.errors import UserError
 from tools.fileio import PendingFile
-from tools.fmu import require_pythonfmu
-from tools.fmu.slave import CONFIG_FILE
-from tools.fmu.slave import PARAMS_DIR as PACKED_PARAMS
+from tools.fmu import CONFIG_FILE, require_pythonfmu
+from tools.fmu import PARAMS_DIR as PACKED_PARAMS
 from tools.modes import CHOICES
 
 MODULE = "vecu_ecu"  # the slave script's module name (resources/vecu_ecu.py)

@@ -43,8 +43,8 @@ from ecu.runtime.clock import ECU_CYCLE_NS
 from ecu.runtime.ecu import ObserverEcu
 from plant.contract import dbcfile
 from plant.contract.encoder import Encoder
+from tools.fmu import CONFIG_FILE, PARAMS_DIR, require_pythonfmu
 from tools.fmu import ports as P
-from tools.fmu import require_pythonfmu
 from tools.fmu.memorybus import MemoryBus
 from tools.modes import CHOICES, resolve_mode
 
@@ -62,8 +62,6 @@ Boolean, Integer, Real, String = (
 )
 STEP_S = ECU_CYCLE_NS / 1e9  # [s] the communication step: one ECU cycle
 STEP_TOL_S = 1e-9  # [s] a step this close to 10 ms is 10 ms
-CONFIG_FILE = "vecu_fmu.json"  # in resources/: the build's defaults (params, mode)
-PARAMS_DIR = "params"  # in resources/: the vehicle files packed at build time
 PORT_SETS = ("signal", "bus")
 THETA_RANGE = (1.0, 1000.0)  # [1/s] as ecu.observer.params checks it
 _TYPES = {P.REAL: Real, P.INTEGER: Integer, P.BOOLEAN: Boolean}
