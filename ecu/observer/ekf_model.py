@@ -17,14 +17,18 @@ model is a pseudo-measurement of them instead (``tire_of_state``), so that the f
 (ax, ay), the yaw acceleration (gyro) and the torque structure can correct a tire model that is
 off, and the stiff slip-to-force loop leaves the integration (Euler at 10 ms is stable).
 
-Loads (the paper's eq. 16 is quasi-static; a body rolls and pitches): a unity-gain second-order
-filter per axis, driven by the tilt-compensated accelerations (roll ``roll_frequency`` /
-``roll_damping``, pitch likewise), and per wheel
+Loads (the paper's eq. 16 is quasi-static; a body rolls, pitches and heaves): a unity-gain
+second-order filter per axis, driven by the tilt-compensated accelerations (roll
+``roll_frequency`` / ``roll_damping``, pitch likewise), a third one driven by ay^2 (heave: the
+jacking forces of the lateral forces lift or push down the body, and it bounces), and per wheel
     Fz = c0 + c1 ax + c2 axf + c3 ay + c4 ayf + c5 axf'/w_p + c6 ayf'/w_r + c7 ayf|ayf| + c8 axf ayf
+         + c9 h + c10 h'/w_h
 c0 are the static loads (given, not computed from geometry), c1..c4 the direct and lagged
 transfer, c5, c6 the suspension dampers' share (body pitch and roll rates), c7, c8 the
-nonlinearity; all identified by ``vecu identify``. Body roll = roll_gradient ayf (right side
-down in a left turn), nose-down pitch = -pitch_gradient axf: the accelerometers read
+nonlinearity, c9, c10 the heave; all identified by ``vecu identify``. (Without the heave terms
+the worst load error of a sine with dwell on CommonRoad vehicle 1 was 33 daN, 23 with them,
+the total load swinging +-700 N after the steering reversal.) Body roll = roll_gradient ayf
+(right side down in a left turn), nose-down pitch = -pitch_gradient axf: the accelerometers read
 ay + g sin(roll) and ax - g sin(pitch) (when ``imu_gravity``).
 
 Tire (a Magic-Formula shape with load-dependent peaks and combined-slip weighting, per unit of
@@ -55,6 +59,8 @@ from ecu.observer.ekf_slots import (
     A_AXF_D,
     A_AYF,
     A_AYF_D,
+    A_HF,
+    A_HF_D,
     KBR,
     KDT,
     KFX,
@@ -186,12 +192,15 @@ def tilt_compensated(ax_m: float, ay_m: float, aux, p):
 def suspension_step(aux, ax: float, ay: float, p, dt: float, n: int) -> None:
     """n Euler steps of dt of the roll and pitch filters, driven by the kinematic ax, ay."""
     s = P_K_SUSP
-    wr, zr, wp, zp = p[s], p[s + 1], p[s + 3], p[s + 4]
+    wr, zr, wp, zp, wh, zh = p[s], p[s + 1], p[s + 3], p[s + 4], p[s + 6], p[s + 7]
+    ay2 = ay * ay
     for _ in range(n):
         aux[A_AYF_D] += dt * (wr * wr * (ay - aux[A_AYF]) - 2.0 * zr * wr * aux[A_AYF_D])
         aux[A_AYF] += dt * aux[A_AYF_D]
         aux[A_AXF_D] += dt * (wp * wp * (ax - aux[A_AXF]) - 2.0 * zp * wp * aux[A_AXF_D])
         aux[A_AXF] += dt * aux[A_AXF_D]
+        aux[A_HF_D] += dt * (wh * wh * (ay2 - aux[A_HF]) - 2.0 * zh * wh * aux[A_HF_D])
+        aux[A_HF] += dt * aux[A_HF_D]
 
 
 @kernel
@@ -210,5 +219,7 @@ def wheel_load_dynamic(p, aux, k: int, ax: float, ay: float) -> float:
         + p[c + 6] * aux[A_AYF_D] / p[s]
         + p[c + 7] * ayf * abs(ayf)
         + p[c + 8] * axf * ayf
+        + p[c + 9] * aux[A_HF]
+        + p[c + 10] * aux[A_HF_D] / p[s + 6]
     )
     return fz if fz > 0.0 else 0.0

@@ -8,11 +8,15 @@ after ``ecu.observer.params.N_P``). Tables (units in brackets):
     [estimator]              brake_balance_front [-], drive_share_front [-], abs_age [s],
                              imu_gravity (bool: the accelerometers read gravity of roll/pitch)
     [estimator.suspension]   roll_frequency [rad/s], roll_damping [-], roll_gradient
-                             [rad per m/s^2], pitch_frequency, pitch_damping, pitch_gradient
-    [estimator.loads]        FL, FR, RL, RR: 9 coefficients each of the load model
+                             [rad per m/s^2], pitch_frequency, pitch_damping, pitch_gradient;
+                             heave_frequency [rad/s], heave_damping [-] (optional: files of
+                             the 9-coefficient load model have none)
+    [estimator.loads]        FL, FR, RL, RR: 11 coefficients each of the load model
                              Fz = c0 + c1 ax + c2 axf + c3 ay + c4 ayf + c5 axf'/w_p + c6 ayf'/w_r
-                                  + c7 ayf |ayf| + c8 axf ayf        [N, N per m/s^2, ...]
-                             (axf, ayf: the accelerations through the pitch and roll filters)
+                                  + c7 ayf |ayf| + c8 axf ayf + c9 h + c10 h'/w_h
+                                                                     [N, N per m/s^2, ...]
+                             (axf, ayf: the accelerations through the pitch and roll filters;
+                             h: ay^2 through the heave filter); 9 are read as c9 = c10 = 0
     [estimator.tire]         the tire model of ``ecu.observer.ekf_model.tire_forces`` (keys in
                              ``TIRE_KEYS``), nominal_load [N]
     [estimator.noise]        optional: measurement and process noise (defaults tuned on the
@@ -35,9 +39,11 @@ P_K_BBAL = P_K0 + 1  # [-] front share of the brake torque
 P_K_DSPLIT = P_K0 + 2  # [-] front share of the drive torque
 P_K_AGE = P_K0 + 3  # [s] age of an ABS wheel speed at its frame's instant
 P_K_GRAV = P_K0 + 4  # [-] 1: accelerometers read gravity of body roll and pitch
-P_K_SUSP = P_K0 + 5  # 6: roll w, zeta, gradient; pitch w, zeta, gradient
-P_K_LOADS = P_K_SUSP + 6  # 4 x 9 load-model coefficients
-P_K_TIRE = P_K_LOADS + 36  # N_TIRE tire coefficients
+P_K_SUSP = P_K0 + 5  # 8: roll w, zeta, gradient; pitch w, zeta, gradient; heave w, zeta
+N_LOAD = 11  # load-model coefficients per wheel
+N_LOAD_OLD = 9  # the load model without the heave terms (files written before them)
+P_K_LOADS = P_K_SUSP + 8  # 4 x N_LOAD load-model coefficients
+P_K_TIRE = P_K_LOADS + 4 * N_LOAD  # N_TIRE tire coefficients
 TIRE_KEYS = (
     # key, low, high, meaning
     ("peak_x", 0.2, 3.0, "longitudinal friction peak D_x [-]"),
@@ -110,8 +116,12 @@ _SUSP = (
     ("pitch_damping", 0.01, 3.0, "[-]"),
     ("pitch_gradient", 0.0, 0.2, "[rad per m/s^2]"),
 )
+# optional (the heave filter; without it the load model's heave terms are zero)
+_HEAVE = (
+    ("heave_frequency", 1.0, 100.0, "[rad/s]", 10.0),
+    ("heave_damping", 0.01, 3.0, "[-]", 0.3),
+)
 WHEELS = ("FL", "FR", "RL", "RR")
-N_LOAD = 9
 
 
 def _table(fname: str, doc: dict[str, Any], name: str, required: bool) -> dict[str, Any]:
@@ -161,19 +171,23 @@ def parse_estimator(doc: dict[str, Any] | None, fname: str) -> np.ndarray:
         raise ConfigError(f"{fname}: key 'estimator.imu_gravity' must be true or false.")
     put(P_K_GRAV, 1.0 if grav else 0.0)
     susp = _table(fname, doc, "suspension", True)
-    _no_unknown(fname, "estimator.suspension", susp, {k for k, *_ in _SUSP})
+    _no_unknown(fname, "estimator.suspension", susp, {k for k, *_ in _SUSP + _HEAVE})
     for i, (key, lo, hi, what) in enumerate(_SUSP):
         if key not in susp:
             raise ConfigError(f"{fname}: missing key '{key}' in [estimator.suspension] ({what}).")
         put(P_K_SUSP + i, number(fname, f"estimator.suspension.{key}", susp[key], lo, hi, what))
+    for i, (key, lo, hi, what, default) in enumerate(_HEAVE):
+        v = number(fname, f"estimator.suspension.{key}", susp.get(key, default), lo, hi, what)
+        put(P_K_SUSP + len(_SUSP) + i, v)
     loads = _table(fname, doc, "loads", True)
     _no_unknown(fname, "estimator.loads", loads, set(WHEELS))
     for k, w in enumerate(WHEELS):
         row = loads.get(w)
-        if not isinstance(row, list) or len(row) != N_LOAD:
+        if not isinstance(row, list) or len(row) not in (N_LOAD, N_LOAD_OLD):
             raise ConfigError(
                 f"{fname}: key 'estimator.loads.{w}' must be a list of {N_LOAD} numbers "
-                "(the load-model coefficients, see ecu/observer/ekf_params.py)."
+                "(the load-model coefficients, see ecu/observer/ekf_params.py; 9 from an "
+                "older vecu identify are read without the heave terms)."
             )
         for j, c in enumerate(row):
             put(P_K_LOADS + N_LOAD * k + j, number(fname, f"estimator.loads.{w}[{j}]", c,

@@ -21,6 +21,8 @@ Auxiliaries (relative to ``XAUX``):
     A_AYF, A_AYF_D     [m/s^2, m/s^3]  lateral acceleration through the roll filter (unity
                                        gain, 2nd order) and its rate: body roll = k_roll A_AYF
     A_AXF, A_AXF_D     [m/s^2, m/s^3]  longitudinal, pitch filter: nose-down pitch = -k_pitch A_AXF
+    A_HF, A_HF_D       [m^2/s^4, m^2/s^5]  ay^2 through the heave filter (unity gain, 2nd
+                                       order) and its rate: the body's heave (jacking forces)
     A_PSI              [rad]    yaw angle, the gyro integrated (offset and tilt removed)
     A_STARTED          [-]      1 once the filter was initialised from measurements
     A_LEARN_T          [s]      time spent in straight, steady driving (offsets learnt)
@@ -82,7 +84,9 @@ A_NIS_TIRE = 26  # [-] low-passed NIS of the tire pseudo-measurements (worst whe
 A_F0 = 27  # 4: Fy FL..RR of the tire model at the updated state
 A_F0_SET = 31
 A_DP = 32  # 4
-assert A_DP + 4 <= N_AUX
+A_HF = 36
+A_HF_D = 37
+assert A_HF_D < N_AUX
 
 # Measurements in A_NIS order
 M_WHEEL = 0  # 4

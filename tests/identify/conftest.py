@@ -4,7 +4,7 @@
 truth follows the estimator's own models exactly with the coefficients of ``KNOWN``:
     ax, ay    smooth random accelerations (low-passed noise, +-6 m/s^2), steps included
     roll      k_r F(ay; w_r, zeta_r); pitch -k_p F(ax; w_p, zeta_p)
-    Fz        the load model with ``KNOWN["loads"]`` on those accelerations
+    Fz        the load model with ``KNOWN["loads"]`` and ``HEAVE`` on those accelerations
     slips     random kappa, alpha (kappa = 0 on free-rolling blocks); the wheel speeds and
               road-wheel angles that give them on the cr_vehicle2 geometry
     Fx, Fy    the tire model with ``KNOWN["tire"]`` at those slips, loads and roll
@@ -25,7 +25,7 @@ import pytest
 from ecu.observer import load_params
 from ecu.observer.ekf_model import body_tilt, suspension_step, tire_forces, wheel_load_dynamic
 from ecu.observer.ekf_params import P_K_GRAV, P_K_LOADS, P_K_SUSP, P_K_TIRE, TIRE_KEYS
-from ecu.observer.ekf_slots import A_AXF, A_AYF
+from ecu.observer.ekf_slots import A_AXF, A_AYF, A_HF
 from plant import truth as T
 from tools.identify.suspension import FilterFit, SuspensionFit
 from tools.identify.table import M_AX, M_AY, M_SWA, M_WS, M_YAW_RATE, N_MEAS, RunTable
@@ -35,12 +35,13 @@ BASE = load_params("cr_vehicle2")
 ROLL = FilterFit(frequency=13.0, damping=0.42, gradient=0.015, rms=0.0, at_edge=False)
 PITCH = FilterFit(frequency=8.5, damping=0.33, gradient=0.006, rms=0.0, at_edge=False)
 SUSP = SuspensionFit(roll=ROLL, pitch=PITCH)
+HEAVE = (12.0, 0.25)  # (w_h [rad/s], zeta_h): a node of tools.identify.loads' grid
 LOADS = np.array(
     [
-        [2930.0, 20.0, -145.0, -60.0, -230.0, -85.0, -180.0, -4.0, -0.5],
-        [2925.0, 17.0, -140.0, 50.0, 240.0, -80.0, 190.0, 3.0, 0.4],
-        [2435.0, 3.0, 125.0, -12.0, -200.0, 75.0, -185.0, -2.0, 0.9],
-        [2440.0, 2.0, 120.0, 15.0, 195.0, 70.0, 170.0, 2.5, -1.1],
+        [2930.0, 20.0, -145.0, -60.0, -230.0, -85.0, -180.0, -4.0, -0.5, 6.0, -9.0],
+        [2925.0, 17.0, -140.0, 50.0, 240.0, -80.0, 190.0, 3.0, 0.4, 5.0, -8.0],
+        [2435.0, 3.0, 125.0, -12.0, -200.0, 75.0, -185.0, -2.0, 0.9, -4.0, 6.0],
+        [2440.0, 2.0, 120.0, 15.0, 195.0, 70.0, 170.0, 2.5, -1.1, -3.5, 5.0],
     ]
 )
 TIRE = {
@@ -65,17 +66,20 @@ TIRE = {
 BRAKE_FRONT, DRIVE_FRONT = 0.66, 0.2
 ABS_AGE = 0.005  # [s]
 G = 9.81
-KNOWN = {"susp": SUSP, "loads": LOADS, "tire": TIRE, "brake": BRAKE_FRONT, "drive": DRIVE_FRONT}
+KNOWN = {
+    "susp": SUSP, "heave": HEAVE, "loads": LOADS, "tire": TIRE, "brake": BRAKE_FRONT,
+    "drive": DRIVE_FRONT,
+}  # fmt: skip
 
 
 def _known_params() -> np.ndarray:
     """cr_vehicle2's parameter array with the known estimator coefficients."""
     p = BASE.to_array()
-    p[P_K_SUSP : P_K_SUSP + 6] = [
+    p[P_K_SUSP : P_K_SUSP + 8] = [
         ROLL.frequency, ROLL.damping, ROLL.gradient, PITCH.frequency, PITCH.damping,
-        PITCH.gradient,
+        PITCH.gradient, *HEAVE,
     ]  # fmt: skip
-    p[P_K_LOADS : P_K_LOADS + 36] = LOADS.ravel()
+    p[P_K_LOADS : P_K_LOADS + LOADS.size] = LOADS.ravel()
     p[P_K_TIRE : P_K_TIRE + len(TIRE_KEYS)] = [TIRE[k] for k, *_ in TIRE_KEYS]
     p[P_K_GRAV] = 1.0
     return p
@@ -90,7 +94,7 @@ def _kernel_model(ax: np.ndarray, ay: np.ndarray) -> tuple[np.ndarray, np.ndarra
     model's load of cycle k is the truth of cycle k + 1 (the ECU's estimate instant,
     ``tools.identify.loads.LEAD``)."""
     aux = np.zeros(40)
-    aux[A_AYF], aux[A_AXF] = ay[0], ax[0]
+    aux[A_AYF], aux[A_AXF], aux[A_HF] = ay[0], ax[0], ay[0] ** 2
     roll, pitch, fz = np.zeros(ax.size), np.zeros(ax.size), np.zeros((ax.size, 4))
     for k in range(ax.size):
         suspension_step(aux, ax[k], ay[k], P_KNOWN, 0.001, 10)

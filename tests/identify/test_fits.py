@@ -3,7 +3,8 @@
 Pass criteria (the data follow the models exactly, so the tolerances are small):
   * the cycle filter equals the ECU's kernel ``suspension_step`` to 1e-9 on a random input;
   * suspension: frequency within 0.1 rad/s, damping within 0.01, gradient within 0.5 %;
-  * loads: the 9 x 4 coefficients within 1e-6 (relative to the largest of each wheel);
+  * loads: the heave filter's grid node and the 11 x 4 coefficients within 1e-6 (relative to
+    the largest of each wheel);
   * static report: the mass, CG position and height, transfer height and roll share that
     a physical load model was built from;
   * tire: forces within 1 N RMS and the peaks and stiffnesses within 1 %;
@@ -20,9 +21,9 @@ import pytest
 from ecu.observer import load_params
 from ecu.observer.ekf_model import suspension_step, tire_forces
 from ecu.observer.ekf_params import P_K_SUSP, P_K_TIRE
-from ecu.observer.ekf_slots import A_AXF, A_AXF_D, A_AYF, A_AYF_D
+from ecu.observer.ekf_slots import A_AXF, A_AXF_D, A_AYF, A_AYF_D, A_HF, A_HF_D
 from plant import truth as T
-from tests.identify.conftest import ABS_AGE, BASE, LOADS, PITCH, ROLL, SUSP, TIRE, make_runs
+from tests.identify.conftest import ABS_AGE, BASE, HEAVE, LOADS, PITCH, ROLL, SUSP, TIRE, make_runs
 from tools.identify.filters import second_order
 from tools.identify.loads import LoadFit, fit_loads
 from tools.identify.radius import fit_radius
@@ -35,17 +36,19 @@ from tools.identify.tire import KEYS, fit_tire, force_errors, mf, samples
 
 def test_cycle_filter_is_the_ecu_kernel():
     p = load_params("cr_vehicle2").to_array()
-    p[P_K_SUSP : P_K_SUSP + 6] = [13.5, 0.45, 0.01, 9.0, 0.3, 0.005]
+    p[P_K_SUSP : P_K_SUSP + 8] = [13.5, 0.45, 0.01, 9.0, 0.3, 0.005, 11.0, 0.2]
     rng = np.random.default_rng(3)
     ay, ax = np.cumsum(rng.normal(0, 0.3, (2, 400)), axis=1)
     aux = np.zeros(40)
     aux[A_AYF], aux[A_AXF] = ay[0], ax[0]  # at rest at the first input, as the fit starts
+    aux[A_HF] = ay[0] ** 2
     got = []
     for k in range(ay.size):
         suspension_step(aux, ax[k], ay[k], p, 0.001, 10)
-        got.append((aux[A_AYF], aux[A_AYF_D], aux[A_AXF], aux[A_AXF_D]))
+        got.append((aux[A_AYF], aux[A_AYF_D], aux[A_AXF], aux[A_AXF_D], aux[A_HF], aux[A_HF_D]))
     got = np.array(got)
-    want = np.column_stack([*second_order(ay, 13.5, 0.45), *second_order(ax, 9.0, 0.3)])
+    heave = second_order(ay**2, 11.0, 0.2)
+    want = np.column_stack([*second_order(ay, 13.5, 0.45), *second_order(ax, 9.0, 0.3), *heave])
     assert np.max(np.abs(got - want)) < 1e-9 * max(1.0, np.max(np.abs(got)))
 
 
@@ -60,6 +63,7 @@ def test_suspension_filters_are_recovered(runs):
 
 def test_load_model_is_recovered(runs):
     fit = fit_loads(runs, SUSP)
+    assert fit.heave == HEAVE and not fit.heave_at_edge  # the heave filter's grid node
     err = np.abs(fit.coef - LOADS).max(axis=1) / np.abs(LOADS).max(axis=1)
     assert err.max() < 1e-6, err
     assert fit.rms.max() < 1e-6

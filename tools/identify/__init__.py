@@ -7,7 +7,8 @@ candump logs with truth frames (``logsource``); the training and test sets are d
 model and method in its docstring:
 
     suspension   roll and pitch filters (frequency, damping, gradient)
-    loads        the load model's 9 coefficients per wheel (c0: the static loads)
+    loads        the load model's 11 coefficients per wheel (c0: the static loads) and the
+                 heave filter's frequency and damping
     static       static axle loads, and the mass, CG position, CG height and roll-stiffness
                  share the load model implies (reported, for the user's checks)
     tire         the 17 keys of [estimator.tire] (bounded least squares)

@@ -1,17 +1,21 @@
-"""Fit of the ekf mode's load model: 9 coefficients per wheel ([estimator.loads]).
+"""Fit of the ekf mode's load model: 11 coefficients per wheel ([estimator.loads]).
 
 Model (``ecu.observer.ekf_model.wheel_load_dynamic``), per wheel, in N:
 
     Fz = c0 + c1 ax + c2 axf + c3 ay + c4 ayf + c5 axf'/w_p + c6 ayf'/w_r
-            + c7 ayf |ayf| + c8 axf ayf
+            + c7 ayf |ayf| + c8 axf ayf + c9 h + c10 h'/w_h
 
 ax, ay the kinematic accelerations [m/s^2], axf, ayf the same through the fitted pitch and
-roll filters (``tools.identify.suspension``) and axf', ayf' their rates [m/s^3]: c0 the static
-load [N], c1..c4 the direct and the lagged (suspension) transfer [N per m/s^2], c5, c6 the
-dampers' share, c7, c8 the nonlinearity (the prototype's ``ident2.py``, kind 2).
+roll filters (``tools.identify.suspension``) and axf', ayf' their rates [m/s^3], h the square
+ay^2 through the heave filter (w_h, zeta_h) and h' its rate: c0 the static load [N], c1..c4 the
+direct and the lagged (suspension) transfer [N per m/s^2], c5, c6 the dampers' share, c7, c8
+the nonlinearity (the prototype's ``ident2.py``, kind 2), c9, c10 the body's heave (the
+jacking forces of the lateral forces, and its bounce after a steering reversal).
 
-Method: ordinary least squares of the truth Fz on the 9 features, per wheel, over every
-scored row of the training runs (the first ``WARMUP`` s of each run skipped). The truth is
+Method: for each node of a grid over the heave filter's (w_h, zeta_h) (``HEAVE_W``,
+``HEAVE_Z``), ordinary least squares of the truth Fz on the 11 features, per wheel, over every
+scored row of the training runs (the first ``WARMUP`` s of each run skipped); the node with the
+smallest RMS residual (pooled over the wheels) wins. The truth is
 the one of the NEXT cycle (``LEAD``): the ECU's cycle at t runs on the inputs sampled at t
 and what it sends is its estimate for t + 10 ms (``tools.embedded``, ALIGN_CYCLES), so the
 model is fitted to predict the load of that instant. (Fitted on the same instant instead, the
@@ -34,23 +38,34 @@ from tools.identify.filters import second_order
 from tools.identify.suspension import WARMUP, SuspensionFit
 from tools.identify.table import RunTable, held
 
-N_LOAD = 9
+N_LOAD = 11
 LEAD = 1  # [cycles] the load model's features at cycle k predict the truth at k + LEAD
-FEATURES = ("1", "ax", "axf", "ay", "ayf", "axf'/wp", "ayf'/wr", "ayf|ayf|", "axf ayf")
+FEATURES = (
+    "1", "ax", "axf", "ay", "ayf", "axf'/wp", "ayf'/wr", "ayf|ayf|", "axf ayf", "h", "h'/wh",
+)  # fmt: skip
+HEAVE_W = np.round(np.arange(3.0, 30.0, 1.0), 6)  # [rad/s] grid of the heave filter
+HEAVE_Z = np.round(np.concatenate([[0.02, 0.03, 0.04], np.arange(0.05, 1.0, 0.05)]), 6)  # [-]
+HEAVE_DEFAULT = (10.0, 0.3)  # (w_h, zeta_h) where no fit chose them (ekf_params' defaults)
 
 
 @dataclass(frozen=True)
 class LoadFit:
-    coef: np.ndarray  # (4, 9) FL, FR, RL, RR
+    coef: np.ndarray  # (4, 11) FL, FR, RL, RR
     rms: np.ndarray  # (4,) [N] residual on the training rows
     rows: int
+    heave: tuple[float, float] = HEAVE_DEFAULT  # (w_h [rad/s], zeta_h [-]) of the heave filter
+    heave_at_edge: bool = False  # the optimum sits on the grid's border
 
 
-def features(ax: np.ndarray, ay: np.ndarray, susp: SuspensionFit) -> np.ndarray:
-    """(n, 9) features of the load model from the kinematic ax, ay of one run."""
+def features(
+    ax: np.ndarray, ay: np.ndarray, susp: SuspensionFit, heave: tuple[float, float] = HEAVE_DEFAULT
+) -> np.ndarray:
+    """(n, 11) features of the load model from the kinematic ax, ay of one run."""
     r, p = susp.roll, susp.pitch
     axf, axd = second_order(held(ax), p.frequency, p.damping)
     ayf, ayd = second_order(held(ay), r.frequency, r.damping)
+    ay_held = held(ay)
+    h, hd = second_order(ay_held * ay_held, heave[0], heave[1])
     return np.column_stack(
         [
             np.ones_like(axf),
@@ -62,6 +77,8 @@ def features(ax: np.ndarray, ay: np.ndarray, susp: SuspensionFit) -> np.ndarray:
             ayd / r.frequency,
             ayf * np.abs(ayf),
             axf * ayf,
+            h,
+            hd / heave[0],
         ]
     )
 
@@ -84,33 +101,44 @@ def ahead(tb: RunTable) -> tuple[np.ndarray, np.ndarray]:
     return pair, later
 
 
-def design(tables: Sequence[RunTable], susp: SuspensionFit) -> tuple[np.ndarray, np.ndarray]:
-    """(A (n, 9), Fz (n, 4)) over the scored rows of ``tables``, Fz ``LEAD`` cycles later."""
+def design(
+    tables: Sequence[RunTable], susp: SuspensionFit, heave: tuple[float, float] = HEAVE_DEFAULT
+) -> tuple[np.ndarray, np.ndarray]:
+    """(A (n, 11), Fz (n, 4)) over the scored rows of ``tables``, Fz ``LEAD`` cycles later."""
     a_rows, y_rows = [], []
     for tb in tables:
         ok, later = ahead(tb)
-        a_rows.append(features(tb.truth[:, T.AX], tb.truth[:, T.AY], susp)[ok])
+        a_rows.append(features(tb.truth[:, T.AX], tb.truth[:, T.AY], susp, heave)[ok])
         y_rows.append(later[ok])
     return np.concatenate(a_rows), np.concatenate(y_rows)
 
 
 def fit_loads(tables: Sequence[RunTable], susp: SuspensionFit) -> LoadFit:
-    """Least squares per wheel (module docstring)."""
-    a, y = design(tables, susp)
-    if a.shape[0] < 10 * N_LOAD:
-        raise UserError(f"too few rows with truth to fit the load model ({a.shape[0]})")
+    """Grid over the heave filter, least squares per wheel at each node (module docstring)."""
+    best = None
+    for w in HEAVE_W:
+        for z in HEAVE_Z:
+            a, y = design(tables, susp, (float(w), float(z)))
+            if a.shape[0] < 10 * N_LOAD:
+                raise UserError(f"too few rows with truth to fit the load model ({a.shape[0]})")
+            coef, *_ = np.linalg.lstsq(a, y, rcond=None)
+            rms = np.sqrt(np.mean((a @ coef - y) ** 2, axis=0))
+            if best is None or float(np.mean(rms**2)) < best[0]:
+                best = (float(np.mean(rms**2)), float(w), float(z), coef, rms, a)
+    _, w, z, coef, rms, a = best
     if np.linalg.matrix_rank(a) < N_LOAD:
         raise UserError(
             "the runs do not excite every term of the load model (braking, driving and "
             "cornering are needed); use the declared training scenarios or a richer log"
         )
-    coef, *_ = np.linalg.lstsq(a, y, rcond=None)
-    rms = np.sqrt(np.mean((a @ coef - y) ** 2, axis=0))
-    return LoadFit(coef=coef.T.copy(), rms=rms, rows=int(a.shape[0]))
+    edge = w in (HEAVE_W[0], HEAVE_W[-1]) or z in (HEAVE_Z[0], HEAVE_Z[-1])
+    return LoadFit(
+        coef=coef.T.copy(), rms=rms, rows=int(a.shape[0]), heave=(w, z), heave_at_edge=edge
+    )
 
 
 def predict(tb: RunTable, susp: SuspensionFit, fit: LoadFit) -> np.ndarray:
     """(n, 4) loads [N] of the model on one run's kinematic accelerations (clamped >= 0):
     row k is the model's load for the instant of row k + LEAD (compare with ``ahead``)."""
-    f = features(tb.truth[:, T.AX], tb.truth[:, T.AY], susp)
+    f = features(tb.truth[:, T.AX], tb.truth[:, T.AY], susp, fit.heave)
     return np.maximum(f @ fit.coef.T, 0.0)

@@ -58,7 +58,8 @@ def summary_lines(ident: Identification, base: VehicleParams) -> list[str]:
         f"ABS age {age}, IMU gravity gain {grav} (imu_gravity = {sens.imu_gravity})",
         f"roll filter {s.roll.frequency:.2f} rad/s, damping {s.roll.damping:.3f}, gradient "
         f"{s.roll.gradient:.5f} rad per m/s^2; pitch {s.pitch.frequency:.2f} rad/s, damping "
-        f"{s.pitch.damping:.3f}, gradient {s.pitch.gradient:.5f}",
+        f"{s.pitch.damping:.3f}, gradient {s.pitch.gradient:.5f}; heave {ident.loads.heave[0]:.1f} "
+        f"rad/s, damping {ident.loads.heave[1]:.2f}",
         f"static axle loads: front {st.front_axle:.0f} N, rear {st.rear_axle:.0f} N -> mass "
         f"{st.mass:.1f} kg (base {base.mass:.1f}), lf {st.lf:.3f} m (base {base.lf:.3f})",
         f"implied by the load transfer: CG height {st.cg_height:.3f} m (base "
@@ -83,6 +84,8 @@ def summary_lines(ident: Identification, base: VehicleParams) -> list[str]:
     for name, f in (("roll", s.roll), ("pitch", s.pitch)):
         if f.at_edge:
             warn.append(f"the {name} filter's optimum is on the border of the grid")
+    if ident.loads.heave_at_edge:
+        warn.append("the heave filter's optimum is on the border of the grid")
     if not ident.tire.success:
         warn.append("the tire fit stopped before converging (max evaluations)")
     out += [f"warning: {w}" for w in warn]
@@ -120,6 +123,8 @@ def to_json(ident: Identification, meta: dict[str, Any], section: dict) -> dict[
                     "coef": ident.loads.coef,
                     "rms": ident.loads.rms,
                     "rows": ident.loads.rows,
+                    "heave": ident.loads.heave,
+                    "heave_at_edge": ident.loads.heave_at_edge,
                 },
                 "static": ident.static,
                 "tire": ident.tire,

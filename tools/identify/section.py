@@ -35,6 +35,8 @@ def estimator_section(ident: Identification, source: str) -> tuple[dict, dict[st
             "pitch_frequency": s.pitch.frequency,
             "pitch_damping": s.pitch.damping,
             "pitch_gradient": s.pitch.gradient,
+            "heave_frequency": ident.loads.heave[0],
+            "heave_damping": ident.loads.heave[1],
         },
         "loads": {w: [float(c) for c in ident.loads.coef[k]] for k, w in enumerate(WHEELS)},
         "tire": {k: float(ident.tire.coef[k]) for k, *_ in TIRE_KEYS},
@@ -54,10 +56,10 @@ def estimator_section(ident: Identification, source: str) -> tuple[dict, dict[st
         "estimator.imu_gravity": f"fitted gain of g sin(roll/pitch) in the IMU: {gk}",
         "estimator.suspension": (
             f"roll, pitch filters: grid + least squares; RMS roll {s.roll.rms:.2e} rad, "
-            f"pitch {s.pitch.rms:.2e} rad"
+            f"pitch {s.pitch.rms:.2e} rad; heave filter: the grid node of the best load fit"
         ),
         "estimator.loads": (
-            f"load model, 9 coefficients per wheel: least squares; RMS {sc['fz_rms']:.1f} N, "
+            f"load model, 11 coefficients per wheel: least squares; RMS {sc['fz_rms']:.1f} N, "
             f"max {sc['fz_max']:.0f} N"
         ),
         "estimator.tire": (
