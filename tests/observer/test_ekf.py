@@ -137,3 +137,27 @@ def test_estimator_section_errors_are_one_sentence():
     del doc["estimator"]["loads"]
     with pytest.raises(ConfigError, match=r"\[estimator.loads\]"):
         params_from_dict(doc, "x.toml")
+
+
+def test_a_load_model_without_the_heave_terms_still_loads():
+    """Files of the 9-coefficient load model (before the heave terms) read as c9 = c10 = 0;
+    any other length is one sentence."""
+    import tomllib
+
+    from ecu.observer.ekf_params import N_LOAD, P_K_LOADS, P_K_SUSP
+    from ecu.observer.params import PARAMS_DIR
+
+    doc = tomllib.loads((PARAMS_DIR / "cr_vehicle2.toml").read_text())
+    full = params_from_dict(doc, "x.toml").to_array()
+    for w in doc["estimator"]["loads"]:
+        doc["estimator"]["loads"][w] = doc["estimator"]["loads"][w][:9]
+    for key in ("heave_frequency", "heave_damping"):
+        del doc["estimator"]["suspension"][key]
+    old = params_from_dict(doc, "x.toml").to_array()
+    for k in range(4):
+        row = slice(P_K_LOADS + N_LOAD * k, P_K_LOADS + N_LOAD * (k + 1))
+        assert np.array_equal(old[row][:9], full[row][:9]) and not old[row][9:].any()
+    assert old[P_K_SUSP + 6] == 10.0 and old[P_K_SUSP + 7] == 0.3  # the defaults
+    doc["estimator"]["loads"]["FL"] = doc["estimator"]["loads"]["FL"][:8]
+    with pytest.raises(ConfigError, match="list of 11 numbers"):
+        params_from_dict(doc, "x.toml")
