@@ -1,5 +1,6 @@
 """Accuracy regression per mode on the multi-body plant (never the two-track: the observer's own
-model), realistic sensors, CommonRoad vehicle 2, on test-set scenarios (never tuned on).
+model), realistic sensors, CommonRoad vehicle 2 (and 1 for the ekf mode on a sine with dwell),
+on test-set scenarios (never tuned on).
 
 Limits are 1.3 x the figures measured when they were set (``MEASURED``, from
 ``python -m tools.bench.accuracy``; the same plant run seen by one ECU per mode, as the bench
@@ -36,17 +37,17 @@ MEASURED: dict[str, dict[str, dict[str, float]]] = {
         "extended": dict(vx_max_abs_err=0.0262, vy_max_abs_err=0.0309, yaw_max_abs_err_deg=0.433,
                          fx_rel_rms_err=0.0763, fy_rel_rms_err=0.042, fz_max_abs_err_daN=13.25,
                          torque_rms_err=19.61),
-        "ekf": dict(vx_max_abs_err=0.0200, vy_max_abs_err=0.0230, yaw_max_abs_err_deg=0.187,
-                    fx_rel_rms_err=0.0666, fy_rel_rms_err=0.0315, fz_max_abs_err_daN=3.44,
-                    torque_rms_err=15.76),
+        "ekf": dict(vx_max_abs_err=0.0199, vy_max_abs_err=0.0230, yaw_max_abs_err_deg=0.188,
+                    fx_rel_rms_err=0.0668, fy_rel_rms_err=0.0315, fz_max_abs_err_daN=3.26,
+                    torque_rms_err=15.83),
     },
     "double_lane_change": {
         "paper": dict(vx_max_abs_err=0.0157, vy_max_abs_err=0.0249, yaw_max_abs_err_deg=0.193,
                       fy_rel_rms_err=0.0499, fz_max_abs_err_daN=29.53, torque_rms_err=27.42),
         "extended": dict(vx_max_abs_err=0.012, vy_max_abs_err=0.0183, yaw_max_abs_err_deg=0.181,
                          fy_rel_rms_err=0.0658, fz_max_abs_err_daN=30.95, torque_rms_err=15.76),
-        "ekf": dict(vx_max_abs_err=0.0194, vy_max_abs_err=0.0241, yaw_max_abs_err_deg=0.153,
-                    fy_rel_rms_err=0.0373, fz_max_abs_err_daN=8.89, torque_rms_err=10.68),
+        "ekf": dict(vx_max_abs_err=0.0194, vy_max_abs_err=0.0239, yaw_max_abs_err_deg=0.153,
+                    fy_rel_rms_err=0.0373, fz_max_abs_err_daN=7.52, torque_rms_err=10.68),
     },
 }  # fmt: skip
 
@@ -73,3 +74,21 @@ def test_the_ekf_mode_beats_the_paper_mode_where_the_paper_is_weak(scored):
     ekf, paper = res["ekf"]["metrics"], res["paper"]["metrics"]
     for key in ("yaw_max_abs_err_deg", "fz_max_abs_err_daN", "torque_rms_err"):
         assert ekf[key] < paper[key], f"{scenario}: {key} ekf {ekf[key]:.4g} >= {paper[key]:.4g}"
+
+
+# the ekf mode where its load model and lateral forces are tried hardest: a sine with dwell on
+# CommonRoad vehicle 1 (peak ay 9 m/s^2, past the training's 7.4; the heave after the steering
+# reversal, the lateral forces sent for their instant)
+SINE_V1_EKF = {
+    "vx_max_abs_err": 0.0358, "vy_max_abs_err": 0.0605, "yaw_max_abs_err_deg": 0.189,
+    "fy_rel_rms_err": 0.0445, "fz_max_abs_err_daN": 24.98, "torque_rms_err": 12.58,
+}  # fmt: skip
+
+
+def test_the_ekf_mode_on_a_sine_with_dwell_on_another_car():
+    m = run_modes("sine_with_dwell", 1, "realistic", 0, ("ekf",))["ekf"]["metrics"]
+    assert m["valid_fraction"] > 0.95
+    for key, ref in SINE_V1_EKF.items():
+        got = m.get(key)
+        assert got is not None and math.isfinite(got), key
+        assert got <= MARGIN * ref, f"sine_with_dwell v1 ekf: {key} {got:.4g} > 1.3 x {ref:.4g}"

@@ -161,3 +161,25 @@ def test_a_load_model_without_the_heave_terms_still_loads():
     doc["estimator"]["loads"]["FL"] = doc["estimator"]["loads"]["FL"][:8]
     with pytest.raises(ConfigError, match="list of 11 numbers"):
         params_from_dict(doc, "x.toml")
+
+
+def test_each_cycle_measures_with_the_loads_the_previous_cycle_sent_for_its_instant():
+    """The load model predicts one cycle ahead (tools.identify.loads.LEAD): the loads sent at
+    cycle k are the estimate for cycle k + 1's instant, where its tire pseudo-measurements use
+    them (not the model again on cycle k + 1's inputs); the Fy sent carries the tire model's
+    change over the cycle (STEER_LEAD), so it is not the filter's state."""
+    from ecu.observer.ekf_slots import A_FZ, KFY
+
+    p, x, u, y = _setup(ay=2.0, r=0.1)
+    for k in range(60):
+        u[S.AY] = 2.0 + 2.0 * math.sin(0.2 * k)
+        steering_to_road_wheel(0.3 + 0.2 * math.sin(0.2 * k), p, u)
+        ekf_cycle(x, u, p, y, False)
+        assert np.array_equal(x[XAUX + A_FZ : XAUX + A_FZ + 4], y[S.FZ : S.FZ + 4])
+    assert np.abs(x[S.FY : S.FY + 4] - x[XK + KFY : XK + KFY + 4]).max() > 1.0
+    # what the next cycle measures with: the loads as sent (here made 20 % higher)
+    x2, y2 = x.copy(), y.copy()
+    x2[XAUX + A_FZ : XAUX + A_FZ + 4] *= 1.2
+    ekf_cycle(x, u, p, y, False)
+    ekf_cycle(x2, u, p, y2, False)
+    assert np.abs(x2[XK + KFY : XK + KFY + 4] - x[XK + KFY : XK + KFY + 4]).max() > 1.0
