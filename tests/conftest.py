@@ -31,6 +31,7 @@ def pytest_collection_modifyitems(config, items):
     """The campaign tests run last: they start a dask client, scheduler and cluster in this
     process, and what distributed leaves behind after closing them (measured: a 4 KB block
     traced during the next test) would show in the allocation tests of ecu/ and plant/."""
+
     def last(item) -> bool:
         return "/tests/campaign/" in str(item.path)
 
