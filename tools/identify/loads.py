@@ -115,17 +115,23 @@ def design(
 
 def fit_loads(tables: Sequence[RunTable], susp: SuspensionFit) -> LoadFit:
     """Grid over the heave filter, least squares per wheel at each node (module docstring)."""
+    a, y = design(tables, susp)  # the heave columns are replaced at each node below
+    if a.shape[0] < 10 * N_LOAD:
+        raise UserError(f"too few rows with truth to fit the load model ({a.shape[0]})")
+    squares = [held(tb.truth[:, T.AY]) ** 2 for tb in tables]
+    rows = [ahead(tb)[0] for tb in tables]
     best = None
     for w in HEAVE_W:
         for z in HEAVE_Z:
-            a, y = design(tables, susp, (float(w), float(z)))
-            if a.shape[0] < 10 * N_LOAD:
-                raise UserError(f"too few rows with truth to fit the load model ({a.shape[0]})")
+            pairs = zip(squares, rows, strict=True)
+            heave = np.concatenate([np.column_stack(second_order(q, w, z))[ok] for q, ok in pairs])
+            a[:, 9], a[:, 10] = heave[:, 0], heave[:, 1] / w
             coef, *_ = np.linalg.lstsq(a, y, rcond=None)
             rms = np.sqrt(np.mean((a @ coef - y) ** 2, axis=0))
             if best is None or float(np.mean(rms**2)) < best[0]:
-                best = (float(np.mean(rms**2)), float(w), float(z), coef, rms, a)
-    _, w, z, coef, rms, a = best
+                best = (float(np.mean(rms**2)), float(w), float(z), coef, rms)
+    _, w, z, coef, rms = best
+    a, _ = design(tables, susp, (w, z))
     if np.linalg.matrix_rank(a) < N_LOAD:
         raise UserError(
             "the runs do not excite every term of the load model (braking, driving and "
