@@ -318,6 +318,15 @@ def write_text(path: PathLike, text: str) -> Path:
     return Path(path)
 
 
+def print_or_write(text: str, path: PathLike | None) -> None:
+    """``text`` on stdout (``path`` None), or written to ``path`` atomically, saying so."""
+    if path is None:
+        print(text, end="")
+    else:
+        write_text(path, text)
+        print(f"wrote {path}")
+
+
 def write_json(path: PathLike, doc: Any) -> Path:
     """Write ``doc`` as standard JSON (``json_text``) to ``path`` atomically."""
     return write_text(path, json_text(doc))

@@ -12,7 +12,7 @@ from pathlib import Path
 import dbc
 from ecu.com.codec import load_database
 from tools.errors import UserError
-from tools.fileio import check_input, check_output_file, write_text
+from tools.fileio import check_input, check_output_file, print_or_write
 
 NAME = "dbc-doc"
 HELP = "print or write the bit-layout and quantization table of the DBC files"
@@ -95,10 +95,5 @@ def run(args: argparse.Namespace) -> int:
             target = check_output_file(dbc.path(dbc.INPUTS).parent / "LAYOUT.md")
         except UserError as exc:
             raise UserError(f"{exc}; print the table with --stdout instead") from None
-    text = render_layout(paths)
-    if target is None:
-        print(text, end="")
-    else:
-        write_text(target, text)
-        print(f"wrote {target}")
+    print_or_write(render_layout(paths), target)
     return 0

@@ -7,7 +7,7 @@ import tempfile
 from pathlib import Path
 
 from tools.errors import UserError
-from tools.fileio import check_input, check_output_file, spec_file, write_text
+from tools.fileio import check_input, check_output_file, print_or_write, spec_file
 from tools.modes import CHOICES
 from tools.modes import HELP as MODE_HELP
 
@@ -83,12 +83,7 @@ def _doc(args: argparse.Namespace) -> int:
 
         with tempfile.TemporaryDirectory(prefix="vecu-fmu-doc-") as tmp:
             xml = doc.model_description(build_fmu(Path(tmp) / "vecu_ecu.fmu"))
-    text = doc.render(xml)
-    if out is None:
-        print(text, end="")
-    else:
-        write_text(out, text)
-        print(f"wrote {out}")
+    print_or_write(doc.render(xml), out)
     return 0
 
 
