@@ -9,7 +9,8 @@ which delivers the same frames in the same order, so the estimates are bit-ident
 no log, CSV or report is written (the row is the result).
 
 A fleet run (``kind="replay"``) is ``vecu replay LOG`` into a scratch folder; its summary
-gives the row.
+gives the row: the metrics when the log carries truth frames (a log of ``vecu run``; another
+car's log has none, its metrics are null), valid fraction, counters, the mode that ran.
 
 The row: the cell's inputs, the metrics (every key of ``tools.metrics.paper_metrics`` the
 run has, and ``valid_fraction``), the ECU's scalar counters as ``c_<name>``, frames, simulated
@@ -125,10 +126,12 @@ def _replay_row(cell: Cell) -> dict[str, Any]:
             lines = err.getvalue().strip().splitlines() or [f"exit status {status}"]
             raise UserError(lines[-1].removeprefix("vecu replay: error: "))
         doc = json.loads((out / "summary.json").read_text(encoding="utf-8"))
-    row: dict[str, Any] = _scalars("", doc.get("metrics") or {})
+    row: dict[str, Any] = _scalars("", doc.get("metrics") or {})  # null: no truth in the log
     for k in ("valid_fraction", "cycles", "duration_s"):
         if isinstance(doc.get(k), int | float):
             row[k] = doc[k]
+    row["mode"] = doc["mode"]  # the mode that ran (the log's, the mapping's or the spec's)
+    row["frames"] = int(doc["frames_in_log"])
     row["sim_s"] = float(doc.get("duration_s") or 0.0)
     row |= _scalars("c_", doc.get("counters") or {})
     return row

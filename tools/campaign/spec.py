@@ -25,7 +25,7 @@ A spec (``tools/campaign/examples/demo.toml`` has every key, commented):
     logs = "fleet/*.log"                # relative to the spec's folder
     dbc = "mycar.dbc"                   # with mapping: another car's logs
     mapping = "mycar.toml"
-    mode = "auto"
+    mode = "auto"                       # omitted: vecu replay's choice (the log's or mapping's)
 
 A run is fully described by its ``Cell`` (plain data, what a worker receives); ``run_id`` is
 a hash of it, so a resumed campaign knows what is done, and the same spec gives the same
@@ -73,7 +73,7 @@ class Cell:
     scenario: str = ""  # shipped name or absolute path of a scenario file
     vehicle: int = 0  # CommonRoad set (0: the scenario's own)
     model: str = "mb"
-    mode: str = "ekf"  # the mode that runs (auto resolved)
+    mode: str = "ekf"  # the mode that runs (auto resolved; replay: "" = vecu replay's own)
     sensors: str = "realistic"
     seed: int = 0
     faults: str = ""
@@ -244,8 +244,8 @@ def _fleet_cells(path: Path, doc: dict) -> list[Cell]:
     if not logs:
         raise _err(path, f"fleet.logs: no log matches {fl['logs']!r}")
     base = path.parent
-    mode = fl.get("mode", "auto")
-    if mode not in MODE_CHOICES:
+    mode = fl.get("mode", "")  # "": as vecu replay picks (the recorded one, the mapping's)
+    if mode and mode not in MODE_CHOICES:
         raise _err(path, f"fleet.mode: {mode!r} is not one of {', '.join(MODE_CHOICES)}")
     return [
         Cell(kind="replay", log=str(Path(p).resolve()), mode=mode, model="",

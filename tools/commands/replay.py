@@ -21,10 +21,11 @@ from tools.replay.candump import CandumpWriter
 from tools.replay.convert import OUR_MESSAGES, ForeignConverter
 from tools.replay.coverage import judge
 from tools.replay.outputs import Staged, refuse_inputs
-from tools.replay.runner import Replayer, ReplayResult
+from tools.replay.runner import EST_KEYS, Replayer, ReplayResult
 from tools.replay.setup import load_foreign
 from tools.replay.sinks import CsvSink
 from tools.replay.timeline import DEFAULT_MAX_GAP_S
+from tools.replay.truth import TruthScore
 from tools.shutdown import StopFlag
 
 NAME = "replay"
@@ -50,7 +51,9 @@ Writes into --out (default runs/replay-<log name>), each file renamed into place
 the replay succeeded (never over an input):
   ecu.log         the ECU's frames, candump -L (--log FILE for another name or format)
   estimates.csv   t, valid, est_*, ref_* (a mapping's references, in SI units), segment
-  summary.json    frames, segments, inputs seen, counters (E2E by name), stopped_by
+  summary.json    frames, segments, inputs seen, counters (E2E by name), stopped_by;
+                  for a log of our bus with truth frames (vecu run's traffic.log) also
+                  metrics: the estimates scored against that truth as vecu run scores them
 
 Offline (default) it runs as fast as it can; --realtime paces the cycles at 10 ms and sends
 the input frames and the ECU's frames on the bus (--interface/--channel). SIGINT or SIGTERM
@@ -129,8 +132,9 @@ def run(args: argparse.Namespace) -> int:
         sink = CsvSink(staged.path(finals["estimates table"]), refs)
         tmp_log = staged.path(log_path)
         writer = CandumpWriter(tmp_log) if tmp_log.suffix == ".log" else open_writer(tmp_log)
+        truth = TruthScore(EST_KEYS) if conv is None else None
         rep = Replayer(ecu, conv, writer=writer, log_inputs=args.with_inputs,
-                       max_gap_s=args.max_gap, sink=sink)  # fmt: skip
+                       max_gap_s=args.max_gap, sink=sink, truth=truth)  # fmt: skip
         ecu.warm_up()
         try:
             with StopFlag() as stop:
@@ -139,6 +143,7 @@ def run(args: argparse.Namespace) -> int:
             writer.stop()
             sink.close()
         doc = _check_and_summarise(args, rep, res, warnings, stop.signal_name, ecu)
+        doc["metrics"] = truth.metrics() if truth is not None else None
         staged.path(finals["summary"]).write_text(json_text(doc))  # standard JSON (no NaN)
         staged.commit()
     except BaseException:
@@ -235,6 +240,7 @@ def _check_and_summarise(args, rep: Replayer, res: ReplayResult, warnings, stopp
         "log": str(args.log),
         "mapping": args.mapping,
         "params": ecu.params.name,
+        "mode": MODE_NAMES[ecu.mode],
         "cycles": res.cycles,
         "duration_s": res.duration_s,
         "frames_in_log": res.frames_in,

@@ -91,12 +91,14 @@ class Replayer:
         reorder_s: float = DEFAULT_REORDER_S,
         block_cycles: int = 2048,
         sink=None,
+        truth=None,
     ) -> None:
         self.ecu, self.converter, self.writer = ecu, converter, writer
         self.log_inputs, self.channel = log_inputs, channel
         self.max_gap_s, self.reorder_s = max_gap_s, reorder_s
         self.block_cycles = block_cycles
         self.sink = sink
+        self.truth = truth  # a ``truth.TruthScore`` (own logs): the log's truth per cycle
         self.ecu.publish_timing = False
         self._out_ids = {int(f) for f in ecu.outputs.frame_id}
         o = ecu.outputs
@@ -233,6 +235,8 @@ class Replayer:
         st.error_frames = 0
         ecu.compute(t_ns)
         self.fed += len(group)
+        if self.truth is not None:
+            self.truth.cycle(group)
         self._after(k, group)
 
     def _run_block(self, k_end: int) -> None:
@@ -305,8 +309,11 @@ class Replayer:
         yaw = vals[:, self._yaw[0]] + 2.0 * math.pi * vals[:, self._yaw[1]]
         valid = meta[:, 2].astype(np.int8)
         self.valid_cycles += int(valid.sum())
-        self._sink.write(meta[:, 0], meta[:, 1].astype(np.int64), valid,
-                         np.column_stack([est, yaw]), self._refs[:n])  # fmt: skip
+        est = np.column_stack([est, yaw])
+        seg = meta[:, 1].astype(np.int64)
+        self._sink.write(meta[:, 0], seg, valid, est, self._refs[:n])
+        if self.truth is not None and self.converter is None:
+            self.truth.estimates(seg, valid, est)
         self.out += n * len(ecu_ids := self.ecu.outputs.frame_id)
         if self.writer is not None:
             self._write_frames(meta[:, 3], ecu_ids, n)
