@@ -20,6 +20,7 @@ from pathlib import Path
 import cantools
 import numpy as np
 
+from common.dbcfiles import load_dbc
 from common.errors import ConfigError
 from ecu.com import e2e, kernels
 from ecu.com.crc import CRC8_TABLE
@@ -27,18 +28,11 @@ from ecu.com.layout import M_CYCLE_NS, M_DATA_ID, M_ID, M_LENGTH, Layout, build_
 
 
 def load_database(paths: Iterable[str | Path]) -> cantools.database.can.Database:
-    """Parse DBC files into one cantools database; a broken file is a ``ConfigError``."""
-    db = cantools.database.can.Database()
-    for p in paths:
-        p = Path(p)
-        if not p.is_file():
-            raise ConfigError(f"DBC file {p} does not exist; give the path of a .dbc file")
-        try:
-            db.add_dbc_file(str(p))
-        except Exception as exc:  # cantools raises several types for a broken file
-            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            raise ConfigError(f"DBC file {p} cannot be parsed ({first}); fix the file") from None
-    return db
+    """Parse DBC files into one cantools database; a broken file is a ``ConfigError``.
+
+    Parsed once per process while the files are unchanged (``common.dbcfiles``): the database
+    is shared, read it only."""
+    return load_dbc(list(paths))
 
 
 class Codec:

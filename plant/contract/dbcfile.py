@@ -7,25 +7,14 @@ from pathlib import Path
 
 import cantools
 
-from common.errors import ConfigError
+from common.dbcfiles import load_dbc
 
 
 def load(paths: str | Path | Iterable[str | Path]) -> cantools.database.can.Database:
     """Parse one or more DBC files into one database; a missing or broken file is a
-    ``ConfigError`` of one sentence."""
-    if isinstance(paths, str | Path):
-        paths = [paths]
-    db = cantools.database.can.Database()
-    for p in map(Path, paths):
-        if not p.is_file():
-            raise ConfigError(f"DBC file {p} does not exist; give the path of a .dbc file")
-        try:
-            db.add_dbc_file(str(p))
-        except Exception as exc:  # cantools raises several types for a broken file
-            text = str(exc).strip()
-            first = text.splitlines()[0] if text else type(exc).__name__
-            raise ConfigError(f"DBC file {p} cannot be parsed ({first}); fix the file") from None
-    return db
+    ``ConfigError`` of one sentence. Parsed once per process while the files are unchanged
+    (``common.dbcfiles``): the database is shared, read it only."""
+    return load_dbc(paths)
 
 
 def attribute(obj, name: str, default=None):
