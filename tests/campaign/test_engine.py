@@ -29,7 +29,7 @@ modes = ["ekf", "paper"]
 seeds = [0, 1, 2]
 """
 # wall-clock figures: not part of what a run computes
-TIMING = ("ecu_cycle_median_us", "ecu_cycle_p99_us", "wall_s", "worker")
+TIMING = ("ecu_cycle_median_us", "ecu_cycle_p99_us", "wall_s", "cpu_s", "worker")
 
 
 def _same(a, b) -> bool:

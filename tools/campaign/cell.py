@@ -12,6 +12,9 @@ A fleet run (``kind="replay"``) is ``vecu replay LOG`` into a scratch folder; it
 gives the row: the metrics when the log carries truth frames (a log of ``vecu run``; another
 car's log has none, its metrics are null), valid fraction, counters, the mode that ran.
 
+``wall_s`` and ``cpu_s`` (the worker process's CPU time over the run) tell a slow run from a
+starved one: on a busy machine wall_s grows, cpu_s does not.
+
 The row: the cell's inputs, the metrics (every key of ``tools.metrics.paper_metrics`` the
 run has, and ``valid_fraction``), the ECU's scalar counters as ``c_<name>``, frames, simulated
 and wall time, the worker, and ``error`` (a user-facing sentence) when the run could not be
@@ -141,7 +144,7 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     """Run one cell to its row (on a worker; ``error`` set when it could not run)."""
     from plant.models.base import ModelRangeError
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     row: dict[str, Any] = cell.inputs()
     try:
         row |= _replay_row(cell) if cell.kind == "replay" else _sweep_row(cell)
@@ -149,6 +152,7 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     except (ConfigError, UserError, ModelRangeError, FileNotFoundError) as exc:
         row["error"] = f"{type(exc).__name__}: {exc}"
     row["wall_s"] = time.perf_counter() - t0
+    row["cpu_s"] = time.process_time() - c0  # below wall_s: the worker waited for a core
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     row["rerun"] = rerun_line(cell)
     return row
