@@ -30,8 +30,8 @@ from ecu.com.layout import M_CYCLE_NS, M_DATA_ID, M_ID, M_LENGTH, Layout, build_
 def load_database(paths: Iterable[str | Path]) -> cantools.database.can.Database:
     """Parse DBC files into one cantools database; a broken file is a ``ConfigError``.
 
-    Parsed once per process while the files are unchanged (``common.dbcfiles``): the database
-    is shared, read it only."""
+    Parsed once per process while the files are unchanged (``common.dbcfiles``); each call
+    gets a database of its own."""
     return load_dbc(list(paths))
 
 

@@ -13,7 +13,7 @@ from common.dbcfiles import load_dbc
 def load(paths: str | Path | Iterable[str | Path]) -> cantools.database.can.Database:
     """Parse one or more DBC files into one database; a missing or broken file is a
     ``ConfigError`` of one sentence. Parsed once per process while the files are unchanged
-    (``common.dbcfiles``): the database is shared, read it only."""
+    (``common.dbcfiles``); each call gets a database of its own."""
     return load_dbc(paths)
 
 

@@ -36,6 +36,7 @@ import can
 import numpy as np
 
 import dbc
+from common import dbcfiles
 from common.errors import ConfigError
 from ecu.com.layout import S_INVALID
 from ecu.observer import load_params
@@ -125,6 +126,10 @@ class EcuSlave(Fmi2Slave):
     default_experiment = pythonfmu.DefaultExperiment(start_time=0.0, step_size=STEP_S)
 
     def __init__(self, **kwargs: Any) -> None:
+        with dbcfiles.uncached():  # nothing made here outlives the instance (common.dbcfiles)
+            self._construct(**kwargs)
+
+    def _construct(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         cfg = read_config(self.resources)
         self.params = str(cfg["params"])
@@ -288,7 +293,8 @@ class EcuSlave(Fmi2Slave):
 
     def exit_initialization_mode(self) -> None:
         try:
-            self._initialize()
+            with dbcfiles.uncached():
+                self._initialize()
         except FmuError:
             raise
         except Exception:
