@@ -86,7 +86,7 @@ def test_fleet_of_own_logs_scored_as_vecu_replay_alone(client, fleet, tmp_path):
     assert "is broken" in broken["error"] and broken["rerun"].startswith("vecu replay ")
     assert set(by_log) == set(runs)
     for log, row in by_log.items():
-        assert row["error"] == ""
+        assert row["error"] == "" and row["cpu_s"] > 0  # the worker's CPU time over the run
         alone = _cli_json(["replay", log, "--out", str(tmp_path / Path(log).stem), "--json"])
         run_doc, mode = runs[log]
         assert row["mode"] == alone["mode"] == mode  # the mode the log was recorded in
