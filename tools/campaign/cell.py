@@ -9,7 +9,11 @@ which delivers the same frames in the same order, so the estimates are bit-ident
 no log, CSV or report is written (the row is the result).
 
 A fleet run (``kind="replay"``) is ``vecu replay LOG`` into a scratch folder; its summary
-gives the row.
+gives the row: the metrics when the log carries truth frames (a log of ``vecu run``; another
+car's log has none, its metrics are null), valid fraction, counters, the mode that ran.
+
+``wall_s`` and ``cpu_s`` (the worker process's CPU time over the run) tell a slow run from a
+starved one: on a busy machine wall_s grows, cpu_s does not.
 
 The row: the cell's inputs, the metrics (every key of ``tools.metrics.paper_metrics`` the
 run has, and ``valid_fraction``), the ECU's scalar counters as ``c_<name>``, frames, simulated
@@ -125,10 +129,12 @@ def _replay_row(cell: Cell) -> dict[str, Any]:
             lines = err.getvalue().strip().splitlines() or [f"exit status {status}"]
             raise UserError(lines[-1].removeprefix("vecu replay: error: "))
         doc = json.loads((out / "summary.json").read_text(encoding="utf-8"))
-    row: dict[str, Any] = _scalars("", doc.get("metrics") or {})
+    row: dict[str, Any] = _scalars("", doc.get("metrics") or {})  # null: no truth in the log
     for k in ("valid_fraction", "cycles", "duration_s"):
         if isinstance(doc.get(k), int | float):
             row[k] = doc[k]
+    row["mode"] = doc["mode"]  # the mode that ran (the log's, the mapping's or the spec's)
+    row["frames"] = int(doc["frames_in_log"])
     row["sim_s"] = float(doc.get("duration_s") or 0.0)
     row |= _scalars("c_", doc.get("counters") or {})
     return row
@@ -138,7 +144,7 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     """Run one cell to its row (on a worker; ``error`` set when it could not run)."""
     from plant.models.base import ModelRangeError
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     row: dict[str, Any] = cell.inputs()
     try:
         row |= _replay_row(cell) if cell.kind == "replay" else _sweep_row(cell)
@@ -146,6 +152,7 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     except (ConfigError, UserError, ModelRangeError, FileNotFoundError) as exc:
         row["error"] = f"{type(exc).__name__}: {exc}"
     row["wall_s"] = time.perf_counter() - t0
+    row["cpu_s"] = time.process_time() - c0  # below wall_s: the worker waited for a core
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     row["rerun"] = rerun_line(cell)
     return row
