@@ -27,7 +27,7 @@ Auxiliaries (relative to ``XAUX``):
     A_STARTED          [-]      1 once the filter was initialised from measurements
     A_LEARN_T          [s]      time spent in straight, steady driving (offsets learnt)
     A_NIS 7            [-]      low-passed normalised innovation squared: 4 wheels, gyro, ax, ay
-    A_FZ 4             [N]      the loads of the current cycle (load model)
+    A_FZ 4             [N]      the loads of the current cycle (sent for it by the previous one)
     A_ROLL, A_PITCH    [rad]    body roll and pitch of the current cycle
     A_REJ 4            [-]      consecutive cycles wheel k failed the innovation gate
     A_CONV_T           [s]      time the filter has been consistent (CONVERGED)
@@ -35,7 +35,8 @@ Auxiliaries (relative to ``XAUX``):
     A_NIS_TIRE         [-]      low-passed NIS of the tire pseudo-measurements, worst of 8
     A_F0 4             [N]      Fy of the tire model at the updated state: the base of the
                                 lateral forces' extrapolation to the estimate instant
-    A_F0_SET           [-]      1 once A_F0 and A_DP hold this filter's values (0 after a restart)
+    A_F0_SET           [-]      1 once a cycle of this filter was sent: A_F0, A_DP and A_FZ
+                                hold its values (0 after a restart)
     A_DP 4             [rad]    the previous cycle's road-wheel angles (the steering's lead)
 """
 
