@@ -40,15 +40,20 @@ from tools.campaign.spec import Cell
 from tools.errors import UserError
 
 
+def _replay_options(cell: Cell) -> list[str]:
+    """The ``vecu replay`` options of a fleet cell (those it sets)."""
+    args: list[str] = []
+    for opt, v in (("--dbc", cell.dbc), ("--mapping", cell.mapping),
+                   ("--params", cell.params), ("--mode", cell.mode)):  # fmt: skip
+        if v:
+            args += [opt, v]
+    return args
+
+
 def rerun_line(cell: Cell) -> str:
     """The ``vecu run`` (or ``vecu replay``) line that reproduces this row alone."""
     if cell.kind == "replay":
-        args = ["vecu", "replay", cell.log]
-        for opt, v in (("--dbc", cell.dbc), ("--mapping", cell.mapping),
-                       ("--params", cell.params), ("--mode", cell.mode)):  # fmt: skip
-            if v:
-                args += [opt, v]
-        return shlex.join(args)
+        return shlex.join(["vecu", "replay", cell.log, *_replay_options(cell)])
     args = ["vecu", "run", "--scenario", cell.scenario, "--model", cell.model,
             "--mode", cell.mode, "--sensors", cell.sensors, "--seed", str(cell.seed)]  # fmt: skip
     if cell.vehicle:
@@ -117,11 +122,7 @@ def _replay_row(cell: Cell) -> dict[str, Any]:
 
     with tempfile.TemporaryDirectory(prefix="vecu-campaign-") as tmp:
         out = Path(tmp) / "replay"
-        argv = ["replay", cell.log, "--out", str(out), "--json"]
-        for opt, v in (("--dbc", cell.dbc), ("--mapping", cell.mapping),
-                       ("--params", cell.params), ("--mode", cell.mode)):  # fmt: skip
-            if v:
-                argv += [opt, v]
+        argv = ["replay", cell.log, "--out", str(out), "--json", *_replay_options(cell)]
         err = io.StringIO()
         with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
             status = main(argv)

@@ -157,17 +157,15 @@ class PlantFeed:
         self.sim.add_step_listener(self.suite.on_plant_step)
         self.bus = MemoryBus()
         self.broadcaster = Broadcaster(self.bus, self.suite, dbc.path(dbc.INPUTS), None)
-        enc = self.broadcaster.inputs
-        self.encoder = enc
+        self.encoder = enc = self.broadcaster.inputs
+        self._names = {fid: enc.message_names[i] for i, fid in enumerate(enc.frame_id)}
 
     def frames_at(self, t_ns: int) -> list[tuple[str, bytes]]:
         """Advance the plant to t and return the input frames due at t (name, payload)."""
         self.sim.advance_to(t_ns)
         self.bus.sent.clear()
         self.broadcaster.send_due(t_ns, self.sim.truth)
-        enc = self.encoder
-        by_id = {fid: enc.message_names[i] for i, fid in enumerate(enc.frame_id)}
-        return [(by_id[m.arbitration_id], bytes(m.data)) for m in self.bus.sent]
+        return [(self._names[m.arbitration_id], bytes(m.data)) for m in self.bus.sent]
 
     def value(self, name: str) -> float:
         """The physical value the broadcaster last encoded for ``MESSAGE.SIGNAL``."""

@@ -62,9 +62,9 @@ def features(
 ) -> np.ndarray:
     """(n, 11) features of the load model from the kinematic ax, ay of one run."""
     r, p = susp.roll, susp.pitch
-    axf, axd = second_order(held(ax), p.frequency, p.damping)
-    ayf, ayd = second_order(held(ay), r.frequency, r.damping)
     ay_held = held(ay)
+    axf, axd = second_order(held(ax), p.frequency, p.damping)
+    ayf, ayd = second_order(ay_held, r.frequency, r.damping)
     h, hd = second_order(ay_held * ay_held, heave[0], heave[1])
     return np.column_stack(
         [
@@ -129,9 +129,9 @@ def fit_loads(tables: Sequence[RunTable], susp: SuspensionFit) -> LoadFit:
             coef, *_ = np.linalg.lstsq(a, y, rcond=None)
             rms = np.sqrt(np.mean((a @ coef - y) ** 2, axis=0))
             if best is None or float(np.mean(rms**2)) < best[0]:
-                best = (float(np.mean(rms**2)), float(w), float(z), coef, rms)
-    _, w, z, coef, rms = best
-    a, _ = design(tables, susp, (w, z))
+                best = (float(np.mean(rms**2)), float(w), float(z), coef, rms, a[:, 9:].copy())
+    _, w, z, coef, rms, columns = best
+    a[:, 9:] = columns  # the design matrix at the chosen node
     if np.linalg.matrix_rank(a) < N_LOAD:
         raise UserError(
             "the runs do not excite every term of the load model (braking, driving and "
