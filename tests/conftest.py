@@ -25,4 +25,3 @@ def dbc_paths():
 def virtual_channel():
     """A virtual-bus channel name unique to this test (no cross-talk between tests)."""
     return f"vecu-test-{os.getpid()}-{next(_channel_ids)}"
-
