@@ -6,7 +6,8 @@ gating) and the measured yaw rate and accelerations used as measurements.
 State k (``ekf_slots``): w_ij, Vx, Vy, r, Fx_ij, Fy_ij, T_ij, b_r, b_ay, b_ax, Tdot_ij.
 Measured input u (``slots``): OMEGA (ABS), DELTA (from the steering-wheel angle), AX, AY,
 YAW_RATE. One call of ``ekf_cycle`` per 10 ms ECU cycle, in this order:
-  1. loads: Fz_ij from the load model on the tilt-compensated ax, ay (ekf_model)
+  1. loads: Fz_ij from the load model on the tilt-compensated ax, ay (ekf_model); each
+     torque moves with its load's rolling resistance (-f_rr R dFz_ij)
   2. updates (sequential scalar updates, P+ = P - K H P - P H' K' + s K K', the Joseph-
      equivalent form that stays right for the Schmidt gains of 3):
        wheel   z = w_m + age ax / R_r     h = w          (the ABS value is ``abs_age`` old;
@@ -26,7 +27,9 @@ YAW_RATE. One call of ``ekf_cycle`` per 10 ms ECU cycle, in this order:
      P = Phi P Phi' + Q dt, Q with the brake and drive patterns of the torques (the two
      wheels of an axle share brake pressure and an open differential, and the brake balance
      and drive split are fixed: their torques move together; ``q_torque_wheel`` is what one
-     wheel can do alone); the mean with ten 1 ms Euler steps
+     wheel can do alone); Fx's random walk q_fx + q_fx_ramp (Tdot / R)^2: small while the
+     torque is steady (wheel-speed noise is what moves Fx^ then), large while it ramps;
+     the mean with ten 1 ms Euler steps
   5. yaw angle: the gyro integrated (offset and tilt removed), not r^: a model error in r^
      would otherwise integrate into psi (0.6 deg over 4 s in an accelerating turn)
   6. outputs into the shared slots (W, VX, ..., T of ``slots``) and y (FZ, SIDESLIP, SD_*,
@@ -49,11 +52,11 @@ from ecu.observer.ekf_model import (
     suspension_step,
     tilt_compensated,
     tire_of_state,
+    torque_pattern,
     wheel_load_dynamic,
 )
 from ecu.observer.ekf_params import (
-    P_K_BBAL,
-    P_K_DSPLIT,
+    P_K_RRA,
     P_K_TIRE,
 )
 from ecu.observer.ekf_slots import (
@@ -62,6 +65,7 @@ from ecu.observer.ekf_slots import (
     A_F0,
     A_F0_SET,
     A_FZ,
+    A_FZ_T,
     A_LEARN_T,
     A_NIS,
     A_NIS_TIRE,
@@ -103,6 +107,7 @@ from ecu.observer.ekf_update import (
     N_QBR,
     N_QDT,
     N_QFX,
+    N_QFXR,
     N_QFY,
     N_QR,
     N_QT,
@@ -114,7 +119,7 @@ from ecu.observer.ekf_update import (
     _vec,
     measure,
 )
-from ecu.observer.params import P_CONV_TIME, P_RR, P_V_LOW
+from ecu.observer.params import P_CONV_TIME, P_RL, P_RR, P_V_LOW
 
 NK = S.NK
 NIS_CONVERGED = 4.0  # [-] low-passed NIS of every measurement below: the filter is consistent
@@ -128,6 +133,9 @@ USAGE_PEAK = 0.9  # [-] a tire using this share of its friction peak is flagged 
 # (step_steer, calibration_drive, vehicles 1 and 2): Fy relative RMS 0.025 -> 0.016-0.020;
 # 1 cycle gave 0.019-0.022; a plain extrapolation of Fy by its own rate made it worse.
 STEER_LEAD = 2.0
+T0_PATTERN = 1000.0  # [N m] initial sigma of the brake and drive torques (per unit pattern)
+TDOT0_PATTERN = 300.0  # [N m/s] likewise of their rates
+T0_WHEEL = 5.0  # [N m] initial sigma of one wheel's torque apart from them and the loads
 
 
 @kernel
@@ -152,8 +160,17 @@ def ekf_init(x, u, p) -> None:
         P[KW + k, KW + k] = 0.1**2
         P[KFX + k, KFX + k] = 500.0**2
         P[KFY + k, KFY + k] = 500.0**2
-        P[KT + k, KT + k] = 300.0**2
-        P[KDT + k, KDT + k] = 100.0**2
+    # torques: unknown in the brake and drive patterns (as their process noise, ``_predict``),
+    # known to a few N m apart from them and the rolling resistance of each wheel's load
+    # (step 1), so that the tire model's per-wheel errors do not become per-wheel torques
+    # (measured, braking in a turn, vehicle 2: T_FR 10 N m off, Fx_FR 30 N, from the tire
+    # model before the brakes came on)
+    for i in range(4):
+        for j in range(4):
+            pattern = torque_pattern(p, i, j)
+            P[KT + i, KT + j] = T0_PATTERN**2 * pattern
+            P[KDT + i, KDT + j] = TDOT0_PATTERN**2 * pattern
+        P[KT + i, KT + i] += T0_WHEEL**2
     xk[KVX] = v0
     P[KVX, KVX] = 0.5**2
     P[KVY, KVY] = 0.2**2
@@ -201,16 +218,17 @@ def _predict(x, u, p) -> None:
             P[i, j] = s
     for k in range(4):
         P[KW + k, KW + k] += p[N_QW] * dtc
-        P[KFX + k, KFX + k] += p[N_QFX] * dtc
+        # Fx follows a torque ramp (Tdot / R): a small random walk while the torque is steady
+        # smooths the wheel-speed noise, the ramp's share lets it follow a brake or throttle
+        # onset (training set, vehicles 1 and 2: Fx relative RMS 0.063 / 0.055 -> 0.058 /
+        # 0.049; a lower q_fx alone gave 0.068 on a calibration drive, a mean that followed
+        # Tdot / R 0.073-0.079 on a braking turn: the torque rate's noise)
+        ramp = xk[KDT + k] / p[P_RL + k]
+        P[KFX + k, KFX + k] += (p[N_QFX] + p[N_QFXR] * ramp * ramp) * dtc
         P[KFY + k, KFY + k] += p[N_QFY] * dtc
-    bf, df = p[P_K_BBAL], p[P_K_DSPLIT]
     for i in range(4):
-        bi = 0.5 * (bf if i < 2 else 1.0 - bf)
-        di = 0.5 * (df if i < 2 else 1.0 - df)
         for j in range(4):
-            bj = 0.5 * (bf if j < 2 else 1.0 - bf)
-            dj = 0.5 * (df if j < 2 else 1.0 - df)
-            pattern = bi * bj + di * dj  # brake pattern + drive pattern
+            pattern = torque_pattern(p, i, j)
             P[KDT + i, KDT + j] += p[N_QDT] * pattern * dtc
             P[KT + i, KT + j] += p[N_QT] * pattern * dtc
         P[KT + i, KT + i] += p[N_QTW] * dtc
@@ -350,6 +368,11 @@ def ekf_cycle(x, u, p, y, coast: bool) -> None:
     if aux[A_F0_SET] == 0.0:
         for k in range(4):
             aux[A_FZ + k] = wheel_load_dynamic(p, aux, k, ax_c, ay_c)
+    # rolling resistance: each wheel's torque moves with its own load (-f_rr R Fz), outside
+    # the brake and drive patterns (right after a (re)start: T = -f_rr R Fz, free rolling)
+    for k in range(4):
+        xk[KT + k] -= p[P_K_RRA] * (aux[A_FZ + k] - aux[A_FZ_T + k])
+        aux[A_FZ_T + k] = aux[A_FZ + k]
     roll, pitch = body_tilt(aux, p)
     aux[A_ROLL], aux[A_PITCH] = roll, pitch
     # 3. learning condition: straight and steady

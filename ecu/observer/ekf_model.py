@@ -12,6 +12,8 @@ Process (explicit Euler over ``dt``, inputs held; paper eq. 1 and 2 with the SPE
     dT    = Tdot,  dTdot = -Tdot / tau_T                          torque ramps (Gauss-Markov rate)
     dFx = dFy = 0, offsets constant                              random walks (their noise in
                                                                   ``ecu.observer.ekf``)
+(and, once per cycle in ``ecu.observer.ekf`` step 1, T_ij -= f_rr R dFz_ij: the rolling
+resistance of each wheel's own load, which the brake and drive patterns cannot part)
 Departure from the paper: Fx and Fy are not relaxed towards the tire model (eq. 14): the tire
 model is a pseudo-measurement of them instead (``tire_of_state``), so that the force balance
 (ax, ay), the yaw acceleration (gyro) and the torque structure can correct a tire model that is
@@ -48,6 +50,8 @@ import math
 from common.jit import kernel
 from ecu.observer.ekf_params import (
     N_LOAD,
+    P_K_BBAL,
+    P_K_DSPLIT,
     P_K_GRAV,
     P_K_LOADS,
     P_K_NOISE,
@@ -96,6 +100,19 @@ def wheel_xy(p, k: int):
     xk = p[P_LF] if k < 2 else -p[P_LR]
     e = p[P_EF] if k < 2 else p[P_ER]
     return xk, (e if (k % 2) == 0 else -e)
+
+
+@kernel
+def torque_pattern(p, i: int, j: int) -> float:
+    """Covariance pattern of torques i, j per unit: the brake pattern (the brake balance, the
+    two wheels of an axle alike) plus the drive pattern (the drive split, an open
+    differential)."""
+    bf, df = p[P_K_BBAL], p[P_K_DSPLIT]
+    bi = 0.5 * (bf if i < 2 else 1.0 - bf)
+    di = 0.5 * (df if i < 2 else 1.0 - df)
+    bj = 0.5 * (bf if j < 2 else 1.0 - bf)
+    dj = 0.5 * (df if j < 2 else 1.0 - df)
+    return bi * bj + di * dj
 
 
 @kernel

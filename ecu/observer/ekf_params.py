@@ -6,7 +6,9 @@ sentence). Its values live in the same parameter array as the rest (``P_K_*`` sl
 after ``ecu.observer.params.N_P``). Tables (units in brackets):
 
     [estimator]              brake_balance_front [-], drive_share_front [-], abs_age [s],
-                             imu_gravity (bool: the accelerometers read gravity of roll/pitch)
+                             imu_gravity (bool: the accelerometers read gravity of roll/pitch),
+                             rolling_resistance_arm [m] (optional, 0 if absent: f_rr R, the
+                             wheel torque per newton of load that rolling resistance takes)
     [estimator.suspension]   roll_frequency [rad/s], roll_damping [-], roll_gradient
                              [rad per m/s^2], pitch_frequency, pitch_damping, pitch_gradient;
                              heave_frequency [rad/s], heave_damping [-] (optional: files of
@@ -79,16 +81,17 @@ NOISE = (
     ("q_wheel", 0.01, 0.0, 1e6, "wheel-speed process noise [(rad/s)^2/s]"),
     ("q_speed", 0.01, 0.0, 1e6, "Vx, Vy process noise [(m/s)^2/s]"),
     ("q_yaw_rate", 0.001, 0.0, 1e6, "yaw-rate process noise [(rad/s)^2/s]"),
-    ("q_fx", 4e6, 0.0, 1e12, "Fx random walk [N^2/s]"),
+    ("q_fx", 4e5, 0.0, 1e12, "Fx random walk, steady torque [N^2/s]"),
     ("q_fy", 4e6, 0.0, 1e12, "Fy random walk [N^2/s]"),
     ("q_torque", 1e6, 0.0, 1e12, "torque random walk in the brake and drive patterns [(N m)^2/s]"),
-    ("q_torque_wheel", 1.0, 0.0, 1e12, "torque random walk of one wheel alone [(N m)^2/s]"),
+    ("q_torque_wheel", 0.1, 0.0, 1e12, "torque random walk of one wheel alone [(N m)^2/s]"),
     ("q_torque_rate", 1e9, 0.0, 1e15, "torque-rate random walk, patterns [(N m/s)^2/s]"),
     ("torque_rate_tau", 0.1, 0.005, 10.0, "decay time of a torque rate [s]"),
     ("q_gyro_offset", 1e-10, 0.0, 1.0, "gyro offset random walk [(rad/s)^2/s]"),
     ("q_ay_offset", 1e-8, 0.0, 1.0, "ay offset random walk [(m/s^2)^2/s]"),
     ("q_ax_offset", 1e-8, 0.0, 1.0, "ax offset random walk [(m/s^2)^2/s]"),
     ("gate", 5.0, 0.0, 100.0, "innovation gate of the wheel speeds [sigma] (0: off)"),
+    ("q_fx_ramp", 2.0, 0.0, 100.0, "Fx random walk per (torque rate / R)^2 [s]"),
 )
 P_K_LEARN = P_K_NOISE + len(NOISE)
 LEARNING = (
@@ -101,7 +104,8 @@ LEARNING = (
     ("initial_ax_offset_sigma", 0.2, 1e-6, 5.0, "prior of the ax offset [m/s^2]"),
     ("learnt_after", 0.5, 0.0, 60.0, "offsets count as learnt after this long straight [s]"),
 )
-P_K_END = P_K_LEARN + len(LEARNING)
+P_K_RRA = P_K_LEARN + len(LEARNING)  # [m] rolling resistance arm f_rr R (optional key)
+P_K_END = P_K_RRA + 1
 
 _TOP = (
     ("brake_balance_front", 0.0, 1.0, "front share of the brake torque [-]"),
@@ -116,6 +120,8 @@ _SUSP = (
     ("pitch_damping", 0.01, 3.0, "[-]"),
     ("pitch_gradient", 0.0, 0.2, "[rad per m/s^2]"),
 )
+# optional (files written before it have none: no rolling resistance in the torques)
+_RRA = ("rolling_resistance_arm", 0.0, 0.05, "[m] f_rr R: wheel torque per load", 0.0)
 # optional (the heave filter; without it the load model's heave terms are zero)
 _HEAVE = (
     ("heave_frequency", 1.0, 100.0, "[rad/s]", 10.0),
@@ -159,13 +165,15 @@ def parse_estimator(doc: dict[str, Any] | None, fname: str) -> np.ndarray:
     if not isinstance(doc, dict):
         raise ConfigError(f"{fname}: 'estimator' must be a table ([estimator]).")
     tables = {"suspension", "loads", "tire", "noise", "learning"}
-    top = {k for k, *_ in _TOP} | {"imu_gravity", "source"} | tables
+    top = {k for k, *_ in _TOP} | {"imu_gravity", "source", _RRA[0]} | tables
     _no_unknown(fname, "estimator", doc, top)
     put(P_K_PRESENT, 1.0)
     for i, (key, lo, hi, what) in enumerate(_TOP):
         if key not in doc:
             raise ConfigError(f"{fname}: missing key '{key}' in [estimator] ({what}).")
         put(P_K_BBAL + i, number(fname, f"estimator.{key}", doc[key], lo, hi, what))
+    key, lo, hi, what, default = _RRA
+    put(P_K_RRA, number(fname, f"estimator.{key}", doc.get(key, default), lo, hi, what))
     grav = doc.get("imu_gravity", True)
     if not isinstance(grav, bool):
         raise ConfigError(f"{fname}: key 'estimator.imu_gravity' must be true or false.")

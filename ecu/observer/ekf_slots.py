@@ -38,6 +38,7 @@ Auxiliaries (relative to ``XAUX``):
     A_F0_SET           [-]      1 once a cycle of this filter was sent: A_F0, A_DP and A_FZ
                                 hold its values (0 after a restart)
     A_DP 4             [rad]    the previous cycle's road-wheel angles (the steering's lead)
+    A_FZ_T 4           [N]      the loads whose rolling resistance the torques T_ij hold
 """
 
 from __future__ import annotations
@@ -87,7 +88,8 @@ A_F0_SET = 31
 A_DP = 32  # 4
 A_HF = 36
 A_HF_D = 37
-assert A_HF_D < N_AUX
+A_FZ_T = 38  # 4
+assert A_FZ_T + 3 < N_AUX
 
 # Measurements in A_NIS order
 M_WHEEL = 0  # 4

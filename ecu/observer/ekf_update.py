@@ -59,6 +59,7 @@ N_QW = noise_slot("q_wheel")
 N_QV = noise_slot("q_speed")
 N_QR = noise_slot("q_yaw_rate")
 N_QFX = noise_slot("q_fx")
+N_QFXR = noise_slot("q_fx_ramp")
 N_QFY = noise_slot("q_fy")
 N_QT = noise_slot("q_torque")
 N_QTW = noise_slot("q_torque_wheel")
@@ -143,6 +144,11 @@ def measure(x, u, p, learn: int, y) -> None:
         H[KW + k] = 1.0
         z = u[S.OMEGA + k] + p[P_K_AGE] * (ax_c - xk[KBAX]) / p[P_RR + k]
         gate = p[N_GATE] if aux[A_REJ + k] < MAX_REJECT else 0.0
+        if gate == 0.0 and aux[A_REJ + k] >= MAX_REJECT:
+            # a real change: the wheel's state is opened by it, so that the filter follows
+            # in one step instead of being gated again on the next sample
+            nu = z - xk[KW + k]
+            P[KW + k, KW + k] += nu * nu
         nis = update(xk, P, H, z - xk[KW + k], p[N_ABS] ** 2, gate, PH, K, learn)
         y[S.GATED + k] = 1.0 if nis < 0.0 else 0.0
         aux[A_REJ + k] = aux[A_REJ + k] + 1.0 if nis < 0.0 else 0.0

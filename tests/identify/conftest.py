@@ -64,6 +64,7 @@ TIRE = {
     "nominal_load": 2680.0,
 }
 BRAKE_FRONT, DRIVE_FRONT = 0.66, 0.2
+ROLL_ARM = 0.0035  # [m] f_rr R
 ABS_AGE = 0.005  # [s]
 G = 9.81
 KNOWN = {
@@ -159,7 +160,8 @@ def make_run(seed: int, n: int = 1300, gravity: bool = True, name: str = "") -> 
     total = 1500.0 * np.clip(_smooth(rng, n, 1.0, 0.3), -2.0, 1.0)
     share = np.where(total < 0.0, BRAKE_FRONT, DRIVE_FRONT)
     front, rear = share * total, (1.0 - share) * total
-    rr = -10.0  # [N m] rolling resistance per wheel
+    # [N m] rolling resistance per wheel: -10 and, apart inside an axle, -ROLL_ARM Fz
+    rr = -10.0 - ROLL_ARM * (fz - np.repeat(0.5 * (fz[:, 0::2] + fz[:, 1::2]), 2, axis=1))
     tr[:, T.TORQUE : T.TORQUE + 4] = np.column_stack([front, front, rear, rear]) / 2 + rr
     meas = np.full((n, N_MEAS), np.nan)
     g_on = 1.0 if gravity else 0.0

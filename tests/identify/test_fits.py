@@ -8,12 +8,15 @@ Pass criteria (the data follow the models exactly, so the tolerances are small):
   * static report: the mass, CG position and height, transfer height and roll share that
     a physical load model was built from;
   * tire: forces within 1 N RMS and the peaks and stiffnesses within 1 %;
-  * split: brake balance and drive split within 1e-6 (and within 0.01 from one steady brake
-    level, where slope and intercept cannot be told apart); radius within 1e-6 m;
+  * split: brake balance, drive split and rolling-resistance arm within 1e-6 (and within 0.01
+    from one steady brake level, where slope and intercept cannot be told apart); no rolling
+    resistance from runs without load differences; radius within 1e-6 m;
   * sensors: ABS age within 0.3 ms, the gravity gain near 1 with gravity, near 0 without.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import pytest
@@ -23,7 +26,18 @@ from ecu.observer.ekf_model import suspension_step, tire_forces
 from ecu.observer.ekf_params import P_K_SUSP, P_K_TIRE
 from ecu.observer.ekf_slots import A_AXF, A_AXF_D, A_AYF, A_AYF_D, A_HF, A_HF_D
 from plant import truth as T
-from tests.identify.conftest import ABS_AGE, BASE, HEAVE, LOADS, PITCH, ROLL, SUSP, TIRE, make_runs
+from tests.identify.conftest import (
+    ABS_AGE,
+    BASE,
+    HEAVE,
+    LOADS,
+    PITCH,
+    ROLL,
+    ROLL_ARM,
+    SUSP,
+    TIRE,
+    make_runs,
+)
 from tools.identify.filters import second_order
 from tools.identify.loads import LoadFit, fit_loads
 from tools.identify.radius import fit_radius
@@ -116,6 +130,24 @@ def test_brake_balance_and_drive_split_are_recovered(runs):
     assert fit.drive.share == pytest.approx(0.2, abs=1e-6)
     # rolling resistance -10 N m per wheel: front = b (total + 40) - 20
     assert fit.brake.offset == pytest.approx(40.0 * 0.66 - 20.0, abs=1e-4)
+
+
+def test_rolling_resistance_arm_is_recovered(runs):
+    fit = fit_split(runs).rolling
+    assert fit.arm == pytest.approx(ROLL_ARM, rel=1e-6)
+    assert fit.rows > 100 and fit.rms < 1e-6
+
+
+def test_no_load_difference_gives_no_rolling_resistance(runs):
+    from tools.identify.split import fit_rolling
+
+    level = []
+    for tb in runs:
+        tr = tb.truth.copy()
+        tr[:, T.FZ : T.FZ + 4] = 3000.0  # straight and level: the axles' loads equal
+        level.append(dataclasses.replace(tb, truth=tr))
+    fit = fit_rolling(level)
+    assert fit.arm == 0.0 and fit.rows == 0
 
 
 def test_one_steady_brake_level_still_gives_the_balance():

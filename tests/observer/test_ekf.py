@@ -13,7 +13,8 @@ from common.errors import ConfigError
 from ecu.observer import MODE_EKF, load_params, new_input, new_output, new_state
 from ecu.observer import slots as S
 from ecu.observer.ekf import ekf_cycle
-from ecu.observer.ekf_slots import A_LEARN_T, A_RESETS, KBR, KVX, KW, XAUX, XK, XP
+from ecu.observer.ekf_params import N_LOAD, P_K_LOADS, P_K_RRA
+from ecu.observer.ekf_slots import A_LEARN_T, A_RESETS, KBR, KT, KVX, KW, XAUX, XK, XP
 from ecu.observer.params import params_from_dict
 from ecu.observer.uio import steering_to_road_wheel
 from ecu.runtime.ecu import ObserverEcu
@@ -69,6 +70,27 @@ def test_straight_steady_driving_learns_the_gyro_offset_and_a_turn_does_not():
         ekf_cycle(x, u, p, y, False)
     assert x[XK + KBR] == learnt  # Schmidt: consider state outside learning, not corrected
     assert x[XAUX + A_LEARN_T] == t_learn
+
+
+def test_each_wheel_torque_carries_the_rolling_resistance_of_its_load():
+    # a wheel's rolling resistance (-f_rr R Fz, estimator.rolling_resistance_arm) moves with
+    # its own load, which the brake and drive patterns cannot part: a load transfer moves each
+    # torque by it before any measurement (coasting cycles: predictions only)
+    p, x, u, y = _setup(v=15.0)
+    arm = p[P_K_RRA]
+    assert arm > 0.003  # identified on cr_vehicle2 (f_rr 0.01, R 0.344 m)
+    _cycles(x, u, p, y, 100)
+    u[S.AY] = 4.0  # the loads go to the right wheels
+    ekf_cycle(x, u, p, y, True)  # sends the loads of the next instant
+    fz0 = y[S.FZ : S.FZ + 4].copy()
+    t0 = x[XK + KT : XK + KT + 4].copy()
+    ekf_cycle(x, u, p, y, True)  # (its step 1 takes the torques to them)
+    moved = x[XK + KT : XK + KT + 4] - t0
+    assert fz0[1] - fz0[0] > 300.0 and fz0[3] - fz0[2] > 300.0
+    for k in range(4):
+        # what the loads sent before this pair of cycles were: the static ones (ay = 0)
+        fz_before = p[P_K_LOADS + N_LOAD * k]
+        assert moved[k] == pytest.approx(-arm * (fz0[k] - fz_before), abs=0.05)
 
 
 def test_a_wheel_speed_spike_is_gated():

@@ -22,9 +22,9 @@ needs beyond the vehicle's geometry) from runs that carry the plant's ground tru
   --log LOG ...  or read candump logs of our bus with the truth frames (vecu run writes
                  them in traffic.log); --test-log LOG ... for the test scores
 
-Fitted: the roll and pitch filters, the load model (9 coefficients per wheel, its c0 the
-static loads), the tire model (bounded least squares), the brake balance and drive split,
-the ABS age and whether the IMU reads gravity; checked: the rolling radius and the mass,
+Fitted: the roll, pitch and heave filters, the load model (11 coefficients per wheel, its
+c0 the static loads), the tire model (bounded least squares), the brake balance and drive
+split, the rolling resistance (f_rr R), the ABS age and whether the IMU reads gravity; checked: the rolling radius and the mass,
 CG position and height the loads imply. [estimator.noise] and [estimator.learning] are the
 tuned defaults, written out to be edited. The [vehicle], [wheels], [tire] and [observer]
 sections of --base are kept (its geometry, radii and v_min are used by the fits).

@@ -27,6 +27,7 @@ def estimator_section(ident: Identification, source: str) -> tuple[dict, dict[st
         "brake_balance_front": sp.brake.share,
         "drive_share_front": sp.drive.share,
         "abs_age": age,
+        "rolling_resistance_arm": sp.rolling.arm,
         "imu_gravity": grav,
         "suspension": {
             "roll_frequency": s.roll.frequency,
@@ -48,6 +49,12 @@ def estimator_section(ident: Identification, source: str) -> tuple[dict, dict[st
     comments = {
         "estimator.brake_balance_front": f"[-] truth torques while braking, {sp.brake.rows} rows",
         "estimator.drive_share_front": f"[-] truth torques under drive, {sp.drive.rows} rows",
+        "estimator.rolling_resistance_arm": (
+            f"[m] f_rr R: axles' left / right torque on load difference, {sp.rolling.rows} rows, "
+            f"RMS {sp.rolling.rms:.1f} N m"
+            if sp.rolling.rows
+            else "[m] no load difference in the runs: no rolling resistance"
+        ),
         "estimator.abs_age": (
             f"[s] fitted: ABS minus truth wheel speed on ax / R, {sens.abs_age_rows} rows"
             if sens.abs_age is not None

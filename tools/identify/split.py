@@ -18,6 +18,12 @@ total below ``SPREAD_MIN``, e.g. one steady brake pedal) cannot separate slope a
 then the slope goes through the origin (the ratio of the sums; its bias is the rolling
 resistance over the torque, about 0.005 at 900 N m). Each regime needs ``MIN_ROWS`` rows (a
 run set without braking or without drive cannot give that share).
+
+Rolling resistance (``rolling_resistance_arm`` c = f_rr R [m]): the two wheels of an axle get
+the same brake and drive torque, so what parts their resultant torques is their loads' rolling
+resistance, T_L - T_R = -c (Fz_L - Fz_R): least squares through the origin over the scored rows
+of both axles whose load difference exceeds ``DFZ_MIN`` (a straight run cannot give it: then 0,
+no rolling resistance in the ECU's torques, as in files written before it).
 """
 
 from __future__ import annotations
@@ -36,6 +42,8 @@ TORQUE_MIN = 200.0  # [N m] |total| above which a row is braking or drive
 RATE_MAX = 1000.0  # [N m/s] steady rows only
 MIN_ROWS = 20
 SPREAD_MIN = 0.05  # [-] std / mean |total| below which the intercept is not fitted
+DFZ_MIN = 200.0  # [N] left / right load difference of the rows the rolling resistance uses
+ARM_MAX = 0.05  # [m] the schema's range of rolling_resistance_arm
 
 
 @dataclass(frozen=True)
@@ -48,9 +56,17 @@ class ShareFit:
 
 
 @dataclass(frozen=True)
+class RollingFit:
+    arm: float  # [m] f_rr R
+    rms: float  # [N m] residual of the left / right torque difference
+    rows: int
+
+
+@dataclass(frozen=True)
 class SplitFit:
     brake: ShareFit
     drive: ShareFit
+    rolling: RollingFit
 
 
 def _totals(tables: Sequence[RunTable]) -> tuple[np.ndarray, np.ndarray]:
@@ -99,4 +115,26 @@ def fit_split(tables: Sequence[RunTable]) -> SplitFit:
     return SplitFit(
         brake=fit_share(front[brake], total[brake], "braking"),
         drive=fit_share(front[drive], total[drive], "drive"),
+        rolling=fit_rolling(tables),
     )
+
+
+def fit_rolling(tables: Sequence[RunTable]) -> RollingFit:
+    """f_rr R from the left / right torque differences of each axle (module docstring)."""
+    dts, dfzs = [], []
+    for tb in tables:
+        ok = scored_rows(tb)
+        tq = tb.truth[ok, T.TORQUE : T.TORQUE + 4]
+        fz = tb.truth[ok, T.FZ : T.FZ + 4]
+        for left in (0, 2):
+            dfz = fz[:, left] - fz[:, left + 1]
+            use = np.abs(dfz) > DFZ_MIN
+            dts.append(tq[use, left] - tq[use, left + 1])
+            dfzs.append(dfz[use])
+    dt = np.concatenate(dts) if dts else np.zeros(0)
+    dfz = np.concatenate(dfzs) if dfzs else np.zeros(0)
+    if dt.size < MIN_ROWS:
+        return RollingFit(arm=0.0, rms=float("nan"), rows=int(dt.size))
+    arm = float(np.clip(-(dt @ dfz) / (dfz @ dfz), 0.0, ARM_MAX))
+    rms = float(np.sqrt(np.mean((dt + arm * dfz) ** 2)))
+    return RollingFit(arm=arm, rms=rms, rows=int(dt.size))
