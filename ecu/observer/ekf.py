@@ -37,7 +37,8 @@ YAW_RATE. One call of ``ekf_cycle`` per 10 ms ECU cycle, in this order:
      predicted to it; Fy gets the tire model's change over the cycle (``STEER_LEAD``); the
      load model is fitted one cycle ahead (``tools.identify.loads.LEAD``)
 Everything runs on views of ``x`` (no allocation); a non-finite or runaway state re-initialises
-the filter from the measurements (counted in A_RESETS; the offsets it learnt are kept).
+the filter from the measurements (counted in A_RESETS; the offsets it learnt, the yaw angle and
+the body filters are kept: ``ekf_start``).
 """
 
 from __future__ import annotations
@@ -91,14 +92,12 @@ from ecu.observer.ekf_slots import (
     XPHI,
     XW,
 )
+from ecu.observer.ekf_start import ekf_init
 from ecu.observer.ekf_update import (
     L_AFTER,
     L_AX,
     L_AY,
     L_DELTA,
-    L_P0_BAX,
-    L_P0_BAY,
-    L_P0_BR,
     L_R,
     LEARN_ALL,
     LEARN_NONE,
@@ -114,12 +113,11 @@ from ecu.observer.ekf_update import (
     N_QTW,
     N_QV,
     N_QW,
-    _clear,
     _mat,
     _vec,
     measure,
 )
-from ecu.observer.params import P_CONV_TIME, P_RL, P_RR, P_V_LOW
+from ecu.observer.params import P_CONV_TIME, P_RL, P_V_LOW
 
 NK = S.NK
 NIS_CONVERGED = 4.0  # [-] low-passed NIS of every measurement below: the filter is consistent
@@ -133,56 +131,6 @@ USAGE_PEAK = 0.9  # [-] a tire using this share of its friction peak is flagged 
 # (step_steer, calibration_drive, vehicles 1 and 2): Fy relative RMS 0.025 -> 0.016-0.020;
 # 1 cycle gave 0.019-0.022; a plain extrapolation of Fy by its own rate made it worse.
 STEER_LEAD = 2.0
-T0_PATTERN = 1000.0  # [N m] initial sigma of the brake and drive torques (per unit pattern)
-TDOT0_PATTERN = 300.0  # [N m/s] likewise of their rates
-T0_WHEEL = 5.0  # [N m] initial sigma of one wheel's torque apart from them and the loads
-
-
-@kernel
-def ekf_init(x, u, p) -> None:
-    """Initial state from the measured wheel speeds; offsets keep what was learnt before."""
-    xk = x[XK : XK + NK]
-    P = _mat(x, XP)
-    aux = x[XAUX : XAUX + S.N_AUX]
-    br, bay, bax = xk[KBR], xk[KBAY], xk[KBAX]
-    learnt = aux[A_LEARN_T]
-    resets = aux[A_RESETS]
-    psi = aux[A_PSI]  # the yaw angle goes on through a restart (it is the gyro's integral)
-    _clear(xk)
-    for i in range(NK):
-        for j in range(NK):
-            P[i, j] = 0.0
-    _clear(aux)
-    v0 = 0.0
-    for k in range(4):
-        xk[KW + k] = u[S.OMEGA + k]
-        v0 += 0.25 * u[S.OMEGA + k] * p[P_RR + k]
-        P[KW + k, KW + k] = 0.1**2
-        P[KFX + k, KFX + k] = 500.0**2
-        P[KFY + k, KFY + k] = 500.0**2
-    # torques: unknown in the brake and drive patterns (as their process noise, ``_predict``),
-    # known to a few N m apart from them and the rolling resistance of each wheel's load
-    # (step 1), so that the tire model's per-wheel errors do not become per-wheel torques
-    # (measured, braking in a turn, vehicle 2: T_FR 10 N m off, Fx_FR 30 N, from the tire
-    # model before the brakes came on)
-    for i in range(4):
-        for j in range(4):
-            pattern = torque_pattern(p, i, j)
-            P[KT + i, KT + j] = T0_PATTERN**2 * pattern
-            P[KDT + i, KDT + j] = TDOT0_PATTERN**2 * pattern
-        P[KT + i, KT + i] += T0_WHEEL**2
-    xk[KVX] = v0
-    P[KVX, KVX] = 0.5**2
-    P[KVY, KVY] = 0.2**2
-    P[KR, KR] = 0.05**2
-    xk[KBR], xk[KBAY], xk[KBAX] = br, bay, bax
-    P[KBR, KBR] = p[L_P0_BR] ** 2
-    P[KBAY, KBAY] = p[L_P0_BAY] ** 2
-    P[KBAX, KBAX] = p[L_P0_BAX] ** 2
-    aux[A_LEARN_T] = learnt
-    aux[A_RESETS] = resets
-    aux[A_PSI] = psi
-    aux[A_STARTED] = 1.0
 
 
 @kernel

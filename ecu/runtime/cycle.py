@@ -15,9 +15,11 @@
                        run the mode's cycle (paper / extended: G_SUBSTEPS observer steps of
                        G_DT; ekf: ``ekf.ekf_cycle``), then judge the sensor offsets
                        (``integrity.check_offsets``); any input invalid: the observer
-                       coasts on the last valid u for G_COAST_CYCLES cycles, then is
-                       frozen; after a freeze
-                       the speed states are re-synchronised from the measurements
+                       coasts for G_COAST_CYCLES cycles on the last valid wheel speeds
+                       and on whichever of IMU and steering is still valid, then is
+                       frozen (the yaw angle goes on with the gyro while the IMU is
+                       valid); after a freeze the speed states are re-synchronised from
+                       the measurements
     5. publish         (``publish.py``) estimates into the output codec's values;
                        dependent estimates NaN (sent as their invalid raw) while inputs
                        are invalid and for G_RECOVERY_CYCLES cycles after they are valid
@@ -46,6 +48,7 @@ from ecu.com.layout import M_LENGTH
 from ecu.observer import slots as ob
 from ecu.observer.ekf import ekf_cycle
 from ecu.observer.ekf_slots import A_STARTED, XAUX
+from ecu.observer.ekf_start import ekf_freeze
 from ecu.observer.params import P_RR
 from ecu.observer.uio import observer_init, observer_substeps, steering_to_road_wheel
 from ecu.runtime.integrity import check_offsets, check_wheels
@@ -94,6 +97,8 @@ from ecu.runtime.slots import (
     G_RECOVERY_CYCLES,
     G_SUBSTEPS,
     G_WINDOW_CYCLES,
+    IN_IMU,
+    IN_SAS,
     N_IN,
 )
 from ecu.runtime.validate import validate_inputs
@@ -208,11 +213,37 @@ def _step(x, u, p, y, cfg, coast: bool) -> None:
 
 
 @kernel
-def _coast(x, u, p, y, c, cfg) -> None:
-    """Observer steps on the last valid inputs (u as the last all-valid cycle left it)."""
+def _coast(mask, in_val, io, x, u, p, y, c, cfg) -> None:
+    """Observer steps on the last valid wheel speeds (u as the last all-valid cycle left
+    them) and on the IMU and steering of this cycle where those are still valid: a held
+    gyro would otherwise turn into the yaw angle (and a held steering into the yaw rate)."""
+    if (mask >> IN_IMU) & 1:
+        u[ob.AX] = in_val[io[I_AX]]
+        u[ob.AY] = in_val[io[I_AY]]
+        u[ob.YAW_RATE] = in_val[io[I_YAW]]
+    if (mask >> IN_SAS) & 1:
+        steering_to_road_wheel(in_val[io[I_SWA]], p, u)
     _step(x, u, p, y, cfg, True)
     c[C_COASTED] += 1
     _guard(x, u, p, c, cfg)
+
+
+@kernel
+def _through_freeze(mask, in_val, io, x, u, p, y, cfg) -> None:
+    """Frozen, with the IMU valid: the yaw angle goes on with the gyro (the ekf mode's minus
+    its learnt offset), so that an outage of the wheel speeds or the steering does not cost
+    the vehicle's turn meanwhile (measured: 10.7 deg after a 0.6 s freeze in a turn); in
+    the ekf mode its body filters and loads go on too (``ekf_start.ekf_freeze``)."""
+    if not (mask >> IN_IMU) & 1:
+        return
+    r = in_val[io[I_YAW]]
+    if np.int64(cfg[G_MODE]) == ob.MODE_EKF:
+        u[ob.AX] = in_val[io[I_AX]]
+        u[ob.AY] = in_val[io[I_AY]]
+        u[ob.YAW_RATE] = r
+        ekf_freeze(x, u, p, y)
+    else:
+        x[ob.PSI] += cfg[G_PERIOD_NS] * 1e-9 * r
 
 
 @kernel
@@ -338,10 +369,11 @@ def ecu_cycle(
         # paper's observer does not correct, G_X = 0) lag by the outage and were still
         # up to 0.25 m/s off when the estimates turned valid again (the fault soak).
         if c[C_COAST_LEFT] > 0:
-            _coast(x, u, p, y, c, cfg)
+            _coast(mask, in_val, io, x, u, p, y, c, cfg)
             c[C_COAST_LEFT] -= 1
         else:
             c[C_FROZEN] += 1
+            _through_freeze(mask, in_val, io, x, u, p, y, cfg)
         c[C_RECOVERY_LEFT] = np.int64(cfg[G_RECOVERY_CYCLES])
     publish(mask, in_val, io, x, y, p, out_val, c, cfg)
     status = io[O_STATUS_MSG]

@@ -4,7 +4,8 @@
 Fx, Fy, speeds, angles) from the observer state while all inputs are valid and the
 recovery hold is over, NaN otherwise (the codec sends NaN as the signal's invalid raw);
 FZ from the observer while it runs, from the quasi-static eq. 16 on the measured ax, ay
-while it is frozen, NaN when the IMU is invalid; T^ NaN on a wheel flagged not
+while it is frozen (the ekf mode: its load model, which follows the IMU through a freeze),
+NaN when the IMU is invalid; T^ NaN on a wheel flagged not
 observable; yaw angle wrapped to [-pi, pi) with whole turns in YAW_TURNS; the status
 frame's fields. ``check_round_trip`` decodes each frame just encoded and counts every
 finite, unsaturated value more than LSB/2 away from what was meant.
@@ -88,7 +89,8 @@ def publish(mask, in_val, io, x, y, p, out_val, c, cfg) -> None:
     for k in range(4):
         if not imu_ok:
             out_val[io[O_FZ + k]] = nan
-        elif valid:
+        elif valid or (np.int64(cfg[G_MODE]) == ob.MODE_EKF and c[C_OBSERVER_RUN] > 0):
+            # (the ekf mode's loads follow the IMU through a freeze: ekf_start.ekf_freeze)
             out_val[io[O_FZ + k]] = y[ob.FZ + k]
         else:  # observer frozen: the quasi-static loads of eq. 16 from the measured ax, ay
             share_f = p[P_LR] / (p[P_LF] + p[P_LR])
