@@ -80,7 +80,14 @@ NOISE = (
     ("tire_y_rel", 0.2, 0.0, 2.0, "tire model error, Fy, share of the force [-]"),
     ("q_wheel", 0.01, 0.0, 1e6, "wheel-speed process noise [(rad/s)^2/s]"),
     ("q_speed", 0.01, 0.0, 1e6, "Vx, Vy process noise [(m/s)^2/s]"),
-    ("q_yaw_rate", 0.001, 0.0, 1e6, "yaw-rate process noise [(rad/s)^2/s]"),
+    # the yaw moment the model misses: 1e-5 is about 57 N m (white, per cycle) on a 1800 kg m^2
+    # car, a few tens of newtons of lateral force; 1e-3 (the old value, 570 N m) let r^ wander
+    # freely, so a short straight stretch could not tell the gyro's offset from the yaw rate.
+    # Training set, vehicles 1 and 2, realistic and offsets: the yaw angle better in 7 of
+    # the 8 cells with a straight stretch (e.g. step_steer v2 offsets 0.20 -> 0.07 deg),
+    # accel_then_brake (straight and steady only in the first cycles: the offset is hardly
+    # learnt there) 0.45 -> 1.34 deg on vehicle 2, realistic
+    ("q_yaw_rate", 1e-5, 0.0, 1e6, "yaw-rate process noise [(rad/s)^2/s]"),
     ("q_fx", 4e5, 0.0, 1e12, "Fx random walk, steady torque [N^2/s]"),
     ("q_fy", 4e6, 0.0, 1e12, "Fy random walk [N^2/s]"),
     ("q_torque", 1e6, 0.0, 1e12, "torque random walk in the brake and drive patterns [(N m)^2/s]"),

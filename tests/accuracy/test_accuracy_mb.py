@@ -37,17 +37,17 @@ MEASURED: dict[str, dict[str, dict[str, float]]] = {
         "extended": dict(vx_max_abs_err=0.0262, vy_max_abs_err=0.0309, yaw_max_abs_err_deg=0.433,
                          fx_rel_rms_err=0.0763, fy_rel_rms_err=0.042, fz_max_abs_err_daN=13.25,
                          torque_rms_err=19.61),
-        "ekf": dict(vx_max_abs_err=0.0201, vy_max_abs_err=0.0230, yaw_max_abs_err_deg=0.209,
-                    fx_rel_rms_err=0.0471, fy_rel_rms_err=0.0314, fz_max_abs_err_daN=3.25,
-                    torque_rms_err=11.98),
+        "ekf": dict(vx_max_abs_err=0.0219, vy_max_abs_err=0.0228, yaw_max_abs_err_deg=0.0877,
+                    fx_rel_rms_err=0.0480, fy_rel_rms_err=0.0322, fz_max_abs_err_daN=4.07,
+                    torque_rms_err=12.17),
     },
     "double_lane_change": {
         "paper": dict(vx_max_abs_err=0.0157, vy_max_abs_err=0.0249, yaw_max_abs_err_deg=0.193,
                       fy_rel_rms_err=0.0499, fz_max_abs_err_daN=29.53, torque_rms_err=27.42),
         "extended": dict(vx_max_abs_err=0.012, vy_max_abs_err=0.0183, yaw_max_abs_err_deg=0.181,
                          fy_rel_rms_err=0.0658, fz_max_abs_err_daN=30.95, torque_rms_err=15.76),
-        "ekf": dict(vx_max_abs_err=0.0184, vy_max_abs_err=0.0240, yaw_max_abs_err_deg=0.160,
-                    fy_rel_rms_err=0.0365, fz_max_abs_err_daN=7.53, torque_rms_err=7.74),
+        "ekf": dict(vx_max_abs_err=0.0183, vy_max_abs_err=0.0291, yaw_max_abs_err_deg=0.0756,
+                    fy_rel_rms_err=0.0401, fz_max_abs_err_daN=7.11, torque_rms_err=7.82),
     },
 }  # fmt: skip
 
@@ -80,8 +80,8 @@ def test_the_ekf_mode_beats_the_paper_mode_where_the_paper_is_weak(scored):
 # CommonRoad vehicle 1 (peak ay 9 m/s^2, past the training's 7.4; the heave after the steering
 # reversal, the lateral forces sent for their instant)
 SINE_V1_EKF = {
-    "vx_max_abs_err": 0.0379, "vy_max_abs_err": 0.0588, "yaw_max_abs_err_deg": 0.193,
-    "fy_rel_rms_err": 0.0434, "fz_max_abs_err_daN": 24.96, "torque_rms_err": 9.60,
+    "vx_max_abs_err": 0.0452, "vy_max_abs_err": 0.0499, "yaw_max_abs_err_deg": 0.115,
+    "fy_rel_rms_err": 0.0363, "fz_max_abs_err_daN": 23.87, "torque_rms_err": 9.81,
 }  # fmt: skip
 
 

@@ -17,17 +17,19 @@ Identify the [estimator] section of a vehicle parameter file (what the ekf obser
 needs beyond the vehicle's geometry) from runs that carry the plant's ground truth:
 
   --vehicle N    simulate the declared training scenarios (tools/identify/sets.py:
-                 calibration_drive, step_steer, accel_then_brake) on the multi-body plant
-                 with CommonRoad vehicle N, and the test scenarios for the test scores
+                 calibration_drive, step_steer, accel_then_brake, ramp_steer) on the
+                 multi-body plant with CommonRoad vehicle N, and the test scenarios for
+                 the test scores
   --log LOG ...  or read candump logs of our bus with the truth frames (vecu run writes
                  them in traffic.log); --test-log LOG ... for the test scores
 
 Fitted: the roll, pitch and heave filters, the load model (11 coefficients per wheel, its
 c0 the static loads), the tire model (bounded least squares), the brake balance and drive
-split, the rolling resistance (f_rr R), the ABS age and whether the IMU reads gravity; checked: the rolling radius and the mass,
-CG position and height the loads imply. [estimator.noise] and [estimator.learning] are the
-tuned defaults, written out to be edited. The [vehicle], [wheels], [tire] and [observer]
-sections of --base are kept (its geometry, radii and v_min are used by the fits).
+split, the rolling resistance (f_rr R), the ABS age and whether the IMU reads gravity;
+checked: the rolling radius and the mass, CG position and height the loads imply.
+[estimator.noise] and [estimator.learning] are the tuned defaults, written out to be
+edited. The [vehicle], [wheels], [tire] and [observer] sections of --base are kept (its
+geometry, radii and v_min are used by the fits).
 
 Output: -o OUT.toml (never the base or an existing file without --force; validated before
 it is written, then written to a temporary file and renamed), OUT.identify.json beside it

@@ -8,7 +8,7 @@ tuning has seen") are reported on ``TEST``. Both run on every CommonRoad vehicle
 
 from __future__ import annotations
 
-TRAINING: tuple[str, ...] = ("calibration_drive", "step_steer", "accel_then_brake")
+TRAINING: tuple[str, ...] = ("calibration_drive", "step_steer", "accel_then_brake", "ramp_steer")
 TEST: tuple[str, ...] = (
     "paper_braking_in_turn",
     "sine_with_dwell",
