@@ -7,6 +7,7 @@ as the in-process run does. A SocketCAN variant runs where the kernel has vcan.
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import socket
@@ -95,7 +96,9 @@ def test_plant_and_ecu_as_two_processes_on_udp_multicast(tmp_path):
         # keep their 10 ms period only with it, as on a real rig
         rt = rt_prefix(50)
         logger = [sys.executable, "-m", "can.logger", "-i", "udp_multicast", "-c", GROUP]
-        rec = subprocess.Popen([*ns.prefix(), *logger, "-f", str(log)], env=env,
+        # the recorder too: a starved logger drops datagrams, which would read as ECU cycles
+        # lost (CI: 74 and 85 Hz logged with the recorder at normal priority)
+        rec = subprocess.Popen([*ns.prefix(), *rt_prefix(40), *logger, "-f", str(log)], env=env,
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
         # the ECU runs until stopped (SIGINT once the plant is done): a plant that compiles
         # its kernels on a cold cache may take many seconds before its first frame
@@ -126,7 +129,8 @@ def test_plant_and_ecu_as_two_processes_on_udp_multicast(tmp_path):
     # 100 Hz: over the plant's run the ECU sends one torque frame per 10 ms cycle
     during = est[(est >= truth[0]) & (est <= truth[-1])]
     rate = (during.size - 1) / (during[-1] - during[0])
-    assert 95.0 <= rate <= 105.0, rate
+    summary = json.loads((tmp_path / "ecu.json").read_text())
+    assert 95.0 <= rate <= 105.0, (rate, summary["realtime"], summary["counters"]["cycles"])
     assert np.median(np.diff(during)) == pytest.approx(0.010, abs=0.001)
     vx_rms, tq_rms, n = _score(series)
     assert n > 0.8 * DURATION * 100
