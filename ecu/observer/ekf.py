@@ -48,10 +48,10 @@ import math
 from common.jit import kernel
 from ecu.observer import slots as S
 from ecu.observer.ekf_model import (
+    body_accels,
     body_tilt,
     process_step,
     suspension_step,
-    tilt_compensated,
     tire_of_state,
     torque_pattern,
     wheel_load_dynamic,
@@ -236,9 +236,7 @@ def _publish(x, u, p, y, dtc: float) -> None:
     y[S.OFS_YAW_RATE], y[S.OFS_AY], y[S.OFS_AX] = xk[KBR], xk[KBAY], xk[KBAX]
     y[S.OFS_LEARNT] = 1.0 if aux[A_LEARN_T] >= p[L_AFTER] else 0.0
     # loads at the end of the cycle (the filters have advanced), for the estimates' instant
-    ax_c, ay_c = tilt_compensated(u[S.AX], u[S.AY], aux, p)
-    ax_c -= xk[KBAX]
-    ay_c -= xk[KBAY]
+    ax_c, ay_c = body_accels(u, aux, xk, p)
     t = P_K_TIRE
     observable = abs(xk[KVX]) >= p[P_V_LOW]
     roll, _ = body_tilt(aux, p)
@@ -310,9 +308,7 @@ def ekf_cycle(x, u, p, y, coast: bool) -> None:
         ekf_init(x, u, p)
     # 1. loads of this instant: what the previous cycle sent for it (the load model predicts
     # one cycle ahead, tools.identify.loads.LEAD); right after a (re)start, the model now
-    ax_c, ay_c = tilt_compensated(u[S.AX], u[S.AY], aux, p)
-    ax_c -= xk[KBAX]
-    ay_c -= xk[KBAY]
+    ax_c, ay_c = body_accels(u, aux, xk, p)
     if aux[A_F0_SET] == 0.0:
         for k in range(4):
             aux[A_FZ + k] = wheel_load_dynamic(p, aux, k, ax_c, ay_c)

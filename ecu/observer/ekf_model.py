@@ -48,6 +48,7 @@ from __future__ import annotations
 import math
 
 from common.jit import kernel
+from ecu.observer import slots as S
 from ecu.observer.ekf_params import (
     N_LOAD,
     P_K_BBAL,
@@ -65,6 +66,8 @@ from ecu.observer.ekf_slots import (
     A_AYF_D,
     A_HF,
     A_HF_D,
+    KBAX,
+    KBAY,
     KBR,
     KDT,
     KFX,
@@ -203,6 +206,14 @@ def tilt_compensated(ax_m: float, ay_m: float, aux, p):
     roll, pitch = body_tilt(aux, p)
     g = p[P_G]
     return ax_m + g * math.sin(pitch), ay_m - g * math.sin(roll)
+
+
+@kernel
+def body_accels(u, aux, xk, p):
+    """(ax, ay) [m/s^2] of the body: the accelerometers without the gravity of roll and pitch
+    and without their learnt offsets (what the load model and the body filters take)."""
+    ax_c, ay_c = tilt_compensated(u[S.AX], u[S.AY], aux, p)
+    return ax_c - xk[KBAX], ay_c - xk[KBAY]
 
 
 @kernel

@@ -15,9 +15,9 @@ import math
 from common.jit import kernel
 from ecu.observer import slots as S
 from ecu.observer.ekf_model import (
+    body_accels,
     body_tilt,
     suspension_step,
-    tilt_compensated,
     torque_pattern,
     wheel_load_dynamic,
 )
@@ -121,9 +121,7 @@ def ekf_freeze(x, u, p, y) -> None:
     xk = x[XK : XK + NK]
     if aux[A_STARTED] == 0.0:
         return
-    ax_c, ay_c = tilt_compensated(u[S.AX], u[S.AY], aux, p)
-    ax_c -= xk[KBAX]
-    ay_c -= xk[KBAY]
+    ax_c, ay_c = body_accels(u, aux, xk, p)
     roll, pitch = body_tilt(aux, p)
     aux[A_PSI] += 0.01 * (u[S.YAW_RATE] - xk[KBR]) / (math.cos(roll) * math.cos(pitch))
     x[S.PSI] = aux[A_PSI]

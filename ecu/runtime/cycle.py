@@ -213,16 +213,23 @@ def _step(x, u, p, y, cfg, coast: bool) -> None:
 
 
 @kernel
-def _coast(mask, in_val, io, x, u, p, y, c, cfg) -> None:
-    """Observer steps on the last valid wheel speeds (u as the last all-valid cycle left
-    them) and on the IMU and steering of this cycle where those are still valid: a held
-    gyro would otherwise turn into the yaw angle (and a held steering into the yaw rate)."""
+def _hold_valid(mask, in_val, io, u, p) -> None:
+    """Through an outage, u keeps the last valid wheel speeds (as the last all-valid cycle
+    left them) but takes the IMU and the steering of this cycle where those are still valid:
+    a held gyro would otherwise turn into the yaw angle (and a held steering into the yaw
+    rate)."""
     if (mask >> IN_IMU) & 1:
         u[ob.AX] = in_val[io[I_AX]]
         u[ob.AY] = in_val[io[I_AY]]
         u[ob.YAW_RATE] = in_val[io[I_YAW]]
     if (mask >> IN_SAS) & 1:
         steering_to_road_wheel(in_val[io[I_SWA]], p, u)
+
+
+@kernel
+def _coast(mask, in_val, io, x, u, p, y, c, cfg) -> None:
+    """Observer steps on the inputs ``_hold_valid`` leaves in u."""
+    _hold_valid(mask, in_val, io, u, p)
     _step(x, u, p, y, cfg, True)
     c[C_COASTED] += 1
     _guard(x, u, p, c, cfg)
@@ -236,14 +243,11 @@ def _through_freeze(mask, in_val, io, x, u, p, y, cfg) -> None:
     the ekf mode its body filters and loads go on too (``ekf_start.ekf_freeze``)."""
     if not (mask >> IN_IMU) & 1:
         return
-    r = in_val[io[I_YAW]]
+    _hold_valid(mask, in_val, io, u, p)
     if np.int64(cfg[G_MODE]) == ob.MODE_EKF:
-        u[ob.AX] = in_val[io[I_AX]]
-        u[ob.AY] = in_val[io[I_AY]]
-        u[ob.YAW_RATE] = r
         ekf_freeze(x, u, p, y)
     else:
-        x[ob.PSI] += cfg[G_PERIOD_NS] * 1e-9 * r
+        x[ob.PSI] += cfg[G_PERIOD_NS] * 1e-9 * u[ob.YAW_RATE]
 
 
 @kernel
