@@ -10,6 +10,9 @@ standard deviation of one reported value); a white-noise density ``N`` [unit/sqr
 The realistic preset is a mid-range ESC-class sensor set (48-tooth active ABS sensor with
 1 us capture timer and 0.3 % tooth-pitch error, MEMS IMU with a few centi-m/s^2 of noise and
 bias). The numbers are plausible, not a data sheet; change them in a TOML file (``load_toml``).
+
+``faults`` (``plant.sensors.faults``: kinds, units) are applied after the sensor models, in
+the order given; a TOML file gives them as ``[[fault]]`` tables.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from common.errors import ConfigError
+from plant.sensors.faults import KINDS, WHEEL_GROUPS, SensorFault, check
 
 
 @dataclass(frozen=True)
@@ -73,6 +77,7 @@ class SensorConfig:
     abs: AbsConfig = field(default_factory=AbsConfig)
     imu: ImuConfig = field(default_factory=ImuConfig)
     sas: SasConfig = field(default_factory=SasConfig)
+    faults: tuple[SensorFault, ...] = ()  # applied in this order after the sensor models
 
     @classmethod
     def ideal(cls) -> SensorConfig:
@@ -126,7 +131,14 @@ def _section(cls: type, data: Any, where: str) -> Any:
 
 def load_toml(path: str | Path, base: str = "realistic") -> SensorConfig:
     """Read a sensor configuration from TOML: optional ``base = "ideal"|"realistic"`` and
-    tables ``[abs]``, ``[imu]``, ``[sas]`` that override the base preset's fields.
+    tables ``[abs]``, ``[imu]``, ``[sas]`` that override the base preset's fields, and an
+    array of ``[[fault]]`` tables (``plant.sensors.faults``), applied in the file's order:
+
+        [[fault]]
+        kind = "wheel_scale"
+        wheels = ["RR"]        # names FL FR RL RR or the words front rear left right all
+        size = 0.015
+        onset = 2.0            # [s] (default 0); end = 5.0 [s] optional, exclusive
 
     Raises ``ConfigError`` (one sentence) for a missing file, bad TOML or an unknown key.
     """
@@ -144,17 +156,83 @@ def load_toml(path: str | Path, base: str = "realistic") -> SensorConfig:
         raise ConfigError(f"{p}: base must be one of {', '.join(PRESETS)}, got {base!r}.")
     cfg = PRESETS[base]()
     parts = {"abs": AbsConfig, "imu": ImuConfig, "sas": SasConfig}
-    kwargs = {}
+    kwargs: dict[str, Any] = {}
     for key, val in data.items():
+        if key == "fault":
+            kwargs["faults"] = _faults(val, p)
+            continue
         if key not in parts:
             raise ConfigError(
-                f"{p}: unknown section {key!r}; expected base, [abs], [imu] or [sas]."
+                f"{p}: unknown section {key!r}; expected base, [abs], [imu], [sas] or [[fault]]."
             )
         merged = {**dataclasses.asdict(getattr(cfg, key)), **val} if isinstance(val, dict) else val
         kwargs[key] = _section(parts[key], merged, f"{p}:{key}")
     cfg = dataclasses.replace(cfg, **kwargs)
     validate(cfg)
     return cfg
+
+
+FAULT_KEYS = ("kind", "wheels", "size", "onset", "end", "cycles", "sender")
+
+
+def _faults(data: Any, p: Path) -> tuple[SensorFault, ...]:
+    """The ``[[fault]]`` tables of a sensor file, each checked (``_fault``)."""
+    if not isinstance(data, list) or not all(isinstance(t, dict) for t in data):
+        raise ConfigError(
+            f"{p}: fault must be an array of tables; write each fault as a [[fault]] table."
+        )
+    return tuple(_fault(t, f"{p}: fault {i + 1}") for i, t in enumerate(data))
+
+
+def _fault(t: dict[str, Any], where: str) -> SensorFault:
+    kind = t.get("kind")
+    if kind is None:
+        raise ConfigError(f"{where}: missing key 'kind'; give one of {', '.join(KINDS)}.")
+    if not isinstance(kind, str) or kind not in KINDS:
+        raise ConfigError(f"{where}: unknown kind {kind!r}; known kinds: {', '.join(KINDS)}.")
+    k, at = KINDS[kind], f"{where} ({kind})"
+    allowed = ("kind", "onset", "end", *k.keys)
+    for key in t:
+        if key not in FAULT_KEYS:
+            raise ConfigError(
+                f"{at}: unknown key {key!r}; a fault's keys are {', '.join(FAULT_KEYS)}."
+            )
+        if key not in allowed:
+            raise ConfigError(
+                f"{at}: this kind does not use {key!r}; remove it (its keys: {', '.join(allowed)})."
+            )
+    for key in k.required:
+        if key not in t:
+            raise ConfigError(
+                f"{at}: missing key {key!r}; this kind needs {', '.join(k.required)}."
+            )
+    for key in ("size", "onset", "end"):
+        val = t.get(key, 0.0)
+        if isinstance(val, bool) or not isinstance(val, int | float) or not math.isfinite(val):
+            raise ConfigError(f"{at}: {key} must be a finite number, got {val!r}.")
+    cycles, sender = t.get("cycles", 1), t.get("sender", "")
+    if type(cycles) is not int:
+        raise ConfigError(f"{at}: cycles must be an integer number of samples, got {cycles!r}.")
+    if not isinstance(sender, str):
+        raise ConfigError(f"{at}: sender must be a string, got {sender!r}.")
+    end = t.get("end")
+    f = SensorFault(kind, _wheels(t.get("wheels", []), at), float(t.get("size", 0.0)),
+                    float(t.get("onset", 0.0)), None if end is None else float(end),
+                    cycles, sender)  # fmt: skip
+    check(f, where)
+    return f
+
+
+def _wheels(val: Any, at: str) -> tuple[str, ...]:
+    """Wheel names and group words (``front``, ``rear``, ...) as a tuple of names."""
+    if isinstance(val, str):
+        val = [val]
+    if not isinstance(val, list) or not all(isinstance(w, str) for w in val):
+        raise ConfigError(
+            f"{at}: wheels must be a list of wheel names (FL, FR, RL, RR) or words "
+            f"({', '.join(WHEEL_GROUPS)}), got {val!r}."
+        )
+    return tuple(n for w in val for n in WHEEL_GROUPS.get(w, (w,)))
 
 
 def validate(cfg: SensorConfig) -> None:
@@ -174,3 +252,7 @@ def validate(cfg: SensorConfig) -> None:
         )
     if not 8 <= a.ring <= MAX_RING:
         raise ConfigError(f"abs.ring must be 8 .. {MAX_RING} edges, got {a.ring}.")
+    if not isinstance(cfg.faults, tuple):
+        raise ConfigError(f"faults must be a tuple of SensorFault, got {cfg.faults!r}.")
+    for i, f in enumerate(cfg.faults):
+        check(f, f"faults[{i}]")

@@ -9,6 +9,9 @@ the last plant step at or before t_ns (zero-order hold, no interpolation).
 Seeding: one seed for the suite; ``numpy.random.SeedSequence(seed).spawn(3)`` gives the ABS,
 IMU and SAS their own Generator, so the same seed gives bit-identical samples and switching
 one sensor's effects does not change another sensor's random stream.
+
+Faults (``cfg.faults``, ``plant.sensors.faults``) are applied last, to the finished sample;
+without faults that step is skipped, and the samples are bit-identical to a suite that has none.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from plant import truth as T
 from plant.sensors import slots as S
 from plant.sensors.abs_wheel import ToothedWheels
 from plant.sensors.config import SensorConfig, validate
+from plant.sensors.faults import FaultInjector
 from plant.sensors.imu import Imu
 from plant.sensors.sas import SteeringAngleSensor
 
@@ -35,6 +39,8 @@ class SensorSuite:
         self.imu = Imu(self.cfg.imu, np.random.default_rng(s_imu))
         self.sas = SteeringAngleSensor(self.cfg.sas, np.random.default_rng(s_sas))
         self._edge_timing = self.cfg.abs.enabled
+        # None without faults: the fault-free sample takes no extra step
+        self.faults = FaultInjector(self.cfg.faults) if self.cfg.faults else None
         self.truth = T.new_truth()  # latest plant truth
         self.t_step_ns = -1  # [ns] time of the latest plant step (-1: none yet)
         self.meas = S.new_measurement()
@@ -65,5 +71,7 @@ class SensorSuite:
             wq[:] = S.Q_OK
         self.imu.sample(self.truth, m)
         self.sas.sample(self.truth, m)
+        if self.faults is not None:
+            self.faults.apply(t_ns, m)
         self.samples += 1
         return m
