@@ -18,9 +18,14 @@ YAW_RATE. One call of ``ekf_cycle`` per 10 ms ECU cycle, in this order:
        tire    z = 0                      h = F_ij - F0_ij(w, Vx, Vy, r)   for Fx and Fy
                (pseudo-measurement: sigma = tire_abs + tire_rel |F0|; H by differences)
      a wheel speed whose innovation exceeds ``gate`` sigma is rejected (a spike), up to
-     ``MAX_REJECT`` cycles in a row (then it is a real change and is taken).
+     ``MAX_REJECT`` cycles in a row (then it is a real change and is taken); a sample the
+     integrity monitor replaced as a spike counts as rejected. An input the monitor found
+     wrong (``ekf_slots.A_OUT``: a wheel, the gyro, ax, ay) is not measured; the cycle it is
+     taken out, the covariance of the speeds, forces and torques is opened
+     (``_open_after_take_out``): it fed the filter until it was found
   3. offsets are learnt only while driving straight and steady (road-wheel angle, ay, yaw
-     rate and ax small): elsewhere they are Schmidt "consider" states (their gain is zero,
+     rate and ax small) and while no input is out nor the steering's zero offset unknown
+     (A_OUT): elsewhere they are Schmidt "consider" states (their gain is zero,
      their covariance stays consistent), because a tire model that is off in a turn would
      otherwise leak into them (measured: the gyro offset drifted by 2.5e-3 rad/s in a turn)
   4. suspension filters advance; predict: Phi from the 10 ms step by differences,
@@ -70,6 +75,8 @@ from ecu.observer.ekf_slots import (
     A_LEARN_T,
     A_NIS,
     A_NIS_TIRE,
+    A_OUT,
+    A_OUT_PREV,
     A_PITCH,
     A_PSI,
     A_RESETS,
@@ -195,6 +202,22 @@ def _predict(x, u, p) -> None:
         process_step(xk, tmp, delta, p, 0.001)
         for i in range(NK):
             xk[i] = tmp[i]
+
+
+# [N, N m, m/s, rad/s] standard deviations added to the covariance when an input is taken out
+OPEN_F, OPEN_T, OPEN_V, OPEN_R = 800.0, 250.0, 0.3, 0.02
+
+
+@kernel
+def _open_after_take_out(x) -> None:
+    P = _mat(x, XP)
+    for k in range(4):
+        P[KFX + k, KFX + k] += OPEN_F * OPEN_F
+        P[KFY + k, KFY + k] += OPEN_F * OPEN_F
+        P[KT + k, KT + k] += OPEN_T * OPEN_T
+    P[KVX, KVX] += OPEN_V * OPEN_V
+    P[KVY, KVY] += OPEN_V * OPEN_V
+    P[KR, KR] += OPEN_R * OPEN_R
 
 
 @kernel
@@ -326,9 +349,16 @@ def ekf_cycle(x, u, p, y, coast: bool) -> None:
         and abs(u[S.YAW_RATE] - xk[KBR]) < p[L_R]
         and abs(u[S.AX] - xk[KBAX]) < p[L_AX]
     )
-    learn = LEARN_ALL if (straight and not coast) else LEARN_NONE
+    # (nothing is learnt while the integrity monitor has an input out of the filter)
+    learn = LEARN_ALL if (straight and not coast and aux[A_OUT] == 0.0) else LEARN_NONE
     if learn == LEARN_ALL:
         aux[A_LEARN_T] += dtc
+    # an input just taken out had its say until then: what it pulled the states to is opened
+    # (measured: a rear axle 3 % off for 0.14 s left the front Fx 700 N off, relaxing over 1 s)
+    new_out = int(aux[A_OUT]) & ~int(aux[A_OUT_PREV]) & 0x7F  # (inputs out: bits 0..6)
+    aux[A_OUT_PREV] = aux[A_OUT]
+    if new_out != 0:
+        _open_after_take_out(x)
     # 2. measurements
     if finite and not coast:
         measure(x, u, p, learn, y)

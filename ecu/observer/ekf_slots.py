@@ -39,6 +39,11 @@ Auxiliaries (relative to ``XAUX``):
                                 hold its values (0 after a restart)
     A_DP 4             [rad]    the previous cycle's road-wheel angles (the steering's lead)
     A_FZ_T 4           [N]      the loads whose rolling resistance the torques T_ij hold
+    A_OUT              [-]      bits of the inputs the integrity monitor took out of the
+                                filter this cycle: 0..3 wheels, 4 gyro, 5 ax, 6 ay; 7 the
+                                steering's zero offset not known yet; 8..11 wheel spikes
+    A_OUT_PREV         [-]      A_OUT of the previous cycle
+    A_NIS_NOW 3        [-]      this cycle's normalised innovation squared of the gyro, ax, ay
 """
 
 from __future__ import annotations
@@ -89,7 +94,10 @@ A_DP = 32  # 4
 A_HF = 36
 A_HF_D = 37
 A_FZ_T = 38  # 4
-assert A_FZ_T + 3 < N_AUX
+A_OUT = 42  # bits: inputs out of the filter this cycle (ecu.runtime.integrity / crosscheck)
+A_OUT_PREV = 43  # the bits of the previous cycle (a new one opens the covariance)
+A_NIS_NOW = 44  # 3: this cycle's NIS of the gyro, ax and ay updates (before any gate)
+assert A_NIS_NOW + 2 < N_AUX
 
 # Measurements in A_NIS order
 M_WHEEL = 0  # 4

@@ -19,7 +19,9 @@ from ecu.observer.ekf_params import P_K_AGE, learning_slot, noise_slot
 from ecu.observer.ekf_slots import (
     A_FZ,
     A_NIS,
+    A_NIS_NOW,
     A_NIS_TIRE,
+    A_OUT,
     A_PITCH,
     A_REJ,
     A_ROLL,
@@ -139,7 +141,22 @@ def measure(x, u, p, learn: int, y) -> None:
     ax_c, ay_c = tilt_compensated(u[S.AX], u[S.AY], aux, p)
     roll, pitch = aux[A_ROLL], aux[A_PITCH]  # this cycle's, set by ekf_cycle's step 1
     a = 0.01 / NIS_TAU
+    # inputs the integrity monitor found wrong are out of the filter (its substitutes in u are
+    # for the other modes): bits 0..3 wheels, 4 gyro, 5 ax, 6 ay; 8..11 a wheel's spike
+    # replaced by the monitor (ekf_slots.A_OUT)
+    out = int(aux[A_OUT])
     for k in range(4):
+        if (out >> k) & 1:
+            y[S.GATED + k] = 0.0
+            aux[A_REJ + k] = 0.0
+            continue
+        if (out >> (8 + k)) & 1:
+            # the monitor replaced a spike: no measurement, and one more sample of a step that
+            # may be real (else a step beyond both gates would be refused for ever: replaced
+            # twice, gated once, round again)
+            y[S.GATED + k] = 1.0
+            aux[A_REJ + k] += 1.0
+            continue
         _clear(H)
         H[KW + k] = 1.0
         z = u[S.OMEGA + k] + p[P_K_AGE] * (ax_c - xk[KBAX]) / p[P_RR + k]
@@ -153,14 +170,18 @@ def measure(x, u, p, learn: int, y) -> None:
         y[S.GATED + k] = 1.0 if nis < 0.0 else 0.0
         aux[A_REJ + k] = aux[A_REJ + k] + 1.0 if nis < 0.0 else 0.0
         aux[A_NIS + M_WHEEL + k] += a * (abs(nis) - aux[A_NIS + M_WHEEL + k])
-    _clear(H)
-    tilt = math.cos(roll) * math.cos(pitch)
-    H[KR] = tilt
-    H[KBR] = 1.0
-    nu = u[S.YAW_RATE] - (tilt * xk[KR] + xk[KBR])
-    nis = update(xk, P, H, nu, p[N_GYRO] ** 2, 0.0, PH, K, learn)
-    aux[A_NIS + M_GYRO] += a * (nis - aux[A_NIS + M_GYRO])
+    if not (out >> 4) & 1:
+        _clear(H)
+        tilt = math.cos(roll) * math.cos(pitch)
+        H[KR] = tilt
+        H[KBR] = 1.0
+        nu = u[S.YAW_RATE] - (tilt * xk[KR] + xk[KBR])
+        nis = update(xk, P, H, nu, p[N_GYRO] ** 2, 0.0, PH, K, learn)
+        aux[A_NIS + M_GYRO] += a * (nis - aux[A_NIS + M_GYRO])
+        aux[A_NIS_NOW] = nis
     for axis in range(2):
+        if (out >> (5 + axis)) & 1:
+            continue
         _clear(H)
         sf = 0.0
         for k in range(4):
@@ -179,11 +200,13 @@ def measure(x, u, p, learn: int, y) -> None:
             nu = ax_c - ((sf - drag) / m + xk[KBAX])
             nis = update(xk, P, H, nu, p[N_AX] ** 2, 0.0, PH, K, learn)
             aux[A_NIS + M_AX] += a * (nis - aux[A_NIS + M_AX])
+            aux[A_NIS_NOW + 1] = nis
         else:
             H[KBAY] = 1.0
             nu = ay_c - (sf / m + xk[KBAY])
             nis = update(xk, P, H, nu, p[N_AY] ** 2, 0.0, PH, K, learn)
             aux[A_NIS + M_AY] += a * (nis - aux[A_NIS + M_AY])
+            aux[A_NIS_NOW + 2] = nis
     worst_tire = 0.0
     for k in range(4):
         fz = aux[A_FZ + k]

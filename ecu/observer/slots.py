@@ -84,12 +84,12 @@ N_X_UIO = WORK_DX + N_ODE  # paper and extended modes use x[0:N_X_UIO]
 # the UIO's slots, so that the paper mode's layout is unchanged. Sizes: NK states, NK x NK
 # covariance, two NK x NK work matrices, six NK vectors, N_AUX auxiliaries.
 NK = 26
-N_AUX = 42
+N_AUX = 47
 X_EKF = N_X_UIO
 # The ECU's integrity monitor (``ecu.runtime.integrity``) keeps its filters after the ekf block:
 # they are per-sensor states of the ECU, saved and reset with the observer's.
 X_INTEG = X_EKF + NK + 3 * NK * NK + 6 * NK + N_AUX
-N_INTEG = 40
+N_INTEG = 72
 N_X = X_INTEG + N_INTEG
 
 # ---- measured input u ----------------------------------------------------------------------

@@ -51,7 +51,7 @@ from ecu.observer.ekf_slots import A_STARTED, XAUX
 from ecu.observer.ekf_start import ekf_freeze
 from ecu.observer.params import P_RR
 from ecu.observer.uio import observer_init, observer_substeps, steering_to_road_wheel
-from ecu.runtime.integrity import check_offsets, check_wheels
+from ecu.runtime.integrity import check_offsets, check_wheels, reprime
 from ecu.runtime.iomap import (
     I_AX,
     I_AY,
@@ -362,6 +362,8 @@ def ecu_cycle(
     if mask == ALL_VALID:
         if c[C_FROZEN] > 0:
             _resync(in_val, io, x, p, c)
+        if c[C_COAST_LEFT] < np.int64(cfg[G_COAST_CYCLES]):
+            reprime(x)  # the last cycle(s) coasted or froze: the monitors start afresh
         _observe(in_val, io, x, u, p, y, c, cfg)
         c[C_COAST_LEFT] = np.int64(cfg[G_COAST_CYCLES])
         if c[C_RECOVERY_LEFT] > 0:

@@ -32,6 +32,7 @@ from ecu.observer.ekf_params import P_K_GRAV
 from ecu.observer.slots import MODE_EKF, MODE_NAMES
 from ecu.runtime import slots as s
 from ecu.runtime.bundled import cycle_arrays
+from ecu.runtime.crosscheck import XF_NAMES
 from ecu.runtime.cycle import run_cycle
 from ecu.runtime.iomap import REQUIRED_INPUTS, REQUIRED_OUTPUTS, build_iomap
 
@@ -41,6 +42,8 @@ _PER_WHEEL = {"C_SPIKES", "C_SPIKE_RUN", "C_SPIKE_UNTIL", "C_INCONSISTENT", "C_I
 _TRIPLES = {
     "C_OFFSET_CYCLES": ("gyro", "ay", "ax"),
     "C_QUALITY_CYCLES": ("valid", "degraded", "invalid"),
+    "C_XFLAG_CYCLES": XF_NAMES,
+    "C_AXLE_FLAG": ("front", "rear"),
 }
 
 MAX_DLC = 8  # [bytes] classic CAN; each output message sends its DBC length (<= 8)

@@ -5,26 +5,46 @@ Runs inside the compiled cycle (``ecu.runtime.cycle``), on the held inputs u of 
     spike        a wheel speed further than G_SPIKE_ABS + G_SPIKE_REL w from the observer's
                  prediction w^ (x[W], every mode keeps it) is replaced by the prediction
                  (zero innovation: T^ and the forces hold), at most G_SPIKE_MAX samples in a row
-                 (a longer run is a real change and is taken); the wheel stays flagged SPIKE for
-                 G_SPIKE_FLAG cycles.
+                 (a longer run is a real change and is taken; the run stays spent until the
+                 observer follows); the wheel stays flagged SPIKE for G_SPIKE_FLAG cycles.
+    cross-checks the gyro, the accelerometers and the steering against what the wheels and
+                 the kinematics imply (``crosscheck.check_sensors``, its docstring)
+    front/rear   the two axles' speeds at the CG agree up to the slips the expected shares of
+                 M ax give; in mild driving (|ax| < MILD_AX, |ay| < MILD_AY, no wheel near
+                 lifting), low-passed (G_FR_TAU), beyond G_FR_LIMIT the axle that moved away
+                 from a speed reference (ax integrated, pulled to the wheels over G_FR_REF_TAU)
+                 is taken out as a whole (C_AXLE_FLAG: both its wheels replaced by the other
+                 axle's speed carried over by the kinematics); where the reference cannot tell
+                 (neither deviates twice the other), XF_AXLES: no wheel is taken out and
+                 every torque and Fx is sent INVALID (``quality``)
     consistency  the two wheels of an axle share their torque (one brake pressure, an open
                  differential), so they turn at the same speed up to the kinematics (yaw rate
-                 times the track, from the gyro) and the slip difference their load difference
-                 gives (the axle's share of M ax, over the slip stiffness times each wheel's
-                 quasi-static load, eq. 16):
+                 times the track, from the gyro, or the wheels' own where the gyro is out) and
+                 the slip difference their load difference gives (the axle's share of M ax,
+                 over the slip stiffness times each wheel's quasi-static load, eq. 16):
                      d = [v_L / (1 + s_L) - v_R / (1 + s_R) + 2 E r cos(delta)] / v
-                 low-passed (G_CONS_TAU). |d| > G_CONS_LIMIT flags the wheel of the axle that is
-                 further from the other axle's speed (both projected to the CG); it is replaced
-                 by its partner's speed carried over by the same kinematics, until |d| <
-                 G_CONS_CLEAR. A 3 % mis-scaled wheel is flagged within ~0.15 s. The check
-                 holds (keeps its state) below G_CONS_VMIN and while a wheel is near lifting
-                 (quasi-static load < LIFT_SHARE of its static load).
+                 low-passed twice: G_CONS_TAU in any driving, beyond G_CONS_LIMIT, and
+                 G_CONS_MILD_TAU in mild driving only, beyond G_CONS_MILD (sensitive: the slip
+                 model is good to ~0.2 % there). Either flags the wheel of the axle that is
+                 further from the other axle's speed (both projected to the CG); it is taken
+                 out (the ekf mode drops its measurement; the other modes get its partner's
+                 speed carried over by the same kinematics) until evidence clears it: mild
+                 driving with |d| below G_CONS_CLEAR and half of G_CONS_MILD. A 1.5 %
+                 mis-scaled wheel is flagged within ~0.1 s of mild driving, a 3 % one within
+                 ~0.15 s in any. The check holds (keeps its state) below G_CONS_VMIN and while
+                 a wheel is near lifting (quasi-static load < LIFT_SHARE of its static load).
+    settling     an input newly taken out (or the steering found wrong) fed the estimates
+                 until it was found: G_SETTLE_CYCLES of every estimate DEGRADED, and the ekf
+                 mode opens its covariance (``ekf._open_after_take_out``)
   ``check_offsets`` (after the observer step)
     While driving straight and steady (from the rear wheels' kinematic yaw rate and the
     steering angle, not the gyro), low-passed (G_OFS_TAU): gyro minus the wheels' yaw rate,
     ay minus yaw rate times speed, ax minus the derivative of the mean wheel speed. After
     G_OFS_MIN_TIME of straight driving, |offset| beyond G_OFS_GYRO / _AY / _AX is flagged
     (C_OFFSET_FLAGS). In the ekf mode its learnt offsets are checked against the same limits.
+    The IMU values judged are the measured ones, before any cross-check's substitute.
+The inputs taken out are told to the ekf mode in ``ekf_slots.A_OUT`` (bits 0..3 wheels, 4 gyro,
+5 ax, 6 ay; 8..11 a wheel's spike replaced this cycle, which its gate counts as refused).
 Float states in ``x[X_INTEG:]`` (``I_*``), flags and counts in the counters c (``C_*``).
 """
 
@@ -32,22 +52,46 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from common.jit import kernel
 from ecu.observer import slots as ob
 from ecu.observer.ekf_params import P_K_BBAL, P_K_DSPLIT, P_K_PRESENT, P_K_TIRE
+from ecu.observer.ekf_slots import A_OUT, XAUX
 from ecu.observer.model import wheel_load
 from ecu.observer.params import P_C1, P_C2, P_C3, P_EF, P_ER, P_H, P_LF, P_LR, P_M, P_RR
+from ecu.runtime.crosscheck import (
+    I_GYRO_OFS,
+    I_RAW,
+    N_XF,
+    OUT_AX,
+    OUT_AY,
+    OUT_INPUTS,
+    OUT_SPIKE,
+    XF_AXLES,
+    XF_STEER,
+    check_sensors,
+)
+from ecu.runtime.crosscheck import I_PRIMED as I_X_PRIMED
+from ecu.runtime.frontrear import I_VREF_SET, front_rear, ground_speed
 from ecu.runtime.slots import (
+    C_AXLE_FLAG,
     C_CYCLES,
     C_INCONSISTENT,
     C_INCONSISTENT_CYCLES,
     C_OFFSET_CYCLES,
     C_OFFSET_FLAGS,
+    C_SETTLE_UNTIL,
     C_SPIKE_RUN,
     C_SPIKE_UNTIL,
     C_SPIKES,
+    C_XFLAG_CYCLES,
+    C_XFLAGS,
+    C_XFLAGS_PREV,
     G_CONS_CLEAR,
     G_CONS_LIMIT,
+    G_CONS_MILD,
+    G_CONS_MILD_TAU,
     G_CONS_TAU,
     G_CONS_VMIN,
     G_OFS_AX,
@@ -55,20 +99,26 @@ from ecu.runtime.slots import (
     G_OFS_GYRO,
     G_OFS_MIN_TIME,
     G_OFS_TAU,
+    G_SETTLE_CYCLES,
     G_SPIKE_ABS,
     G_SPIKE_FLAG,
     G_SPIKE_MAX,
     G_SPIKE_REL,
 )
+from ecu.runtime.speedscale import I_STRAIGHT_T as X_STRAIGHT_T
 
 # float states (relative to ob.X_INTEG)
 I_CONS = 0  # 2: low-passed disagreement of the front and rear axle [-]
 I_OFS = 2  # 3: low-passed gyro, ay, ax offsets seen in straight driving
+assert I_OFS == I_GYRO_OFS  # (crosscheck reads the gyro's and ay's)
 I_STRAIGHT_T = 5  # [s] straight driving seen by the offset monitor
+assert I_STRAIGHT_T == X_STRAIGHT_T  # (crosscheck reads it)
 I_V_PREV = 6  # [m/s] mean wheel speed of the previous cycle
 I_PRIMED = 7  # 1 once I_V_PREV holds a value
 I_SLIPS = 8  # 4: scratch, the expected slips of this cycle
-assert I_SLIPS + 4 <= 12  # 12.. is ecu.runtime.publish's scratch (Q_SCRATCH)
+assert I_SLIPS + 4 <= 12  # 12.. is ecu.runtime.publish's scratch (Q_SCRATCH, 21 slots)
+I_CONS_M = 33  # 2: low-passed disagreement of the axles in mild driving [-]
+# 35..39: ecu.runtime.frontrear's; I_X.. ecu.runtime.crosscheck's
 
 OFS_GYRO, OFS_AY, OFS_AX = 1, 2, 4  # bits of C_OFFSET_FLAGS
 DT = 0.01  # [s] ECU cycle
@@ -76,6 +126,11 @@ STRAIGHT_DELTA = 0.01  # [rad] road-wheel angle below which the car can be going
 STRAIGHT_YAW = 0.02  # [rad/s] |wheels' yaw rate| below which it is
 STEADY_AX = 1.5  # [m/s^2] |ax| below which wheel slip changes little
 LIFT_SHARE = 0.35  # [-] a wheel load below this share of its static load: consistency held
+# mild driving, where the slip model is good to ~0.2 % (measured: left/right 0.19 %, front/rear
+# 0.39 % low-passed, on the shipped scenarios x vehicles 1 and 2): the sensitive stages judge
+SETTLE_FLAGS = XF_STEER | XF_AXLES  # flags that start a settling period without an input out
+MILD_AX = 2.0  # [m/s^2]
+MILD_AY = 5.0  # [m/s^2]
 
 
 @kernel
@@ -111,44 +166,99 @@ def _expected_slips(u, p, out) -> float:
 
 
 @kernel
-def check_wheels(u, x, p, c, cfg) -> None:
-    """Spikes and inconsistent wheels (module docstring); replaces bad samples in u."""
-    cyc = c[C_CYCLES]
+def reprime(x) -> None:
+    """After cycles without the observer (an outage): the monitors' previous-cycle states
+    (speeds, rates, the speed reference) start again from the next cycle's inputs."""
     g = ob.X_INTEG
+    x[g + I_PRIMED] = 0.0
+    x[g + I_VREF_SET] = 0.0
+    x[g + I_X_PRIMED] = 0.0
+
+
+@kernel
+def _spikes(u, x, c, cfg) -> int:
+    """Wheel-speed spikes against the observer's prediction (module docstring); returns the
+    ekf's A_OUT bits of the wheels replaced (the ekf counts them as gated samples)."""
+    spiked = 0
+    cyc = c[C_CYCLES]
     for k in range(4):
         pred = x[ob.W + k]
         w = u[ob.OMEGA + k]
         gate = cfg[G_SPIKE_ABS] + cfg[G_SPIKE_REL] * abs(pred)
-        if abs(w - pred) > gate and c[C_SPIKE_RUN + k] < cfg[G_SPIKE_MAX]:
+        if abs(w - pred) <= gate:
+            c[C_SPIKE_RUN + k] = 0
+        elif c[C_SPIKE_RUN + k] < cfg[G_SPIKE_MAX]:
             u[ob.OMEGA + k] = pred
             c[C_SPIKES + k] += 1
             c[C_SPIKE_RUN + k] += 1
             c[C_SPIKE_UNTIL + k] = cyc + int(cfg[G_SPIKE_FLAG])
-        else:
-            c[C_SPIKE_RUN + k] = 0
+            spiked |= 1 << (OUT_SPIKE + k)
+        # else: a step that lasts is taken, and the run stays spent until the observer follows
+        # (the ekf's gate may refuse it once more: replaced, replaced, gated, taken)
+    return spiked
+
+
+@kernel
+def check_wheels(u, x, p, c, cfg) -> None:
+    """Spikes, the sensors' cross-checks (``crosscheck``), the axles' front/rear and
+    left/right consistency (module docstring); replaces bad samples in u and tells the ekf
+    mode which inputs are out of its filter (``ekf_slots.A_OUT``)."""
+    g = ob.X_INTEG
+    spiked = _spikes(u, x, c, cfg)
     slips = x[g + I_SLIPS : g + I_SLIPS + 4]
     least = _expected_slips(u, p, slips)
-    r = u[ob.YAW_RATE]
     v = 0.0
     for k in range(4):
         v += 0.25 * u[ob.OMEGA + k] * p[P_RR + k]
     # held at low speed, and near a wheel lift: an almost unloaded wheel slips as it likes
     # (measured: the inner wheels at 9 m/s^2, sine with dwell, disagreed by 2-3 %)
     held = abs(v) < cfg[G_CONS_VMIN] or least < LIFT_SHARE
+    out = check_sensors(u, x, p, c, cfg, slips, held) | spiked
+    if out & ((1 << OUT_AX) | (1 << OUT_AY)):
+        # an accelerometer out: the slips its shares of M ax and the loads gave were wrong too
+        # (measured: ay's sign flipped mirrored the loads, and the left/right check blamed FL)
+        least = _expected_slips(u, p, slips)
+        held = abs(v) < cfg[G_CONS_VMIN] or least < LIFT_SHARE
+    mild = not held and abs(u[ob.AX]) < MILD_AX and abs(u[ob.AY]) < MILD_AY
+    xflags = front_rear(u, x, p, c, cfg, slips, v, mild)
+    r = u[ob.YAW_RATE]
     a = DT / cfg[G_CONS_TAU]
+    am = DT / cfg[G_CONS_MILD_TAU]
     for axle in range(2):
         kl = 2 * axle
         kr = kl + 1
+        if c[C_AXLE_FLAG + axle] > 0:
+            out |= 3 << kl
+            continue
         e = p[P_EF] if axle == 0 else p[P_ER]
         cd = math.cos(u[ob.DELTA + kl])
-        vl = u[ob.OMEGA + kl] * p[P_RR + kl] / (1.0 + slips[kl])
-        vr = u[ob.OMEGA + kr] * p[P_RR + kr] / (1.0 + slips[kr])
+        vl = ground_speed(u, p, slips, kl)
+        vr = ground_speed(u, p, slips, kr)
         if not held:
             d = (vl - vr + 2.0 * e * r * cd) / v
             x[g + I_CONS + axle] += a * (d - x[g + I_CONS + axle])
+            if mild:
+                x[g + I_CONS_M + axle] += am * (d - x[g + I_CONS_M + axle])
         dl = x[g + I_CONS + axle]
+        dm = x[g + I_CONS_M + axle]
         flagged = c[C_INCONSISTENT + kl] + c[C_INCONSISTENT + kr] > 0
-        if abs(dl) > cfg[G_CONS_LIMIT] or (flagged and abs(dl) > cfg[G_CONS_CLEAR]):
+        # fast (G_CONS_LIMIT) in any driving, sensitive (G_CONS_MILD) in mild driving; a flag
+        # clears only on evidence: below both clear levels, in mild driving
+        bad = abs(dl) > cfg[G_CONS_LIMIT] or abs(dm) > cfg[G_CONS_MILD]
+        if flagged:
+            bad = abs(dl) > cfg[G_CONS_CLEAR] or abs(dm) > 0.5 * cfg[G_CONS_MILD] or not mild
+        if bad and not flagged:
+            # both axles off the gyro the same way, by about as much: the gyro's fault, not a
+            # wheel's (``crosscheck`` judges it); one axle off alone is a wheel
+            o = 1 - axle
+            mine = dm if abs(dm) > cfg[G_CONS_MILD] else dl
+            theirs = x[g + I_CONS_M + o] if abs(dm) > cfg[G_CONS_MILD] else x[g + I_CONS + o]
+            eo = p[P_EF] if o == 0 else p[P_ER]
+            mine_r = mine / (2.0 * e * cd)  # [rad/s per m/s of speed]: yaw-rate units
+            theirs_r = theirs / (2.0 * eo * math.cos(u[ob.DELTA + 2 * o]))
+            if mine_r * theirs_r > 0.0 and abs(theirs_r) > 0.5 * abs(mine_r):
+                bad = False
+        if bad:
             if not flagged:
                 # the wheel further from the other axle's speed (both at the CG) is the bad one
                 o = 2 - kl
@@ -156,21 +266,34 @@ def check_wheels(u, x, p, c, cfg) -> None:
                 vo = 0.0
                 for j in (o, o + 1):
                     side = 1.0 if j % 2 == 0 else -1.0
-                    vj = u[ob.OMEGA + j] * p[P_RR + j] / (1.0 + slips[j])
+                    vj = ground_speed(u, p, slips, j)
                     vo += 0.5 * (vj + side * ev * r * math.cos(u[ob.DELTA + j]))
                 dev_l = abs(vl + e * r * cd - vo)
                 dev_r = abs(vr - e * r * cd - vo)
                 c[C_INCONSISTENT + (kl if dev_l > dev_r else kr)] = 1
-            bad = kl if c[C_INCONSISTENT + kl] > 0 else kr
-            good = kr if bad == kl else kl
-            c[C_INCONSISTENT_CYCLES + bad] += 1
+            bad_k = kl if c[C_INCONSISTENT + kl] > 0 else kr
+            good = kr if bad_k == kl else kl
+            c[C_INCONSISTENT_CYCLES + bad_k] += 1
+            out |= 1 << bad_k
             # substitute: the partner's speed carried over the track (ISO: left = -E r)
             vg = vr if good == kr else vl
-            vb = vg - 2.0 * e * r * cd if bad == kl else vg + 2.0 * e * r * cd
-            u[ob.OMEGA + bad] = vb * (1.0 + slips[bad]) / p[P_RR + bad]
+            vb = vg - 2.0 * e * r * cd if bad_k == kl else vg + 2.0 * e * r * cd
+            u[ob.OMEGA + bad_k] = vb * (1.0 + slips[bad_k]) / p[P_RR + bad_k]
         else:
             c[C_INCONSISTENT + kl] = 0
             c[C_INCONSISTENT + kr] = 0
+    flags = (c[C_XFLAGS] & ~XF_AXLES) | xflags
+    # a new input out (or the steering): the estimates it fed until it was found are settling
+    if (out & ~int(x[XAUX + A_OUT]) & OUT_INPUTS) != 0 or (
+        flags & ~c[C_XFLAGS_PREV] & SETTLE_FLAGS
+    ) != 0:
+        c[C_SETTLE_UNTIL] = c[C_CYCLES] + np.int64(cfg[G_SETTLE_CYCLES])
+    c[C_XFLAGS_PREV] = flags
+    c[C_XFLAGS] = flags
+    for i in range(N_XF):
+        if (flags >> i) & 1:
+            c[C_XFLAG_CYCLES + i] += 1
+    x[XAUX + A_OUT] = float(out)
 
 
 @kernel
@@ -185,19 +308,23 @@ def check_offsets(u, x, p, y, c, cfg, mode: int) -> None:
         x[g + I_PRIMED] = 1.0
     dvdt = (v - x[g + I_V_PREV]) / DT
     x[g + I_V_PREV] = v
+    # judged on the measurements before any cross-check's substitute (crosscheck's I_RAW)
+    rg, ay, ax = u[ob.YAW_RATE], u[ob.AY], u[ob.AX]
+    if x[g + I_X_PRIMED] != 0.0:
+        rg, ay, ax = x[g + I_RAW], x[g + I_RAW + 1], x[g + I_RAW + 2]
     r_w = (u[ob.OMEGA + 3] * p[P_RR + 3] - u[ob.OMEGA + 2] * p[P_RR + 2]) / (2.0 * p[P_ER])
     straight = (
         abs(u[ob.DELTA]) < STRAIGHT_DELTA
         and abs(r_w) < STRAIGHT_YAW
-        and abs(u[ob.AX]) < STEADY_AX
+        and abs(ax) < STEADY_AX
         and abs(v) > cfg[G_CONS_VMIN]
     )
     if straight:
         a = DT / cfg[G_OFS_TAU]
         x[g + I_STRAIGHT_T] += DT
-        x[g + I_OFS] += a * (u[ob.YAW_RATE] - r_w - x[g + I_OFS])
-        x[g + I_OFS + 1] += a * (u[ob.AY] - r_w * v - x[g + I_OFS + 1])
-        x[g + I_OFS + 2] += a * (u[ob.AX] - dvdt - x[g + I_OFS + 2])
+        x[g + I_OFS] += a * (rg - r_w - x[g + I_OFS])
+        x[g + I_OFS + 1] += a * (ay - r_w * v - x[g + I_OFS + 1])
+        x[g + I_OFS + 2] += a * (ax - dvdt - x[g + I_OFS + 2])
     flags = 0
     limits = (cfg[G_OFS_GYRO], cfg[G_OFS_AY], cfg[G_OFS_AX])
     if x[g + I_STRAIGHT_T] >= cfg[G_OFS_MIN_TIME]:

@@ -38,7 +38,8 @@ O_OFS_FLAG = 83  # 3: gyro, ay, ax offset beyond range
 O_OFS_LEARNT = 86
 O_OFS = 87  # 3: gyro, ay, ax offsets
 O_QVAL = 90  # 21: the value slots of the estimates, in QUALITY_ORDER
-N_IOMAP = 111
+O_GYRO_FAULT, O_ACCEL_FAULT, O_STEER_FAULT, O_SCALE_FAULT = 111, 112, 113, 114
+N_IOMAP = 115
 # estimates in the order of the quality signals Q_<name> (EST_QUALITY)
 QUALITY_ORDER = (
     "VX",
@@ -77,7 +78,7 @@ REQUIRED_OUTPUTS = {
         "DEADLINE_MISSES",
         "CYCLE_COUNTER",
     ],
-    "EST_QUALITY": [*[f"Q_{n}" for n in QUALITY_ORDER], "SENSOR_FAULT"],
+    "EST_QUALITY": [*[f"Q_{n}" for n in QUALITY_ORDER], "SENSOR_FAULT", "SPEED_SCALE_FAULT"],
     "ECU_DIAG": [
         *[f"WS_FAULT_{w}" for w in WHEELS],
         "GYRO_OFFSET_RANGE",
@@ -87,6 +88,9 @@ REQUIRED_OUTPUTS = {
         "GYRO_OFFSET",
         "AY_OFFSET",
         "AX_OFFSET",
+        "GYRO_FAULT",
+        "ACCEL_FAULT",
+        "STEER_FAULT",
     ],
 }
 
@@ -131,12 +135,16 @@ def build_iomap(inputs: Codec, outputs: Codec) -> np.ndarray:
     for i, name in enumerate(QUALITY_ORDER):
         m[O_Q + i] = s_out("EST_QUALITY", f"Q_{name}")
     m[O_SENSOR_FAULT] = s_out("EST_QUALITY", "SENSOR_FAULT")
+    m[O_SCALE_FAULT] = s_out("EST_QUALITY", "SPEED_SCALE_FAULT")
     for k, w in enumerate(WHEELS):
         m[O_WS_FAULT + k] = s_out("ECU_DIAG", f"WS_FAULT_{w}")
     for i, sig in enumerate(("GYRO", "AY", "AX")):
         m[O_OFS_FLAG + i] = s_out("ECU_DIAG", f"{sig}_OFFSET_RANGE")
         m[O_OFS + i] = s_out("ECU_DIAG", f"{sig}_OFFSET")
     m[O_OFS_LEARNT] = s_out("ECU_DIAG", "OFFSETS_LEARNT")
+    m[O_GYRO_FAULT] = s_out("ECU_DIAG", "GYRO_FAULT")
+    m[O_ACCEL_FAULT] = s_out("ECU_DIAG", "ACCEL_FAULT")
+    m[O_STEER_FAULT] = s_out("ECU_DIAG", "STEER_FAULT")
     values = [m[O_VX], m[O_VY], m[O_R], m[O_YAW], m[O_BETA]]
     for base in (O_T, O_FX, O_FY, O_FZ):
         values += [m[base + k] for k in range(4)]

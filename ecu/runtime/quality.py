@@ -14,6 +14,24 @@ start VALID and are lowered by these rules (the worst wins):
     ax offset beyond its range                       VX, FX_*, T_*, FZ_*          DEGRADED
     wheel k near the friction peak (Q_PAST_PEAK)     T_k, FX_k, FY_k              DEGRADED
     ekf mode: a standard deviation above its class (SD_LIMITS)                   DEGRADED
+  the sensors' cross-checks (``crosscheck``; the wheels' axle flag counts as INCONSISTENT):
+    gyro spike (last 1 s)                            YAW_RATE                     DEGRADED
+    gyro inconsistent (out of the filter)            YAW_RATE, YAW_ANGLE          INVALID
+                                                     VY, SIDESLIP, FY_*           DEGRADED
+    yaw lost (the gyro was out earlier)              YAW_ANGLE                    INVALID
+    ay inconsistent (out)                            VY, SIDESLIP, FY_*, FZ_*,    DEGRADED
+                                                     FX_*, T_*
+    ax inconsistent (out)                            VX, FX_*, T_*, FZ_*          DEGRADED
+    steering inconsistent (sign, scale)              VY, SIDESLIP, FY_*           INVALID
+                                                     FX_*, T_*                    DEGRADED
+    steering offset beyond its range                 VY, SIDESLIP, FY_*           DEGRADED
+    an axle out (both its wheels INCONSISTENT)       VX, every FX_*, T_*          DEGRADED
+    front/rear axles disagree, which unknown         VX, FX_*, T_*                INVALID
+                                                     VY, SIDESLIP                 DEGRADED
+    every wheel off by one scale (speed scale)       VX                           INVALID
+                                                     VY, SIDESLIP                 DEGRADED
+    settling (G_SETTLE_CYCLES after an input was     every estimate but FZ        DEGRADED
+    taken out, or the steering found wrong)
 The worst code of the cycle is counted (C_QUALITY_CYCLES), so a run's summary says how much
 of it was VALID, DEGRADED and INVALID: a mis-scaled wheel cannot make a run "valid 99.8 %".
 """
@@ -26,15 +44,30 @@ import numpy as np
 
 from common.jit import kernel
 from ecu.observer import slots as ob
+from ecu.runtime.crosscheck import (
+    XF_AX,
+    XF_AXLES,
+    XF_AY,
+    XF_GYRO,
+    XF_GYRO_SPIKE,
+    XF_SCALE,
+    XF_STEER,
+    XF_STEER_OFS,
+    XF_YAW_LOST,
+)
 from ecu.runtime.integrity import OFS_AX, OFS_AY, OFS_GYRO, monitored_offsets
 from ecu.runtime.iomap import (
     N_QUALITY,
+    O_ACCEL_FAULT,
+    O_GYRO_FAULT,
     O_OFS,
     O_OFS_FLAG,
     O_OFS_LEARNT,
     O_Q,
     O_QVAL,
+    O_SCALE_FAULT,
     O_SENSOR_FAULT,
+    O_STEER_FAULT,
     O_TURNS,
     O_WS_FAULT,
     QI_BETA,
@@ -49,11 +82,14 @@ from ecu.runtime.iomap import (
     QUALITY_ORDER,
 )
 from ecu.runtime.slots import (
+    C_AXLE_FLAG,
     C_CYCLES,
     C_INCONSISTENT,
     C_OFFSET_FLAGS,
     C_QUALITY_CYCLES,
+    C_SETTLE_UNTIL,
     C_SPIKE_UNTIL,
+    C_XFLAGS,
     G_MODE,
 )
 
@@ -70,7 +106,8 @@ SD_VY = 0.1  # [m/s]
 SD_R = 0.015  # [rad/s]
 SD_F = 650.0  # [N]
 SD_T = 250.0  # [N m]
-WS_OK, WS_SPIKE, WS_INCONSISTENT = 0, 1, 2
+WS_OK, WS_SPIKE, WS_INCONSISTENT, WS_FRONT_REAR = 0, 1, 2, 3
+GYRO_OK, GYRO_SPIKE, GYRO_INCONSISTENT, GYRO_YAW_LOST = 0, 1, 2, 3
 assert len(QUALITY_ORDER) == N_QUALITY
 
 
@@ -78,6 +115,96 @@ assert len(QUALITY_ORDER) == N_QUALITY
 def _lower(q, i: int, code: int) -> None:
     if code > q[i]:
         q[i] = code
+
+
+@kernel
+def _gyro_wrong(q) -> None:
+    """The gyro cannot be trusted: its yaw rate and yaw angle INVALID, the lateral DEGRADED."""
+    _lower(q, QI_R, Q_INVALID)
+    _lower(q, QI_YAW, Q_INVALID)
+    _lateral_degraded(q, False)
+
+
+@kernel
+def _lateral_degraded(q, loads: bool) -> None:
+    """Vy, sideslip and the lateral forces DEGRADED (and the loads, with ``loads``)."""
+    for i in (QI_VY, QI_BETA):
+        _lower(q, i, Q_DEGRADED)
+    for k in range(4):
+        _lower(q, QI_FY + k, Q_DEGRADED)
+        if loads:
+            _lower(q, QI_FZ + k, Q_DEGRADED)
+
+
+@kernel
+def _longitudinal_degraded(q) -> None:
+    """Vx, the longitudinal forces, torques and loads DEGRADED (an ax that is not right)."""
+    _lower(q, QI_VX, Q_DEGRADED)
+    for k in range(4):
+        for base in (QI_FX, QI_T, QI_FZ):
+            _lower(q, base + k, Q_DEGRADED)
+
+
+@kernel
+def _cross_checks(io, c, out_val, q) -> bool:
+    """The cross-checks' rules (module docstring) and their ECU_DIAG signals."""
+    xf = c[C_XFLAGS]
+    gyro = GYRO_OK
+    if xf & XF_YAW_LOST:
+        gyro = GYRO_YAW_LOST
+        _lower(q, QI_YAW, Q_INVALID)
+    if xf & XF_GYRO_SPIKE:
+        gyro = GYRO_SPIKE
+        _lower(q, QI_R, Q_DEGRADED)
+    if xf & XF_GYRO:
+        gyro = GYRO_INCONSISTENT
+        _gyro_wrong(q)
+    if xf & XF_STEER_OFS:
+        _lateral_degraded(q, False)
+    if xf & XF_AY:
+        # out of the ekf's force balance, ay also held Fx to the tires (measured: ay out for a
+        # braking in a turn, Fx 0.22-0.31 relative, torque 57-78 N m RMS): not VALID
+        _lateral_degraded(q, True)
+        for k in range(4):
+            _lower(q, QI_FX + k, Q_DEGRADED)
+            _lower(q, QI_T + k, Q_DEGRADED)
+    if xf & XF_AX:
+        _longitudinal_degraded(q)
+    if xf & XF_STEER:
+        for i in (QI_VY, QI_BETA):
+            _lower(q, i, Q_INVALID)
+        for k in range(4):
+            _lower(q, QI_FY + k, Q_INVALID)
+            _lower(q, QI_FX + k, Q_DEGRADED)
+            _lower(q, QI_T + k, Q_DEGRADED)
+    if xf & XF_AXLES:
+        _lower(q, QI_VX, Q_INVALID)
+        for i in (QI_VY, QI_BETA):
+            _lower(q, i, Q_DEGRADED)
+        for k in range(4):
+            _lower(q, QI_FX + k, Q_INVALID)
+            _lower(q, QI_T + k, Q_INVALID)
+            out_val[io[O_WS_FAULT + k]] = WS_FRONT_REAR
+    if c[C_AXLE_FLAG] + c[C_AXLE_FLAG + 1] > 0:
+        # an axle out: the other axle's torques and Fx rest on half the wheel information and
+        # the brake / drive split (measured: a rear axle out, the front Fx 2000 N off at the
+        # end of a braking to 5 m/s): not VALID
+        _lower(q, QI_VX, Q_DEGRADED)
+        for k in range(4):
+            _lower(q, QI_FX + k, Q_DEGRADED)
+            _lower(q, QI_T + k, Q_DEGRADED)
+    if xf & XF_SCALE:
+        _lower(q, QI_VX, Q_INVALID)
+        for i in (QI_VY, QI_BETA):
+            _lower(q, i, Q_DEGRADED)
+    out_val[io[O_SCALE_FAULT]] = 1.0 if xf & XF_SCALE else 0.0
+    if c[C_CYCLES] < c[C_SETTLE_UNTIL]:
+        for i in range(QI_FZ):
+            _lower(q, i, Q_DEGRADED)
+    out_val[io[O_GYRO_FAULT]] = gyro
+    out_val[io[O_ACCEL_FAULT]] = 1.0 if xf & (XF_AX | XF_AY) else 0.0
+    out_val[io[O_STEER_FAULT]] = 1.0 if xf & (XF_STEER | XF_STEER_OFS) else 0.0
+    return xf != 0
 
 
 @kernel
@@ -98,7 +225,7 @@ def apply_quality(valid: bool, io, x, y, c, cfg, out_val, q) -> None:
             ws = WS_SPIKE
             _lower(q, QI_T + k, Q_DEGRADED)
             _lower(q, QI_FX + k, Q_DEGRADED)
-        if c[C_INCONSISTENT + k] > 0:
+        if c[C_INCONSISTENT + k] > 0 or c[C_AXLE_FLAG + k // 2] > 0:
             ws = WS_INCONSISTENT
             for base in (QI_T, QI_FX, QI_FY):
                 _lower(q, base + k, Q_INVALID)
@@ -112,26 +239,14 @@ def apply_quality(valid: bool, io, x, y, c, cfg, out_val, q) -> None:
                 _lower(q, base + k, Q_DEGRADED)
     flags = c[C_OFFSET_FLAGS]
     if flags & OFS_GYRO:
-        _lower(q, QI_R, Q_INVALID)
-        _lower(q, QI_YAW, Q_INVALID)
-        for i in (QI_VY, QI_BETA):
-            _lower(q, i, Q_DEGRADED)
-        for k in range(4):
-            _lower(q, QI_FY + k, Q_DEGRADED)
+        _gyro_wrong(q)
     if flags & OFS_AY:
-        for i in (QI_VY, QI_BETA):
-            _lower(q, i, Q_DEGRADED)
-        for k in range(4):
-            _lower(q, QI_FY + k, Q_DEGRADED)
-            _lower(q, QI_FZ + k, Q_DEGRADED)
+        _lateral_degraded(q, True)
     if flags & OFS_AX:
-        _lower(q, QI_VX, Q_DEGRADED)
-        for k in range(4):
-            _lower(q, QI_FX + k, Q_DEGRADED)
-            _lower(q, QI_T + k, Q_DEGRADED)
-            _lower(q, QI_FZ + k, Q_DEGRADED)
+        _longitudinal_degraded(q)
     if flags != 0:
         sensor_fault = True
+    sensor_fault |= _cross_checks(io, c, out_val, q)
     if mode == ob.MODE_EKF and valid:
         if y[ob.SD_VX] > SD_VX:
             _lower(q, QI_VX, Q_DEGRADED)

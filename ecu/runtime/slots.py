@@ -65,7 +65,17 @@ C_INCONSISTENT_CYCLES = 74  # 4: cycles wheel k was flagged inconsistent
 C_OFFSET_FLAGS = 78  # bit 0 gyro, 1 ay, 2 ax offset beyond its plausible range (this cycle)
 C_OFFSET_CYCLES = 79  # 3: cycles each offset was flagged (gyro, ay, ax)
 C_QUALITY_CYCLES = 82  # 3: cycles the estimates were sent VALID, DEGRADED, INVALID (worst)
-N_COUNTERS = 85
+# sensor cross-checks (ecu.runtime.crosscheck) and the axles' front/rear check (integrity)
+C_XFLAGS = 85  # bits XF_* of crosscheck: which sensor is found wrong (this cycle)
+C_XFLAG_CYCLES = 86  # 9: cycles each XF_* bit was set (crosscheck.XF_NAMES)
+C_GYRO_SPIKES = 95  # gyro samples rejected as spikes (replaced by the last one taken)
+C_GYRO_SPIKE_RUN = 96  # gyro spikes in a row (a longer run is a step: taken, then judged)
+C_GYRO_SPIKE_UNTIL = 97  # cycle until which the gyro is flagged SPIKE
+C_AXLE_FLAG = 98  # 2: 1 while the front / rear axle is off as a whole (its wheels taken out)
+C_XFLAGS_PREV = 100  # C_XFLAGS of the previous cycle
+C_SETTLE_UNTIL = 101  # cycle until which the estimates settle after an input was taken out
+C_GYRO_SCALE = 102  # 1 once the speed-scale check found the gyro's scale wrong (it stays out)
+N_COUNTERS = 103
 
 # --- configuration (float64) ------------------------------------------------------------
 G_TIMEOUT_CYCLES = 0  # an input older than this many cycles is timed out (3 periods)
@@ -98,7 +108,20 @@ G_OFS_AY = 25  # [m/s^2] plausible |ay offset|
 G_OFS_AX = 26  # [m/s^2] plausible |ax offset| (a road grade's g sin included)
 G_OFS_TAU = 27  # [s] low-pass of the offset monitor (straight, steady driving)
 G_OFS_MIN_TIME = 28  # [s] straight driving seen before the monitor judges
-N_CONFIG = 29
+G_CONS_MILD = 29  # [-] left/right disagreement flagged in mild driving (sensitive stage)
+G_CONS_MILD_TAU = 30  # [s] its low-pass
+G_FR_LIMIT = 31  # [-] front/rear disagreement of the axles' speeds flagged (mild driving)
+G_FR_TAU = 32  # [s] its low-pass
+G_FR_REF_TAU = 33  # [s] the speed reference (ax integrated) follows the wheels this slowly
+G_X_TAU = 34  # [s] low-pass of the sensors' cross-checks (crosscheck)
+G_GYRO_JUMP = 35  # [rad/s] a gyro sample this far from the last one taken is a spike
+G_GYRO_LIMIT = 36  # [rad/s] gyro against the wheels' yaw rates: the limit's floor
+G_AY_LIMIT = 37  # [m/s^2] ay against r v: the limit's floor
+G_AX_LIMIT = 38  # [m/s^2] ax against the wheels' dv/dt: the limit's floor
+G_STEER_LIMIT = 39  # [rad] road-wheel angle against L r / v in turns: the limit's floor
+G_OFS_STEER = 40  # [rad] plausible |steering-wheel zero offset| (compensated up to it)
+G_SETTLE_CYCLES = 41  # [cycles] estimates DEGRADED after an input was taken out (settling)
+N_CONFIG = 42
 
 DEFAULTS = {
     G_TIMEOUT_CYCLES: 3.0,
@@ -143,6 +166,26 @@ DEFAULTS = {
     # speed): far below the limits; an offset at 2x its limit is flagged after 0.5-0.7 s
     G_OFS_TAU: 0.5,
     G_OFS_MIN_TIME: 0.5,
+    # The sensitive stages (mild driving: |ax| < 2, |ay| < 5 m/s^2, no wheel near lifting),
+    # measured fault-free on the shipped scenarios x vehicles 1 and 2 (realistic sensors):
+    # left/right 0.19 % (tau 0.3 s), front/rear 0.39 % (tau 0.5 s); the limits are ~2.3x and
+    # ~2x those: a 1 % mis-scaled wheel is flagged within ~0.2 s, a 3 % axle within ~0.3 s.
+    G_CONS_MILD: 0.0045,
+    G_CONS_MILD_TAU: 0.3,
+    G_FR_LIMIT: 0.008,
+    G_FR_TAU: 0.5,
+    G_FR_REF_TAU: 2.0,
+    # cross-checks (ecu.runtime.crosscheck, whose docstring derives the limits' shapes)
+    G_X_TAU: 0.3,
+    G_GYRO_JUMP: 0.2,
+    G_GYRO_LIMIT: 0.04,
+    G_AY_LIMIT: 1.5,
+    G_AX_LIMIT: 1.5,
+    G_STEER_LIMIT: 0.01,
+    G_OFS_STEER: 0.175,  # 10 deg of steering-wheel angle (alignment tolerance is a few)
+    # what a faulty input pulled the states to before it was found relaxes within ~1 s
+    # (measured: a rear axle 3 % off, found after 0.14 s, left the front Fx 700 N off)
+    G_SETTLE_CYCLES: 100.0,
 }
 
 

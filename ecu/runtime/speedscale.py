@@ -1,0 +1,103 @@
+"""The wheels' common scale (a wrong tire size) and the gyro's, from ay = r v in steady turns.
+
+Part of the sensors' cross-checks (``ecu.runtime.crosscheck.check_sensors``). In a steady turn
+(dVy/dt = 0) ay = r v exactly, up to the roll's gravity in ay (1 + g k_roll with the vehicle
+file's roll gradient, where the IMU reads gravity) and the sensors' offsets (the ekf mode's
+learnt ones, else those integrity's straight-driving monitor sees):
+    rho = ay / ((1 + g k_roll) r_g v) - 1 = -(the wheels' common scale error) + (the gyro's)
+and the wheels' own yaw rate r_w = (r_f + r_r) / 2 tells them apart: r_g / r_w - 1 moves with
+the wheels' error the same way and with the gyro's the other way. Low-passed (SCALE_TAU) over
+steady turns only; after SCALE_TIME of them, |rho| in (SCALE_LIMIT, SCALE_MAX] is the wheels'
+scale (XF_SCALE: Vx INVALID) or the gyro's (C_GYRO_SCALE: the gyro out for good); beyond
+SCALE_MAX no tire explains it (the IMU's gravity or the roll gradient does not fit the car: no
+verdict). Judged only for a calibrated vehicle (an [estimator] section: its roll gradient).
+Measured fault-free (shipped scenarios, vehicles 1 and 2, the roll's gravity removed): rho
+-0.5 % at worst in the mean, +-1.5 % p5-p95 a sample; with the 'offsets' preset -0.45 %.
+"""
+
+from __future__ import annotations
+
+from common.jit import kernel
+from ecu.observer import slots as ob
+from ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_K_SUSP
+from ecu.observer.ekf_slots import A_LEARN_T, KBAY, KBR, XAUX, XK
+from ecu.observer.ekf_update import L_AFTER
+from ecu.observer.params import P_G
+from ecu.runtime.slots import C_GYRO_SCALE, C_XFLAGS, G_MODE, G_OFS_MIN_TIME
+
+# float states (relative to ob.X_INTEG), in crosscheck's block (I_X = 40)
+I_RHO = 65  # [-] low-passed ay / (r v) - 1 in steady turns (roll's gravity removed)
+I_RGW = 66  # [-] low-passed r_gyro / r_wheels - 1 in the same turns
+I_RHO_T = 67  # [s] steady turning seen by the check
+I_GYRO_OFS = 2  # integrity's I_OFS: its straight-driving monitor's gyro and ay offsets
+I_STRAIGHT_T = 5  # integrity's: the straight driving that monitor has seen [s]
+XF_SCALE = 256  # crosscheck's bit of C_XFLAGS for the wheels' scale
+DT = 0.01  # [s] ECU cycle
+STEADY_DRDT = 0.05  # [rad/s^2] |dr/dt| below which the yaw rate is steady (crosscheck too)
+# a 3 % wrong tire size is found after ~0.5 s of steady turning
+SCALE_R = 0.08  # [rad/s] |yaw rate| of a turn
+SCALE_AX = 1.5  # [m/s^2]
+SCALE_AY = 6.0  # [m/s^2] (beyond, the tires' own lateral slip grows)
+SCALE_TAU = 0.25  # [s]
+SCALE_TIME = 0.5  # [s] steady turning seen before it judges
+SCALE_LIMIT = 0.02  # [-]
+SCALE_MAX = 0.08  # [-] a tire's scale error is within it; beyond, the IMU's gravity or the roll
+# gradient does not fit the car (measured: the two-track plant, which has no roll, gave -13.5 %)
+
+
+@kernel
+def _lp(x, i: int, value: float, a: float) -> float:
+    x[i] += a * (value - x[i])
+    return x[i]
+
+
+@kernel
+def speed_scale(u, x, p, c, cfg, rg, r_f, r_r, v, drdt, held, imu_out, moving) -> bool:
+    """In a steady turn ay = r v exactly (dVy/dt = 0), up to the roll's gravity in ay
+    (1 + g k_roll, the vehicle file's roll gradient, where the IMU reads gravity): rho = ay /
+    ((1 + g k_roll) r_g v) - 1 is minus the wheels' common scale error plus the gyro's. The
+    wheels' own yaw rate r_w tells them apart: r_g / r_w - 1 moves with the wheels' error the
+    same way and with the gyro's the other way. Beyond SCALE_LIMIT after SCALE_TIME of steady
+    turning: the wheels' scale (True; Vx is not right) or the gyro's (its flag, out).
+    Judged only for a calibrated vehicle (an [estimator] section: its roll gradient)."""
+    g = ob.X_INTEG
+    was = (c[C_XFLAGS] & XF_SCALE) != 0
+    if p[P_K_PRESENT] != 1.0 or not moving or held or imu_out:
+        return was
+    r_w = 0.5 * (r_f + r_r)
+    steady = (
+        abs(rg) > SCALE_R
+        and abs(r_w) > SCALE_R
+        and drdt < STEADY_DRDT
+        and abs(u[ob.AX]) < SCALE_AX
+        and abs(u[ob.AY]) < SCALE_AY
+    )
+    if not steady or x[g + I_STRAIGHT_T] < cfg[G_OFS_MIN_TIME]:
+        return was  # (the gyro's and ay's offsets are not known yet: integrity's monitor)
+    # the offsets are taken off (0.5 deg/s of gyro offset is 4.6 % of a 0.19 rad/s turn, 0.1
+    # m/s^2 of ay 2.6 % of 3.8 m/s^2): the ekf mode's learnt ones, else those integrity's
+    # straight-driving monitor sees (noisier: ~0.004 rad/s, 2 % of that turn)
+    if cfg[G_MODE] == ob.MODE_EKF and x[XAUX + A_LEARN_T] >= p[L_AFTER]:
+        rg = rg - x[XK + KBR]
+        ay = u[ob.AY] - x[XK + KBAY]
+    else:
+        rg = rg - x[g + I_GYRO_OFS]
+        ay = u[ob.AY] - x[g + I_GYRO_OFS + 1]
+    tilt = 1.0 + p[P_G] * p[P_K_SUSP + 2] * p[P_K_GRAV]
+    a = DT / SCALE_TAU
+    if x[g + I_RHO_T] == 0.0:
+        x[g + I_RHO] = ay / (tilt * rg * v) - 1.0
+        x[g + I_RGW] = rg / r_w - 1.0
+    x[g + I_RHO_T] += DT
+    rho = _lp(x, g + I_RHO, ay / (tilt * rg * v) - 1.0, a)
+    rgw = _lp(x, g + I_RGW, rg / r_w - 1.0, a)
+    if x[g + I_RHO_T] < SCALE_TIME:
+        return was
+    if was:
+        return abs(rho) > 0.5 * SCALE_LIMIT
+    if abs(rho) <= SCALE_LIMIT or abs(rho) > SCALE_MAX:
+        return False  # (beyond SCALE_MAX: no tire, the roll's gravity does not fit: no verdict)
+    if rho * rgw < 0.0 and abs(rgw) > 0.5 * abs(rho):
+        c[C_GYRO_SCALE] = 1  # the gyro's scale: ``check_sensors`` takes it out
+        return False
+    return True
