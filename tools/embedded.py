@@ -33,6 +33,7 @@ import numpy as np
 
 import dbc
 from common.errors import ConfigError
+from ecu.runtime import iomap as io
 from ecu.runtime import slots as rs
 from ecu.runtime.clock import ECU_CYCLE_NS, NS_PER_MS, RateKeeper
 from ecu.runtime.ecu import ObserverEcu
@@ -83,6 +84,28 @@ SCORED_TRUTH = (
 )
 
 
+# ECU_DIAG's sensor reasons, the columns of ``RunResult.diag`` (codes as sent: WS_FAULT_* and
+# GYRO_FAULT 0 OK, 1 SPIKE, 2 INCONSISTENT, 3 FRONT_REAR / YAW_LOST; the others 0/1)
+DIAG_NAMES: tuple[str, ...] = (
+    *[f"WS_FAULT_{w}" for w in io.WHEELS],
+    "GYRO_OFFSET_RANGE",
+    "AY_OFFSET_RANGE",
+    "AX_OFFSET_RANGE",
+    "GYRO_FAULT",
+    "ACCEL_FAULT",
+    "STEER_FAULT",
+)
+_DIAG_IOMAP = (
+    *[io.O_WS_FAULT + k for k in range(4)],
+    *[io.O_OFS_FLAG + k for k in range(3)],
+    io.O_GYRO_FAULT,
+    io.O_ACCEL_FAULT,
+    io.O_STEER_FAULT,
+)
+# the codes recorded per cycle: the 21 qualities (iomap.QUALITY_ORDER), SENSOR_FAULT, DIAG_NAMES
+_N_CODES = io.N_QUALITY + 1 + len(DIAG_NAMES)
+
+
 def observer_params_for(vehicle: int) -> str:
     """The shipped observer parameter set that matches a CommonRoad vehicle number."""
     return f"cr_vehicle{vehicle}"
@@ -94,7 +117,9 @@ class EstimateRecorder:
     ``record(k, t_ns, truth)`` after the ECU's cycle k; ``result(n)`` aligns the estimates with
     the truth ``ALIGN_CYCLES`` later, keeps the cycles whose dependent estimates were sent
     valid, scores the yaw angle from the first of them (an open-loop integral, erratum 8, as
-    the paper's figure does) and returns ``(t, truth, est, valid, metrics)``.
+    the paper's figure does) and returns ``(t, truth, est, valid, metrics)``. ``codes(n)``:
+    the per-estimate quality codes, SENSOR_FAULT and the ECU_DIAG reasons sent in each cycle,
+    aligned like the estimates (``RunResult.quality``, ``sensor_fault``, ``diag``).
     """
 
     def __init__(self, ecu: ObserverEcu, n: int) -> None:
@@ -109,6 +134,15 @@ class EstimateRecorder:
             ecu.outputs.signal_slot("EST_VEHICLE_ANGLES", "YAW_ANGLE"),
             ecu.outputs.signal_slot("EST_VEHICLE_ANGLES", "YAW_TURNS"),
         )
+        # value slots of the codes, gathered into one preallocated buffer each cycle
+        io_map = ecu.io
+        self.code_slots = np.array(
+            [*io_map[io.O_Q : io.O_Q + io.N_QUALITY], io_map[io.O_SENSOR_FAULT]]
+            + [io_map[i] for i in _DIAG_IOMAP],
+            dtype=np.intp,
+        )
+        self._code_buf = np.zeros(_N_CODES)
+        self.codes_sent = np.zeros((n, _N_CODES), dtype=np.int8)
 
     def record(self, k: int, t_ns: int, truth: np.ndarray) -> None:
         vals = self.ecu.outputs.values
@@ -117,6 +151,16 @@ class EstimateRecorder:
         self.est[k] = vals[self.slots]
         self.yaw[k] = vals[self.yaw_slots[0]] + 2 * np.pi * vals[self.yaw_slots[1]]
         self.valid[k] = self.ecu.c[rs.C_OUTPUTS_VALID]
+        np.take(vals, self.code_slots, out=self._code_buf, mode="clip")  # no buffer
+        self.codes_sent[k] = self._code_buf  # small integers: exact in int8
+
+    def codes(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(quality (m x 21), sensor_fault (m), diag (m x len(DIAG_NAMES)))``, int8, of the
+        cycles whose estimates ``result(n)`` returns (m = n - ALIGN_CYCLES)."""
+        m = max(n - ALIGN_CYCLES, 0)
+        c = self.codes_sent[:m]
+        q = io.N_QUALITY
+        return c[:, :q], c[:, q], c[:, q + 1 :]
 
     def result(self, n: int):
         a = ALIGN_CYCLES
@@ -150,6 +194,13 @@ class RunResult:
     log_path: Path | None = None
     realtime: dict = field(default_factory=dict)
     mode_name: str = ""  # the observer mode that ran (ecu.observer.MODE_NAMES)
+    # aligned like ``est``: the quality code sent for each estimate (ecu.runtime.quality:
+    # 0 VALID, 1 DEGRADED, 2 INVALID), columns in ecu.runtime.iomap.QUALITY_ORDER
+    quality: np.ndarray = field(default_factory=lambda: np.zeros((0, io.N_QUALITY), np.int8))
+    sensor_fault: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int8))  # 0/1
+    diag: np.ndarray = field(  # ECU_DIAG's reasons as sent, columns DIAG_NAMES
+        default_factory=lambda: np.zeros((0, len(DIAG_NAMES)), np.int8)
+    )
 
 
 class EmbeddedRun:
@@ -304,6 +355,7 @@ class EmbeddedRun:
     def _result(self, wall: float, keeper: RateKeeper | None, setup=None) -> RunResult:
         n = self.cycles_done
         tt, truth, est, valid, metrics = self.recorder.result(n)
+        quality, sensor_fault, diag = self.recorder.codes(n)
         steps = self._step[1:n]
         metrics["ecu_cycle_median_us"] = float(np.median(steps)) / 1e3 if steps.size else 0.0
         metrics["ecu_cycle_p99_us"] = float(np.percentile(steps, 99)) / 1e3 if steps.size else 0.0
@@ -320,7 +372,10 @@ class EmbeddedRun:
             sim_s=n * ECU_CYCLE_NS / 1e9,
             log_path=self.log_path,
             realtime=keeper.summary() | {"setup": setup} if keeper else {},
+            quality=quality,
+            sensor_fault=sensor_fault,
+            diag=diag,
         )
 
 
-__all__ = ["ESTIMATES", "NS_PER_MS", "EmbeddedRun", "EstimateRecorder", "RunResult"]
+__all__ = ["DIAG_NAMES", "ESTIMATES", "NS_PER_MS", "EmbeddedRun", "EstimateRecorder", "RunResult"]

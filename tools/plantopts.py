@@ -3,21 +3,38 @@
 ``add_plant_arguments`` adds ``--scenario --model --seed --sensors``; ``load_scenario``,
 ``sensor_config`` and ``make_simulation`` turn their values into objects, with a
 one-sentence ``ConfigError``/``UserError`` for a bad name or file.
+
+A sensor spec is a preset (``realistic``, ``ideal``, ``offsets``), a sensor TOML file, or
+``catalogue:NAME`` / ``catalogue:NAME@ONSET``: the realistic preset with the faults of
+``plant.sensors.faults.catalogue()[NAME]``, their onset moved to ONSET [s] when given (an
+``end`` moves with it).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import math
 from pathlib import Path
 
 from plant import scenarios
 from plant.sensors import SensorConfig, load_toml
-from plant.sensors.config import PRESETS
+from plant.sensors.config import PRESETS, validate
+from plant.sensors.faults import catalogue
 from tools import argtypes
 from tools.errors import UserError
 from tools.fileio import check_input
 
 MODELS = ("mb", "twotrack")
+CATALOGUE = "catalogue:"  # prefix of a sensor spec naming a case of the fault catalogue
+SENSORS_HELP = (
+    "sensor models: realistic (ABS edge timing, IMU noise, bias and gravity; default), ideal "
+    "(true values, DBC quantization only), offsets (realistic plus a 0.5 deg/s gyro and a "
+    "0.1 m/s^2 ay offset), a sensor TOML file (base realistic, then [abs] [imu] [sas] tables "
+    "and [[fault]] tables of sensor faults) or catalogue:NAME[@ONSET] (realistic plus the "
+    "fault case NAME of plant.sensors.faults.catalogue(), e.g. catalogue:gyro_stuck@3.5; "
+    "onset 2 s unless given)"
+)
 
 
 def add_plant_arguments(p: argparse.ArgumentParser, repeat_scenario: bool = False) -> None:
@@ -37,21 +54,57 @@ def add_plant_arguments(p: argparse.ArgumentParser, repeat_scenario: bool = Fals
                    )  # fmt: skip
     p.add_argument("--seed", type=argtypes.seed, default=0, metavar="N",
                    help=f"sensor models' seed, 0 .. {argtypes.SEED_MAX} (default 0)")  # fmt: skip
-    p.add_argument("--sensors", default="realistic", metavar="realistic|ideal|offsets|FILE",
-                   help="sensor models: realistic (ABS edge timing, IMU noise, bias and "
-                   "gravity; default), ideal (true values, DBC quantization only), offsets "
-                   "(realistic plus a 0.5 deg/s gyro and a 0.1 m/s^2 ay offset) or a "
-                   "sensor TOML file (base realistic, then [abs] [imu] [sas] tables)")  # fmt: skip
+    p.add_argument("--sensors", default="realistic",
+                   metavar="realistic|ideal|offsets|FILE|catalogue:NAME[@ONSET]",
+                   help=SENSORS_HELP)  # fmt: skip
 
 
-def sensor_config(spec: str) -> SensorConfig:
-    """A preset name or a TOML file (``ConfigError`` for a bad file)."""
+def catalogue_config(spec: str, option: str = "--sensors") -> SensorConfig:
+    """``catalogue:NAME[@ONSET]``: the realistic preset plus that case's faults (``UserError``,
+    one sentence, for an unknown NAME or a bad ONSET)."""
+    name, at, onset_text = spec.removeprefix(CATALOGUE).partition("@")
+    cases = catalogue()
+    if name not in cases:
+        raise UserError(
+            f"{option}: {name!r} is not a case of the sensor fault catalogue; "
+            f"its cases are {', '.join(cases)}"
+        )
+    faults = cases[name]
+    if at:
+        try:
+            onset = float(onset_text)
+        except ValueError:
+            onset = math.nan
+        if not math.isfinite(onset) or onset < 0:
+            raise UserError(
+                f"{option}: the onset after '@' in {spec!r} must be a time >= 0 s, "
+                f"e.g. {CATALOGUE}{name}@3.5"
+            )
+        faults = tuple(
+            dataclasses.replace(
+                f, onset=onset, end=None if f.end is None else f.end - f.onset + onset
+            )
+            for f in faults
+        )
+    cfg = dataclasses.replace(SensorConfig.realistic(), faults=faults)
+    validate(cfg)
+    return cfg
+
+
+def sensor_config(spec: str, option: str = "--sensors") -> SensorConfig:
+    """A preset name, a TOML file or ``catalogue:NAME[@ONSET]`` (``ConfigError`` for a bad
+    file, ``UserError`` for a bad name)."""
     if spec in PRESETS:
         return PRESETS[spec]()
+    if spec.startswith(CATALOGUE):
+        return catalogue_config(spec, option)
     if spec.endswith(".toml") or Path(spec).exists():
-        check_input(spec, "--sensors")
+        check_input(spec, option)
         return load_toml(spec)
-    raise UserError(f"--sensors must be one of {', '.join(PRESETS)} or a .toml file, got {spec!r}")
+    raise UserError(
+        f"{option} must be one of {', '.join(PRESETS)}, a .toml file or {CATALOGUE}NAME, "
+        f"got {spec!r}"
+    )
 
 
 def load_scenario(spec: str) -> scenarios.Scenario:

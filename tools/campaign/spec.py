@@ -9,7 +9,7 @@ A spec (``tools/campaign/examples/demo.toml`` has every key, commented):
     vehicles = [2]                      # CommonRoad sets; omitted: each scenario's own
     models = ["twotrack"]               # mb | twotrack                 (default ["mb"])
     modes = ["ekf", "paper"]            # auto | ekf | paper | extended (default ["auto"])
-    sensors = ["realistic"]             # presets or sensor .toml files
+    sensors = ["realistic"]             # presets, sensor .toml files or catalogue:NAME[@ONSET]
     seeds = [0, 1, 2]                   # or {start = 0, count = 3}
     faults = ["", "seed=1; drop=0.01"]  # "" = none; specs or TOML files (vecu run --faults)
     params = ["cr_vehicle2"]            # optional observer parameter sets
@@ -52,10 +52,11 @@ from ecu.observer import MODE_NAMES
 from plant import scenarios
 from plant.sensors.config import PRESETS
 from tools.embedded import observer_params_for
+from tools.errors import UserError
 from tools.fileio import read_text
 from tools.modes import CHOICES as MODE_CHOICES
 from tools.modes import resolve_mode
-from tools.plantopts import MODELS, load_scenario
+from tools.plantopts import CATALOGUE, MODELS, load_scenario, sensor_config
 from tools.vary import KEYS as VARY_KEYS
 from tools.vary import OFFSETS, format_vary, make_vary
 
@@ -144,6 +145,16 @@ def _file_or_name(base: Path, value: str, names: tuple[str, ...] | list[str]) ->
     return str((base / value).resolve())
 
 
+def _catalogue_case(path: Path, value: str) -> str:
+    """A ``catalogue:NAME[@ONSET]`` sensor spec, kept as it is once checked (a worker and the
+    row's ``vecu run`` line resolve it with ``tools.plantopts.sensor_config``)."""
+    try:
+        sensor_config(value, "sweep.sensors")
+    except UserError as exc:
+        raise _err(path, str(exc)) from None
+    return value
+
+
 def _sweep_cells(path: Path, doc: dict, duration: float) -> list[Cell]:
     sw = doc.get("sweep", {})
     if not isinstance(sw, dict):
@@ -157,7 +168,9 @@ def _sweep_cells(path: Path, doc: dict, duration: float) -> list[Cell]:
     models = _strings(path, "models", sw.get("models", ["mb"]))
     modes = _strings(path, "modes", sw.get("modes", ["auto"]))
     sensors = [
-        _file_or_name(base, s, tuple(PRESETS))
+        _catalogue_case(path, s)
+        if s.startswith(CATALOGUE)
+        else _file_or_name(base, s, tuple(PRESETS))
         for s in _strings(path, "sensors", sw.get("sensors", ["realistic"]))
     ]
     seeds = _ints(path, "seeds", sw.get("seeds", [0]), 0, 2**32 - 1)
