@@ -1,0 +1,38 @@
+"""Helpers of the integrity tests: a sensor fault as a function of the samples, a per-cycle log.
+
+(Most faults come from the plant's catalogue, ``plant.sensors.faults``; ``faulty`` is for the
+ones a test shapes itself, e.g. a step of every wheel.)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from tools.embedded import EmbeddedRun
+
+
+def faulty(run: EmbeddedRun, fn: Callable[[float, np.ndarray], None]) -> None:
+    """Let ``fn(t_s, meas)`` alter every sensor sample before it is encoded."""
+    sample = run.suite.sample
+
+    def faulty_sample(t_ns: int):
+        meas = sample(t_ns)
+        fn(t_ns * 1e-9, meas)
+        return meas
+
+    run.suite.sample = faulty_sample
+
+
+def record(run: EmbeddedRun, what: Callable[[EmbeddedRun], object]) -> list:
+    """``what(run)`` after every ECU cycle, as (t [s], value) pairs (t rounded to 10 us)."""
+    rows: list = []
+    inner = run.cycle
+
+    def cycle(k: int, t_ns: int) -> None:
+        inner(k, t_ns)
+        rows.append((round(t_ns * 1e-9, 5), what(run)))
+
+    run.cycle = cycle
+    return rows
