@@ -81,6 +81,7 @@ from ecu.runtime.speedscale import (
     XF_SCALE,
     speed_scale,
 )
+from ecu.runtime.validate import median4
 
 # float states (relative to ob.X_INTEG): after integrity's (0..11) and the quality scratch
 I_X = 40
@@ -167,13 +168,6 @@ DVDT_TAU = 0.1  # [s] low-pass of dv/dt (the ax substitute: ABS ripple different
 
 
 @kernel
-def _median4(a: float, b: float, c: float, d: float) -> float:
-    lo1, hi1 = (a, b) if a < b else (b, a)
-    lo2, hi2 = (c, d) if c < d else (d, c)
-    return 0.5 * (max(lo1, lo2) + min(hi1, hi2))  # the mean of the two middle values
-
-
-@kernel
 def _lp(x, i: int, value: float, a: float) -> float:
     x[i] += a * (value - x[i])
     return x[i]
@@ -228,7 +222,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         x[g + I_D_PREV] = u[ob.DELTA]
         x[g + I_DRDT] = 0.0
         x[g + I_DDT] = 0.0
-        x[g + I_V_PREV] = _median4(vk0, vk1, vk2, vk3)
+        x[g + I_V_PREV] = median4(vk0, vk1, vk2, vk3)
         x[g + I_DVDT] = u[ob.AX]
         x[g + I_PRIMED] = 1.0
     a = DT / cfg[G_X_TAU]
@@ -276,7 +270,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     # dv/dt of the wheels' median (one wheel's fault moves it little); a change faster than any
     # car's is a step of a wheel's measurement, not an acceleration: not taken (measured: a
     # wheel's 27 % step had ax blamed and replaced by the step's dv/dt)
-    v_med = _median4(vk0, vk1, vk2, vk3)
+    v_med = median4(vk0, vk1, vk2, vk3)
     dv_raw = (v_med - x[g + I_V_PREV]) / DT
     x[g + I_V_PREV] = v_med
     if abs(dv_raw) <= DVDT_MAX:

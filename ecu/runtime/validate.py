@@ -41,7 +41,7 @@ from ecu.runtime.slots import (
 
 
 @kernel
-def _median4(a: float, b: float, c: float, d: float) -> float:
+def median4(a: float, b: float, c: float, d: float) -> float:
     lo1, hi1 = (a, b) if a < b else (b, a)
     lo2, hi2 = (c, d) if c < d else (d, c)
     # the median of four is the mean of the two middle values
@@ -61,7 +61,7 @@ def plausible(m: int, vals: np.ndarray, io: np.ndarray, cfg: np.ndarray) -> bool
         w1 = vals[io[I_WS + 1]]
         w2 = vals[io[I_WS + 2]]
         w3 = vals[io[I_WS + 3]]
-        med = _median4(w0, w1, w2, w3)
+        med = median4(w0, w1, w2, w3)
         spread = max(cfg[G_WS_SPREAD_ABS], cfg[G_WS_SPREAD_REL] * abs(med))
         for k in range(2 * m, 2 * m + 2):
             w = vals[io[I_WS + k]]
