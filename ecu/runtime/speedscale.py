@@ -7,9 +7,10 @@ learnt ones, else those integrity's straight-driving monitor sees):
     rho = ay / ((1 + g k_roll) r_g v) - 1 = -(the wheels' common scale error) + (the gyro's)
 and the wheels' own yaw rate r_w = (r_f + r_r) / 2 tells them apart: r_g / r_w - 1 moves with
 the wheels' error the same way and with the gyro's the other way. Low-passed (SCALE_TAU) over
-steady turns only; after SCALE_TIME of them, |rho| in (SCALE_LIMIT, SCALE_MAX] is the wheels'
-scale (XF_SCALE: Vx INVALID) or the gyro's (C_GYRO_SCALE: the gyro out for good); beyond
-SCALE_MAX no tire explains it (the IMU's gravity or the roll gradient does not fit the car: no
+steady turns only; after SCALE_TIME of them, |rho| beyond SCALE_LIMIT is the gyro's scale
+(C_GYRO_SCALE: the gyro out for good) where r_g / r_w - 1 says so too, up to GYRO_SCALE_MAX;
+where it moves the same way as rho, up to SCALE_MAX, the wheels' (XF_SCALE: Vx INVALID);
+beyond, no tire explains it (the IMU's gravity or the roll gradient does not fit the car: no
 verdict). Judged only for a calibrated vehicle (an [estimator] section: its roll gradient).
 Measured fault-free (shipped scenarios, vehicles 1 and 2, the roll's gravity removed): rho
 -0.5 % at worst in the mean, +-1.5 % p5-p95 a sample; with the 'offsets' preset -0.45 %.
@@ -41,6 +42,7 @@ SCALE_AY = 6.0  # [m/s^2] (beyond, the tires' own lateral slip grows)
 SCALE_TAU = 0.25  # [s]
 SCALE_TIME = 0.5  # [s] steady turning seen before it judges
 SCALE_LIMIT = 0.02  # [-]
+GYRO_SCALE_MAX = 0.5  # [-] a gyro's scale error the check names (the wheels' yaw rate agreeing)
 SCALE_MAX = 0.08  # [-] a tire's scale error is within it; beyond, the IMU's gravity or the roll
 # gradient does not fit the car (measured: the two-track plant, which has no roll, gave -13.5 %)
 
@@ -95,9 +97,11 @@ def speed_scale(u, x, p, c, cfg, rg, r_f, r_r, v, drdt, held, imu_out, moving) -
         return was
     if was:
         return abs(rho) > 0.5 * SCALE_LIMIT
-    if abs(rho) <= SCALE_LIMIT or abs(rho) > SCALE_MAX:
-        return False  # (beyond SCALE_MAX: no tire, the roll's gravity does not fit: no verdict)
-    if rho * rgw < 0.0 and abs(rgw) > 0.5 * abs(rho):
-        c[C_GYRO_SCALE] = 1  # the gyro's scale: ``check_sensors`` takes it out
+    if abs(rho) <= SCALE_LIMIT:
         return False
-    return True
+    if rho * rgw < 0.0 and abs(rgw) > 0.5 * abs(rho) and abs(rho) <= GYRO_SCALE_MAX:
+        c[C_GYRO_SCALE] = 1  # the gyro's scale (the wheels' yaw rate says so too): it is out
+        return False
+    # the wheels' scale moves r_g / r_w the same way (not yet clear: no verdict yet); beyond
+    # SCALE_MAX no tire explains it (the roll's gravity does not fit the car): no verdict
+    return rho * rgw > 0.0 and abs(rho) <= SCALE_MAX

@@ -135,6 +135,18 @@ def test_a_gyro_offset_step_in_a_turn_is_the_gyros_not_two_wheels(mode):
     assert (rec.q[rec.t >= rec.t[found[0]], QI_YAW] == Q_INVALID).all()
 
 
+def test_a_gyro_scale_error_is_found_in_a_steady_turn():
+    """10 % too much yaw rate (under the vote's limit) sent the ekf's yaw 72x its fault-free
+    error VALID: in a steady turn ay = r v and the wheels' own yaw rate name the gyro."""
+    rec = Rec("ekf", _fault("gyro_scale", size=0.1))
+    found = np.flatnonzero(rec.gyro >= 2)
+    assert found.size, "a gyro scale error is found in the steady turn"
+    assert (rec.q[rec.t >= rec.t[found[0]], QI_YAW] == Q_INVALID).all()
+    running = rec.t > 0.5  # (the first cycles are INVALID: the observer starts)
+    assert not (rec.ws != 0).any(), "not a wheel"
+    assert not (rec.q[running, QI_VX] == Q_INVALID).any(), "not the wheels' common scale"
+
+
 @pytest.mark.parametrize("mode", MODES)
 def test_a_flipped_ay_is_blamed_on_the_accelerometer_not_the_wheels(mode):
     rec = Rec(mode, _fault("ay_sign"))
