@@ -79,6 +79,7 @@ from ecu.runtime.speedscale import (
     I_GYRO_OFS,
     STEADY_DRDT,
     XF_SCALE,
+    lowpass,
     speed_scale,
 )
 from ecu.runtime.validate import median4
@@ -168,19 +169,13 @@ DVDT_TAU = 0.1  # [s] low-pass of dv/dt (the ax substitute: ABS ripple different
 
 
 @kernel
-def _lp(x, i: int, value: float, a: float) -> float:
-    x[i] += a * (value - x[i])
-    return x[i]
-
-
-@kernel
 def _rate(x, i_smooth: int, i_rate: int, value: float) -> float:
     """The rate of change of a noisy signal: low-passed first (RATE_SMOOTH), then its
     difference low-passed (DRDT_TAU); raw differences of the gyro are its noise, ~0.14 rad/s^2
     a cycle, where a steady turn must read below STEADY_DRDT."""
     old = x[i_smooth]
-    new = _lp(x, i_smooth, value, DT / RATE_SMOOTH)
-    return _lp(x, i_rate, (new - old) / DT, DT / DRDT_TAU)
+    new = lowpass(x, i_smooth, value, DT / RATE_SMOOTH)
+    return lowpass(x, i_rate, (new - old) / DT, DT / DRDT_TAU)
 
 
 @kernel
@@ -192,8 +187,8 @@ def _axle_ok(c, kl: int) -> bool:
 def _judge(x, i: int, value: float, a: float, lim: float, was: bool, evidence: bool) -> bool:
     """One residual, slow (x[i], tau G_X_TAU) and fast (x[i + 1], FAST_TAU, FAST_FACTOR x the
     limit): True when it is beyond; once so, until evidence shows it below half of both."""
-    slow = _lp(x, i, value, a)
-    fast = _lp(x, i + 1, value, DT / FAST_TAU)
+    slow = lowpass(x, i, value, a)
+    fast = lowpass(x, i + 1, value, DT / FAST_TAU)
     if was:
         return not (evidence and abs(slow) < 0.5 * lim and abs(fast) < 0.5 * FAST_FACTOR * lim)
     return abs(slow) > lim or abs(fast) > FAST_FACTOR * lim
@@ -274,7 +269,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     dv_raw = (v_med - x[g + I_V_PREV]) / DT
     x[g + I_V_PREV] = v_med
     if abs(dv_raw) <= DVDT_MAX:
-        _lp(x, g + I_DVDT, dv_raw, DT / DVDT_TAU)
+        lowpass(x, g + I_DVDT, dv_raw, DT / DVDT_TAU)
     dvdt = x[g + I_DVDT]
     rv = r_ref * v
     ay_bad = (flags_prev & XF_AY) != 0
@@ -323,7 +318,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         if x[g + I_DOFS_T] == 0.0:
             x[g + I_DOFS] = u[ob.DELTA] - d_straight  # the first sample: no low-pass lag
         x[g + I_DOFS_T] += DT
-        _lp(x, g + I_DOFS, u[ob.DELTA] - d_straight, DT / STEER_OFS_TAU)
+        lowpass(x, g + I_DOFS, u[ob.DELTA] - d_straight, DT / STEER_OFS_TAU)
     limit_ofs = cfg[G_OFS_STEER] / p[P_STEER_RATIO]
     ofs = x[g + I_DOFS]
     if abs(ofs) > limit_ofs:

@@ -137,12 +137,20 @@ def _lateral_degraded(q, loads: bool) -> None:
 
 
 @kernel
+def _fx_and_torques(q, code: int) -> None:
+    """Every longitudinal force and torque lowered to ``code``."""
+    for k in range(4):
+        _lower(q, QI_FX + k, code)
+        _lower(q, QI_T + k, code)
+
+
+@kernel
 def _longitudinal_degraded(q) -> None:
     """Vx, the longitudinal forces, torques and loads DEGRADED (an ax that is not right)."""
     _lower(q, QI_VX, Q_DEGRADED)
+    _fx_and_torques(q, Q_DEGRADED)
     for k in range(4):
-        for base in (QI_FX, QI_T, QI_FZ):
-            _lower(q, base + k, Q_DEGRADED)
+        _lower(q, QI_FZ + k, Q_DEGRADED)
 
 
 @kernel
@@ -165,9 +173,7 @@ def _cross_checks(io, c, out_val, q) -> bool:
         # out of the ekf's force balance, ay also held Fx to the tires (measured: ay out for a
         # braking in a turn, Fx 0.22-0.31 relative, torque 57-78 N m RMS): not VALID
         _lateral_degraded(q, True)
-        for k in range(4):
-            _lower(q, QI_FX + k, Q_DEGRADED)
-            _lower(q, QI_T + k, Q_DEGRADED)
+        _fx_and_torques(q, Q_DEGRADED)
     if xf & XF_AX:
         _longitudinal_degraded(q)
     if xf & XF_STEER:
@@ -175,24 +181,20 @@ def _cross_checks(io, c, out_val, q) -> bool:
             _lower(q, i, Q_INVALID)
         for k in range(4):
             _lower(q, QI_FY + k, Q_INVALID)
-            _lower(q, QI_FX + k, Q_DEGRADED)
-            _lower(q, QI_T + k, Q_DEGRADED)
+        _fx_and_torques(q, Q_DEGRADED)
     if xf & XF_AXLES:
         _lower(q, QI_VX, Q_INVALID)
         for i in (QI_VY, QI_BETA):
             _lower(q, i, Q_DEGRADED)
+        _fx_and_torques(q, Q_INVALID)
         for k in range(4):
-            _lower(q, QI_FX + k, Q_INVALID)
-            _lower(q, QI_T + k, Q_INVALID)
             out_val[io[O_WS_FAULT + k]] = WS_FRONT_REAR
     if c[C_AXLE_FLAG] + c[C_AXLE_FLAG + 1] > 0:
         # an axle out: the other axle's torques and Fx rest on half the wheel information and
         # the brake / drive split (measured: a rear axle out, the front Fx 2000 N off at the
         # end of a braking to 5 m/s): not VALID
         _lower(q, QI_VX, Q_DEGRADED)
-        for k in range(4):
-            _lower(q, QI_FX + k, Q_DEGRADED)
-            _lower(q, QI_T + k, Q_DEGRADED)
+        _fx_and_torques(q, Q_DEGRADED)
     if xf & XF_SCALE:
         _lower(q, QI_VX, Q_INVALID)
         for i in (QI_VY, QI_BETA):

@@ -48,7 +48,8 @@ SCALE_MAX = 0.08  # [-] a tire's scale error is within it; beyond, the IMU's gra
 
 
 @kernel
-def _lp(x, i: int, value: float, a: float) -> float:
+def lowpass(x, i: int, value: float, a: float) -> float:
+    """x[i] one step of a first-order low-pass (a = dt / tau) towards value; returns it."""
     x[i] += a * (value - x[i])
     return x[i]
 
@@ -91,8 +92,8 @@ def speed_scale(u, x, p, c, cfg, rg, r_f, r_r, v, drdt, held, imu_out, moving) -
         x[g + I_RHO] = ay / (tilt * rg * v) - 1.0
         x[g + I_RGW] = rg / r_w - 1.0
     x[g + I_RHO_T] += DT
-    rho = _lp(x, g + I_RHO, ay / (tilt * rg * v) - 1.0, a)
-    rgw = _lp(x, g + I_RGW, rg / r_w - 1.0, a)
+    rho = lowpass(x, g + I_RHO, ay / (tilt * rg * v) - 1.0, a)
+    rgw = lowpass(x, g + I_RGW, rg / r_w - 1.0, a)
     if x[g + I_RHO_T] < SCALE_TIME:
         return was
     if was:

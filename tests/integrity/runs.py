@@ -10,6 +10,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from plant.scenarios import LateralProgram, LongitudinalSegment, Scenario
 from tools.embedded import EmbeddedRun
 
 
@@ -36,3 +37,22 @@ def record(run: EmbeddedRun, what: Callable[[EmbeddedRun], object]) -> list:
 
     run.cycle = cycle
     return rows
+
+
+def straight_pedal(
+    v0: float, t_go: float, duration: float, *, brake: float = 0.0, throttle: float = 0.0
+) -> Scenario:
+    """Straight at v0 (speed held) on vehicle 2, then a constant pedal from ``t_go`` (brake
+    force [N], throttle [-])."""
+    return Scenario(
+        name="straight_pedal",
+        description="straight, speed held, then a constant pedal",
+        duration=duration,
+        initial_speed=v0,
+        vehicle=2,
+        longitudinal=(
+            LongitudinalSegment(t=0.0, mode="speed", speed=v0),
+            LongitudinalSegment(t=t_go, mode="pedal", throttle=throttle, brake_force=brake),
+        ),
+        lateral=LateralProgram(mode="swa", points=((0.0, 0.0),)),
+    )

@@ -20,9 +20,8 @@ from ecu.observer import MODE_EKF, MODE_PAPER
 from ecu.observer import slots as ob
 from ecu.runtime.iomap import I_WS, O_OFS_FLAG, O_WS_FAULT
 from ecu.runtime.slots import G_SPIKE_MAX
-from plant.scenarios import LateralProgram, LongitudinalSegment, Scenario
 from plant.sensors import slots as S
-from tests.integrity.runs import faulty, record
+from tests.integrity.runs import faulty, record, straight_pedal
 from tools.embedded import EmbeddedRun
 
 MODES = {"paper": MODE_PAPER, "ekf": MODE_EKF}
@@ -98,23 +97,6 @@ def test_the_substitute_of_a_flagged_wheel_in_a_turn_is_its_true_speed(mode: str
     assert np.abs(err).max() < 0.8
 
 
-def _straight(v0: float, t_go: float, duration: float, *, brake: float = 0.0,
-              throttle: float = 0.0) -> Scenario:  # fmt: skip
-    """Straight at v0 (speed held), then a constant pedal from ``t_go``."""
-    return Scenario(
-        name="straight_pedal",
-        description="straight, speed held, then a constant pedal",
-        duration=duration,
-        initial_speed=v0,
-        vehicle=2,
-        longitudinal=(
-            LongitudinalSegment(t=0.0, mode="speed", speed=v0),
-            LongitudinalSegment(t=t_go, mode="pedal", throttle=throttle, brake_force=brake),
-        ),
-        lateral=LateralProgram(mode="swa", points=((0.0, 0.0),)),
-    )
-
-
 def _ax_flag(run: EmbeddedRun) -> float:
     return float(run.ecu.outputs.values[run.ecu.io[O_OFS_FLAG + 2]])
 
@@ -126,7 +108,7 @@ def _ax_flag(run: EmbeddedRun) -> float:
 )  # fmt: skip
 def test_straight_braking_or_accelerating_raises_no_ax_offset_flag(mode, brake, throttle):
     # |ax| 0.9 to 1.2 m/s^2 for 2.5 s: under STEADY_AX, so the monitor judges all of it
-    run = EmbeddedRun(_straight(18.0, 1.5, 4.0, brake=brake, throttle=throttle),
+    run = EmbeddedRun(straight_pedal(18.0, 1.5, 4.0, brake=brake, throttle=throttle),
                       mode=MODES[mode], truth=True)  # fmt: skip
     rows = record(run, _ax_flag)
     res = run.run()
@@ -140,7 +122,7 @@ def test_straight_braking_or_accelerating_raises_no_ax_offset_flag(mode, brake, 
 @pytest.mark.parametrize("mode", MODES)
 def test_an_ax_offset_beyond_its_range_is_flagged(mode: str):
     # 2.5 m/s^2 (limit 1.5) while braking at ~1.2 m/s^2: the IMU reads ~+1.3, under STEADY_AX
-    run = EmbeddedRun(_straight(20.0, 1.5, 4.0, brake=200.0), mode=MODES[mode], truth=False)
+    run = EmbeddedRun(straight_pedal(20.0, 1.5, 4.0, brake=200.0), mode=MODES[mode], truth=False)
 
     def offset(t: float, meas) -> None:
         meas[S.AX] += 2.5

@@ -24,9 +24,8 @@ from ecu.observer import slots as S
 from ecu.observer.ekf_params import noise_slot
 from ecu.observer.ekf_slots import KW, XP
 from ecu.runtime import slots as rs
-from plant.scenarios import LateralProgram, LongitudinalSegment, Scenario
 from plant.sensors import slots as SS
-from tests.integrity.runs import faulty, record
+from tests.integrity.runs import faulty, record, straight_pedal
 from tools.embedded import EmbeddedRun
 from tools.faults import bus_wrapper
 
@@ -126,29 +125,13 @@ def test_an_imu_that_contradicts_the_model_drops_converged(signal: int, step: fl
     assert not conv[after].all(), "the IMU contradicts the model: CONVERGED must drop"
 
 
-def _straight_braking(v0: float, t_brake: float, force: float, duration: float) -> Scenario:
-    """Straight at v0, then ``force`` [N] on the brake pedal from ``t_brake``."""
-    return Scenario(
-        name="straight_braking",
-        description="straight, speed held, then a constant pedal force",
-        duration=duration,
-        initial_speed=v0,
-        vehicle=2,
-        longitudinal=(
-            LongitudinalSegment(t=0.0, mode="speed", speed=v0),
-            LongitudinalSegment(t=t_brake, mode="pedal", brake_force=force),
-        ),
-        lateral=LateralProgram(mode="swa", points=((0.0, 0.0),)),
-    )
-
-
 @pytest.mark.parametrize("mode", [MODE_EKF, MODE_PAPER], ids=["ekf", "paper"])
 def test_estimates_are_right_soon_after_a_wheel_speed_outage_through_braking(mode: int):
     # both wheel-speed frames lost for 0.8 s while braking at ~4 m/s^2: the car is ~3 m/s
     # slower when they return (the IMU and the steering stay valid)
     t0, t1 = 1.5, 2.3
     run = EmbeddedRun(
-        _straight_braking(25.0, 1.0, 1000.0, 3.3), mode=mode, truth=True,
+        straight_pedal(25.0, 1.0, 3.3, brake=1000.0), mode=mode, truth=True,
         bus_wrapper=bus_wrapper(f"drop:ids=0xA0/0xA1,start={t0},stop={t1}"),
     )  # fmt: skip
     res = run.run()
