@@ -22,6 +22,8 @@ sensor is compared with what the others imply, low-passed over G_X_TAU:
     ax                ax - dv/dt (the wheels' median, low-passed; a step of it is not taken)
                       beyond G_AX_LIMIT + 0.3 |ax|:
                       ax is out (u's ax := dv/dt), flagged ACCEL_FAULT
+                      (ay and ax are judged only below LIMIT_HANDLING of |r v| and |dv/dt|:
+                      at the friction limit the kinematics do not hold)
     steering          d - L r / v beyond
                           lim_d = G_STEER_LIMIT + 0.5 |L r / v| + 0.003 |ay| + 0.03 |dr/dt|
                       (the understeer of a car up to 0.003 rad per m/s^2): a flipped sign or
@@ -164,6 +166,9 @@ STEER_OFS_START = 0.05  # [s] straight driving seen before it is taken off the a
 EVIDENCE_AX = 1.0  # [m/s^2] |dv/dt| that shows the same for ax: a speed change
 RATE_SMOOTH = 0.1  # [s] low-pass of a signal before its rate of change is taken (``_rate``)
 DRDT_TAU = 0.05  # [s] low-pass of |dr/dt| (the limits' transient allowance)
+LIMIT_HANDLING = 0.8  # [g] |r v| or |dv/dt| beyond: the accelerometers' checks hold (measured:
+# sine with dwell, vehicle 2, Monte Carlo cars: at |r v| 0.9 g the inside front wheel spun up
+# 11 % in 0.1 s, the wheels' dv/dt read +4.7 m/s^2 and ax, then ay, were flagged on 6 of 24 runs)
 DVDT_MAX = 12.0  # [m/s^2] a per-cycle change of the median speed beyond: a step, not taken
 DVDT_TAU = 0.1  # [s] low-pass of dv/dt (the ax substitute: ABS ripple differentiated)
 
@@ -280,7 +285,11 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     known = p[P_K_PRESENT] == 1.0
     if known:
         tilt = 1.0 + p[P_G] * p[P_K_SUSP + 2] * p[P_K_GRAV]
-    if moving:
+    # at the friction limit the kinematics these checks rest on do not hold (dVy/dt is large;
+    # a spinning or locking wheel moves the wheels' dv/dt): judged only below LIMIT_HANDLING,
+    # taken from the kinematics (a stuck ay cannot suspend its own check); flags held meanwhile
+    limit_handling = max(abs(rv), abs(dvdt)) > LIMIT_HANDLING * p[P_G]
+    if moving and not limit_handling:
         big = max(abs(rv), abs(u[ob.AY]))
         if known:
             lim_ay = ROLL_KNOWN_FLOOR + ROLL_KNOWN_REL * big + ROLL_KNOWN_DYN * abs(v) * drdt

@@ -30,6 +30,8 @@ start VALID and are lowered by these rules (the worst wins):
                                                      VY, SIDESLIP                 DEGRADED
     every wheel off by one scale (speed scale)       VX                           INVALID
                                                      VY, SIDESLIP                 DEGRADED
+    ay = r v off in steady turns, unnamed (a tire,   VX, YAW_ANGLE                DEGRADED
+    the gyro or the calibration: speedscale)
     settling (G_SETTLE_CYCLES after an input was     every estimate but FZ        DEGRADED
     taken out, or the steering found wrong)
 The worst code of the cycle is counted (C_QUALITY_CYCLES), so a run's summary says how much
@@ -87,6 +89,7 @@ from ecu.runtime.slots import (
     C_INCONSISTENT,
     C_OFFSET_FLAGS,
     C_QUALITY_CYCLES,
+    C_SCALE_UNSURE,
     C_SETTLE_UNTIL,
     C_SPIKE_UNTIL,
     C_XFLAGS,
@@ -195,6 +198,9 @@ def _cross_checks(io, c, out_val, q) -> bool:
         # end of a braking to 5 m/s): not VALID
         _lower(q, QI_VX, Q_DEGRADED)
         _fx_and_torques(q, Q_DEGRADED)
+    if c[C_SCALE_UNSURE] > 0:  # ay = r v off, unnamed (``speedscale``): a tire or the gyro
+        _lower(q, QI_VX, Q_DEGRADED)
+        _lower(q, QI_YAW, Q_DEGRADED)
     if xf & XF_SCALE:
         _lower(q, QI_VX, Q_INVALID)
         for i in (QI_VY, QI_BETA):

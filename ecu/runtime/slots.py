@@ -75,7 +75,8 @@ C_AXLE_FLAG = 98  # 2: 1 while the front / rear axle is off as a whole (its whee
 C_XFLAGS_PREV = 100  # C_XFLAGS of the previous cycle
 C_SETTLE_UNTIL = 101  # cycle until which the estimates settle after an input was taken out
 C_GYRO_SCALE = 102  # 1 once the speed-scale check found the gyro's scale wrong (it stays out)
-N_COUNTERS = 103
+C_SCALE_UNSURE = 103  # 1 while ay = r v is off beyond speedscale.SCALE_UNSURE, unnamed
+N_COUNTERS = 104
 
 # --- configuration (float64) ------------------------------------------------------------
 G_TIMEOUT_CYCLES = 0  # an input older than this many cycles is timed out (3 periods)

@@ -7,11 +7,19 @@ learnt ones, else those integrity's straight-driving monitor sees):
     rho = ay / ((1 + g k_roll) r_g v) - 1 = -(the wheels' common scale error) + (the gyro's)
 and the wheels' own yaw rate r_w = (r_f + r_r) / 2 tells them apart: r_g / r_w - 1 moves with
 the wheels' error the same way and with the gyro's the other way. Low-passed (SCALE_TAU) over
-steady turns only; after SCALE_TIME of them, |rho| beyond SCALE_LIMIT is the gyro's scale
-(C_GYRO_SCALE: the gyro out for good) where r_g / r_w - 1 says so too, up to GYRO_SCALE_MAX;
-where it moves the same way as rho, up to SCALE_MAX, the wheels' (XF_SCALE: Vx INVALID);
-beyond, no tire explains it (the IMU's gravity or the roll gradient does not fit the car: no
-verdict). Judged only for a calibrated vehicle (an [estimator] section: its roll gradient).
+steady turns only; after SCALE_TIME of them:
+    |rho| > SCALE_UNSURE          something is off, not named: Vx and the yaw angle DEGRADED
+                                  (C_SCALE_UNSURE; a 3 % tire, a loaded car, a 5 % gyro)
+    |rho| > SCALE_LIMIT + ROLL_UNCERTAINTY (tilt - 1)   (what the roll's gravity could be
+                                  off by on a car loaded off its calibration; 4.2 % on
+                                  vehicle 2) a verdict:
+      the gyro's scale            where r_g / r_w - 1 says the same error (sign and size,
+                                  beyond the wheels' own bias RGW_RESOLVE), up to
+                                  GYRO_SCALE_MAX: C_GYRO_SCALE, the gyro out for good
+      the wheels' scale           where it moves the same way as rho, up to SCALE_MAX:
+                                  XF_SCALE, Vx INVALID; beyond, no tire explains it (the
+                                  IMU's gravity or the roll gradient does not fit the car)
+Judged only for a calibrated vehicle (an [estimator] section: its roll gradient).
 Measured fault-free (shipped scenarios, vehicles 1 and 2, the roll's gravity removed): rho
 -0.5 % at worst in the mean, +-1.5 % p5-p95 a sample; with the 'offsets' preset -0.45 %.
 """
@@ -24,7 +32,7 @@ from ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_K_SUSP
 from ecu.observer.ekf_slots import A_LEARN_T, KBAY, KBR, XAUX, XK
 from ecu.observer.ekf_update import L_AFTER
 from ecu.observer.params import P_G
-from ecu.runtime.slots import C_GYRO_SCALE, C_XFLAGS, G_MODE, G_OFS_MIN_TIME
+from ecu.runtime.slots import C_GYRO_SCALE, C_SCALE_UNSURE, C_XFLAGS, G_MODE, G_OFS_MIN_TIME
 
 # float states (relative to ob.X_INTEG), in crosscheck's block (I_X = 40)
 I_RHO = 65  # [-] low-passed ay / (r v) - 1 in steady turns (roll's gravity removed)
@@ -41,8 +49,18 @@ SCALE_AX = 1.5  # [m/s^2]
 SCALE_AY = 6.0  # [m/s^2] (beyond, the tires' own lateral slip grows)
 SCALE_TAU = 0.25  # [s]
 SCALE_TIME = 0.5  # [s] steady turning seen before it judges
-SCALE_LIMIT = 0.02  # [-]
+SCALE_LIMIT = 0.01  # [-] the floor of a verdict's limit, plus ...
+ROLL_UNCERTAINTY = 0.2  # [-] ... this share of the roll's gravity in ay (g k_roll): a car
+# 10 % heavier than its calibration read rho +2.0 % (campaign of Monte Carlo cars, vehicles 1
+# and 2, mass +-10 %, CG height 5 %: the gyro was named, or Vx sent INVALID, on 6 of 33 runs);
+# with vehicle 2's 15.8 % of roll gravity the limit is 4.2 %
+SCALE_UNSURE = 0.025  # [-] |rho| beyond: Vx and the yaw angle DEGRADED (a 3 % tire, unnamed)
+RGW_RESOLVE = 0.05  # [-] |r_g / r_w - 1| the wheels' yaw rate resolves (their own bias, fault-
+# free: -4.5..+0.9 %, vehicles 1 and 2): below, it cannot confirm a gyro scale error
 GYRO_SCALE_MAX = 0.5  # [-] a gyro's scale error the check names (the wheels' yaw rate agreeing)
+GYRO_AGREE_ABS = 0.05  # [-] rgw and the e rho implies agree within this, plus ...
+GYRO_AGREE_REL = 0.1  # [-] ... this share of e (measured, gyro scale -30..+30 %, vehicle 2:
+# they differed by 0.015-0.053; the two-track false alarm above, by 0.09)
 SCALE_MAX = 0.08  # [-] a tire's scale error is within it; beyond, the IMU's gravity or the roll
 # gradient does not fit the car (measured: the two-track plant, which has no roll, gave -13.5 %)
 
@@ -96,11 +114,24 @@ def speed_scale(u, x, p, c, cfg, rg, r_f, r_r, v, drdt, held, imu_out, moving) -
     rgw = lowpass(x, g + I_RGW, rg / r_w - 1.0, a)
     if x[g + I_RHO_T] < SCALE_TIME:
         return was
+    # beyond SCALE_UNSURE, something is off that ay = r v cannot name yet (a tire, the gyro,
+    # or the car off its calibration: Vx and the yaw angle DEGRADED, ``quality``); a verdict
+    # needs more than the roll's gravity could be off by (a loaded car, ROLL_UNCERTAINTY)
+    c[C_SCALE_UNSURE] = 1 if abs(rho) > SCALE_UNSURE else 0
+    limit = SCALE_LIMIT + ROLL_UNCERTAINTY * (tilt - 1.0)
     if was:
-        return abs(rho) > 0.5 * SCALE_LIMIT
-    if abs(rho) <= SCALE_LIMIT:
+        return abs(rho) > 0.5 * limit
+    if abs(rho) <= limit:
         return False
-    if rho * rgw < 0.0 and abs(rgw) > 0.5 * abs(rho) and abs(rho) <= GYRO_SCALE_MAX:
+    # a gyro scale error e reads rho = 1 / (1 + e) - 1 and rgw = e (+ the wheels' own bias):
+    # the gyro is named where both say the same e, not merely the same sign (measured: the
+    # two-track plant, no roll, under an ECU that compensates the roll's gravity, read rho
+    # -13.7 % and rgw +1.5..+6.7 % in its braking turn: no gyro error explains both)
+    e_rho = -rho / (1.0 + rho)
+    agree = abs(rgw - e_rho) <= GYRO_AGREE_ABS + GYRO_AGREE_REL * abs(e_rho)
+    # (and only where r_g / r_w says so beyond the wheels' own bias: RGW_RESOLVE)
+    resolved = abs(rgw) >= RGW_RESOLVE
+    if rho * rgw < 0.0 and agree and resolved and abs(e_rho) <= GYRO_SCALE_MAX:
         c[C_GYRO_SCALE] = 1  # the gyro's scale (the wheels' yaw rate says so too): it is out
         return False
     # the wheels' scale moves r_g / r_w the same way (not yet clear: no verdict yet); beyond

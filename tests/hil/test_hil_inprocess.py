@@ -43,6 +43,17 @@ BEHAVIOUR = ("ecu_present", "e2e_crc.", "e2e_counter.", "timeout_reaction.",
 
 
 def _session(make_ecu):
+    """One session; again (once) when the bench itself was starved: a bench that skipped a
+    tenth of its periods may not have played the gap or the probes (seen with three CPU-bound
+    processes on this 2-core box: 263 of 400 periods skipped), which judges nothing."""
+    for _attempt in range(2):
+        res, rec = _session_once(make_ecu)
+        if rec.skipped_periods * 10 < rec.timeline.periods:
+            break
+    return res
+
+
+def _session_once(make_ecu):
     ch = f"vecu-hil-{uuid.uuid4().hex[:8]}"
     bench_bus = can.Bus(interface="virtual", channel=ch)
     ecu_bus = can.Bus(interface="virtual", channel=ch)
@@ -69,7 +80,8 @@ def _session(make_ecu):
             th.join(timeout=10)
         bench_bus.shutdown()
         ecu_bus.shutdown()
-    return {r.name: r for r in run_checks(rec, rig.outputs, tolerances.load(TOLERANCES))}
+    res = {r.name: r for r in run_checks(rec, rig.outputs, tolerances.load(TOLERANCES))}
+    return res, rec
 
 
 def _failed(res: dict, prefix: str) -> dict[str, str]:

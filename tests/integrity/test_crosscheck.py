@@ -30,10 +30,13 @@ from ecu.runtime.iomap import (
     QI_VY,
     QI_YAW,
 )
-from ecu.runtime.quality import Q_INVALID, Q_VALID
+from ecu.runtime.quality import Q_DEGRADED, Q_INVALID, Q_VALID
+from ecu.runtime.slots import C_GYRO_SCALE, C_XFLAGS
 from plant.sensors.config import SensorConfig
 from plant.sensors.faults import SensorFault
+from tests.integrity.runs import record
 from tools.embedded import EmbeddedRun
+from tools.faults import FaultBus
 
 MODES = {"ekf": MODE_EKF, "paper": MODE_PAPER}
 ONSET = 2.0
@@ -206,12 +209,41 @@ def test_an_axle_mis_scaled_as_a_whole_is_taken_out(mode):
 
 def test_a_wrong_tire_size_on_every_wheel_takes_vx_down():
     """All four wheels 3 % fast (a wrong tire size) sent Vx 0.6 m/s off VALID: in a steady turn
-    ay = r v shows it, and Vx is sent INVALID (ekf mode: a calibrated vehicle)."""
-    rec = Rec("ekf", _fault("wheel_scale", wheels=WHEELS, size=0.03))
-    bad = np.flatnonzero((rec.t > ONSET) & (rec.q[:, QI_VX] == Q_INVALID))
-    assert bad.size, "a wrong tire size is found in the turn"
-    assert (rec.q[bad[0] :, QI_VX] == Q_INVALID).all(), "and stays found"
-    assert not (rec.ws != 0).any() and not rec.accel.any(), "blamed on no single sensor"
+    ay = r v shows it. 3 % is within what a car loaded off its calibration reads (the roll's
+    gravity): Vx DEGRADED, nothing named; 5 % is beyond: Vx INVALID, the speed scale named
+    (ekf mode: a calibrated vehicle)."""
+    for size, code in ((0.03, Q_DEGRADED), (0.05, Q_INVALID)):
+        rec = Rec("ekf", _fault("wheel_scale", wheels=WHEELS, size=size))
+        low = np.flatnonzero((rec.t > ONSET) & (rec.q[:, QI_VX] >= code))
+        assert low.size, f"a {size:.0%} wrong tire size is seen in the turn"
+        assert (rec.q[low[0] :, QI_VX] >= code).all(), "and stays seen"
+        assert not (rec.ws != 0).any() and not rec.accel.any(), "blamed on no single sensor"
+        assert not rec.gyro.any(), "not the gyro"
+        if code == Q_DEGRADED:
+            assert not (rec.q[:, QI_VX] == Q_INVALID)[rec.t > 0.5].any(), "not named at 3 %"
+
+
+def test_a_car_loaded_off_its_calibration_is_no_sensor_fault():
+    """A Monte Carlo car 9.5 % heavier than vehicle 2's calibration (gyro offset 0.09 deg/s):
+    the roll's gravity in ay is off its calibration, ay = r v read rho +2.0 % in the steady
+    turn, and the gyro was named (its scale) with the yaw rate INVALID to the end (campaign
+    tools/campaign/examples/false_alarms.toml, 6 of its first 33 runs)."""
+    from dataclasses import replace
+
+    from plant.scenarios import load as load_scenario
+    from tools.plantopts import sensor_config
+    from tools.vary import parse_vary
+
+    vary = parse_vary("mass=1.095007; cg_height=1.003194; friction=0.973197; gyro_offset=0.0925")
+    run = EmbeddedRun(
+        replace(load_scenario("paper_braking_in_turn"), vehicle=2), mode=MODE_EKF,
+        sensors=vary.sensors(sensor_config("realistic")), variation=vary.plant, bus="lockstep",
+    )  # fmt: skip
+    flags = record(run, lambda r: int(r.ecu.c[C_XFLAGS]) | int(r.ecu.c[C_GYRO_SCALE]) << 16)
+    q_r = record(run, lambda r: r.ecu.outputs.values[r.ecu.io[O_Q + QI_R]])
+    run.run()
+    assert not any(row[1] for row in flags), "no cross-check flag on a fault-free car"
+    assert not any(row[1] == Q_INVALID for row in q_r if row[0] > 0.5)
 
 
 def test_a_steering_offset_from_the_start_is_learnt_and_costs_no_yaw(clean):
@@ -229,3 +261,32 @@ def _yaw_error(rec: Rec) -> float:
     ok = np.flatnonzero(rec.q[:, QI_YAW] == Q_VALID)
     est, truth = rec.res.est["yaw"][ok], rec.res.truth["yaw"][ok]
     return float(np.max(np.abs((est - est[0]) - (truth - truth[0]))))
+
+
+def test_a_calibration_that_does_not_fit_is_not_blamed_on_the_gyro():
+    """The HIL rig's session (CI, 2026-12-23): the two-track plant has no roll, so its IMU reads
+    no roll gravity, while vehicle 2's calibration has the ECU take 15.8 % of ay off for it.
+    In the steady turn ay = r v then reads rho = -13.7 % and the wheels' yaw rate said the gyro
+    was +1.5..+6.7 % high: the same sign, so the gyro was named (scale error) and the yaw rate
+    sent INVALID to the end. A gyro scale error explains both only where they agree on its size.
+    (Seed 0 and the rig's 0.5 s wheel-speed gap at 1.5 s: named at 3.84 s before the fix.)"""
+    clock = {"run": None}
+
+    def gap(inner):
+        return FaultBus(
+            inner, "drop:ids=0xA0/0xA1,start=1.5,stop=2.0",
+            clock=lambda: round(clock["run"]._t_now * 1e9) if clock["run"] else 0,
+        )  # fmt: skip
+
+    run = EmbeddedRun(
+        "paper_braking_in_turn", model="twotrack", mode=MODE_EKF, duration=5.0, bus_wrapper=gap
+    )
+    clock["run"] = run
+    gyro = record(run, lambda r: r.ecu.outputs.values[r.ecu.io[O_GYRO_FAULT]])
+    q_r = record(run, lambda r: r.ecu.outputs.values[r.ecu.io[O_Q + QI_R]])
+    run.run()
+    t, q = np.array([row[0] for row in q_r]), np.array([row[1] for row in q_r])
+    assert (q[(t > 1.6) & (t < 1.9)] == Q_INVALID).all(), "the wheel speeds' gap was played"
+    assert max(row[1] for row in gyro) == 0, "the gyro is not blamed for a calibration"
+    after = t > 2.5  # after the gap (and its re-start), in the steady turn and its braking
+    assert after.sum() > 200 and (q[after] != Q_INVALID).all()
