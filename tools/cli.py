@@ -9,7 +9,9 @@ or unreadable file, a bus that cannot be opened, a scenario the plant cannot sim
 printed as one sentence on stderr with exit status 2, never a traceback (argparse's usage
 text is left out: ``vecu CMD --help`` has it); Ctrl-C, during start-up imports too, prints
 "interrupted" and exits with 130. Exit status 1 is the command's own verdict (a run with no
-valid estimate or figures that cannot be computed, a failed HIL check), stated on stderr.
+valid estimate or figures that cannot be computed, a failed HIL check), stated on stderr;
+``vecu mapping check`` exits 3 when nothing failed but some checks could not run (the log
+lacks the motion: the mapping is not confirmed).
 """
 
 from __future__ import annotations

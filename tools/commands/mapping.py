@@ -20,8 +20,13 @@ feeds each observer input, with unit, scale, offset, sign) must be right. Two he
       hand, while the car moves: wheel speeds against each other (one wheel off by a
       factor), yaw rate against the rear wheel-speed difference over the track, ay against
       yaw rate x speed, ax against the derivative of the mean wheel speed, steering against
-      yaw rate / speed. Prints each sign or scale it believes wrong and the mapping line to
-      change. Exit 0 when all pass, 1 when one fails, 2 on a bad file.
+      yaw rate / speed, each speed reference against the wheel speeds. Prints each sign
+      or scale it believes wrong and the mapping line to change. A check the log cannot
+      decide (judged on the correlation's significance and on the motion against the
+      signal's own noise, not on a fixed amplitude) says "not checked" and what to drive.
+      Exit 0: "all checks pass", every check ran and passed; 1: a check failed; 3: none
+      failed but some are not checked ("N checks pass, M not checked (...)": the mapping
+      is not confirmed yet, drive more); 2: a bad file or option.
 
   vecu mapping suggest --dbc DBC [--out FILE]
       drafts a mapping from the DBC's signal names and units (wheel speeds, yaw rate,
@@ -75,7 +80,7 @@ def _check(args) -> int:
     from ecu.com.codec import Codec
     from ecu.runtime.iomap import REQUIRED_INPUTS
     from tools.inspect.logio import check_readable, read_log
-    from tools.replay.check import check
+    from tools.replay.check import V_MOVING, check, speed_references
     from tools.replay.series import input_series
     from tools.replay.setup import load_foreign
 
@@ -103,23 +108,41 @@ def _check(args) -> int:
         print(f"{name:10s} {st.label[:28]:28s} {st.frames:7d} {rate:8.1f}  {rng}")
     lines = m.path.read_text().splitlines()
     findings = check(series, m)
-    print("checks (while moving above 5 m/s):")
-    wrong = 0
+    print(f"checks (while moving above {V_MOVING:g} m/s):")
+    wrong: list[str] = []
     for name, src in m.inputs.items():
         if not np.isfinite(series.values[name]).any():
-            wrong += 1
+            wrong.append(name)
             print(f"  WRONG {name}: never seen in the log ({src.message}, 0x{src.frame_id:X})")
     for f in findings:
-        tag = {True: "ok   ", False: "WRONG", None: "?    "}[f.ok]
-        print(f"  {tag} {f.input}: {f.text}")
+        tag = {True: "ok   ", False: "WRONG", None: "-    "}[f.ok]
+        label = f.input if f.table == "inputs" else f"reference.{f.input}"
+        print(f"  {tag} {label}: {'not checked: ' if f.ok is None else ''}{f.text}")
         if f.ok is False:
-            wrong += 1
-            src = m.inputs.get(f.input)
+            wrong.append(label)
+            src = (m.inputs if f.table == "inputs" else m.reference).get(f.input)
             if src is not None and src.line:
                 fix = f.fix.replace("flip sign", f"set sign = {-src.sign:g}")
                 print(f"        change {m.path.name}:{src.line}: {lines[src.line - 1].strip()}")
                 print(f"        -> {fix}")
-    print(
-        "all checks pass" if not wrong else f"{wrong} check(s) failed: fix the mapping lines above"
-    )
-    return 1 if wrong else 0
+    others = [n for n in m.reference if n not in speed_references(m)]
+    if others:
+        print(f"  (reference {', '.join(others)}: not a speed, nothing to check it against)")
+    print(verdict(findings, wrong))
+    return 1 if wrong else 3 if any(f.ok is None for f in findings) else 0
+
+
+def verdict(findings, wrong: list[str]) -> str:
+    """The last line: all pass only when every check ran and passed."""
+    passed = sum(f.ok is True for f in findings)
+    unchecked = [f for f in findings if f.ok is None]
+    names = ", ".join(f.input if f.table == "inputs" else f"reference.{f.input}"
+                      for f in unchecked)  # fmt: skip
+    lacks = " and ".join(dict.fromkeys(f.lacks for f in unchecked if f.lacks))
+    todo = f"{len(unchecked)} not checked ({names}): the log lacks {lacks}" if unchecked else ""
+    if wrong:
+        return (f"{len(wrong)} check(s) failed ({', '.join(wrong)}): fix the mapping lines "
+                f"above{f'; {todo}' if todo else ''}")  # fmt: skip
+    if unchecked:
+        return f"{passed} checks pass, {todo}; drive what the lines above say and check again"
+    return "all checks pass"

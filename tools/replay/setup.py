@@ -2,7 +2,9 @@
 
 ``load_foreign(mapping, dbc, params)`` loads the car's DBC leniently (``dbcload``), the
 mapping against it (``mapping.load_mapping``, with ``params`` overriding the mapping's), and
-collects the warnings the run can go on with (broken messages the mapping does not read).
+collects the warnings the run can go on with (broken messages the mapping does not read; a
+``scale`` that looks like a unit conversion on an entry whose unit is converted already,
+``scale_warnings``: the factor would apply twice).
 None when neither --mapping nor --dbc is given (a log of our own bus).
 """
 
@@ -14,6 +16,7 @@ from pathlib import Path
 from tools.errors import UserError
 from tools.replay.dbcload import broken_messages, load_foreign_dbc
 from tools.replay.mapping import Mapping, load_mapping
+from tools.replay.units import scale_as_unit, to_si
 
 BROKEN_LISTED = 8
 
@@ -46,4 +49,21 @@ def load_foreign(mapping: str | None, dbc: Path | None, params: str | None) -> F
             f"the DBC {dbc.name} has {len(names)} broken message{'s' if len(names) > 1 else ''} "
             f"the mapping does not read, ignored: {shown} ({first})"
         )
-    return Foreign(db, m, warnings)
+    return Foreign(db, m, warnings + scale_warnings(m))
+
+
+def scale_warnings(m: Mapping) -> list[str]:
+    """One warning per entry whose scale repeats a unit conversion its unit already makes."""
+    out = []
+    for table, sources in (("inputs", m.inputs), ("reference", m.reference)):
+        for name, src in sources.items():
+            looks = scale_as_unit(src.scale)
+            if not looks or not src.unit or to_si(src.unit) == 1.0:
+                continue
+            key = m.keys.get(name, name) if table == "inputs" else name
+            out.append(
+                f"{m.path.name}:{src.line}: {table}.{key} has scale = {src.scale:g}, a {looks} "
+                f"factor, on top of its unit {src.unit!r}, which is converted to {src.si_unit} "
+                f"already: the factor applies twice; remove scale unless the signal needs it"
+            )
+    return out

@@ -72,3 +72,35 @@ def dimension(unit: str) -> str | None:
 def to_si(unit: str) -> float:
     """Factor from ``unit`` to its dimension's SI unit (``KeyError`` for an unknown unit)."""
     return UNITS[normalise(unit)][1]
+
+
+# a speed reading r times the true one: (r, the likely mistake)
+_SPEED_MISTAKES = (
+    (1 / 3.6, "a km/h factor applied twice, or m/s read as km/h"),
+    (3.6, "km/h read as m/s"),
+    (1 / 1.609344, "mph read as km/h"),
+    (1.609344, "km/h read as mph"),
+    (1 / 0.44704, "mph read as m/s"),
+    (0.44704, "m/s read as mph"),
+)
+
+
+def speed_factor_name(ratio: float) -> str:
+    """The unit mistake a speed reading ``ratio`` times the true one points to ("" none)."""
+    for f, text in _SPEED_MISTAKES:
+        if ratio > 0 and abs(math.log(ratio / f)) < 0.03:
+            return text
+    return ""
+
+
+def scale_as_unit(scale: float) -> str:
+    """The unit conversion a mapping's ``scale`` looks like ("km/h -> m/s"), "" for none."""
+    for unit, (dim, f) in UNITS.items():
+        si = SI[dim]
+        if f == 1.0 or scale <= 0:
+            continue
+        if abs(math.log(scale / f)) < 0.01:
+            return f"{unit} -> {si}"
+        if abs(math.log(scale * f)) < 0.01:
+            return f"{si} -> {unit}"
+    return ""
