@@ -120,6 +120,14 @@ def test_report_of_something_else_is_one_sentence(tmp_path, capsys):
     assert main(["report", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "is not a vecu run folder" in err and len(err.strip().splitlines()) == 1
+    assert "nor a vecu replay folder" in err and "estimates.csv is missing" in err
+    # a folder with a summary and a table that is neither a run's nor a replay's
+    (tmp_path / "summary.json").write_text("{}")
+    (tmp_path / "estimates.csv").write_text("t,valid,est_vx\n0,1,2\n")
+    assert main(["report", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "nor a vecu replay folder" in err and "traffic.log is missing" in err
+    assert len(err.strip().splitlines()) == 1 and not (tmp_path / "report").exists()
     assert main(["report", str(tmp_path / "nothing.log")]) == 2
     assert "does not exist" in capsys.readouterr().err
 

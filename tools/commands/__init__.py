@@ -41,7 +41,8 @@ COMMANDS: dict[str, Command] = {
         "check another car's mapping against its log (signs, scales), or draft one from its DBC",
     ),
     "report": Command(
-        "report", "the paper's figures (PNG) and a metrics page (Markdown, HTML) for a run"
+        "report",
+        "the paper's figures (PNG) and a metrics page (Markdown, HTML) for a run or a replay",
     ),
     "bench": Command(
         "bench",

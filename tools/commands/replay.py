@@ -18,6 +18,7 @@ from tools.modes import CHOICES, resolve_mode
 from tools.modes import HELP as MODE_HELP
 from tools.replay import counters as cnt
 from tools.replay.candump import CandumpWriter
+from tools.replay.columns import UNITS_NAME, units_doc
 from tools.replay.convert import OUR_MESSAGES, ForeignConverter
 from tools.replay.coverage import judge
 from tools.replay.outputs import Staged, refuse_inputs
@@ -50,7 +51,9 @@ anyway); an input that covers only part of the log is a warning.
 Writes into --out (default runs/replay-<log name>), each file renamed into place only when
 the replay succeeded (never over an input):
   ecu.log         the ECU's frames, candump -L (--log FILE for another name or format)
-  estimates.csv   t, valid, est_*, ref_* (a mapping's references, in SI units), segment
+  estimates.csv   t, valid, est_*, ref_* (a mapping's references, in SI units), segment,
+                  q_* (the ECU's quality of each estimate: 0 VALID, 1 DEGRADED, 2 INVALID)
+  estimates.units.json  each column of estimates.csv: its unit and what it is
   summary.json    frames, segments, inputs seen, counters (E2E by name), stopped_by;
                   for a log of our bus with truth frames (vecu run's traffic.log) also
                   metrics: the estimates scored against that truth as vecu run scores them
@@ -115,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
     out = args.out or Path("runs") / f"replay-{args.log.stem}"
     log_path = args.out_log or out / "ecu.log"
     finals = {"ECU log": log_path, "estimates table": out / "estimates.csv",
-              "summary": out / "summary.json"}  # fmt: skip
+              "units": out / UNITS_NAME, "summary": out / "summary.json"}  # fmt: skip
     refuse_inputs(finals, {"input log": args.log, "DBC": args.dbc,
                            "mapping": mapping.path if mapping else None})  # fmt: skip
     warnings = list(foreign.warnings) if foreign else []
@@ -144,6 +147,8 @@ def run(args: argparse.Namespace) -> int:
             sink.close()
         doc = _check_and_summarise(args, rep, res, warnings, stop.signal_name, ecu)
         doc["metrics"] = truth.metrics() if truth is not None else None
+        units = units_doc(EST_KEYS, doc["reference_units"], ecu.outputs.db)
+        staged.path(finals["units"]).write_text(json_text(units))
         staged.path(finals["summary"]).write_text(json_text(doc))  # standard JSON (no NaN)
         staged.commit()
     except BaseException:
@@ -160,7 +165,7 @@ def run(args: argparse.Namespace) -> int:
         print(json_text(doc))
     else:
         _print(args, doc, res)
-        print(f"wrote {log_path}, {finals['estimates table']}, {finals['summary']}")
+        print(f"wrote {log_path}, {finals['estimates table']} ({UNITS_NAME}), {finals['summary']}")
     return 0
 
 

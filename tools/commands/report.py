@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 
 NAME = "report"
-HELP = "the paper's figures (PNG) and a metrics page (Markdown, HTML) for a run"
+HELP = "the paper's figures (PNG) and a metrics page (Markdown, HTML) for a run or a replay"
 DESCRIPTION = """\
 From a `vecu run` folder (estimates.csv + traffic.log) or a log of our bus with truth
 frames, draw for Vx, Vy, yaw angle, sideslip, Fx, Fy, Fz and T (FL and RR wheels) the
@@ -17,14 +17,23 @@ and write report.md / report.html with the metrics table beside the paper's figu
 (SPEC section 5). `vecu run` calls it at the end unless given --no-report. The old report
 in the folder is replaced only once the new one is complete; the folder is locked meanwhile.
 
+From a `vecu replay` folder (estimates.csv, summary.json, ecu.log): figures of the
+estimates, the mapping's references, the input frames (if replayed with --with-inputs) and
+the quality of each estimate over time, a page with the inputs seen and the share of cycles
+each estimate was VALID / DEGRADED / INVALID, and report.json; no truth comparison (a replay
+folder has no ground truth; an own log's truth score from summary.json is shown as it is).
+
 Examples:
   vecu report runs/paper_braking_in_turn-mb-seed0
   vecu report traffic.log --out /tmp/report
+  vecu report runs/replay-can_sample
 """
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("run", type=Path, metavar="RUN", help="run folder or log with truth frames")
+    p.add_argument(
+        "run", type=Path, metavar="RUN", help="run or replay folder, or log with truth frames"
+    )
     p.add_argument("--out", type=Path, metavar="DIR", help="output folder (default RUN/report)")
     p.add_argument("--params", metavar="NAME|FILE", help="vehicle parameters of the BO model")
     p.add_argument("--no-progress", action="store_true", help="no progress on stderr")

@@ -36,6 +36,7 @@ from ecu.runtime.clock import ECU_CYCLE_NS, RateKeeper
 from ecu.runtime.ecu import ObserverEcu
 from tools.embedded import ESTIMATES
 from tools.replay import counters as cnt
+from tools.replay.columns import quality_slots
 from tools.replay.convert import ForeignConverter, Stream
 from tools.replay.sinks import MemorySink
 from tools.replay.timeline import DEFAULT_MAX_GAP_S, DEFAULT_REORDER_S, Timeline
@@ -50,6 +51,7 @@ class ReplayResult:
     t0: float  # [s] timestamp of the log's first frame
     est: dict[str, np.ndarray]  # sent estimates (NaN = sent invalid), EST_KEYS
     valid: np.ndarray  # 1 where the dependent estimates were sent valid
+    quality: dict[str, np.ndarray] = field(default_factory=dict)  # EST_KEYS: 0/1/2 per cycle
     refs: dict[str, np.ndarray] = field(default_factory=dict)  # mapping references
     segment: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     cycles: int = 0
@@ -107,6 +109,7 @@ class Replayer:
             o.signal_slot("EST_VEHICLE_ANGLES", "YAW_ANGLE"),
             o.signal_slot("EST_VEHICLE_ANGLES", "YAW_TURNS"),
         )
+        self._q = quality_slots(EST_KEYS, ecu.io)  # EST_QUALITY: the code of each estimate
         self.ref_names = list(converter.mapping.reference) if converter else []
 
     # --- the loop ---------------------------------------------------------------------------
@@ -180,6 +183,7 @@ class Replayer:
             t0=0.0 if math.isnan(t0) else t0,
             est=res.get("est", {k: np.zeros(0) for k in EST_KEYS}),
             valid=res.get("valid", np.zeros(0, np.int8)),
+            quality=res.get("quality", {}),
             refs=res.get("refs", {}),
             segment=res.get("segment", np.zeros(0, np.int64)),
             cycles=self.cycles,
@@ -311,7 +315,8 @@ class Replayer:
         self.valid_cycles += int(valid.sum())
         est = np.column_stack([est, yaw])
         seg = meta[:, 1].astype(np.int64)
-        self._sink.write(meta[:, 0], seg, valid, est, self._refs[:n])
+        quality = vals[:, self._q].astype(np.int8)
+        self._sink.write(meta[:, 0], seg, valid, est, self._refs[:n], quality)
         if self.truth is not None and self.converter is None:
             self.truth.estimates(seg, valid, est)
         self.out += n * len(ecu_ids := self.ecu.outputs.frame_id)

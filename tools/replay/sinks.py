@@ -2,9 +2,9 @@
 
 ``CsvSink`` streams them to ``estimates.csv`` (memory bounded whatever the log's length);
 ``MemorySink`` keeps them as arrays (tests, the API, ``vecu mapping check``). Each block is
-(t [s after the log's first frame], segment, valid, estimates [n, EST_KEYS], references).
-Columns of the CSV: t, valid, est_<key> for the keys of ``runner.EST_KEYS``, ref_<name>
-for the mapping's references, then segment.
+(t [s after the log's first frame], segment, valid, estimates [n, EST_KEYS], references,
+quality [n, EST_KEYS]: the ECU's code per estimate, 0 VALID, 1 DEGRADED, 2 INVALID).
+The CSV's columns and their units: ``tools.replay.columns``.
 """
 
 from __future__ import annotations
@@ -15,14 +15,20 @@ from typing import TextIO
 
 import numpy as np
 
+from tools.replay.columns import header
+
 
 class MemorySink:
     def __init__(self, ref_names: Sequence[str] = ()) -> None:
         self.ref_names = list(ref_names)
         self._parts: list[tuple] = []
 
-    def write(self, t, seg, valid, est, refs) -> None:
-        self._parts.append((t.copy(), seg.copy(), valid.copy(), est.copy(), refs.copy()))
+    def write(self, t, seg, valid, est, refs, quality=None) -> None:
+        if quality is None:
+            quality = np.full(est.shape, -1, np.int8)
+        self._parts.append(
+            (t.copy(), seg.copy(), valid.copy(), est.copy(), refs.copy(), quality.copy())
+        )
 
     def result(self) -> dict:
         from tools.replay.runner import EST_KEYS
@@ -31,14 +37,17 @@ class MemorySink:
             est = np.zeros((0, len(EST_KEYS)))
             refs = np.zeros((0, len(self.ref_names)))
             t, seg, valid = np.zeros(0), np.zeros(0, np.int64), np.zeros(0, np.int8)
+            quality = np.zeros((0, len(EST_KEYS)), np.int8)
         else:
-            t, seg, valid, est, refs = (np.concatenate(x) for x in zip(*self._parts, strict=True))
+            parts = zip(*self._parts, strict=True)
+            t, seg, valid, est, refs, quality = (np.concatenate(x) for x in parts)
         return {
             "t": t,
             "segment": seg,
             "valid": valid,
             "est": {k: est[:, i] for i, k in enumerate(EST_KEYS)},
             "refs": {k: refs[:, i] for i, k in enumerate(self.ref_names)},
+            "quality": {k: quality[:, i] for i, k in enumerate(EST_KEYS)},
         }
 
 
@@ -50,15 +59,15 @@ class CsvSink:
 
         self.ref_names = list(ref_names)
         self._f: TextIO = path.open("w", newline="")
-        cols = ["t", "valid", *[f"est_{k}" for k in EST_KEYS],
-                *[f"ref_{k}" for k in self.ref_names], "segment"]  # fmt: skip
-        self._f.write(",".join(cols) + "\n")
-        n = len(EST_KEYS) + len(self.ref_names)
-        self._fmt = "%.3f,%d," + ",".join(["%.6g"] * n) + ",%d\n"
+        self._f.write(",".join(header(EST_KEYS, self.ref_names)) + "\n")
+        n, q = len(EST_KEYS) + len(self.ref_names), len(EST_KEYS)
+        self._fmt = "%.3f,%d," + ",".join(["%.6g"] * n) + ",%d" + ",%d" * q + "\n"
 
-    def write(self, t, seg, valid, est, refs) -> None:
+    def write(self, t, seg, valid, est, refs, quality=None) -> None:
+        if quality is None:
+            quality = np.full(est.shape, -1, np.int8)
         fmt = self._fmt
-        rows = np.column_stack([t, valid, est, refs, seg]).tolist()
+        rows = np.column_stack([t, valid, est, refs, seg, quality]).tolist()
         self._f.write("".join(fmt % tuple(r) for r in rows))
 
     def close(self) -> None:

@@ -9,6 +9,11 @@ Writing is safe (``tools.fileio``): the output folder is checked before the work
 while it is written; the figures are drawn into a temporary folder beside ``figures/`` and the
 pages into temporary files, and all of them replace the old ones only when everything was
 drawn, so a failure leaves the previous report whole.
+
+A ``vecu replay`` folder (``replaydata.is_replay_folder``) gets its own report, written the
+same safe way: figures of the estimates, references, inputs and quality (``replayfigs``),
+the page without a truth comparison and ``report.json`` instead of ``metrics.json``
+(``replaypage``).
 """
 
 from __future__ import annotations
@@ -24,10 +29,14 @@ from plant import scenarios
 from tools.embedded import observer_params_for
 from tools.fileio import OutputDir
 from tools.progress import KERNELS_CODEC, KERNELS_OPEN_LOOP, Progress, compile_notice
+from tools.report import replaypage
 from tools.report.figures import make_figures
 from tools.report.openloop import open_loop
 from tools.report.page import table_rows, write_html, write_markdown
-from tools.report.rundata import load_run
+from tools.report.replaydata import is_replay_folder, load_replay
+from tools.report.replayfigs import make_figures as replay_figures
+from tools.report.replayfigs import quality_shares
+from tools.report.rundata import check_run_folder, load_run
 from tools.report.score import score
 
 
@@ -66,10 +75,15 @@ def build_report(
     run = Path(run)
     out = Path(out_dir) if out_dir else default_out(run)
     with OutputDir(out, option if out_dir else None, [(run, "RUN")]) as od:
-        if progress:
+        replay = is_replay_folder(run)
+        if run.is_dir() and not replay:
+            check_run_folder(run)  # before any work: neither a run nor a replay folder
+        if progress and not replay:  # a replay's report runs no compiled kernel
             compile_notice("vecu report", KERNELS_CODEC + KERNELS_OPEN_LOOP)
         bar = Progress("vecu report", 4, "steps", enabled=progress, every_s=5.0)
         with bar:
+            if replay:
+                return _build_replay(run, od, bar)
             return _build(run, od, params, bar)
 
 
@@ -90,10 +104,7 @@ def _build(run: Path, od: OutputDir, params: str | None, bar: Progress):
         else run.name
     )
     title = f"vecu report: {what}"
-    staging = Path(tempfile.mkdtemp(prefix=".figures.tmp-", dir=out))
-    mask = os.umask(0)
-    os.umask(mask)
-    staging.chmod(0o777 & ~mask)  # mkdtemp makes it private; the figures are not
+    staging = _staging(out)
     try:
         drawn = make_figures(data, bo, staging, what)
         bar.update_to(3)
@@ -110,6 +121,40 @@ def _build(run: Path, od: OutputDir, params: str | None, bar: Progress):
         shutil.rmtree(staging, ignore_errors=True)
     bar.update_to(4)
     return Report(out, figures, md, page, uio_m, bo_m)
+
+
+def _build_replay(run: Path, od: OutputDir, bar: Progress) -> Report:
+    out = od.path
+    data = load_replay(run)
+    bar.update_to(1)
+    shares = quality_shares(data)
+    what = f"replay of {Path(str(data.meta.get('log', run.name))).name}"
+    title = f"vecu report: {what}"
+    bar.update_to(2)
+    staging = _staging(out)
+    try:
+        drawn = replay_figures(data, staging, what)
+        bar.update_to(3)
+        figures = {stem: out / "figures" / p.name for stem, p in drawn.items()}
+        md, page = out / "report.md", out / "report.html"
+        replaypage.write_markdown(od.pending(md.name), title, data, shares, figures)
+        replaypage.write_html(od.pending(page.name), title, data, shares, drawn)
+        metrics = data.meta.get("metrics") or None
+        od.write_json("report.json", {"truth": False, "quality_share": shares, "metrics": metrics})
+        _swap_in(staging, out / "figures")
+        od.commit()
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    bar.update_to(4)
+    return Report(out, figures, md, page, metrics or {}, {})
+
+
+def _staging(out: Path) -> Path:
+    staging = Path(tempfile.mkdtemp(prefix=".figures.tmp-", dir=out))
+    mask = os.umask(0)
+    os.umask(mask)
+    staging.chmod(0o777 & ~mask)  # mkdtemp makes it private; the figures are not
+    return staging
 
 
 def _meta_lines(run: Path, data, params: str) -> list[str]:

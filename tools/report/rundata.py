@@ -109,14 +109,23 @@ def _read_csv(path: Path) -> dict[str, np.ndarray]:
     return {name: data[:, j] for j, name in enumerate(head)}
 
 
+def check_run_folder(path: Path) -> None:
+    """``UserError`` (one sentence) unless ``path`` holds a run's estimates.csv and traffic.log."""
+    for p in (path / "estimates.csv", path / "traffic.log"):
+        if not p.is_file():
+            raise UserError(
+                f"{path} is not a vecu run folder (estimates.csv, traffic.log) nor a vecu "
+                f"replay folder (estimates.csv of vecu replay, summary.json): {p.name} "
+                "is missing"
+            )
+
+
 def load_run(path: str | Path) -> RunData:
     """The report's data from a run folder or a log file (see the module docstring)."""
     path = Path(path)
     if path.is_dir():
         csv_path, log_path = path / "estimates.csv", path / "traffic.log"
-        for p in (csv_path, log_path):
-            if not p.is_file():
-                raise UserError(f"{path} is not a vecu run folder: {p.name} is missing")
+        check_run_folder(path)
         c = _read_csv(csv_path)
         series = _log_series(log_path)
         meta = {}
