@@ -39,7 +39,8 @@ O_OFS_LEARNT = 86
 O_OFS = 87  # 3: gyro, ay, ax offsets
 O_QVAL = 90  # 21: the value slots of the estimates, in QUALITY_ORDER
 O_GYRO_FAULT, O_ACCEL_FAULT, O_STEER_FAULT, O_SCALE_FAULT = 111, 112, 113, 114
-N_IOMAP = 115
+O_SCALE_UNSURE = 115
+N_IOMAP = 116
 # estimates in the order of the quality signals Q_<name> (EST_QUALITY)
 QUALITY_ORDER = (
     "VX",
@@ -78,7 +79,12 @@ REQUIRED_OUTPUTS = {
         "DEADLINE_MISSES",
         "CYCLE_COUNTER",
     ],
-    "EST_QUALITY": [*[f"Q_{n}" for n in QUALITY_ORDER], "SENSOR_FAULT", "SPEED_SCALE_FAULT"],
+    "EST_QUALITY": [
+        *[f"Q_{n}" for n in QUALITY_ORDER],
+        "SENSOR_FAULT",
+        "SPEED_SCALE_FAULT",
+        "SCALE_UNSURE",
+    ],
     "ECU_DIAG": [
         *[f"WS_FAULT_{w}" for w in WHEELS],
         "GYRO_OFFSET_RANGE",
@@ -136,6 +142,7 @@ def build_iomap(inputs: Codec, outputs: Codec) -> np.ndarray:
         m[O_Q + i] = s_out("EST_QUALITY", f"Q_{name}")
     m[O_SENSOR_FAULT] = s_out("EST_QUALITY", "SENSOR_FAULT")
     m[O_SCALE_FAULT] = s_out("EST_QUALITY", "SPEED_SCALE_FAULT")
+    m[O_SCALE_UNSURE] = s_out("EST_QUALITY", "SCALE_UNSURE")
     for k, w in enumerate(WHEELS):
         m[O_WS_FAULT + k] = s_out("ECU_DIAG", f"WS_FAULT_{w}")
     for i, sig in enumerate(("GYRO", "AY", "AX")):

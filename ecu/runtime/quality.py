@@ -31,7 +31,8 @@ start VALID and are lowered by these rules (the worst wins):
     every wheel off by one scale (speed scale)       VX                           INVALID
                                                      VY, SIDESLIP                 DEGRADED
     ay = r v off in steady turns, unnamed (a tire,   VX, YAW_ANGLE                DEGRADED
-    the gyro or the calibration: speedscale)
+    the gyro or the calibration: speedscale;
+    EST_QUALITY.SCALE_UNSURE)
     settling (G_SETTLE_CYCLES after an input was     every estimate but FZ        DEGRADED
     taken out, or the steering found wrong)
 The worst code of the cycle is counted (C_QUALITY_CYCLES), so a run's summary says how much
@@ -68,6 +69,7 @@ from ecu.runtime.iomap import (
     O_Q,
     O_QVAL,
     O_SCALE_FAULT,
+    O_SCALE_UNSURE,
     O_SENSOR_FAULT,
     O_STEER_FAULT,
     O_TURNS,
@@ -206,6 +208,7 @@ def _cross_checks(io, c, out_val, q) -> bool:
         for i in (QI_VY, QI_BETA):
             _lower(q, i, Q_DEGRADED)
     out_val[io[O_SCALE_FAULT]] = 1.0 if xf & XF_SCALE else 0.0
+    out_val[io[O_SCALE_UNSURE]] = 1.0 if c[C_SCALE_UNSURE] > 0 else 0.0
     if c[C_CYCLES] < c[C_SETTLE_UNTIL]:
         for i in range(QI_FZ):
             _lower(q, i, Q_DEGRADED)

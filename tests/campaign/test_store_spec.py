@@ -104,3 +104,17 @@ def test_variation_changes_the_plant_car_only():
     with pytest.raises(ConfigError):
         parse_vary("mass=1.1; wings=2")
     assert dataclasses.astuple(parse_vary("mass=1.25; friction=0.5").plant)[:3] == (1.25, 1.0, 0.5)
+
+
+def test_every_shipped_example_spec_loads_with_the_runs_it_promises():
+    """The examples' headers state their run counts (the false-alarm figures of
+    docs/FALSE_ALARMS.md come from false_alarms.toml's 192)."""
+    from pathlib import Path
+
+    examples = Path(__file__).parents[2] / "tools" / "campaign" / "examples"
+    specs = [p for p in sorted(examples.glob("*.toml")) if p.stem != "sensor_fault"]  # (sensors)
+    counts = {p.stem: len(load_spec(p).cells) for p in specs}
+    assert counts["false_alarms"] == 192 and counts["demo"] == 48
+    fa = load_spec(examples / "false_alarms.toml").cells
+    assert {c.model for c in fa} == {"mb"} and {c.vehicle for c in fa} == {1, 2}
+    assert not any(c.faults for c in fa), "fault-free runs only"

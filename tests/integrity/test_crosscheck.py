@@ -19,6 +19,7 @@ from ecu.runtime.iomap import (
     O_ACCEL_FAULT,
     O_GYRO_FAULT,
     O_Q,
+    O_SCALE_UNSURE,
     O_SENSOR_FAULT,
     O_STEER_FAULT,
     O_WS_FAULT,
@@ -65,6 +66,7 @@ class Rec:
                 [v[io[O_Q + i]] for i in range(21)]
                 + [v[io[O_WS_FAULT + k]] for k in range(4)]
                 + [v[io[i]] for i in (O_GYRO_FAULT, O_ACCEL_FAULT, O_STEER_FAULT, O_SENSOR_FAULT)]
+                + [v[io[O_SCALE_UNSURE]]]
             )
 
         run.cycle = cycle
@@ -73,6 +75,7 @@ class Rec:
         self.t = self.res.t
         self.q, self.ws = a[:, :21], a[:, 21:25]
         self.gyro, self.accel, self.steer, self.fault = a[:, 25], a[:, 26], a[:, 27], a[:, 28]
+        self.unsure = a[:, 29]  # EST_QUALITY.SCALE_UNSURE
 
     def error(self, name: str) -> np.ndarray:
         return np.abs(self.res.est[name] - self.res.truth[name])
@@ -219,6 +222,7 @@ def test_a_wrong_tire_size_on_every_wheel_takes_vx_down():
         assert (rec.q[low[0] :, QI_VX] >= code).all(), "and stays seen"
         assert not (rec.ws != 0).any() and not rec.accel.any(), "blamed on no single sensor"
         assert not rec.gyro.any(), "not the gyro"
+        assert (rec.unsure[low[0] :] == 1).all(), "the reason is in EST_QUALITY"
         if code == Q_DEGRADED:
             assert not (rec.q[:, QI_VX] == Q_INVALID)[rec.t > 0.5].any(), "not named at 3 %"
 
