@@ -388,3 +388,22 @@ def test_vecu_run_with_a_bad_fault_file_exits_2_with_one_line(tmp_path):
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "size must be in [-0.5, 0.5]" in lines[0], res.stderr
     assert "Traceback" not in res.stderr and not (tmp_path / "run").exists()
+
+
+def test_the_sensor_file_of_vecu_plant_help_loads_with_its_fault(tmp_path):
+    """The [[fault]] example `vecu plant --help` teaches is a file the plant takes as it is."""
+    from tools.commands.plant import DESCRIPTION
+    from tools.plantopts import sensor_config
+
+    text = DESCRIPTION.split("a sensor file with a fault", 1)[1].split("\n\n", 1)[0]
+    body = [ln[2:] for ln in text.splitlines()[2:] if ln.startswith("  ")]
+    path = tmp_path / "from_help.toml"
+    path.write_text("\n".join(body) + "\n")
+    cfg = sensor_config(str(path))
+    (fault,) = cfg.faults
+    assert (fault.kind, fault.wheels, fault.size, fault.onset) == (
+        "wheel_scale",
+        ("RR",),
+        0.015,
+        2.0,
+    )

@@ -42,7 +42,17 @@ examples:
   vecu plant --interface socketcan --channel vcan0 --model twotrack --seed 3
   vecu plant --lockstep --duration 2 --sensors ideal   # batch run on the virtual bus
   vecu plant --sensors my_sensors.toml   # base = "realistic", then [abs] [imu] [sas] tables
+  vecu plant --sensors catalogue:gyro_stuck@3.5   # a fault case of the catalogue, onset 3.5 s
   python -m can.logger -i udp_multicast -c 239.74.163.2   # watch the frames
+
+a sensor file with a fault (the kinds, sizes and units: plant/sensors/faults.py; a full example
+with comments: tools/campaign/examples/sensor_fault.toml):
+  base = "realistic"
+  [[fault]]                 # one table per fault, applied in the file's order
+  kind = "wheel_scale"      # the right rear wheel 1.5 % fast from 2 s on
+  wheels = ["RR"]
+  size = 0.015
+  onset = 2.0               # [s] of simulated time; end = ... (exclusive) to stop it
 
 scenarios: {", ".join(scenarios.names())} (or a path to a scenario .toml)
 
