@@ -37,3 +37,32 @@ def test_unknown_catalogue_case_fails_when_the_spec_loads(tmp_path):
     text = str(exc.value)
     assert "\n" not in text and "sweep.sensors" in text and "'gyro_stuk'" in text
     assert all(name in text for name in catalogue())
+
+
+@pytest.mark.parametrize(
+    ("body", "says"),
+    [
+        ('base = "realistic"\n[[fault]]\nkind = "wheel_scael"\nwheels = ["RR"]\n', "wheel_scael"),
+        (
+            'base = "realistic"\n[[fault]]\nkind = "wheel_scale"\nsize = 9.0\nwheels = ["RR"]\n',
+            "size",
+        ),
+        ("base = \n", "bad.toml"),
+    ],
+)
+def test_a_bad_sensor_file_fails_when_the_spec_loads(tmp_path, body, says):
+    """Not in each of the campaign's runs (every one of them an error row, after the cluster
+    started): the spec names the file and what is wrong with it, in one sentence."""
+    (tmp_path / "bad.toml").write_text(body)
+    path = write_spec(tmp_path / "s.toml", SPEC.format(sensors='["realistic", "bad.toml"]'))
+    with pytest.raises(ConfigError) as exc:
+        load_spec(path)
+    text = str(exc.value)
+    assert "\n" not in text and says in text and str(path) in text
+
+
+def test_a_missing_sensor_file_fails_when_the_spec_loads(tmp_path):
+    path = write_spec(tmp_path / "s.toml", SPEC.format(sensors='["gone.toml"]'))
+    with pytest.raises(ConfigError) as exc:
+        load_spec(path)
+    assert "gone.toml" in str(exc.value)

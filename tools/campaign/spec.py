@@ -145,13 +145,16 @@ def _file_or_name(base: Path, value: str, names: tuple[str, ...] | list[str]) ->
     return str((base / value).resolve())
 
 
-def _catalogue_case(path: Path, value: str) -> str:
-    """A ``catalogue:NAME[@ONSET]`` sensor spec, kept as it is once checked (a worker and the
-    row's ``vecu run`` line resolve it with ``tools.plantopts.sensor_config``)."""
+def _checked_sensors(path: Path, value: str) -> str:
+    """A ``catalogue:NAME[@ONSET]`` sensor spec, a preset or a sensor file, kept as it is once
+    loaded here (a worker and the row's ``vecu run`` line resolve it with
+    ``tools.plantopts.sensor_config``): a bad one fails the spec, not each of its runs."""
     try:
         sensor_config(value, "sweep.sensors")
-    except UserError as exc:
-        raise _err(path, str(exc)) from None
+    except (UserError, ConfigError) as exc:
+        raise _err(
+            path, str(exc) if value.startswith(CATALOGUE) else f"sweep.sensors: {exc}"
+        ) from None
     return value
 
 
@@ -168,11 +171,14 @@ def _sweep_cells(path: Path, doc: dict, duration: float) -> list[Cell]:
     models = _strings(path, "models", sw.get("models", ["mb"]))
     modes = _strings(path, "modes", sw.get("modes", ["auto"]))
     sensors = [
-        _catalogue_case(path, s)
+        _checked_sensors(path, s)
         if s.startswith(CATALOGUE)
         else _file_or_name(base, s, tuple(PRESETS))
         for s in _strings(path, "sensors", sw.get("sensors", ["realistic"]))
     ]
+    for s in sensors:  # every sensor file is checked here, not in each run that uses it
+        if not s.startswith(CATALOGUE):
+            _checked_sensors(path, s)
     seeds = _ints(path, "seeds", sw.get("seeds", [0]), 0, 2**32 - 1)
     faults = sw.get("faults", [""])
     faults = _strings(path, "faults", faults if faults else [""])
