@@ -1,6 +1,8 @@
 """argparse ``type=`` functions for numbers: finite and in range, or one sentence with the range.
 
-``positive_seconds``  a finite number of seconds > 0 (``--duration``, ``--gap``, ``--wait``)
+``positive_seconds``  seconds in (0, 1e6] (``--gap``, ``--wait``, a log's ``--duration``)
+``run_seconds``       a run's time in [0.01, 1e6] s: at least one 10 ms ECU cycle, at most ~11.6
+                      days (``--duration`` of ``run``, ``plant``, ``ecu``, ``identify``)
 ``nonnegative_seconds``  a finite number of seconds >= 0 (``--gap-at``)
 ``seed``              an integer 0 .. 2**32 - 1 (numpy's and the sensor models' seed range)
 ``positive_int``      an integer >= 1 (``--count``)
@@ -17,11 +19,13 @@ import math
 from collections.abc import Callable
 
 SEED_MAX = 2**32 - 1
+CYCLE_S = 0.01  # [s] one ECU cycle: the shortest run that computes anything
+SECONDS_MAX = 1e6  # [s] ~11.6 days: the longest time option (its nanoseconds stay an int64)
 
 
 def _span(lo: float | None, hi: float | None, lo_open: bool) -> str:
     def f(v: float) -> str:
-        return str(v) if isinstance(v, int) else f"{v:g}"
+        return str(v) if isinstance(v, int) else f"{v:.15g}"
 
     if hi is None:
         return "" if lo is None else f"{'>' if lo_open else '>='} {f(lo)}"
@@ -71,7 +75,8 @@ def int_range(lo: int | None = None, hi: int | None = None) -> Callable[[str], i
     return parse
 
 
-positive_seconds = float_range(0.0, None, lo_open=True, unit="seconds")
-nonnegative_seconds = float_range(0.0, None, unit="seconds")
+positive_seconds = float_range(0.0, SECONDS_MAX, lo_open=True, unit="seconds")
+nonnegative_seconds = float_range(0.0, SECONDS_MAX, unit="seconds")
+run_seconds = float_range(CYCLE_S, SECONDS_MAX, unit="seconds")
 seed = int_range(0, SEED_MAX)
 positive_int = int_range(1, None)

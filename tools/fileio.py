@@ -13,8 +13,12 @@ Inputs
 
 Outputs (checked before the work starts, written only when it succeeded)
     ``check_output_file(path, option, inputs)``   the folder exists or can be made, is
-        writable, the path is not a folder and is none of ``inputs`` (same file, resolved)
-    ``check_output_dir(path, option, inputs)``    the same for an output folder
+        writable, the path is not a folder and is none of ``inputs`` (same file, resolved);
+        ``new=True`` refuses any existing file, ``header=LINE`` one whose first line is not
+        LINE (a file this command did not generate)
+    ``check_output_dir(path, option, inputs)``    the same for an output folder, which may
+        neither be nor hold any of ``inputs``
+    ``refuse_inputs(path, option, inputs, within)``  only the check against the inputs
     ``atomic_write(path)``     context manager: a file object on a temporary file in the same
         folder, renamed onto ``path`` when the block ends without an exception (removed
         otherwise), so a crash never leaves a half-written file beside older results
@@ -22,10 +26,8 @@ Outputs (checked before the work starts, written only when it succeeded)
         loggers pick their format from the suffix, which the temporary name keeps)
     ``write_text``, ``write_json``   whole files through ``atomic_write``; JSON is always
         standard: ``json_safe`` turns NaN and infinities into null, numpy values into Python
-    ``OutputDir(path, option)`` an output folder owned by one run at a time: a lock file
-        (``LOCK_NAME``, ``fcntl.flock``) is held while the run lasts, a second run on the same
-        folder is refused with one sentence; its files are staged and renamed together by
-        ``commit()``. The lock dies with its process, so a killed run leaves no stale lock.
+    ``tools.outdir.OutputDir(path, option)`` an output folder owned by one run at a time
+        (locked, staged, committed together), built on these checks
 
 An existing output that is not a regular file (``/dev/null``, a terminal, a pipe) is written
 in place: renaming onto it would replace the device node.
@@ -154,13 +156,29 @@ def same_file(a: PathLike, b: PathLike) -> bool:
 
 
 # --- output checks ------------------------------------------------------------------------
-def _refuse_inputs(p: Path, option: str | None, inputs: Inputs) -> None:
+def refuse_inputs(p: Path, option: str | None, inputs: Inputs, *, within: bool = False) -> None:
+    """``UserError`` when ``p`` is one of ``inputs`` or, ``within``, a folder holding one."""
     for src, src_option in inputs:
-        if src is not None and same_file(p, src):
+        if src is None:
+            continue
+        if same_file(p, src):
             raise UserError(
                 f"{_label(option)}{str(p)!r} is also the input given as {src_option}; "
                 "write the output to another file"
             )
+        if within and Path(p).resolve() in Path(src).resolve().parents:
+            raise UserError(
+                f"{_label(option)}the folder {str(p)!r} holds the input given as {src_option} "
+                f"({str(src)!r}); write the output to another folder"
+            )
+
+
+def _first_line(p: Path) -> str:
+    try:
+        with p.open("rb") as fh:
+            return fh.read(4096).decode("utf-8", errors="replace").split("\n", 1)[0].rstrip()
+    except OSError:
+        return ""
 
 
 def _make_folder(folder: Path, option: str | None, target: Path) -> None:
@@ -190,16 +208,32 @@ def _probe_writable(folder: Path, option: str | None) -> None:
         ) from None
 
 
-def check_output_file(path: PathLike, option: str | None = None, inputs: Inputs = ()) -> Path:
+def check_output_file(
+    path: PathLike,
+    option: str | None = None,
+    inputs: Inputs = (),
+    *,
+    new: bool = False,
+    header: str | None = None,
+) -> Path:
     """``path`` if an output file can be written there (its folder is made if missing);
-    ``UserError`` for a folder, a path under a file, a read-only place or one of ``inputs``."""
+    ``UserError`` for a folder, a path under a file, a read-only place or one of ``inputs``;
+    with ``new`` for any existing file (the command's ``--force`` clears ``new``), with
+    ``header`` for an existing file whose first line is not ``header``."""
     p = Path(path)
     where = _label(option)
-    _refuse_inputs(p, option, inputs)
+    refuse_inputs(p, option, inputs)
     if p.is_dir():
         raise UserError(f"{where}{str(p)!r} is a folder; give the name of a file to write")
     if p.exists() and not p.is_file():
         return p  # /dev/null, a terminal, a pipe: written in place
+    if new and p.exists():
+        raise UserError(f"{where}{str(p)!r} exists; give another name, remove it or add --force")
+    if header is not None and p.exists() and _first_line(p) != header:
+        raise UserError(
+            f"{where}{str(p)!r} exists and was not written by this command (its first line is "
+            f"not {header!r}); remove it or give another name"
+        )
     _make_folder(p.parent, option, p)
     _probe_writable(p.parent, option)
     if p.exists() and not os.access(p, os.W_OK):
@@ -209,9 +243,9 @@ def check_output_file(path: PathLike, option: str | None = None, inputs: Inputs 
 
 def check_output_dir(path: PathLike, option: str | None = None, inputs: Inputs = ()) -> Path:
     """``path`` as an output folder that exists (made if missing) and is writable; none of
-    ``inputs`` may be the folder itself."""
+    ``inputs`` may be the folder itself or a file in it."""
     p = Path(path)
-    _refuse_inputs(p, option, inputs)
+    refuse_inputs(p, option, inputs, within=True)
     if p.exists() and not p.is_dir():
         raise UserError(f"{_label(option)}{str(p)!r} is a file, not a folder; give a folder")
     _make_folder(p, option, p)
@@ -330,111 +364,3 @@ def print_or_write(text: str, path: PathLike | None) -> None:
 def write_json(path: PathLike, doc: Any) -> Path:
     """Write ``doc`` as standard JSON (``json_text``) to ``path`` atomically."""
     return write_text(path, json_text(doc))
-
-
-# --- an output folder ---------------------------------------------------------------------
-class OutputDir:
-    """An output folder owned by this process while the ``with`` block lasts.
-
-    ``with OutputDir(out, "--out", inputs) as od:`` checks the folder (``check_output_dir``)
-    and takes its lock (a second run on the same folder gets a ``UserError``);
-    ``od.pending(name)`` is the temporary path to write the file ``name`` to,
-    ``od.write_text``/``od.write_json`` stage whole files, ``od.commit()`` renames every
-    staged file into place. Leaving the block removes what was not committed, the lock, and
-    the folders it made if nothing was committed (a failed run leaves no empty folder).
-    """
-
-    def __init__(self, path: PathLike, option: str | None = None, inputs: Inputs = ()) -> None:
-        self.path = Path(path)
-        self.option = option
-        self.inputs = list(inputs)
-        self._files: dict[str, PendingFile] = {}
-        self._fd: int | None = None
-        self._lock_path = self.path / LOCK_NAME
-        self._made: list[Path] = []
-        self._committed = False
-
-    def __enter__(self) -> OutputDir:
-        p = self.path
-        while not p.exists() and p != p.parent:  # folders made now, removed if left empty
-            self._made.append(p)
-            p = p.parent
-        check_output_dir(self.path, self.option, self.inputs)
-        try:
-            self._lock()
-        except BaseException:
-            self.close()
-            raise
-        return self
-
-    def __exit__(self, *_: Any) -> None:
-        self.close()
-
-    def _lock(self) -> None:
-        if fcntl is None:
-            return
-        for _ in range(10):
-            fd = os.open(self._lock_path, os.O_RDWR | os.O_CREAT, 0o644)
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
-                owner = os.read(fd, 32).decode(errors="replace").strip() or "?"
-                os.close(fd)
-                raise UserError(
-                    f"{_label(self.option)}the folder {str(self.path)!r} is in use by another "
-                    f"vecu process (pid {owner}); wait for it to end or give another folder"
-                ) from None
-            try:  # the holder before us may have removed the file after we opened it
-                same = os.fstat(fd).st_ino == os.stat(self._lock_path).st_ino
-            except FileNotFoundError:
-                same = False
-            if same:
-                os.ftruncate(fd, 0)
-                os.write(fd, f"{os.getpid()}\n".encode())
-                self._fd = fd
-                return
-            os.close(fd)
-        raise UserError(f"{_label(self.option)}cannot lock the folder {str(self.path)!r}")
-
-    def pending(self, name: str) -> Path:
-        """The temporary path to write the output ``name`` (a file in this folder) to."""
-        if name not in self._files:
-            self._files[name] = PendingFile(self.path / name)
-        return self._files[name].tmp
-
-    def write_text(self, name: str, text: str) -> None:
-        """Stage ``text`` as the file ``name``."""
-        with open(self.pending(name), "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-
-    def write_json(self, name: str, doc: Any) -> None:
-        """Stage ``doc`` as standard JSON in the file ``name``."""
-        self.write_text(name, json_text(doc))
-
-    def commit(self) -> list[Path]:
-        """Rename every staged file into place; returns their final paths."""
-        done = []
-        self._committed = True
-        for pending in self._files.values():
-            if pending.tmp.exists() or pending.done:
-                done.append(pending.commit())
-            else:
-                pending.discard()
-        return done
-
-    def close(self) -> None:
-        for pending in self._files.values():
-            pending.discard()
-        self._files.clear()
-        if self._fd is not None:
-            with contextlib.suppress(OSError):
-                self._lock_path.unlink()
-            os.close(self._fd)
-            self._fd = None
-        if not self._committed:  # nothing written: no empty folders left behind
-            for folder in self._made:
-                try:
-                    folder.rmdir()
-                except OSError:
-                    break
-        self._made = []

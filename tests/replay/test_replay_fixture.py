@@ -104,7 +104,7 @@ def test_output_that_is_an_input_is_refused(fixcar, capsys, tmp_path):
     before = _md5(log)
     rc, _out, err = fixcar.replay(capsys, "--log", str(log), log=log)
     assert rc == 2
-    assert f"the ECU log {log} is the input log" in fixcar.one_sentence(err)
+    assert f"--log: '{log}' is also the input given as LOG" in fixcar.one_sentence(err)
     assert _md5(log) == before
     # the same file under another spelling
     rc, _out, err = fixcar.replay(capsys, "--log", str(tmp_path / "." / "in.log"), log=log)
@@ -148,7 +148,7 @@ def test_sigterm_writes_the_summary_with_stopped_by(fixcar):
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and proc.poll() is None:
-            partial = list(out.glob(".estimates.partial-*.csv")) if out.exists() else []
+            partial = list(out.glob(".estimates.tmp-*.csv")) if out.exists() else []
             if partial and partial[0].stat().st_size > 10_000:  # a block of cycles is written
                 break
             time.sleep(0.05)
@@ -164,4 +164,4 @@ def test_sigterm_writes_the_summary_with_stopped_by(fixcar):
     assert doc["stopped_by"] == "SIGTERM"
     assert 0 < doc["cycles"] < 150 * 603
     assert "stopped by SIGTERM" in stdout
-    assert not list(out.glob(".*partial*"))
+    assert not list(out.glob(".*tmp-*")) and not list(out.glob(".*lock"))

@@ -27,3 +27,14 @@ def bad_files(tmp_path) -> dict[str, Path]:
     folder = tmp_path / "folder.toml"
     folder.mkdir()
     return {"binary": binary, "latin1": latin, "folder": folder}
+
+
+@pytest.fixture
+def no_work(monkeypatch):
+    def arm(target: str) -> None:
+        def started(*_a, **_k):
+            raise AssertionError(f"{target} ran: the output was not checked first")
+
+        monkeypatch.setattr(target, started)
+
+    return arm

@@ -14,7 +14,7 @@ import pytest
 sys.path.insert(0, os.path.dirname(__file__))
 from robust_helpers import LOG, digest, leftovers, one_sentence
 
-from tools import fileio
+from tools import fileio, outdir
 from tools.errors import UserError
 
 # 2 s: long enough to reach the turn, so every figure is finite and the run exits 0
@@ -58,9 +58,9 @@ def test_json_is_always_standard():
 
 def test_a_second_writer_of_a_folder_is_refused(tmp_path):
     busy = r"in use by another vecu process \(pid \d+\)"
-    with fileio.OutputDir(tmp_path / "out", "--out"), pytest.raises(UserError, match=busy):
-        fileio.OutputDir(tmp_path / "out", "--out").__enter__()
-    with fileio.OutputDir(tmp_path / "out", "--out"):  # free again once the first ended
+    with outdir.OutputDir(tmp_path / "out", "--out"), pytest.raises(UserError, match=busy):
+        outdir.OutputDir(tmp_path / "out", "--out").__enter__()
+    with outdir.OutputDir(tmp_path / "out", "--out"):  # free again once the first ended
         pass
     assert not leftovers(tmp_path)
 
@@ -69,7 +69,7 @@ def test_a_second_writer_of_a_folder_is_refused(tmp_path):
 HOLDER = textwrap.dedent(
     """
     import sys
-    from tools.fileio import OutputDir
+    from tools.outdir import OutputDir
     with OutputDir(sys.argv[1], "--out"):
         print("locked", flush=True)
         sys.stdin.readline()

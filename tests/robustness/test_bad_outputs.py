@@ -52,17 +52,6 @@ def _suffix(argv: list[str]) -> str:
     return next(a for a in argv if a.startswith("OUT"))[3:]
 
 
-@pytest.fixture
-def no_work(monkeypatch):
-    def arm(target: str) -> None:
-        def started(*_a, **_k):
-            raise AssertionError(f"{target} ran: the output was not checked first")
-
-        monkeypatch.setattr(target, started)
-
-    return arm
-
-
 @pytest.mark.parametrize("where", ["folder_or_file", "under_a_file", "not_permitted"])
 @pytest.mark.parametrize("name", list(COMMANDS))
 def test_unwritable_output_is_refused_before_the_work(vecu, tmp_path, no_work, name, where):

@@ -24,8 +24,8 @@ import numpy as np
 
 from tools.campaign.store import RESULTS, read_rows
 from tools.errors import UserError
-from tools.fileio import OutputDir
 from tools.metrics import HEADLINE, PAPER_FIGURES
+from tools.outdir import OutputDir
 from tools.summary import LABELS
 
 GROUPS = (("mode", "mode"), ("scenario", "scenario"), ("vehicle_run", "vehicle"))

@@ -91,7 +91,8 @@ def _campaign(args: argparse.Namespace) -> int:
     from tools.campaign.engine import close_client, execute, open_client
     from tools.campaign.spec import load_spec
     from tools.campaign.store import ResultStore
-    from tools.fileio import OutputDir, check_input
+    from tools.fileio import check_input
+    from tools.outdir import OutputDir
     from tools.progress import KERNELS_ECU, KERNELS_PLANT, Progress, kernels_cold
     from tools.shutdown import StopFlag
 

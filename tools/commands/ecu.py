@@ -11,7 +11,7 @@ from ecu.observer import load_params
 from ecu.runtime.ecu import ObserverEcu
 from ecu.runtime.loop import run_realtime
 from tools import rtsetup, summary
-from tools.argtypes import positive_seconds
+from tools.argtypes import run_seconds
 from tools.busopts import add_bus_arguments, describe_bus, open_bus
 from tools.faults import FaultBus, load_faults
 from tools.faults.report import reaction_lines
@@ -51,7 +51,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_mode_argument(p)
     p.add_argument(
         "--duration",
-        type=positive_seconds,
+        type=run_seconds,
         metavar="S",
         help="stop after S seconds of real time (default: run until stopped)",
     )

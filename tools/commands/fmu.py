@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import tempfile
+import zipfile
 from pathlib import Path
 
 from tools.errors import UserError
@@ -71,12 +72,18 @@ def _build(args: argparse.Namespace) -> int:
 def _doc(args: argparse.Namespace) -> int:
     from tools.fmu import doc
 
-    out = check_output_file(args.out, "-o") if args.out else None
+    out = None
+    if args.out is not None:  # never over the FMU, nor over a file this command did not write
+        out = check_output_file(args.out, "-o", [(args.fmu, "FMU")], header=doc.HEADER)
     if args.fmu is not None:
         check_input(args.fmu, "FMU", text=False)
         try:
             xml = doc.model_description(args.fmu)
-        except (OSError, KeyError, ValueError) as exc:
+        except zipfile.BadZipFile:
+            raise UserError(
+                f"{args.fmu} is not an FMU (not a zip archive); give a .fmu file"
+            ) from None
+        except (OSError, KeyError, ValueError) as exc:  # ValueError: UnicodeDecodeError too
             raise UserError(f"{args.fmu} is not an FMU ({exc}); give a .fmu file") from None
     else:
         from tools.fmu.build import build_fmu

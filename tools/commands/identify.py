@@ -8,7 +8,9 @@ import sys
 import textwrap
 from pathlib import Path
 
+from tools import argtypes
 from tools.errors import UserError
+from tools.fileio import check_input, check_output_file, read_text, write_text
 
 NAME = "identify"
 HELP = "calibrate the ekf estimator ([estimator] of a vehicle file) from runs with truth"
@@ -89,14 +91,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--duration",
-        type=float,
+        type=argtypes.run_seconds,
         metavar="S",
         help="use only the first S seconds of every run (quick checks, tests)",
     )
     p.add_argument(
         "--no-test", action="store_true", help="with --vehicle: do not simulate the test scenarios"
     )
-    p.add_argument("--seed", type=int, default=0, help="sensor seed of the simulations (0)")
+    p.add_argument(
+        "--seed",
+        type=argtypes.seed,
+        default=0,
+        metavar="N",
+        help=f"sensor seed of the simulations, 0 .. {argtypes.SEED_MAX} (0)",
+    )
     p.add_argument(
         "--sensors",
         default="realistic",
@@ -131,8 +139,6 @@ def run(args: argparse.Namespace) -> int:
     if args.vehicle is not None and args.vehicle not in VEHICLES:
         known = ", ".join(map(str, VEHICLES))
         raise UserError(f"unknown vehicle {args.vehicle}; the CommonRoad sets are {known}")
-    if args.duration is not None and not args.duration > 0.0:
-        raise UserError("--duration must be a positive number of seconds")
     if args.log is not None and args.base is None:
         raise UserError("--log needs --base NAME|FILE (the vehicle file to add [estimator] to)")
     if args.vehicle is not None and args.test_log:
@@ -145,8 +151,13 @@ def run(args: argparse.Namespace) -> int:
 
     base_name = args.base or f"cr_vehicle{args.vehicle}"
     base_file = write.base_path(base_name)
+    if args.base is not None and base_file.exists():
+        check_input(base_file, "--base")  # a binary or non-UTF-8 file: one sentence
     base = load_params(base_name)  # ConfigError: one sentence, exit 2
     write.check_targets(args.out, base_file, args.force)
+    inputs = [(base_file, "--base"), *((p, "--log") for p in args.log or [])]
+    for target in (args.out, write.json_path(args.out)):
+        check_output_file(target, "-o", [] if args.force else inputs)
     train, test = _tables(args, base_file, sets)
     _progress("fitting ...")
     ident = identify(train, test, base)
@@ -175,7 +186,7 @@ def run(args: argparse.Namespace) -> int:
         width=96,
     )
     text = write.compose(
-        base_file.read_text(encoding="utf-8"),
+        read_text(base_file, "--base"),
         section_text(ident, source, header),
         str(args.out),
     )
@@ -189,8 +200,8 @@ def run(args: argparse.Namespace) -> int:
         "duration": args.duration,
     }
     doc = report.to_json(ident, meta, section)
-    write.atomic_write(args.out, text)
-    write.atomic_write(write.json_path(args.out), json.dumps(doc, indent=1) + "\n")
+    write_text(args.out, text)
+    write_text(write.json_path(args.out), json.dumps(doc, indent=1) + "\n")
     print(f"vecu identify: {cmd}")
     print("\n".join(report.fit_table(ident)))
     print()

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from tools.errors import UserError
+from tools.fileio import check_output_file, read_text, write_text
 
 NAME = "mapping"
 HELP = "check another car's mapping against its log (signs, scales), or draft one from its DBC"
@@ -28,10 +29,11 @@ feeds each observer input, with unit, scale, offset, sign) must be right. Two he
       failed but some are not checked ("N checks pass, M not checked (...)": the mapping
       is not confirmed yet, drive more); 2: a bad file or option.
 
-  vecu mapping suggest --dbc DBC [--out FILE]
+  vecu mapping suggest --dbc DBC [--out FILE [--force]]
       drafts a mapping from the DBC's signal names and units (wheel speeds, yaw rate,
       lateral/longitudinal acceleration, steering angle) for you to confirm; signs cannot
-      be read from names: run `check` on it.
+      be read from names: run `check` on it. An existing FILE is never replaced (it may be
+      your confirmed mapping) unless --force is given.
 
 Examples:
   vecu mapping suggest --dbc mycar.dbc --out mycar.toml
@@ -49,6 +51,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     s = sub.add_parser("suggest", help="draft a mapping from a DBC's names and units")
     s.add_argument("--dbc", type=Path, required=True, metavar="FILE", help="the car's DBC")
     s.add_argument("--out", type=Path, metavar="FILE", help="write the draft here (else stdout)")
+    s.add_argument("--force", action="store_true", help="replace --out FILE if it exists")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -63,14 +66,14 @@ def _suggest(args) -> int:
     from tools.replay.dbcload import load_foreign_dbc
     from tools.replay.suggest import draft, suggest
 
+    if args.out is not None:  # before the work: never over the DBC or an existing mapping
+        check_output_file(args.out, "--out", [(args.dbc, "--dbc")], new=not args.force)
     db = load_foreign_dbc(args.dbc)
     text = draft(suggest(db), args.dbc.name)
     if args.out is None:
         print(text, end="")
         return 0
-    if args.out.exists() and args.out.resolve() == args.dbc.resolve():
-        raise UserError(f"the draft {args.out} is the DBC; choose another --out")
-    args.out.write_text(text)
+    write_text(args.out, text)
     print(f"wrote {args.out}: confirm each line, then run vecu mapping check on a log")
     return 0
 
@@ -106,7 +109,7 @@ def _check(args) -> int:
         x = x[np.isfinite(x)]
         rng = f"{x.min():.4g} .. {x.max():.4g} {src.si_unit}" if x.size else "never seen"
         print(f"{name:10s} {st.label[:28]:28s} {st.frames:7d} {rate:8.1f}  {rng}")
-    lines = m.path.read_text().splitlines()
+    lines = read_text(m.path, "--mapping").splitlines()
     findings = check(series, m)
     print(f"checks (while moving above {V_MOVING:g} m/s):")
     wrong: list[str] = []

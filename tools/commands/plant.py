@@ -21,7 +21,7 @@ from plant.broadcaster import Broadcaster
 from plant.contract.encoder import Encoder
 from plant.sensors import SensorSuite
 from tools import rtsetup
-from tools.argtypes import positive_seconds
+from tools.argtypes import run_seconds
 from tools.busopts import HELP_EPILOG, add_bus_arguments, describe_bus, open_bus
 from tools.plantopts import add_plant_arguments, load_scenario, make_simulation, sensor_config
 from tools.progress import KERNELS_PLANT, KERNELS_TWOTRACK, compile_notice
@@ -80,7 +80,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--duration",
-        type=positive_seconds,
+        type=run_seconds,
         metavar="S",
         help="send the frames of [0, S) s of simulated time (default: the scenario's duration)",
     )

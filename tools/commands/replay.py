@@ -12,16 +12,16 @@ from ecu.observer import MODE_NAMES
 from ecu.runtime.ecu import ObserverEcu
 from tools.busopts import HELP_EPILOG, add_bus_arguments, open_bus
 from tools.errors import UserError
-from tools.fileio import json_text
+from tools.fileio import PendingFile, check_output_file, json_text, spec_file
 from tools.inspect.logio import check_readable, open_writer, read_log
 from tools.modes import CHOICES, resolve_mode
 from tools.modes import HELP as MODE_HELP
+from tools.outdir import OutputDir
 from tools.replay import counters as cnt
 from tools.replay.candump import CandumpWriter
 from tools.replay.columns import UNITS_NAME, units_doc
 from tools.replay.convert import OUR_MESSAGES, ForeignConverter
 from tools.replay.coverage import judge
-from tools.replay.outputs import Staged, refuse_inputs
 from tools.replay.runner import EST_KEYS, Replayer, ReplayResult
 from tools.replay.setup import load_foreign
 from tools.replay.sinks import CsvSink
@@ -49,7 +49,8 @@ below the rate the ECU needs, ends the replay with exit 2 naming it (--allow-mis
 anyway); an input that covers only part of the log is a warning.
 
 Writes into --out (default runs/replay-<log name>), each file renamed into place only when
-the replay succeeded (never over an input):
+the replay succeeded (never over an input, nor into a folder holding one; the folder is
+locked while the replay lasts: a second replay into it is refused):
   ecu.log         the ECU's frames, candump -L (--log FILE for another name or format)
   estimates.csv   t, valid, est_*, ref_* (a mapping's references, in SI units), segment,
                   q_* (the ECU's quality of each estimate: 0 VALID, 1 DEGRADED, 2 INVALID)
@@ -109,31 +110,48 @@ def _warn(text: str) -> None:
     print(f"vecu replay: warning: {text}", file=sys.stderr)
 
 
+def _inputs(args: argparse.Namespace, mapping, params_file) -> list:
+    """Every file the replay reads, with its option: no output may be one of them."""
+    own = Path(mapping.params_ref) if mapping else None  # the mapping's parameter file
+    return [
+        (args.log, "LOG"),
+        (args.dbc, "--dbc"),
+        (mapping.path if mapping else None, "--mapping"),
+        (params_file, "--params"),
+        (own if own is not None and own.is_file() else None, "the mapping's params"),
+    ]
+
+
 def run(args: argparse.Namespace) -> int:
     check_readable(args.log)
     if not args.max_gap > 0:
         raise UserError(f"--max-gap must be a positive number of seconds, got {args.max_gap}")
+    params_file = spec_file(args.params, "--params")
     foreign = load_foreign(args.mapping, args.dbc, args.params)
     mapping = foreign.mapping if foreign else None
     out = args.out or Path("runs") / f"replay-{args.log.stem}"
-    log_path = args.out_log or out / "ecu.log"
-    finals = {"ECU log": log_path, "estimates table": out / "estimates.csv",
-              "units": out / UNITS_NAME, "summary": out / "summary.json"}  # fmt: skip
-    refuse_inputs(finals, {"input log": args.log, "DBC": args.dbc,
-                           "mapping": mapping.path if mapping else None})  # fmt: skip
+    inputs = _inputs(args, mapping, params_file)
+    if args.out_log is not None:
+        check_output_file(args.out_log, "--log", inputs)
     warnings = list(foreign.warnings) if foreign else []
-    for w in warnings:
-        _warn(w)
+    with OutputDir(out, "--out", inputs) as od:  # checked and locked; renamed in at the end
+        for w in warnings:  # once the outputs are known to be writable
+            _warn(w)
+        return _replay(args, foreign, od, warnings)
+
+
+def _replay(args: argparse.Namespace, foreign, od: OutputDir, warnings: list[str]) -> int:
+    mapping = foreign.mapping if foreign else None
+    out = od.path
+    log_path = args.out_log or out / "ecu.log"
     bus = open_bus(args) if args.realtime else None
-    made_out = not out.exists()
-    staged = Staged()
+    own_log = PendingFile(args.out_log) if args.out_log is not None else None
     try:
         ecu = _ecu(args, mapping, bus)
         conv = ForeignConverter(mapping, foreign.db, ecu.inputs) if mapping else None
-        out.mkdir(parents=True, exist_ok=True)
         refs = list(mapping.reference) if mapping else []
-        sink = CsvSink(staged.path(finals["estimates table"]), refs)
-        tmp_log = staged.path(log_path)
+        sink = CsvSink(od.pending("estimates.csv"), refs)
+        tmp_log = own_log.tmp if own_log is not None else od.pending("ecu.log")
         writer = CandumpWriter(tmp_log) if tmp_log.suffix == ".log" else open_writer(tmp_log)
         truth = TruthScore(EST_KEYS) if conv is None else None
         rep = Replayer(ecu, conv, writer=writer, log_inputs=args.with_inputs,
@@ -147,16 +165,14 @@ def run(args: argparse.Namespace) -> int:
             sink.close()
         doc = _check_and_summarise(args, rep, res, warnings, stop.signal_name, ecu)
         doc["metrics"] = truth.metrics() if truth is not None else None
-        units = units_doc(EST_KEYS, doc["reference_units"], ecu.outputs.db)
-        staged.path(finals["units"]).write_text(json_text(units))
-        staged.path(finals["summary"]).write_text(json_text(doc))  # standard JSON (no NaN)
-        staged.commit()
-    except BaseException:
-        staged.discard()
-        if made_out and out.is_dir() and not any(out.iterdir()):
-            out.rmdir()
-        raise
+        od.write_json(UNITS_NAME, units_doc(EST_KEYS, doc["reference_units"], ecu.outputs.db))
+        od.write_json("summary.json", doc)  # standard JSON (no NaN)
+        od.commit()
+        if own_log is not None:
+            own_log.commit()
     finally:
+        if own_log is not None:
+            own_log.discard()  # nothing left after a failure (a no-op after the commit)
         if bus is not None:
             bus.shutdown()
     for w in doc["warnings"][len(warnings) :]:
@@ -165,7 +181,7 @@ def run(args: argparse.Namespace) -> int:
         print(json_text(doc))
     else:
         _print(args, doc, res)
-        print(f"wrote {log_path}, {finals['estimates table']} ({UNITS_NAME}), {finals['summary']}")
+        print(f"wrote {log_path}, {out / 'estimates.csv'} ({UNITS_NAME}), {out / 'summary.json'}")
     return 0
 
 

@@ -12,12 +12,13 @@ from ecu.observer import MODE_NAMES, load_params
 from plant import scenarios
 from plant.sensors.config import PRESETS
 from tools import summary
-from tools.argtypes import positive_seconds
+from tools.argtypes import run_seconds
 from tools.embedded import ESTIMATES, EmbeddedRun, observer_params_for
 from tools.faults import bus_wrapper, load_faults
 from tools.faults.report import reaction_lines
-from tools.fileio import OutputDir, json_text, spec_file
+from tools.fileio import json_text, refuse_inputs, spec_file
 from tools.modes import add_mode_argument, resolve_mode
+from tools.outdir import OutputDir
 from tools.plantopts import add_plant_arguments, load_scenario, sensor_config
 from tools.progress import KERNELS_ECU, KERNELS_PLANT, KERNELS_TWOTRACK, Progress, compile_notice
 from tools.shutdown import StopFlag
@@ -74,7 +75,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_mode_argument(p)
     p.add_argument(
         "--duration",
-        type=positive_seconds,
+        type=run_seconds,
         metavar="S",
         help="stop after S simulated seconds (default: the scenario's duration)",
     )
@@ -139,6 +140,14 @@ def write_estimates_csv(path: Path, result) -> None:
 
 def run(args: argparse.Namespace) -> int:
     # cheap checks first: a bad file fails with one sentence before any bus is opened
+    inputs = [
+        (spec_file(args.faults, "--faults", by_path=False), "--faults"),
+        (spec_file(args.params, "--params"), "--params"),
+        (spec_file(args.scenario, "--scenario"), "--scenario"),
+        (None if args.sensors in PRESETS else args.sensors, "--sensors"),
+    ]
+    if args.out is not None:  # before the inputs are read: --out D never holds one of them
+        refuse_inputs(args.out, "--out", inputs, within=True)
     scenario = load_scenario(args.scenario)
     if args.vehicle is not None:
         scenario = dataclasses.replace(scenario, vehicle=args.vehicle)
@@ -147,12 +156,6 @@ def run(args: argparse.Namespace) -> int:
     if vary is not None:
         sensors = vary.sensors(sensors)
     out = args.out or Path("runs") / f"{scenario.name}-{args.model}-seed{args.seed}"
-    inputs = [
-        (spec_file(args.faults, "--faults", by_path=False), "--faults"),
-        (spec_file(args.params, "--params"), "--params"),
-        (spec_file(args.scenario, "--scenario"), "--scenario"),
-        (None if args.sensors in PRESETS else args.sensors, "--sensors"),
-    ]
     faults = load_faults(args.faults) if args.faults else None
     if args.params:
         load_params(args.params)

@@ -10,6 +10,9 @@ import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
+HEADER = "# The vECU as an FMU: variables"  # the first line: ``vecu fmu doc -o`` replaces
+# only a file that starts with it (one it wrote), never another file
+
 HOW_TO = """\
 ## Loading it in a co-simulation master
 
@@ -53,6 +56,8 @@ Silver, CANoe's FMU nodes) import it as any co-simulation FMU; give it a fixed s
 
 
 def model_description(fmu: str | Path) -> str:
+    """The ``modelDescription.xml`` of an FMU (``zipfile.BadZipFile`` for a file that is
+    not a zip archive, ``KeyError`` for one without it)."""
     with zipfile.ZipFile(fmu) as z:
         return z.read("modelDescription.xml").decode("utf-8")
 
@@ -86,7 +91,7 @@ def render(xml_text: str) -> str:
         ("Bus outputs", lambda v: v.get("causality") == "output" and not _signal(v)),
     ]
     out = [
-        "# The vECU as an FMU: variables",
+        HEADER,
         "",
         "Generated from the `modelDescription.xml` of `vecu fmu build` by `vecu fmu doc`; do "
         "not edit by hand.",

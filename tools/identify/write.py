@@ -8,14 +8,13 @@ renamed over the target (``os.replace``: a reader never sees half a file).
 
 from __future__ import annotations
 
-import os
-import tempfile
 import tomllib
 from pathlib import Path
 
 from common.errors import ConfigError
 from ecu.observer.params import PARAMS_DIR, params_from_dict
 from tools.errors import UserError
+from tools.fileio import write_text
 from tools.identify.tomlout import replace_section
 
 
@@ -59,11 +58,4 @@ def compose(base_text: str, section: str, fname: str) -> str:
 
 def atomic_write(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` through a temporary file in the same folder and a rename."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text(path, text)

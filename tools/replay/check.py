@@ -178,7 +178,8 @@ def _check(series: Series, mapping: Mapping) -> list[Finding]:
         if abs(ratio - 1) <= 0.03:
             out.append(Finding(w, True, f"reads {ratio:.3f} times the median wheel"))
             continue
-        hint = ("km/h against m/s" if abs(math.log(ratio / 3.6)) < 0.05 or
+        hint = ("" if not ratio > 0 else  # a wheel reading 0 or backwards: no unit mix-up
+                "km/h against m/s" if abs(math.log(ratio / 3.6)) < 0.05 or
                 abs(math.log(ratio * 3.6)) < 0.05 else
                 "linear against angular speed" if abs(math.log(ratio / radius[i])) < 0.05 or
                 abs(math.log(ratio * radius[i])) < 0.05 else "")  # fmt: skip

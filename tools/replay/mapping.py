@@ -52,6 +52,7 @@ from typing import Any
 from common.errors import ConfigError
 from ecu.observer import load_params
 from ecu.observer.params import VehicleParams
+from tools.fileio import read_text, spec_file
 from tools.replay import units
 from tools.replay.dbcload import check_used
 
@@ -163,7 +164,7 @@ def load_mapping(name_or_path: str | Path, db, params: str | Path | None = None)
     ``params`` (the command line's --params) overrides the mapping's own parameter file.
     """
     path = resolve_mapping_path(name_or_path)
-    text = path.read_text()
+    text = read_text(path, "--mapping")  # a binary or non-UTF-8 file: one sentence
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -181,6 +182,8 @@ def load_mapping(name_or_path: str | Path, db, params: str | Path | None = None)
     if params is None and (params_ref.endswith(".toml") or "/" in params_ref):
         p = Path(params_ref)
         params_ref = str(p if p.is_absolute() else path.parent / p)
+    if Path(params_ref).is_file():  # a binary or non-UTF-8 file: one sentence
+        spec_file(params_ref, "--params" if params is not None else f"{where}: params")
     vehicle = load_params(params_ref)
     mode = doc.get("mode", "auto")
     if mode not in ("auto", "paper", "extended", "ekf"):
@@ -324,6 +327,11 @@ class _Ctx:
             )
         sigs = self.signals(label, entry, msg)
         scale = _number(where, label, entry, "scale", 1.0)
+        if scale == 0:
+            raise ConfigError(
+                f"{where}: {label}.scale = 0 would make the input a constant; give the factor "
+                "from the DBC's value to the unit (1 when the DBC's factor is right)"
+            )
         offset = _number(where, label, entry, "offset", 0.0)
         sign = _number(where, label, entry, "sign", 1.0)
         if sign not in (1.0, -1.0):

@@ -27,7 +27,7 @@ from pathlib import Path
 
 from plant import scenarios
 from tools.embedded import observer_params_for
-from tools.fileio import OutputDir
+from tools.outdir import OutputDir
 from tools.progress import KERNELS_CODEC, KERNELS_OPEN_LOOP, Progress, compile_notice
 from tools.report import replaypage
 from tools.report.figures import make_figures
