@@ -28,11 +28,13 @@ from tools.commands import COMMANDS
 from tools.errors import UserError
 
 DESCRIPTION = """\
-vecu: a virtual ECU running the Ouahi & Saka unknown-input observer on CAN.
+vecu: a virtual ECU on CAN running a software sensor: an extended Kalman filter
+(ekf, the default for a calibrated vehicle file) or the Ouahi & Saka unknown-input
+observer it grew from (paper).
 
 From four ABS wheel speeds, the steering angle and the IMU it estimates the
-vehicle speeds, the per-wheel tire forces and the per-wheel torques, and sends
-them as CAN frames defined in the shipped DBC files.
+vehicle speeds, the per-wheel tire forces and the per-wheel torques, with a
+quality per estimate, and sends them as CAN frames defined in the shipped DBC files.
 
 Start with:  vecu run            (plant + ECU on the embedded virtual bus)
 Then:        vecu <command> --help

@@ -12,10 +12,12 @@ from tools.fileio import check_output_file, read_text, write_text
 
 NAME = "mapping"
 HELP = "check another car's mapping against its log (signs, scales), or draft one from its DBC"
-DESCRIPTION = """\
+INTRO = """\
 Before `vecu replay` runs the observer on another car's log, its mapping (which DBC signal
 feeds each observer input, with unit, scale, offset, sign) must be right. Two helpers:
 
+"""
+CHECK = """\
   vecu mapping check LOG --dbc DBC --mapping FILE
       per input: frames seen, rate, range; then the checks a vehicle engineer does by
       hand, while the car moves: wheel speeds against each other (one wheel off by a
@@ -29,26 +31,34 @@ feeds each observer input, with unit, scale, offset, sign) must be right. Two he
       failed but some are not checked ("N checks pass, M not checked (...)": the mapping
       is not confirmed yet, drive more); 2: a bad file or option.
 
+"""
+SUGGEST = """\
   vecu mapping suggest --dbc DBC [--out FILE [--force]]
       drafts a mapping from the DBC's signal names and units (wheel speeds, yaw rate,
       lateral/longitudinal acceleration, steering angle) for you to confirm; signs cannot
       be read from names: run `check` on it. An existing FILE is never replaced (it may be
       your confirmed mapping) unless --force is given.
 
+"""
+EXAMPLES = """\
 Examples:
   vecu mapping suggest --dbc mycar.dbc --out mycar.toml
   vecu mapping check drive.log --dbc mycar.dbc --mapping mycar.toml
 """
+DESCRIPTION = INTRO + CHECK + SUGGEST + EXAMPLES
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     sub = p.add_subparsers(dest="action", metavar="ACTION")
-    c = sub.add_parser("check", help="check a mapping's signs and scales on a log")
+    fmt = argparse.RawDescriptionHelpFormatter
+    c = sub.add_parser("check", help="check a mapping's signs and scales on a log",
+                       description=INTRO + CHECK, formatter_class=fmt)  # fmt: skip
     c.add_argument("log", type=Path, metavar="LOG", help="a log of the car driving")
     c.add_argument("--dbc", type=Path, required=True, metavar="FILE", help="the car's DBC")
     c.add_argument("--mapping", required=True, metavar="NAME|FILE", help="the mapping to check")
     c.add_argument("--params", metavar="NAME|FILE", help="parameter set (overrides the mapping's)")
-    s = sub.add_parser("suggest", help="draft a mapping from a DBC's names and units")
+    s = sub.add_parser("suggest", help="draft a mapping from a DBC's names and units",
+                       description=INTRO + SUGGEST, formatter_class=fmt)  # fmt: skip
     s.add_argument("--dbc", type=Path, required=True, metavar="FILE", help="the car's DBC")
     s.add_argument("--out", type=Path, metavar="FILE", help="write the draft here (else stdout)")
     s.add_argument("--force", action="store_true", help="replace --out FILE if it exists")
