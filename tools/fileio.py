@@ -62,7 +62,7 @@ PathLike = str | os.PathLike
 Inputs = Iterable[tuple[PathLike | None, str]]  # (path, the option that gave it)
 
 
-def _label(option: str | None) -> str:
+def label_of(option: str | None) -> str:
     return f"{option}: " if option else ""
 
 
@@ -75,7 +75,7 @@ def check_input(path: PathLike, option: str | None = None, *, text: bool = True)
     """``path`` if it is a regular file this process can read (and, with ``text``, UTF-8
     text); otherwise a ``UserError`` naming the file and ``option``."""
     p = Path(path)
-    where = _label(option)
+    where = label_of(option)
     try:
         st = p.stat()
     except FileNotFoundError:
@@ -115,7 +115,7 @@ def read_text(path: PathLike, option: str | None = None, *, limit: int = MAX_TEX
     """The UTF-8 text of a small input file (a leading BOM is dropped); ``UserError`` for a
     missing, unreadable, binary, non-UTF-8, oversized file or a folder."""
     p = check_input(path, option, text=True)
-    where = _label(option)
+    where = label_of(option)
     try:
         with p.open("rb") as fh:
             data = fh.read(limit + 1)
@@ -163,12 +163,12 @@ def refuse_inputs(p: Path, option: str | None, inputs: Inputs, *, within: bool =
             continue
         if same_file(p, src):
             raise UserError(
-                f"{_label(option)}{str(p)!r} is also the input given as {src_option}; "
+                f"{label_of(option)}{str(p)!r} is also the input given as {src_option}; "
                 "write the output to another file"
             )
         if within and Path(p).resolve() in Path(src).resolve().parents:
             raise UserError(
-                f"{_label(option)}the folder {str(p)!r} holds the input given as {src_option} "
+                f"{label_of(option)}the folder {str(p)!r} holds the input given as {src_option} "
                 f"({str(src)!r}); write the output to another folder"
             )
 
@@ -183,7 +183,7 @@ def _first_line(p: Path) -> str:
 
 def _make_folder(folder: Path, option: str | None, target: Path) -> None:
     """Create ``folder`` (and parents) or say in one sentence why it cannot be."""
-    where = _label(option)
+    where = label_of(option)
     probe = folder
     while not probe.exists() and probe != probe.parent:
         probe = probe.parent
@@ -204,7 +204,7 @@ def _probe_writable(folder: Path, option: str | None) -> None:
         tempfile.TemporaryFile(dir=folder, prefix=".vecu-probe-").close()
     except OSError as exc:
         raise UserError(
-            f"{_label(option)}cannot write into the folder {str(folder)!r} ({_reason(exc)})"
+            f"{label_of(option)}cannot write into the folder {str(folder)!r} ({_reason(exc)})"
         ) from None
 
 
@@ -221,7 +221,7 @@ def check_output_file(
     with ``new`` for any existing file (the command's ``--force`` clears ``new``), with
     ``header`` for an existing file whose first line is not ``header``."""
     p = Path(path)
-    where = _label(option)
+    where = label_of(option)
     refuse_inputs(p, option, inputs)
     if p.is_dir():
         raise UserError(f"{where}{str(p)!r} is a folder; give the name of a file to write")
@@ -247,7 +247,7 @@ def check_output_dir(path: PathLike, option: str | None = None, inputs: Inputs =
     p = Path(path)
     refuse_inputs(p, option, inputs, within=True)
     if p.exists() and not p.is_dir():
-        raise UserError(f"{_label(option)}{str(p)!r} is a file, not a folder; give a folder")
+        raise UserError(f"{label_of(option)}{str(p)!r} is a file, not a folder; give a folder")
     _make_folder(p, option, p)
     _probe_writable(p, option)
     return p

@@ -20,10 +20,10 @@ from tools.fileio import (
     Inputs,
     PathLike,
     PendingFile,
-    _label,
     check_output_dir,
     fcntl,
     json_text,
+    label_of,
 )
 
 
@@ -75,7 +75,7 @@ class OutputDir:
                 owner = os.read(fd, 32).decode(errors="replace").strip() or "?"
                 os.close(fd)
                 raise UserError(
-                    f"{_label(self.option)}the folder {str(self.path)!r} is in use by another "
+                    f"{label_of(self.option)}the folder {str(self.path)!r} is in use by another "
                     f"vecu process (pid {owner}); wait for it to end or give another folder"
                 ) from None
             try:  # the holder before us may have removed the file after we opened it
@@ -88,7 +88,7 @@ class OutputDir:
                 self._fd = fd
                 return
             os.close(fd)
-        raise UserError(f"{_label(self.option)}cannot lock the folder {str(self.path)!r}")
+        raise UserError(f"{label_of(self.option)}cannot lock the folder {str(self.path)!r}")
 
     def pending(self, name: str) -> Path:
         """The temporary path to write the output ``name`` (a file in this folder) to."""

@@ -7,7 +7,8 @@ Pass criteria:
     ``UserError`` naming the key, and nothing is written;
   * ``check_targets`` refuses an existing output, the base as output and a non-.toml name
     unless ``force`` (then it allows them);
-  * ``atomic_write`` replaces the file's content and leaves no temporary file behind.
+  * ``fileio.write_text`` (what identify writes with) replaces the file's content and leaves
+    no temporary file behind.
 """
 
 from __future__ import annotations
@@ -17,9 +18,10 @@ import tomllib
 import pytest
 
 from tools.errors import UserError
+from tools.fileio import write_text
 from tools.identify.section import with_header
 from tools.identify.tomlout import format_section
-from tools.identify.write import atomic_write, base_path, check_targets, compose, json_path
+from tools.identify.write import base_path, check_targets, compose, json_path
 
 BASE = base_path("cr_vehicle2")
 
@@ -72,6 +74,6 @@ def test_targets(tmp_path):
 def test_atomic_write_replaces_and_cleans_up(tmp_path):
     f = tmp_path / "p.toml"
     f.write_text("old")
-    atomic_write(f, "new")
+    write_text(f, "new")
     assert f.read_text() == "new"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["p.toml"]

@@ -2,8 +2,8 @@
 
 Rules: the output never overwrites the base file or an existing file unless ``force``; the
 new text is validated as the ECU will read it (``ecu.observer.params.params_from_dict``)
-before anything is written; each file is written to a temporary file in its folder and
-renamed over the target (``os.replace``: a reader never sees half a file).
+before anything is written; the command writes each file with ``tools.fileio.write_text``
+(a temporary file in its folder renamed over the target: a reader never sees half a file).
 """
 
 from __future__ import annotations
@@ -14,7 +14,6 @@ from pathlib import Path
 from common.errors import ConfigError
 from ecu.observer.params import PARAMS_DIR, params_from_dict
 from tools.errors import UserError
-from tools.fileio import write_text
 from tools.identify.tomlout import replace_section
 
 
@@ -54,8 +53,3 @@ def compose(base_text: str, section: str, fname: str) -> str:
         msg = f"the identified parameters do not pass the parameter check: {exc}"
         raise UserError(msg) from None
     return text
-
-
-def atomic_write(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename."""
-    write_text(path, text)

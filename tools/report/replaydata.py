@@ -23,10 +23,10 @@ import numpy as np
 
 import dbc
 from ecu.com.codec import load_database
-from tools.errors import UserError
 from tools.fileio import read_text
 from tools.inspect.logio import read_log
 from tools.replay.columns import UNITS_NAME
+from tools.report.rundata import read_table
 
 # input signals shown, by message of our input DBC (the frames the replay fed to the ECU)
 INPUT_SIGNALS: dict[str, tuple[str, ...]] = {
@@ -64,20 +64,6 @@ def is_replay_folder(path: Path) -> bool:
         return False
     head = _header(c)
     return "segment" in head and "est_vx" in head and not any(h.startswith("true_") for h in head)
-
-
-def _read_table(path: Path) -> tuple[list[str], np.ndarray]:
-    with path.open(newline="") as f:
-        rows = list(csv.reader(f))
-    if len(rows) < 2:
-        raise UserError(f"RUN: {str(path)!r} holds no rows")
-    try:
-        data = np.array([[float(x) for x in r] for r in rows[1:] if r], dtype=np.float64)
-    except ValueError:
-        raise UserError(f"RUN: {str(path)!r} has a cell that is not a number") from None
-    if data.ndim != 2 or data.shape[1] != len(rows[0]):
-        raise UserError(f"RUN: {str(path)!r} has rows of another length than its header")
-    return rows[0], data
 
 
 def _units(path: Path, head: list[str], ref_units: dict) -> dict[str, str]:
@@ -130,7 +116,7 @@ def _inputs(log: Path, t_first: float) -> dict[str, tuple[np.ndarray, np.ndarray
 def load_replay(path: str | Path) -> ReplayData:
     """The report's data from a ``vecu replay`` output folder (see the module docstring)."""
     path = Path(path)
-    head, data = _read_table(path / "estimates.csv")
+    head, data = read_table(path / "estimates.csv")
     col = {name: data[:, j] for j, name in enumerate(head)}
     meta: dict = {}
     if (path / "summary.json").is_file():

@@ -95,17 +95,29 @@ def _log_series(path: Path) -> dict[str, np.ndarray]:
     return out
 
 
-def _read_csv(path: Path) -> dict[str, np.ndarray]:
+def read_table(path: Path) -> tuple[list[str], np.ndarray]:
+    """A CSV of numbers with a header row (estimates.csv of a run or a replay): the header
+    and the rows; ``UserError`` (one sentence) for no rows, a cell that is not a number or a
+    row of another length."""
     with path.open(newline="") as f:
         rows = list(csv.reader(f))
     if len(rows) < 2:
-        raise UserError(f"{path} holds no rows")
-    head = rows[0]
+        raise UserError(f"RUN: {str(path)!r} holds no rows")
+    try:
+        data = np.array([[float(x) for x in r] for r in rows[1:] if r], dtype=np.float64)
+    except ValueError:
+        raise UserError(f"RUN: {str(path)!r} has a cell that is not a number") from None
+    if data.ndim != 2 or data.shape[1] != len(rows[0]):
+        raise UserError(f"RUN: {str(path)!r} has rows of another length than its header")
+    return rows[0], data
+
+
+def _read_csv(path: Path) -> dict[str, np.ndarray]:
+    head, data = read_table(path)
     need = ["t", "valid", *[f"{p}_{k}" for p in ("est", "true") for k in KEYS]]
     missing = [c for c in need if c not in head]
     if missing:
         raise UserError(f"{path} lacks the column {missing[0]!r}; is it a vecu run estimates.csv?")
-    data = np.array([[float(x) for x in r] for r in rows[1:] if r], dtype=np.float64)
     return {name: data[:, j] for j, name in enumerate(head)}
 
 
