@@ -6,6 +6,8 @@ sensor is compared with what the others imply, low-passed over G_X_TAU:
     wheel yaw rates   r_f = (v_FR - v_FL) / (2 E_F cos d),  r_r = (v_RR - v_RL) / (2 E_R),
                       v_k = w_k R_k / (1 + s_k) with the expected slips s_k of the axles'
                       shares of M ax (``integrity._expected_slips``)
+    steps             ay, ax and the steering: a change no car makes in a cycle is held, then
+                      its residual below judged at once (``steps``)
     gyro spike        |r_g - r_last| > G_GYRO_JUMP in one cycle (a car's yaw acceleration
                       stays below ~5 rad/s^2: 0.05 rad/s a cycle): replaced by r_last, at most
                       G_SPIKE_MAX samples in a row (a longer step is taken, and judged below)
@@ -13,7 +15,9 @@ sensor is compared with what the others imply, low-passed over G_X_TAU:
                       r_g, the same way, by more than
                           lim_g = G_GYRO_LIMIT + 0.1 |r| + 0.6 max(0, a / g - 0.4) + 0.1 |dr/dt|
                       (a: the resultant acceleration; slips and track effects grow with it):
-                      the gyro is out (u's yaw rate := the wheels'), flagged GYRO_FAULT
+                      the gyro is out (u's yaw rate := the wheels'), flagged GYRO_FAULT;
+                      so it is at once when its reading froze while the wheels' yaw rate
+                      moved (``steps.frozen_gyro``)
     ay                ay - r v beyond G_AY_LIMIT + 0.3 max(|r v|, |ay|) + 0.3 v |dr/dt|
                       (dVy/dt and the roll's gravity are in the allowance); on a calibrated
                       vehicle ay / (1 + g k_roll) - r v beyond ROLL_KNOWN_FLOOR + 0.15 max(..)
@@ -21,7 +25,8 @@ sensor is compared with what the others imply, low-passed over G_X_TAU:
                       it would read of r v), flagged ACCEL_FAULT
     ax                ax - dv/dt (the wheels' median, low-passed; a step of it is not taken)
                       beyond G_AX_LIMIT + 0.3 |ax|:
-                      ax is out (u's ax := dv/dt), flagged ACCEL_FAULT
+                      ax is out (u's ax := dv/dt), flagged ACCEL_FAULT; ax and dv/dt of
+                      opposite signs (AX_OPPOSITE_*): held out at once, named if it lasts
                       (ay and ax are judged only below LIMIT_HANDLING of |r v| and |dv/dt|:
                       at the friction limit the kinematics do not hold)
     steering          d - L r / v beyond
@@ -42,10 +47,11 @@ limits are ~1.4-2x the largest residual measured on the shipped scenarios x vehi
 and ax 0.74 of theirs). A flag clears only on evidence: the residual below half of both limits
 while the sensor is excited (a turn for ay and the steering, a speed change for ax); a gyro
 that was out leaves the yaw angle (its integral) lost until the ECU is reset: YAW_LOST.
-What cannot be seen here, or not at once (measured on the braking in turn, vehicle 2): an ay
-sign flipped at ~1 m/s^2 is out after 5 cycles on a calibrated vehicle (0.3 s without the
-roll's gravity known), in which the ekf's Fy and Fz follow it by ~1000 N; a steering-scale
-error under ~30 %; a gyro scale error under ~20 %; an ay offset of 1 m/s^2 in a turn.
+What cannot be seen here, or not at once (measured on the braking in turn, vehicle 2): a sign
+flip of ay below ~1 m/s^2 or of the steering below ~8 deg of steering wheel (no step: the
+low-passed residuals, ~5 cycles calibrated); a steering-scale error under ~30 %; a gyro scale
+error under ~20 % (the speed-scale check, after 0.5 s of steady turning); an ay offset of 1
+m/s^2 in a turn.
 The ekf mode takes an input that is out out of its filter (``ekf_slots.A_OUT``), the other
 modes run on the substitutes. Float states in ``x[X_INTEG + I_X:]``, flags in C_XFLAGS.
 """
@@ -64,6 +70,7 @@ from ecu.runtime.slots import (
     C_GYRO_SPIKE_RUN,
     C_GYRO_SPIKE_UNTIL,
     C_GYRO_SPIKES,
+    C_HELD,
     C_INCONSISTENT,
     C_XFLAGS,
     G_AX_LIMIT,
@@ -83,6 +90,19 @@ from ecu.runtime.speedscale import (
     XF_SCALE,
     lowpass,
     speed_scale,
+)
+from ecu.runtime.steps import (
+    HELD_AX,
+    I_AX_OPPOSITE,
+    I_LAST,
+    N_STEP_STATES,
+    SEED_AX,
+    SEED_AY,
+    SEED_STEER,
+    frozen_gyro,
+    hold_steps,
+    prime_steps,
+    seed_residual,
 )
 from ecu.runtime.validate import median4
 
@@ -107,8 +127,11 @@ I_DDT = I_X + 21  # [rad/s] its rate of change, smoothed (``_rate``)
 I_RAW = I_X + 22  # 3: this cycle's gyro, ay, ax as measured (spikes removed), before any
 # substitute: what ``integrity.check_offsets`` judges
 # I_X + 25 .. 27: ecu.runtime.speedscale's (I_RHO, I_RGW, I_RHO_T)
-N_X_STATES = 28
-assert I_X + N_X_STATES <= ob.N_INTEG
+# I_X + 28 .. 39: ecu.runtime.steps's (I_LAST, I_RUN, ...)
+I_AY_SUB = I_X + 28 + N_STEP_STATES  # [m/s^2] ay's substitute of the last cycle it was out
+I_AX_SUB = I_AY_SUB + 1  # [m/s^2] ax's
+N_X_STATES = 30 + N_STEP_STATES
+assert I_LAST == I_X + 28 and I_X + N_X_STATES <= ob.N_INTEG
 
 # bits of C_XFLAGS (this cycle); C_XFLAG_CYCLES counts the cycles of each
 XF_GYRO_SPIKE = 1
@@ -163,6 +186,14 @@ STEER_OFS_MIN = 5e-4  # [rad] of road-wheel angle (~0.5 deg of steering wheel): 
 STEER_OFS_START = 0.05  # [s] straight driving seen before it is taken off the angles: the ekf
 # learns its gyro offset only with the steering near zero, and a steering offset it does not
 # know leaks into it (measured: 3 deg taken off after 0.2 s still cost 0.6 deg of yaw)
+# ax (less the offset the straight-driving monitor sees: a grade it learnt) and the wheels'
+# dv/dt of opposite signs, both beyond AX_OPPOSITE_MIN and apart by more than
+# AX_OPPOSITE_DIFF: measured fault-free (every cycle of accel_then_brake, vehicles 1 and 2, and
+# sine with dwell, vehicle 2), never; at 0.35 and 0.8, 5 cycles of the sine with dwell. A
+# braking up a grade of ~10 % the monitor has not learnt yet reads so too (held, DEGRADED).
+AX_OPPOSITE_MIN = 0.4  # [m/s^2]
+AX_OPPOSITE_DIFF = 0.8  # [m/s^2]
+AX_OPPOSITE_CYCLES = 10  # [cycles]
 EVIDENCE_AX = 1.0  # [m/s^2] |dv/dt| that shows the same for ax: a speed change
 RATE_SMOOTH = 0.1  # [s] low-pass of a signal before its rate of change is taken (``_rate``)
 DRDT_TAU = 0.05  # [s] low-pass of |dr/dt| (the limits' transient allowance)
@@ -222,9 +253,15 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         x[g + I_D_PREV] = u[ob.DELTA]
         x[g + I_DRDT] = 0.0
         x[g + I_DDT] = 0.0
-        x[g + I_V_PREV] = median4(vk0, vk1, vk2, vk3)
+        x[g + I_V_PREV] = median4(
+            u[ob.OMEGA + 0] * p[P_RR + 0], u[ob.OMEGA + 1] * p[P_RR + 1],
+            u[ob.OMEGA + 2] * p[P_RR + 2], u[ob.OMEGA + 3] * p[P_RR + 3],
+        )  # fmt: skip
         x[g + I_DVDT] = u[ob.AX]
+        prime_steps(u, x)
         x[g + I_PRIMED] = 1.0
+    # a step no car makes in one cycle: held, then judged at once (``steps``)
+    seed = hold_steps(u, x, p, c)
     a = DT / cfg[G_X_TAU]
     moving = abs(v) >= cfg[G_CONS_VMIN]
     x[g + I_RAW + 1] = u[ob.AY]
@@ -256,6 +293,8 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         wheels_agree = not _judge(x, g + I_GFR, r_f - r_r, a, lim_g, False, True)
         same_way = x[g + I_GF] * x[g + I_GR] > 0.0
         gyro_bad = (bf and br and same_way and wheels_agree) if not was else (bf or br)
+    if frozen_gyro(x, x[g + I_RAW], 0.5 * (r_f + r_r), judged):
+        gyro_bad = True  # its reading froze while the wheels' yaw rate moved (``steps``)
     if c[C_GYRO_SCALE] > 0:
         gyro_bad = True  # found by ``_scale`` (a gyro scale error); for good (YAW_LOST too)
     r_ref = rg
@@ -269,8 +308,13 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     # --- accelerometers against the kinematics (cleared only with evidence: a manoeuvre)
     # dv/dt of the wheels' median (one wheel's fault moves it little); a change faster than any
     # car's is a step of a wheel's measurement, not an acceleration: not taken (measured: a
-    # wheel's 27 % step had ax blamed and replaced by the step's dv/dt)
-    v_med = median4(vk0, vk1, vk2, vk3)
+    # wheel's 27 % step had ax blamed and replaced by the step's dv/dt). Of the wheels' own
+    # speeds, not the slip-corrected ones: their slips come from ax, which this checks
+    # (measured: ax ramped 3 m/s^2 off in 50 ms moved the corrected median's dv/dt +2 m/s^2)
+    v_med = median4(
+        u[ob.OMEGA + 0] * p[P_RR + 0], u[ob.OMEGA + 1] * p[P_RR + 1],
+        u[ob.OMEGA + 2] * p[P_RR + 2], u[ob.OMEGA + 3] * p[P_RR + 3],
+    )  # fmt: skip
     dv_raw = (v_med - x[g + I_V_PREV]) / DT
     x[g + I_V_PREV] = v_med
     if abs(dv_raw) <= DVDT_MAX:
@@ -296,16 +340,37 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         else:
             lim_ay = cfg[G_AY_LIMIT] + 0.3 * big + 0.3 * abs(v) * drdt
         steady_turn = abs(rv) > EVIDENCE_AY and drdt < EVIDENCE_DRDT
+        if seed & SEED_AY:
+            seed_residual(x, g + I_AYR, u[ob.AY] / tilt - rv)
         ay_bad = _judge(x, g + I_AYR, u[ob.AY] / tilt - rv, a, lim_ay, ay_bad, steady_turn)
         lim_ax = cfg[G_AX_LIMIT] + 0.3 * min(abs(u[ob.AX]), abs(dvdt) + cfg[G_AX_LIMIT])
+        if seed & SEED_AX:
+            seed_residual(x, g + I_AXR, u[ob.AX] - dvdt)
         ax_bad = _judge(x, g + I_AXR, u[ob.AX] - dvdt, a, lim_ax, ax_bad, abs(dvdt) > EVIDENCE_AX)
+        # the wheels slowing down while ax reads a push (or the other way round): ax is held
+        # out (u's ax := dv/dt, the estimates DEGRADED) from the first cycle; lasting, it is
+        # named (module docstring). The residual's low-pass took 0.13 s at a brake onset,
+        # while the ekf's Fx followed the flipped ax by ~1000 N.
+        ax_c = u[ob.AX] - x[g + I_GYRO_OFS + 2]  # less the ax offset (and grade) monitored
+        opposite = (
+            ax_c * dvdt < 0.0
+            and min(abs(ax_c), abs(dvdt)) > AX_OPPOSITE_MIN
+            and abs(ax_c - dvdt) > AX_OPPOSITE_DIFF
+        )
+        x[g + I_AX_OPPOSITE] = x[g + I_AX_OPPOSITE] + 1.0 if opposite else 0.0
+        ax_bad = ax_bad or x[g + I_AX_OPPOSITE] >= AX_OPPOSITE_CYCLES
+        if opposite and not ax_bad:
+            u[ob.AX] = dvdt
+            c[C_HELD] |= HELD_AX
     if ay_bad:
         flags |= XF_AY
         u[ob.AY] = rv * tilt  # what the accelerometer reads of r v (the modes remove gravity)
+        x[g + I_AY_SUB] = u[ob.AY]
         out |= 1 << OUT_AY
     if ax_bad:
         flags |= XF_AX
         u[ob.AX] = max(-AX_SUBSTITUTE_MAX, min(AX_SUBSTITUTE_MAX, dvdt))
+        x[g + I_AX_SUB] = u[ob.AX]
         out |= 1 << OUT_AX
     # --- the wheels' common scale (and the gyro's) from ay = r v in steady turns
     if speed_scale(u, x, p, c, cfg, rg, r_f, r_r, v, drdt, held, gyro_bad or ay_bad, moving):
@@ -341,6 +406,8 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     steer_bad = (flags_prev & XF_STEER) != 0
     if moving:
         lim_d = cfg[G_STEER_LIMIT] + 0.5 * abs(d_kin) + 0.003 * abs(u[ob.AY]) + 0.03 * drdt
+        if seed & SEED_STEER:
+            seed_residual(x, g + I_DRES, u[ob.DELTA] - d_kin)
         steer_bad = _judge(
             x, g + I_DRES, u[ob.DELTA] - d_kin, a, lim_d, steer_bad,
             abs(r_ref) > TURN_R and drdt < EVIDENCE_DRDT,

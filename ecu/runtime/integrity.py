@@ -61,6 +61,8 @@ from ecu.observer.ekf_slots import A_OUT, XAUX
 from ecu.observer.model import wheel_load
 from ecu.observer.params import P_C1, P_C2, P_C3, P_EF, P_ER, P_H, P_LF, P_LR, P_M, P_RR
 from ecu.runtime.crosscheck import (
+    I_AX_SUB,
+    I_AY_SUB,
     I_GYRO_OFS,
     I_RAW,
     N_XF,
@@ -68,7 +70,9 @@ from ecu.runtime.crosscheck import (
     OUT_AY,
     OUT_INPUTS,
     OUT_SPIKE,
+    XF_AX,
     XF_AXLES,
+    XF_AY,
     XF_STEER,
     check_sensors,
 )
@@ -206,7 +210,16 @@ def check_wheels(u, x, p, c, cfg) -> None:
     g = ob.X_INTEG
     spiked = _spikes(u, x, c, cfg)
     slips = x[g + I_SLIPS : g + I_SLIPS + 4]
+    # an accelerometer out since an earlier cycle: its substitutes give the slips, which the
+    # gyro's vote reads (measured: ay's sign flipped mirrored the loads in a braking turn, the
+    # wheels' yaw rate read 0.45 against the gyro's 0.21 rad/s and the gyro was named)
+    ay_raw, ax_raw = u[ob.AY], u[ob.AX]
+    if c[C_XFLAGS] & XF_AY:
+        u[ob.AY] = x[g + I_AY_SUB]
+    if c[C_XFLAGS] & XF_AX:
+        u[ob.AX] = x[g + I_AX_SUB]
     least = _expected_slips(u, p, slips)
+    u[ob.AY], u[ob.AX] = ay_raw, ax_raw
     v = 0.0
     for k in range(4):
         v += 0.25 * u[ob.OMEGA + k] * p[P_RR + k]

@@ -24,7 +24,11 @@ start VALID and are lowered by these rules (the worst wins):
     ax inconsistent (out)                            VX, FX_*, T_*, FZ_*          DEGRADED
     steering inconsistent (sign, scale)              VY, SIDESLIP, FY_*           INVALID
                                                      FX_*, T_*                    DEGRADED
+                                  (paper, extended)  YAW_RATE, YAW_ANGLE          DEGRADED
     steering offset beyond its range                 VY, SIDESLIP, FY_*           DEGRADED
+    a step of ay held (``steps``, this cycle)        VY, SIDESLIP, FY_*, FZ_*     DEGRADED
+    a step of ax held                                VX, FX_*, T_*, FZ_*          DEGRADED
+    a step of the steering held                      VY, SIDESLIP, FY_*           DEGRADED
     an axle out (both its wheels INCONSISTENT)       VX, every FX_*, T_*          DEGRADED
     front/rear axles disagree, which unknown         VX, FX_*, T_*                INVALID
                                                      VY, SIDESLIP                 DEGRADED
@@ -88,6 +92,7 @@ from ecu.runtime.iomap import (
 from ecu.runtime.slots import (
     C_AXLE_FLAG,
     C_CYCLES,
+    C_HELD,
     C_INCONSISTENT,
     C_OFFSET_FLAGS,
     C_QUALITY_CYCLES,
@@ -97,6 +102,7 @@ from ecu.runtime.slots import (
     C_XFLAGS,
     G_MODE,
 )
+from ecu.runtime.steps import HELD_AX, HELD_AY, HELD_STEER
 
 Q_VALID = 0
 Q_DEGRADED = 1
@@ -159,7 +165,7 @@ def _longitudinal_degraded(q) -> None:
 
 
 @kernel
-def _cross_checks(io, c, out_val, q) -> bool:
+def _cross_checks(io, c, out_val, q, mode: int) -> bool:
     """The cross-checks' rules (module docstring) and their ECU_DIAG signals."""
     xf = c[C_XFLAGS]
     gyro = GYRO_OK
@@ -181,9 +187,19 @@ def _cross_checks(io, c, out_val, q) -> bool:
         _fx_and_torques(q, Q_DEGRADED)
     if xf & XF_AX:
         _longitudinal_degraded(q)
+    held = c[C_HELD]  # a step held out of the filter this cycle (``steps``)
+    if held & HELD_AY:
+        _lateral_degraded(q, True)
+    if held & HELD_AX:
+        _longitudinal_degraded(q)
+    if held & HELD_STEER:
+        _lateral_degraded(q, False)
     if xf & XF_STEER:
         for i in (QI_VY, QI_BETA):
             _lower(q, i, Q_INVALID)
+        if mode != ob.MODE_EKF:  # no gyro in their yaw: it runs on the substitute's forces
+            _lower(q, QI_R, Q_DEGRADED)  # (measured, paper mode: yaw 0.48 -> 2.2 deg VALID)
+            _lower(q, QI_YAW, Q_DEGRADED)
         for k in range(4):
             _lower(q, QI_FY + k, Q_INVALID)
         _fx_and_torques(q, Q_DEGRADED)
@@ -257,7 +273,7 @@ def apply_quality(valid: bool, io, x, y, c, cfg, out_val, q) -> None:
         _longitudinal_degraded(q)
     if flags != 0:
         sensor_fault = True
-    sensor_fault |= _cross_checks(io, c, out_val, q)
+    sensor_fault |= _cross_checks(io, c, out_val, q, mode)
     if mode == ob.MODE_EKF and valid:
         if y[ob.SD_VX] > SD_VX:
             _lower(q, QI_VX, Q_DEGRADED)

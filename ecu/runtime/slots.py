@@ -76,7 +76,9 @@ C_XFLAGS_PREV = 100  # C_XFLAGS of the previous cycle
 C_SETTLE_UNTIL = 101  # cycle until which the estimates settle after an input was taken out
 C_GYRO_SCALE = 102  # 1 once the speed-scale check found the gyro's scale wrong (it stays out)
 C_SCALE_UNSURE = 103  # 1 while ay = r v is off beyond speedscale.SCALE_UNSURE, unnamed
-N_COUNTERS = 104
+C_HELD = 104  # bits (steps.HELD_*): ay, ax, the steering held this cycle (a step, ``steps``)
+C_INPUT_STEPS = 105  # steps of ay, ax or the steering held (a run of held cycles counts once)
+N_COUNTERS = 106
 
 # --- configuration (float64) ------------------------------------------------------------
 G_TIMEOUT_CYCLES = 0  # an input older than this many cycles is timed out (3 periods)

@@ -10,9 +10,9 @@ the wheels' error the same way and with the gyro's the other way. Low-passed (SC
 steady turns only; after SCALE_TIME of them:
     |rho| > SCALE_UNSURE          something is off, not named: Vx and the yaw angle DEGRADED
                                   (C_SCALE_UNSURE; a 3 % tire, a loaded car, a 5 % gyro)
-    |rho| > SCALE_LIMIT + ROLL_UNCERTAINTY (tilt - 1)   (what the roll's gravity could be
-                                  off by on a car loaded off its calibration; 4.2 % on
-                                  vehicle 2) a verdict:
+    |rho| > max(SCALE_LIMIT + ROLL_UNCERTAINTY (tilt - 1), SCALE_FLOOR)
+                                  (what the roll's gravity could be off by on a car
+                                  loaded off its calibration; 4.2 % on vehicle 2) a verdict:
       the gyro's scale            where r_g / r_w - 1 says the same error (sign and size,
                                   beyond the wheels' own bias RGW_RESOLVE), up to
                                   GYRO_SCALE_MAX: C_GYRO_SCALE, the gyro out for good
@@ -54,6 +54,8 @@ ROLL_UNCERTAINTY = 0.2  # [-] ... this share of the roll's gravity in ay (g k_ro
 # 10 % heavier than its calibration read rho +2.0 % (campaign of Monte Carlo cars, vehicles 1
 # and 2, mass +-10 %, CG height 5 %: the gyro was named, or Vx sent INVALID, on 6 of 33 runs);
 # with vehicle 2's 15.8 % of roll gravity the limit is 4.2 %
+SCALE_FLOOR = 0.03  # [-] a verdict's limit at least (an IMU without gravity: ideal sensors
+# read rho -1.5 % fault-free, braking in turn, vehicle 2; the wheels' scale was named)
 SCALE_UNSURE = 0.025  # [-] |rho| beyond: Vx and the yaw angle DEGRADED (a 3 % tire, unnamed)
 RGW_RESOLVE = 0.05  # [-] |r_g / r_w - 1| the wheels' yaw rate resolves (their own bias, fault-
 # free: -4.5..+0.9 %, vehicles 1 and 2): below, it cannot confirm a gyro scale error
@@ -118,7 +120,7 @@ def speed_scale(u, x, p, c, cfg, rg, r_f, r_r, v, drdt, held, imu_out, moving) -
     # or the car off its calibration: Vx and the yaw angle DEGRADED, ``quality``); a verdict
     # needs more than the roll's gravity could be off by (a loaded car, ROLL_UNCERTAINTY)
     c[C_SCALE_UNSURE] = 1 if abs(rho) > SCALE_UNSURE else 0
-    limit = SCALE_LIMIT + ROLL_UNCERTAINTY * (tilt - 1.0)
+    limit = max(SCALE_LIMIT + ROLL_UNCERTAINTY * (tilt - 1.0), SCALE_FLOOR)
     if was:
         return abs(rho) > 0.5 * limit
     if abs(rho) <= limit:

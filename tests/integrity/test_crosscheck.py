@@ -9,6 +9,7 @@ input validity. Errors are compared with the same run without the fault (same se
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -33,7 +34,7 @@ from ecu.runtime.iomap import (
 )
 from ecu.runtime.quality import Q_DEGRADED, Q_INVALID, Q_VALID
 from ecu.runtime.slots import C_GYRO_SCALE, C_XFLAGS
-from plant.sensors.config import SensorConfig
+from plant.sensors.config import PRESETS
 from plant.sensors.faults import SensorFault
 from tests.integrity.runs import record
 from tools.embedded import EmbeddedRun
@@ -47,12 +48,20 @@ WHEELS = ("FL", "FR", "RL", "RR")
 class Rec:
     """One run's per-cycle quality codes, diagnostics and the errors of what was sent."""
 
-    def __init__(self, mode: str, faults: tuple[SensorFault, ...] = (), duration: float = 6.0):
+    def __init__(
+        self,
+        mode: str,
+        faults: tuple[SensorFault, ...] = (),
+        duration: float = 6.0,
+        scenario: str = "paper_braking_in_turn",
+        vehicle: int = 2,
+        preset: str = "realistic",
+    ):
         run = EmbeddedRun(
-            "paper_braking_in_turn",
+            scenario,
             mode=MODES[mode],
-            vehicle=2,
-            sensors=SensorConfig(faults=faults),
+            vehicle=vehicle,
+            sensors=dataclasses.replace(PRESETS[preset](), faults=faults),
             duration=duration,
         )
         rows: list[list[float]] = []
@@ -294,3 +303,13 @@ def test_a_calibration_that_does_not_fit_is_not_blamed_on_the_gyro():
     assert max(row[1] for row in gyro) == 0, "the gyro is not blamed for a calibration"
     after = t > 2.5  # after the gap (and its re-start), in the steady turn and its braking
     assert after.sum() > 200 and (q[after] != Q_INVALID).all()
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_an_imu_that_reads_no_gravity_is_no_wheel_scale_fault(mode):
+    """Ideal sensors (the IMU without the roll's gravity): ay = r v read rho -1.5 % in the
+    steady turn, over the verdict's 1 % floor, and the wheels' common scale was named (Vx
+    INVALID from 3.7 s on, SENSOR_FAULT on 63 % of the cycles)."""
+    rec = Rec(mode, (), duration=8.0, preset="ideal")
+    assert not rec.fault.any(), "a fault-free car with ideal sensors flagged a sensor"
+    assert not (rec.q[rec.t > 1.0, QI_VX] == Q_INVALID).any()

@@ -24,6 +24,7 @@ from ecu.observer import slots as S
 from ecu.observer.ekf_params import noise_slot
 from ecu.observer.ekf_slots import KW, XP
 from ecu.runtime import slots as rs
+from ecu.runtime.crosscheck import XF_AX, XF_AY
 from plant.sensors import slots as SS
 from tests.integrity.runs import faulty, record, straight_pedal
 from tools.embedded import EmbeddedRun
@@ -117,12 +118,19 @@ def test_an_imu_that_contradicts_the_model_drops_converged(signal: int, step: fl
 
     faulty(run, offset)
     rows = record(run, lambda r: r.ecu.c[rs.C_CONVERGED])
+    out = record(run, lambda r: r.ecu.c[rs.C_XFLAGS] & (XF_AX | XF_AY))
     run.run()
     t = np.array([a for a, _ in rows])
     conv = np.array([b for _, b in rows])
     assert conv[(t > 1.5) & (t < t_step)].all(), "converged before the step"
     after = (t >= t_step) & (t < t_step + 1.0)
-    assert not conv[after].all(), "the IMU contradicts the model: CONVERGED must drop"
+    # an accelerometer's step no car makes is held and judged by the cross-checks before
+    # the filter sees it (ecu/runtime/steps.py): taken out at once is the other right answer
+    # (the gyro's 0.08 rad/s passes its spike stage and its vote: the filter's NIS must say)
+    taken_out = np.array([b for _, b in out])[(t >= t_step) & (t < t_step + 0.1)].any()
+    assert taken_out or not conv[after].all(), "the IMU contradicts the model: CONVERGED must drop"
+    if signal == SS.YAW_RATE:
+        assert not conv[after].all(), "the gyro contradicts the model: CONVERGED must drop"
 
 
 @pytest.mark.parametrize("mode", [MODE_EKF, MODE_PAPER], ids=["ekf", "paper"])
