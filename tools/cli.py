@@ -7,9 +7,10 @@ NAME's module alone, which adds its full options and description.
 A user's mistake (a wrong option or number, ``UserError``, ``ConfigError``, a missing
 or unreadable file, a bus that cannot be opened, a scenario the plant cannot simulate) is
 printed as one sentence on stderr with exit status 2, never a traceback (argparse's usage
-text is left out: ``vecu CMD --help`` has it); Ctrl-C, during start-up imports too, prints
-"interrupted" and exits with 130. Exit status 1 is the command's own verdict (a run with no
-valid estimate or figures that cannot be computed, a failed HIL check), stated on stderr;
+text is left out: ``vecu CMD --help`` has it); Ctrl-C (SIGINT) and SIGTERM, during start-up
+imports too, print "interrupted" and exit with 130 and 143 (``tools.shutdown``). Exit
+status 1 is the command's own verdict (a run with no valid estimate or figures that cannot
+be computed, a failed HIL check), stated on stderr;
 ``vecu mapping check`` exits 3 when nothing failed but some checks could not run (the log
 lacks the motion: the mapping is not confirmed).
 """
@@ -26,6 +27,7 @@ from typing import NoReturn
 from common.errors import ConfigError
 from tools.commands import COMMANDS
 from tools.errors import UserError
+from tools.shutdown import EXIT_SIGINT, EXIT_SIGTERM, Terminated, raise_on_sigterm
 
 DESCRIPTION = """\
 vecu: a virtual ECU on CAN running a software sensor: an extended Kalman filter
@@ -114,6 +116,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     name = command_in(argv)
     prefix = f"vecu {name}" if name in COMMANDS else "vecu"
+    restore = raise_on_sigterm()
     try:
         # logging is set up before the subcommand's imports: their warnings (e.g. an
         # unwritable numba cache) are formatted like every other
@@ -132,9 +135,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             parser.print_help()
             return 0
         return int(args._run(args) or 0)
-    except KeyboardInterrupt:
-        print(f"{prefix}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        term = isinstance(exc, Terminated)
+        print(f"{prefix}: interrupted{' by SIGTERM' if term else ''}", file=sys.stderr)
+        return EXIT_SIGTERM if term else EXIT_SIGINT
     except (UserError, ConfigError) as exc:
         print(f"{prefix}: error: {exc}", file=sys.stderr)
         return 2
@@ -152,6 +156,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{prefix}: error: {exc}; make the scenario milder (it must end "
               "above ~3 m/s without a spin)", file=sys.stderr)  # fmt: skip
         return 2
+    finally:
+        restore()
 
 
 if __name__ == "__main__":

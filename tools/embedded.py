@@ -323,10 +323,12 @@ class EmbeddedRun:
         # real time: the process set-up of real-time loops (tools.rtsetup); lockstep: none
         setup = rtsetup.realtime() if realtime else contextlib.nullcontext()
         wall0 = time.perf_counter()
+        stopped = False
         try:
             with setup as done:
                 for k in range(self._n):
                     if should_stop is not None and should_stop():
+                        stopped = True
                         break
                     if keeper is not None and k and keeper.wait():
                         self.ecu.c[rs.C_DEADLINE_MISSES] += 1
@@ -336,7 +338,7 @@ class EmbeddedRun:
         finally:
             self.close()
         wall = time.perf_counter() - wall0
-        if progress is not None:
+        if progress is not None and not stopped:  # a run cut short is not at 100 %
             progress(1.0)
         return self._result(wall, keeper, done)
 

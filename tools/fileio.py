@@ -118,7 +118,11 @@ def read_text(path: PathLike, option: str | None = None, *, limit: int = MAX_TEX
     where = label_of(option)
     try:
         with p.open("rb") as fh:
-            data = fh.read(limit + 1)
+            # read(n) allocates n bytes first: ask for the file's size, not the limit
+            size = os.fstat(fh.fileno()).st_size
+            data = fh.read(min(size, limit) + 1 if size else limit + 1)
+            if size and len(data) > size:  # it grew meanwhile: up to the limit
+                data += fh.read(max(limit + 1 - len(data), 0))
     except OSError as exc:
         raise UserError(f"{where}cannot read {str(p)!r} ({_reason(exc)})") from None
     if len(data) > limit:

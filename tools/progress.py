@@ -4,6 +4,8 @@
 line every ``every_s`` seconds of wall time (``label: 42 % (4.2 of 10 s) after 12 s``) and a
 last line at the end; nothing at all with ``enabled=False`` (the commands' ``--no-progress``).
 ``update_to(done)`` is cheap (a float compare) between lines, so loops may call it often.
+``stopped`` (a callable, e.g. a ``tools.shutdown.StopFlag``): when it says True at the end,
+the last line says ``interrupted at`` instead of ``done,`` (a job cut short is not done).
 
 ``compile_notice(prefix, kernels)``: the numba kernels are cached per source tree
 (``common.jit``); the first start after an install or an edit compiles them for 15-30 s.
@@ -16,7 +18,7 @@ from __future__ import annotations
 import os
 import sys
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from typing import IO, Any
 
 # the kernels whose cache tells whether a command is about to compile (entry points: a
@@ -41,6 +43,7 @@ class Progress:
         enabled: bool = True,
         stream: IO[str] | None = None,
         every_s: float = 10.0,
+        stopped: Callable[[], bool] | None = None,
     ) -> None:
         self.label = label
         self.total = total
@@ -49,6 +52,7 @@ class Progress:
         self.every_s = every_s
         self.done = 0.0
         self.note: str | None = None
+        self.stopped = stopped
         self._t0 = time.monotonic()
         self._next = self._t0 + every_s
         self._bar: Any = None
@@ -80,9 +84,14 @@ class Progress:
             return
         self._closed = True
         if self._bar is not None:
+            if self._interrupted():
+                self._bar.set_postfix_str("interrupted", refresh=True)
             self._bar.close()
         elif time.monotonic() - self._t0 >= 1.0 or self.every_s <= 0:
             self._line(time.monotonic(), last=True)
+
+    def _interrupted(self) -> bool:
+        return self.stopped is not None and bool(self.stopped())
 
     def _line(self, now: float, last: bool = False) -> None:
         after = f"{now - self._t0:.0f} s"
@@ -93,7 +102,8 @@ class Progress:
         else:
             text = f"{_num(self.done)}{u}"
         note = f"; {self.note}" if self.note and not last else ""
-        self.stream.write(f"{self.label}: {'done, ' if last else ''}{text} after {after}{note}\n")
+        head = ("interrupted at " if self._interrupted() else "done, ") if last else ""
+        self.stream.write(f"{self.label}: {head}{text} after {after}{note}\n")
         self.stream.flush()
 
     def __enter__(self) -> Progress:

@@ -1,11 +1,13 @@
 """Clean shutdown on SIGINT and SIGTERM of every long-running command (SPEC 6).
 
 Each command runs as a subprocess (``python -m tools.cli``); once it is running it gets
-the signal. Pass criteria: exit status 0, the summary printed (with "stopped by
-SIG..."), the bus shut down (no "not properly shut down" warning), and what it records
-complete: for ``vecu run`` every traffic.log line whole, every frame of every cycle run
-(the last one included), estimates.csv and summary.json written for those cycles; for
-``vecu ecu`` the --summary-json file complete; for ``vecu dump`` the --log file closed.
+the signal. Pass criteria: exit status 130 / 143 for a command the signal cut short (run,
+dump: 128 + the signal's number, issue 23) and 0 for one that runs until stopped (ecu,
+plant), the summary printed (with "stopped by SIG..."), the bus shut down (no "not
+properly shut down" warning), and what it records complete: for ``vecu run`` every
+traffic.log line whole, every frame of every cycle run (the last one included),
+estimates.csv and summary.json written for those cycles; for ``vecu ecu`` the
+--summary-json file complete; for ``vecu dump`` the --log file closed.
 """
 
 from __future__ import annotations
@@ -93,8 +95,8 @@ def test_vecu_run_stopped_keeps_everything_recorded(tmp_path, sig):
     proc.wait_for(lambda: any(p.stat().st_size > 0 for p in _pending(log)))
     time.sleep(0.5)
     rc, stdout, stderr = proc.stop(sig)
-    assert rc == 0, stderr
-    assert f"stopped by {signal.Signals(sig).name}" in stdout
+    assert rc == 128 + sig, stderr
+    assert f"interrupted: stopped by {signal.Signals(sig).name}" in stdout
     assert "not properly shut down" not in stderr
     doc = json.loads((out / "summary.json").read_text())
     cycles = doc["counters"]["cycles"]
@@ -152,6 +154,7 @@ def test_vecu_dump_stopped_by_sigterm_closes_its_log(tmp_path):
     proc.wait_for(lambda: bool(_pending(log)))  # renamed to dump.log at the end
     time.sleep(0.3)
     rc, _, stderr = proc.stop(signal.SIGTERM)
-    assert rc == 0, stderr
+    assert rc == 143, stderr
+    assert "interrupted: stopped by SIGTERM" in stderr
     assert "not properly shut down" not in stderr
     assert log.read_text() == ""  # nothing on this bus; the file is closed and valid

@@ -159,9 +159,9 @@ def test_sigterm_writes_the_summary_with_stopped_by(fixcar):
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
-    assert proc.returncode == 0, stderr  # as `vecu run`: stopped on request is not a failure
+    assert proc.returncode == 143, stderr  # 128 + SIGTERM, as `vecu run` (issue 23)
     doc = json.loads((out / "summary.json").read_text())
     assert doc["stopped_by"] == "SIGTERM"
     assert 0 < doc["cycles"] < 150 * 603
-    assert "stopped by SIGTERM" in stdout
+    assert "interrupted: stopped by SIGTERM" in stdout
     assert not list(out.glob(".*tmp-*")) and not list(out.glob(".*lock"))

@@ -6,6 +6,8 @@ cluster (its workers need this same vecu installed); without, an embedded ``Loca
 CPU-bound Python: processes, not threads). ``execute(client, cells, store, ...)`` submits every
 cell not already in the store as one task (key ``vecu-<run_id>``: the scheduler never runs a
 key twice at once), keeps each row as its task finishes and flushes the store at the end.
+It looks at ``should_stop`` every ``POLL_S`` (a signal: the runs not finished are cancelled,
+the finished ones kept; a resumed campaign runs the rest).
 
 Failures: a worker that dies takes its running tasks with it; the scheduler runs them again
 elsewhere (its nanny restarts the worker) and the row arrives once. A task that fails for
@@ -16,6 +18,8 @@ worker compiles the numba kernels once (or loads them from the cache) and then r
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
 import logging
 import os
 import time
@@ -27,6 +31,8 @@ from tools.campaign.spec import Cell
 from tools.campaign.store import ResultStore
 
 log = logging.getLogger(__name__)
+POLL_S = 0.1  # [s] how often the loop looks at finished runs and at a stop request
+KILL_S = 0.5  # [s] a stopped campaign's workers get this long to end their run
 
 
 @dataclass
@@ -55,16 +61,25 @@ def open_client(scheduler: str | None = None, workers: int | None = None):
         threads_per_worker=1,
         processes=True,
         dashboard_address=":0",  # a free port: two campaigns (or tests) never collide
-        silence_logs=logging.ERROR,
+        silence_logs=logging.CRITICAL,  # a stopped campaign's killed workers log their lost comms
     )
     return Client(cluster)
 
 
-def close_client(client) -> None:
+def close_client(client, fast: bool = False) -> None:
+    """Close the client and its local cluster; ``fast`` (after a stop request): the workers
+    still running a cell are killed after ``KILL_S`` instead of the nanny's 4 s of grace."""
     cluster = client.cluster
+    if fast and cluster is not None and getattr(cluster, "workers", None):
+        with contextlib.suppress(Exception):  # closing anyway: whatever is left, below
+            cluster.sync(_close_workers, cluster, KILL_S)
     client.close()
     if cluster is not None:
         cluster.close()
+
+
+async def _close_workers(cluster, timeout: float) -> None:
+    await asyncio.gather(*(w.close(timeout=timeout) for w in list(cluster.workers.values())))
 
 
 def _eta(done: int, total: int, elapsed: float) -> str:
@@ -73,6 +88,21 @@ def _eta(done: int, total: int, elapsed: float) -> str:
     rate = done / elapsed
     left = (total - done) / rate
     return f"{rate:.2f} runs/s, ETA {left:.0f} s"
+
+
+def _take(fut, by_key: dict[str, Cell], store: ResultStore, out: Outcome) -> None:
+    """Keep a finished task's row (a failed task: counted, no row, resume reruns it)."""
+    try:
+        row = fut.result()
+    except Exception as exc:  # the task is lost, not the campaign: resume reruns it
+        out.failed.append(by_key[fut.key].run_id)
+        log.warning("run %s failed: %s: %s", fut.key, type(exc).__name__, exc)
+        return
+    finally:
+        fut.release()
+    if store.add(row):
+        out.ran += 1
+        out.errors += bool(row.get("error"))
 
 
 def execute(
@@ -98,22 +128,19 @@ def execute(
     by_key = dict(zip(keys, todo, strict=True))
     if progress is not None:
         progress(0, len(todo), _eta(0, len(todo), 0.0))
+    stop = should_stop or (lambda: False)
     try:
-        for fut in as_completed(futures):
-            if should_stop is not None and should_stop():
+        ready = as_completed(futures)
+        while not ready.is_empty():
+            if stop():
                 out.stopped = True
                 break
-            try:
-                row = fut.result()
-            except Exception as exc:  # the task is lost, not the campaign: resume reruns it
-                out.failed.append(by_key[fut.key].run_id)
-                log.warning("run %s failed: %s: %s", fut.key, type(exc).__name__, exc)
+            batch = ready.next_batch(block=False)
+            if not batch:
+                time.sleep(POLL_S)  # a signal is seen within POLL_S, whatever the runs take
                 continue
-            finally:
-                fut.release()
-            if store.add(row):
-                out.ran += 1
-                out.errors += bool(row.get("error"))
+            for fut in batch:
+                _take(fut, by_key, store, out)
             if progress is not None:
                 n = out.ran + len(out.failed)
                 progress(n, len(todo), _eta(n, len(todo), time.monotonic() - t0))

@@ -36,12 +36,16 @@ row reads back to the very floats the campaign used.
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
+import gc
 import glob
 import hashlib
 import itertools
 import json
 import math
 from dataclasses import asdict, dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -63,7 +67,7 @@ from tools.vary import OFFSETS, format_vary, make_vary
 TOP_KEYS = ("name", "description", "duration", "sweep", "spread", "fleet")
 SWEEP_KEYS = ("scenarios", "vehicles", "models", "modes", "sensors", "seeds", "faults", "params")
 FLEET_KEYS = ("logs", "dbc", "mapping", "params", "mode")
-MAX_RUNS = 1_000_000
+MAX_RUNS = 100_000  # runs of one spec: counted before any is built (more: split it)
 
 
 @dataclass(frozen=True)
@@ -86,9 +90,11 @@ class Cell:
     dbc: str = ""
     mapping: str = ""
 
-    @property
+    @cached_property
     def run_id(self) -> str:
-        text = json.dumps(asdict(self), sort_keys=True)
+        # the fields are plain values: this is asdict(self), without its deep copies
+        doc = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        text = json.dumps(doc, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def inputs(self) -> dict[str, Any]:
@@ -158,11 +164,47 @@ def _checked_sensors(path: Path, value: str) -> str:
     return value
 
 
+def _size(v: Any) -> int:
+    """How many values a sweep entry stands for, without building them (a malformed entry
+    counts 1: its own check names it)."""
+    if isinstance(v, list):
+        return max(len(v), 1)
+    if isinstance(v, dict):
+        count = v.get("count", 1)
+        return count if type(count) is int and count > 0 else 1
+    return 1
+
+
+def sweep_size(doc: dict) -> tuple[int, str]:
+    """The number of runs the spec's [sweep] and [spread] describe (the product of the
+    sizes, nothing built), and that product written out (``"2 x 3 x 4"``)."""
+    sw = doc.get("sweep")
+    if not isinstance(sw, dict):
+        return 0, ""
+    sizes = [_size(sw[k]) for k in SWEEP_KEYS if k in sw]
+    spread = doc.get("spread")
+    if isinstance(spread, dict):
+        sizes.append(_size({"count": spread.get("samples", 1)}))
+    return math.prod(sizes), " x ".join(str(n) for n in sizes if n > 1) or "1"
+
+
+def _check_size(path: Path, doc: dict) -> None:
+    """More than ``MAX_RUNS`` runs is refused before any is built (one sentence, the count)."""
+    n, product = sweep_size(doc)
+    if n > MAX_RUNS:
+        raise _err(
+            path,
+            f"the sweep describes {n:,} runs ({product}), more than the {MAX_RUNS:,} a "
+            "campaign may hold; split it into several specs",
+        )
+
+
 def _sweep_cells(path: Path, doc: dict, duration: float) -> list[Cell]:
     sw = doc.get("sweep", {})
     if not isinstance(sw, dict):
         raise _err(path, "[sweep] must be a table")
     _check_keys(path, "sweep.", sw, SWEEP_KEYS)
+    _check_size(path, doc)
     base = path.parent
     names = scenarios.names()
     scen = [_file_or_name(base, s, names) for s in _strings(path, "scenarios", sw.get("scenarios"))]
@@ -195,11 +237,15 @@ def _sweep_cells(path: Path, doc: dict, duration: float) -> list[Cell]:
             raise _err(path, f"sweep.modes: {m!r} is not one of {', '.join(MODE_CHOICES)}")
     draws = _draws(path, doc.get("spread"))
     cells = []
+    resolved_of: dict[tuple[str, str, int], int] = {}  # (mode, params, vehicle) -> mode
     for s, v, mdl, mode, sens, seed, flt, prm in itertools.product(
         scen, vehicles, models, modes, sensors, seeds, faults, params
     ):
         veh = v or loaded[s].vehicle
-        resolved = resolve_mode(mode, prm or observer_params_for(veh))
+        key = (mode, prm, veh)
+        if key not in resolved_of:
+            resolved_of[key] = resolve_mode(mode, prm or observer_params_for(veh))
+        resolved = resolved_of[key]
         base_cell = Cell(scenario=s, vehicle=v, model=mdl, mode=MODE_NAMES[resolved],
                          sensors=sens, seed=seed, faults=flt, params=prm,
                          duration=duration)  # fmt: skip
@@ -210,7 +256,7 @@ def _sweep_cells(path: Path, doc: dict, duration: float) -> list[Cell]:
 
 
 def _replace(c: Cell, **kw: Any) -> Cell:
-    return Cell(**{**asdict(c), **kw})
+    return dataclasses.replace(c, **kw)
 
 
 def _draws(path: Path, spread: Any) -> list[tuple[int, dict[str, float]]]:
@@ -275,6 +321,19 @@ def _fleet_cells(path: Path, doc: dict) -> list[Cell]:
     ]  # fmt: skip
 
 
+@contextlib.contextmanager
+def _no_gc():
+    """The cyclic GC paused while the cells are built: they hold no cycles, and its passes
+    over 10^5 new objects cost 6x the building (14 s instead of 2 s)."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
 def load_spec(spec_path: str | Path) -> Spec:
     """Read and check a campaign spec; every run it describes, in a stable order."""
     import tomllib
@@ -288,7 +347,8 @@ def load_spec(spec_path: str | Path) -> Spec:
     duration = doc.get("duration", 0.0)
     if not isinstance(duration, int | float) or not math.isfinite(duration) or duration < 0:
         raise _err(path, "duration must be a number of seconds > 0")
-    cells = _sweep_cells(path, doc, float(duration)) if "sweep" in doc else []
+    with _no_gc():
+        cells = _sweep_cells(path, doc, float(duration)) if "sweep" in doc else []
     cells += _fleet_cells(path, doc)
     if not cells:
         raise _err(path, "a campaign needs a [sweep] with scenarios or a [fleet] with logs")

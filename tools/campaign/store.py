@@ -5,7 +5,9 @@
 run id is ignored: nothing is counted twice), ``flush()`` writes every row to a temporary
 file beside it and renames it over the old one, so the file is always a complete campaign
 state: a killed campaign loses at most the runs finished since its last flush (at most
-``FLUSH_S`` seconds of them), which the next start runs again. The columns are the union of
+``FLUSH_S`` seconds of them), which the next start runs again. A store without rows writes
+nothing (no results file without a run in it); a results file without rows and columns (what
+an interrupted campaign of an older version left) reads as empty. The columns are the union of
 the rows' keys (a metric a run does not have is null there); numbers are float64 or int64,
 text is string.
 """
@@ -55,6 +57,8 @@ def read_rows(path: Path) -> list[dict[str, Any]]:
         table = pq.read_table(path)
     except (OSError, pa.ArrowException) as exc:
         raise ConfigError(f"{path}: not a readable campaign results file ({exc})") from None
+    if table.num_rows == 0 and not table.column_names:
+        return []  # left by an interrupted campaign before any run finished
     if "run_id" not in table.column_names:
         raise ConfigError(f"{path}: not a campaign results file (no run_id column)")
     return table.to_pylist()
@@ -104,7 +108,7 @@ class ResultStore:
         import pyarrow.parquet as pq
 
         self._last = time.monotonic()
-        if not self._dirty and self.path.exists():
+        if not self.rows or (not self._dirty and self.path.exists()):
             return
         tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
         try:

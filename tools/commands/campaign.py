@@ -11,6 +11,7 @@ from tools.errors import UserError
 NAME = "campaign"
 HELP = "run a sweep or a fleet of logs on dask.distributed (Parquet results, resumable, report)"
 EXTRA = 'pip install "vecu[campaign]"'
+MAX_RUNS = 100_000  # tools.campaign.spec.MAX_RUNS (not imported here: --help stays light)
 DESCRIPTION = f"""\
 Run every run a campaign spec describes (scenarios x vehicles x models x modes x sensor
 presets x seeds x fault specs x Monte Carlo draws of the car, and/or every log of a
@@ -38,8 +39,14 @@ Examples:
   vecu campaign report campaigns/demo                           # campaigns/demo/report/
 
 Needs the extra {EXTRA} (dask[distributed], pyarrow).
+A spec may describe at most {MAX_RUNS:,} runs (counted before any is built: more is refused
+with the count; split it). SIGINT or SIGTERM stops it within a second or so: the finished
+runs are kept (results.parquet is only ever replaced whole, never written empty), the others
+cancelled; it says "interrupted" and a resumed campaign runs each missing run once.
+
 Exit status: 0 every run has its row; 1 some runs failed (no row: they run again when the
-campaign is resumed) or could not be done (their `error` column); 2 a usage error.
+campaign is resumed) or could not be done (their `error` column); 2 a usage error; 130 / 143
+interrupted by SIGINT / SIGTERM.
 """
 
 
@@ -111,23 +118,26 @@ def _campaign(args: argparse.Namespace) -> int:
             store.flush()
             print("vecu campaign: nothing to run; `vecu campaign report` shows the results")
             return 0
-        try:
-            client = open_client(args.scheduler, args.workers)
-        except OSError as exc:
-            raise UserError(f"--scheduler {args.scheduler}: cannot connect ({exc})") from None
-        bar = Progress("vecu campaign", todo, "runs", enabled=not args.no_progress)
-        try:
-            with StopFlag() as stop, bar:
-                res = execute(client, spec.cells, store,
-                              progress=lambda n, _t, note: bar.update_to(n, note),
-                              should_stop=stop)  # fmt: skip
-        finally:
-            close_client(client)
+        with StopFlag() as stop:  # from the cluster's start: a signal is seen at once after it
+            try:
+                client = open_client(args.scheduler, args.workers)
+            except OSError as exc:
+                raise UserError(f"--scheduler {args.scheduler}: cannot connect ({exc})") from None
+            bar = Progress("vecu campaign", todo, "runs", enabled=not args.no_progress,
+                           stopped=stop)  # fmt: skip
+            try:
+                with bar:
+                    res = execute(client, spec.cells, store,
+                                  progress=lambda n, _t, note: bar.update_to(n, note),
+                                  should_stop=stop)  # fmt: skip
+            finally:
+                close_client(client, fast=stop())
     print(f"vecu campaign: {res.ran} runs done in {res.wall_s:.1f} s, {res.skipped} skipped "
           f"(already done), {res.errors} could not run, {len(res.failed)} failed")  # fmt: skip
     if res.stopped:
-        print("vecu campaign: stopped; start it again to run what is missing")
-        return 0
+        print(f"vecu campaign: interrupted by {stop.signal_name}: {res.ran} of {todo} runs "
+              "kept; start it again to run what is missing")  # fmt: skip
+        return stop.exit_status or 130
     if res.failed or res.errors:
         print(f"vecu campaign: {len(res.failed) + res.errors} runs without a result (see the "
               "error column; failed runs run again on resume)", file=sys.stderr)  # fmt: skip

@@ -116,6 +116,7 @@ class TimeFix:
         self.last = 0.0
         self.fixed = 0
         self.first: float | None = None
+        self.still = True  # every good frame so far has the first one's time
 
     def __call__(self, msg: can.Message) -> can.Message:
         ts = msg.timestamp
@@ -126,15 +127,24 @@ class TimeFix:
             self.last = ts
             if self.first is None:
                 self.first = ts
+            elif ts != self.first:
+                self.still = False
         return msg
 
 
 def _bounded_log(
-    frames: Iterator[can.Message], duration: float | None, fix: TimeFix, progress: Progress
+    frames: Iterator[can.Message],
+    duration: float | None,
+    fix: TimeFix,
+    progress: Progress,
+    stop: Callable[[], bool] = lambda: False,
 ) -> Iterator:
+    """The log's frames up to ``duration`` s of log, until ``stop`` says so (a signal)."""
     n = 0
     try:
         for msg in frames:
+            if stop():
+                return
             fix(msg)
             n += 1
             if n % 1000 == 0:
@@ -218,10 +228,13 @@ def run(args: argparse.Namespace) -> int:
     shown = _show_progress(args)
     total = line_count(args.source) if shown else None
     progress = Progress(f"vecu dump {args.source}", total, "frames", enabled=shown)
+    log = None
     with StopFlag() as stop:
+        progress.stopped = stop
         try:
             if args.source is not None:
-                frames = _bounded_log(read_log(args.source), args.duration, fix, progress)
+                log = read_log(args.source)
+                frames = _bounded_log(log, args.duration, fix, progress, stop)
             else:
                 bus = open_bus(args)
                 frames = _live(bus, stop, args.duration)
@@ -247,6 +260,12 @@ def run(args: argparse.Namespace) -> int:
             _finish(frames, writer, bus, pending, progress, ok=False)
             raise
         _finish(frames, writer, bus, pending, progress, ok=True)
+    if stop():
+        kept = f"; {args.log} holds them" if args.log else ""
+        print(f"vecu dump: interrupted: stopped by {stop.signal_name} after {n} frames{kept}",
+              file=sys.stderr)  # fmt: skip
+        return stop.exit_status
+    _warn_log(log, fix)
     if fix.fixed:
         print(
             f"vecu dump: warning: {fix.fixed} frames have a timestamp that is not a time (NaN, "
@@ -257,6 +276,19 @@ def run(args: argparse.Namespace) -> int:
     if args.source is not None and n == 0 and keys is None:
         raise UserError(f"the log {args.source} holds no CAN frames")
     return 0
+
+
+def _warn_log(log, fix: TimeFix) -> None:
+    """Warnings about the log read: cut short, or its time standing still."""
+    if log is None or not log.ended:  # a part of the log: --duration, --count
+        return
+    why = log.truncated()
+    if why:
+        print(f"vecu dump: warning: the log {log.path} is truncated ({why}): "
+              f"log truncated after {log.count} frames", file=sys.stderr)  # fmt: skip
+    if fix.still and fix.first is not None and log.count > 1:
+        print(f"vecu dump: warning: all {log.count} frames of the log {log.path} have the "
+              f"timestamp {fix.first:.6f} s (its time stands still)", file=sys.stderr)  # fmt: skip
 
 
 def _finish(frames, writer, bus, pending, progress: Progress, ok: bool) -> None:

@@ -61,7 +61,8 @@ locked while the replay lasts: a second replay into it is refused):
 
 Offline (default) it runs as fast as it can; --realtime paces the cycles at 10 ms and sends
 the input frames and the ECU's frames on the bus (--interface/--channel). SIGINT or SIGTERM
-stops after the current cycle; the files are written for the cycles run.
+stops after the current cycle; the files are written for the cycles run, the summary says
+"interrupted" and the exit status is 130 (SIGINT) or 143 (SIGTERM).
 
 Examples:
   vecu replay runs/paper_braking_in_turn-mb-seed0/traffic.log
@@ -155,15 +156,21 @@ def _replay(args: argparse.Namespace, foreign, od: OutputDir, warnings: list[str
         writer = CandumpWriter(tmp_log) if tmp_log.suffix == ".log" else open_writer(tmp_log)
         truth = TruthScore(EST_KEYS) if conv is None else None
         rep = Replayer(ecu, conv, writer=writer, log_inputs=args.with_inputs,
-                       max_gap_s=args.max_gap, sink=sink, truth=truth)  # fmt: skip
+                       max_gap_s=args.max_gap, sink=sink, truth=truth,
+                       label=f"the log {args.log}")  # fmt: skip
         ecu.warm_up()
+        frames = read_log(args.log)
         try:
             with StopFlag() as stop:
-                res = rep.run(read_log(args.log), realtime=args.realtime, should_stop=stop)
+                res = rep.run(frames, realtime=args.realtime, should_stop=stop)
         finally:
             writer.stop()
             sink.close()
         doc = _check_and_summarise(args, rep, res, warnings, stop.signal_name, ecu)
+        cut = frames.truncated() if frames.ended else None
+        if cut:
+            doc["warnings"].append(f"the log {args.log} is truncated ({cut}): log truncated "
+                                   f"after {frames.count} frames")  # fmt: skip
         doc["metrics"] = truth.metrics() if truth is not None else None
         od.write_json(UNITS_NAME, units_doc(EST_KEYS, doc["reference_units"], ecu.outputs.db))
         od.write_json("summary.json", doc)  # standard JSON (no NaN)
@@ -182,7 +189,7 @@ def _replay(args: argparse.Namespace, foreign, od: OutputDir, warnings: list[str
     else:
         _print(args, doc, res)
         print(f"wrote {log_path}, {out / 'estimates.csv'} ({UNITS_NAME}), {out / 'summary.json'}")
-    return 0
+    return stop.exit_status or 0
 
 
 STATUS_ID = 0x320  # ECU_STATUS: OBSERVER_MODE is bits 12..13 (byte 1, high nibble's low 2 bits)
@@ -292,4 +299,5 @@ def _print(args, doc: dict, res: ReplayResult) -> None:
         f"E2E-rejected frames {c['frames_rx'] - c['frames_taken'] - c['unknown_id']}"
     )
     if doc["stopped_by"]:
-        print(f"stopped by {doc['stopped_by']} after {doc['duration_s']:.2f} s of log")
+        print(f"interrupted: stopped by {doc['stopped_by']} after {doc['duration_s']:.2f} s of "
+              "log; the files hold the cycles run")  # fmt: skip

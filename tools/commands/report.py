@@ -63,11 +63,25 @@ def _check_run(run: Path) -> None:
             raise UserError(f"RUN: {str(summary)!r} is not a vecu run summary (a JSON object)")
 
 
+def _warn_truncated(run: Path) -> None:
+    """A warning when the log read (RUN, or a run folder's traffic.log) was cut short."""
+    import sys
+
+    from tools.inspect.logcheck import truncation
+
+    log = run / "traffic.log" if run.is_dir() else run
+    why = truncation(log) if log.is_file() else None
+    if why:
+        print(f"vecu report: warning: the log {log} is truncated ({why}); the report covers "
+              "the frames before the cut", file=sys.stderr)  # fmt: skip
+
+
 def run(args: argparse.Namespace) -> int:
     from tools.fileio import spec_file
     from tools.report.build import build_report  # matplotlib only when asked for
 
     _check_run(args.run)
+    _warn_truncated(args.run)
     spec_file(args.params, "--params")
     rep = build_report(args.run, args.out, args.params, progress=not args.no_progress)
     figs = rep.out_dir / "figures"

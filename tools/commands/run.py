@@ -47,12 +47,15 @@ Examples:
   vecu run --realtime --duration 3           # paced at 100 Hz on the monotonic clock
   vecu run --faults "seed=1; drop=0.01; corrupt=0.01"   # fault injection (tools.faults)
   vecu run --vary "mass=1.08; friction=0.9"  # a heavier car on a slipperier road
-SIGINT or SIGTERM stops the run after the current cycle; the log, the CSV and the
-summary are still written, for the cycles run. The files are written under temporary names
-and renamed into --out when the run ends (a crash leaves the previous results whole), and
-the folder is locked while the run lasts: a second run on the same --out is refused.
+SIGINT or SIGTERM stops the run after the current cycle; the log, the CSV and the summary
+are still written, for the cycles run (no report: `vecu report DIR` draws one); it says
+"interrupted" and exits with 130 (SIGINT) or 143 (SIGTERM). The files are written under
+temporary names and renamed into --out when the run ends (a crash leaves the previous
+results whole), and the folder is locked while the run lasts: a second run on the same
+--out is refused.
 Exit status: 0; 1 when no estimate was ever valid or a figure cannot be computed (the
-reason is printed; such figures are null in summary.json); 2 for a usage error.
+reason is printed; such figures are null in summary.json); 2 for a usage error; 130 / 143
+interrupted by SIGINT / SIGTERM.
 """
 
 
@@ -190,6 +193,7 @@ def _run(
     total_s = run_.sim.duration_ns / 1e9
     bar = Progress("vecu run", total_s, "s simulated", enabled=not args.no_progress)
     with StopFlag() as stop, bar:
+        bar.stopped = stop
         result = run_.run(
             realtime=args.realtime,
             progress=lambda frac: bar.update_to(frac * total_s),
@@ -226,16 +230,19 @@ def _run(
         print(summary.render(result, title))
         print("\n".join(reaction_lines(result.counters, fault_summary)))
         if stop():
-            print(f"stopped by {stop.signal_name} after {result.sim_s:.2f} s simulated")
+            print(f"interrupted: stopped by {stop.signal_name} after {result.sim_s:.2f} s "
+                  "simulated; the files hold the cycles run")  # fmt: skip
         print(f"\nwrote {out / 'traffic.log'}, {out / 'estimates.csv'}, {out / 'summary.json'}")
+    if stop():  # cut short on request: no report (a partial run's metrics may be undefined)
+        if not args.no_report and not args.json:
+            print("no report: the run was interrupted (vecu report DIR draws it)")
+        return stop.exit_status
     if not args.no_report:
         from tools.report.build import build_report  # matplotlib only when a report is made
 
         rep = build_report(out, progress=not args.no_progress)
         if not args.json:
             print(f"report: {rep.html} ({len(rep.figures)} figures in {rep.out_dir / 'figures'})")
-    if stop():  # cut short on request: a partial run's metrics may be undefined (no peak)
-        return 0
     status, reason = run_verdict(result.metrics, result.counters, fault_summary)
     if reason:
         print(f"vecu run: {reason}", file=sys.stderr)

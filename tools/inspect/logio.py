@@ -5,18 +5,30 @@ Readable: ``.log`` (candump -L), ``.asc``, ``.blf``, ``.csv``, ``.mf4``, ``.trc`
 suffix, a missing, unreadable or binary-instead-of-text file (``tools.fileio.check_input``)
 or a missing asammdf is a ``UserError`` of one sentence. ``line_count`` gives the length of a
 text log cheaply (a progress total).
+
+``read_log`` streams the frames (a ``LogFrames``: ``count`` read so far); a file that breaks
+while it is read (a bad object, flipped bytes in a compressed BLF container: zlib's error) is
+a ``UserError`` naming the frames read before; a file cut short (``logcheck``) is read up to
+the cut and ``LogFrames.truncated()`` says why, for the command's warning.
 """
 
 from __future__ import annotations
 
 import importlib.util
+import struct
+import zlib
 from collections.abc import Iterator
 from pathlib import Path
 
 import can
+from can.io.blf import BLFParseError
 
 from tools.errors import UserError
 from tools.fileio import check_input
+from tools.inspect.logcheck import truncation
+
+# what python-can's readers raise on a file that breaks mid-way
+BROKEN = (ValueError, OSError, EOFError, zlib.error, struct.error, BLFParseError)
 
 READ_SUFFIXES = (".log", ".asc", ".blf", ".csv", ".mf4", ".trc")
 TEXT_SUFFIXES = (".log", ".asc", ".csv", ".trc")
@@ -61,25 +73,53 @@ def line_count(path: str | Path) -> int | None:
     return n
 
 
-def read_log(path: str | Path) -> Iterator[can.Message]:
-    """The frames of a log file, in file order (a lazy iterator: the file is opened on the
-    first ``next`` and closed when the iterator ends or is closed)."""
-    return _frames(check_readable(path))
+class LogFrames:
+    """The frames of a log file in file order, read lazily (the file is opened on the first
+    ``next`` and closed when the iteration ends or on ``close()``); ``count``: frames read."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.count = 0
+        self.ended = False  # read to its end
+        self._gen = self._frames()
+
+    def __iter__(self) -> Iterator[can.Message]:
+        return self
+
+    def __next__(self) -> can.Message:
+        return next(self._gen)
+
+    def close(self) -> None:
+        self._gen.close()
+
+    def truncated(self) -> str | None:
+        """Why the file looks cut short (``logcheck.truncation``), or None."""
+        return truncation(self.path)
+
+    def _frames(self) -> Iterator[can.Message]:
+        path = self.path
+        try:
+            reader = can.LogReader(str(path))
+        except Exception as exc:  # python-can's readers raise several types on a broken file
+            raise UserError(f"cannot read the log {path} ({_first_line(exc)})") from None
+        try:
+            for msg in reader:
+                self.count += 1
+                yield msg
+            self.ended = True
+        except BROKEN as exc:
+            raise UserError(
+                f"the log {path} is broken after {self.count} frames ({_first_line(exc)})"
+            ) from None
+        finally:
+            stop = getattr(reader, "stop", None)
+            if stop is not None:
+                stop()
 
 
-def _frames(path: Path) -> Iterator[can.Message]:
-    try:
-        reader = can.LogReader(str(path))
-    except Exception as exc:  # python-can's readers raise several types on a broken file
-        raise UserError(f"cannot read the log {path} ({_first_line(exc)})") from None
-    try:
-        yield from reader
-    except (ValueError, OSError, EOFError) as exc:
-        raise UserError(f"the log {path} is broken ({_first_line(exc)})") from None
-    finally:
-        stop = getattr(reader, "stop", None)
-        if stop is not None:
-            stop()
+def read_log(path: str | Path) -> LogFrames:
+    """The frames of a log file, in file order (``LogFrames``, a lazy iterator)."""
+    return LogFrames(check_readable(path))
 
 
 def check_writable_format(path: str | Path) -> None:

@@ -94,8 +94,10 @@ class Replayer:
         block_cycles: int = 2048,
         sink=None,
         truth=None,
+        label: str = "the log",
     ) -> None:
         self.ecu, self.converter, self.writer = ecu, converter, writer
+        self.label = label  # names the log in an error ("the log PATH")
         self.log_inputs, self.channel = log_inputs, channel
         self.max_gap_s, self.reorder_s = max_gap_s, reorder_s
         self.block_cycles = block_cycles
@@ -130,7 +132,7 @@ class Replayer:
         self._staged = _Staged()
         streams = conv.streams if conv else self._own_streams()
         own_idx = {(s.frame_id, False): i for i, s in enumerate(streams)} if not conv else {}
-        tl = Timeline(self.max_gap_s, self.reorder_s)
+        tl = Timeline(self.max_gap_s, self.reorder_s, label=self.label)
         ids: Counter = Counter()
         chunk = 1 if realtime else self.block_cycles
         seg_cur, t_off, t_cov, t0 = -1, 0.0, 0.0, math.nan

@@ -15,6 +15,14 @@ backward again and again (reversed, shuffled) is not a log to replay: after
 ``ORDER_CHECK_FRAMES`` frames, more than ``MAX_BACKWARD_FRACTION`` of them starting a
 segment is a ``UserError`` asking to sort it. Memory is bounded: only the frames inside the
 reordering window are held.
+
+Timestamps that stand still (more than ``STILL_FRAMES`` frames in a row with one timestamp:
+an all-zero log, a logger that wrote no time) are a ``UserError`` naming the first of them:
+there is no time to run cycles on. Negative timestamps are times like any other (relative to
+the first frame, as every time here). ``strict`` (what the caller cannot do across a break,
+e.g. "the report draws one continuous run"): the first break of any kind (a gap, a jump
+back, a non-finite timestamp) is a ``UserError`` naming the frame (1-based, in file order)
+and the jump, for a reader that needs one continuous recording.
 """
 
 from __future__ import annotations
@@ -34,6 +42,7 @@ DEFAULT_REORDER_S = 0.005  # [s] frames late by up to this are sorted back into 
 ORDER_CHECK_FRAMES = 200
 MAX_BACKWARD_FRACTION = 0.01
 SEGMENTS_LISTED = 50  # the summary lists the first ones
+STILL_FRAMES = 200  # frames in a row with one timestamp (a busy bus: ~10 per ms stamp)
 
 
 @dataclass
@@ -64,11 +73,17 @@ class Timeline:
     """Splits a stream of frames into time-ordered segments (see the module docstring)."""
 
     def __init__(
-        self, max_gap_s: float = DEFAULT_MAX_GAP_S, reorder_s: float = DEFAULT_REORDER_S
+        self,
+        max_gap_s: float = DEFAULT_MAX_GAP_S,
+        reorder_s: float = DEFAULT_REORDER_S,
+        *,
+        label: str = "the log",
+        strict: str | None = None,
     ) -> None:
         if not (math.isfinite(max_gap_s) and max_gap_s > 0):
             raise UserError(f"--max-gap must be a positive number of seconds, got {max_gap_s}")
         self.max_gap_s, self.reorder_s = float(max_gap_s), float(reorder_s)
+        self.label, self.strict = label, strict
         self.segments: list[Segment] = []
         self.frames_read = 0
         self.nonfinite = 0  # frames dropped for a NaN/inf timestamp
@@ -82,13 +97,26 @@ class Timeline:
         newest = -math.inf
         broken = False
         window, max_gap = self.reorder_s, self.max_gap_s
+        still, still_ts = 0, math.nan  # frames in a row with the timestamp still_ts
         for i, msg in enumerate(msgs):
             self.frames_read = i + 1
             ts = msg.timestamp
             if not math.isfinite(ts):
+                if self.strict is not None:
+                    self._refuse(f"frame {i + 1} has the timestamp {ts} (not a time)")
                 self.nonfinite += 1
                 broken = True
                 continue
+            if ts == still_ts:
+                still += 1
+                if still > STILL_FRAMES:
+                    raise UserError(
+                        f"{self.label}: frames {i + 2 - still} to {i + 1} all have the "
+                        f"timestamp {ts:.6f} s: its time stands still (all zero?), there is "
+                        "no time to run cycles on; record it with timestamps"
+                    )
+            else:
+                still, still_ts = 1, ts
             reason = None
             if seg is None:
                 reason = "start"
@@ -101,6 +129,8 @@ class Timeline:
                 reason = "backward"
                 self.backward_jumps += 1
                 self._check_order(i + 1)
+            if reason is not None and reason != "start" and self.strict is not None:
+                self._refuse(self._break(i, ts, newest, reason))
             if reason is not None:
                 while pending:
                     yield self._out(seg, pending.popleft())
@@ -130,6 +160,17 @@ class Timeline:
         seg.frames += 1
         seg.t_last = ts  # frames leave in time order
         return seg.index, round((ts - seg.t0) * 1e6) * 1000, msg
+
+    def _break(self, i: int, ts: float, newest: float, reason: str) -> str:
+        if reason == "non-finite":
+            return f"frame {i + 1} follows frames with a timestamp that is not a time"
+        jump = ts - newest
+        what = f"{jump:.3g} s after" if jump > 0 else f"{-jump:.3g} s before"
+        limit = f"a gap longer than {self.max_gap_s:g} s" if jump > 0 else "time going back"
+        return f"frame {i + 1} (t = {ts:.6f} s) comes {what} the frame before it ({limit})"
+
+    def _refuse(self, what: str) -> None:
+        raise UserError(f"{self.label}: {what}; {self.strict}")
 
     def _check_order(self, n: int, minimum: int = 0) -> None:
         jumps = self.backward_jumps

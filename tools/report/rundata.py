@@ -12,6 +12,11 @@ Sources:
              summary.json (scenario, params) when present
     log      a candump log of our bus with truth frames: estimates from the ECU's frames,
              truth from the TRUTH_* frames, valid where VX was sent valid
+
+The log is read as a stream (``tools.replay.cycles``): one row per cycle in fixed blocks,
+never the frames themselves; a gap, a jump back or a timestamp that is not a time is one
+sentence naming the frame (the report draws one continuous run; ``vecu replay`` splits a
+log into segments, and its folder has a report of its own).
 """
 
 from __future__ import annotations
@@ -29,9 +34,13 @@ from ecu.com.codec import Codec
 from tools.embedded import ALIGN_CYCLES, ESTIMATES
 from tools.errors import UserError
 from tools.inspect.logio import read_log
-from tools.replay.cycles import cycle_groups, log_start
+from tools.replay.cycles import RowBlocks, continuous_cycles
 
 KEYS = (*ESTIMATES, "yaw")
+NEEDS_CONTINUOUS = (
+    "the report draws one continuous run: cut the log there, or replay it (vecu replay "
+    "splits it into segments) and report the replay folder"
+)
 WHEELS = ("FL", "FR", "RL", "RR")
 # truth key -> (truth message, signal): the truth DBC mirrors the estimates' (EST_* -> TRUTH_*)
 TRUTH_SIGNALS = {
@@ -53,9 +62,6 @@ class RunData:
 
 def _log_series(path: Path) -> dict[str, np.ndarray]:
     """Per-cycle held values of inputs, outputs and truth decoded from a log of our bus."""
-    frames = list(read_log(path))
-    if not frames:
-        raise UserError(f"the log {path} holds no CAN frames")
     codec = Codec.from_dbc(dbc.all_paths(), require_cycle_time=False)
     cols: dict[str, tuple[int, str]] = {"swa": (codec.signal_slot("STEERING_ANGLE", "SWA"), "in")}
     for k, w in enumerate(WHEELS):
@@ -75,18 +81,21 @@ def _log_series(path: Path) -> dict[str, np.ndarray]:
         cols[key] = (codec.signal_slot(msg, sig), "x")
     codec.values[:] = np.nan
     slots = np.array([s for s, _ in cols.values()])
-    rows = []
+    rows = RowBlocks(1 + slots.size)
     seen = np.zeros(len(codec.message_names), dtype=bool)
-    for _k, t_ns, group in cycle_groups(frames, log_start(frames)):
+    cycles = continuous_cycles(read_log(path), f"the log {path}", NEEDS_CONTINUOUS)
+    for _k, t_ns, group in cycles:
         for msg in group:
             mi = codec.index_of_id(msg.arbitration_id) if not msg.is_extended_id else -1
             if mi >= 0:
                 codec.decode(mi, np.frombuffer(bytearray(msg.data), dtype=np.uint8), t_ns)
                 seen[mi] = True
-        rows.append(np.concatenate(([t_ns * 1e-9], codec.values[slots])))
+        rows.append(t_ns * 1e-9, codec.values[slots])
+    if not len(rows):
+        raise UserError(f"the log {path} holds no CAN frames")
     if not seen[codec.message_index("STEERING_ANGLE")]:
         raise UserError(f"the log {path} has no STEERING_ANGLE frames; it is not a log of our bus")
-    table = np.array(rows)
+    table = rows.array()
     out = {"t": table[:, 0]}
     for j, key in enumerate(cols):
         out[key] = table[:, j + 1]
