@@ -85,6 +85,12 @@ def test_suggest_drafts_a_mapping_that_check_then_corrects(capsys, fixcar):
     assert main(["mapping", "suggest", "--dbc", str(fixcar.dbc), "--out", str(draft)]) == 0
     text = draft.read_text()
     assert 'swa = { message = "STEERING", signals = ["STEER_ANGLE", "STEER_FRACTION"] }' in text
+    # nothing points at another car's calibration: no active params line, a sheet to fill
+    assert "cr_vehicle" not in text and not any(x.startswith("params") for x in text.splitlines())
+    assert "mass =" in (fixcar.tmp / "draft.sheet.toml").read_text()
+    # until the car's vehicle file exists, check and replay take --params (here the fixture's)
+    text = text.replace("# params =", 'params = "cr_vehicle2"  # was: #')
+    draft.write_text(text)
     m = load_mapping(draft, load_foreign_dbc(fixcar.dbc))
     assert m.inputs["ws_rr"].signals == ("WHL_RR",) and m.inputs["ax"].signals == ("LONG_ACCEL",)
     # signs cannot come from names: the check tells the one this car needs

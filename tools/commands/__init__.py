@@ -56,7 +56,7 @@ COMMANDS: dict[str, Command] = {
     ),
     "identify": Command(
         "identify",
-        "calibrate the ekf estimator ([estimator] of a vehicle file) from runs with truth",
+        "calibrate the ekf estimator from runs with truth, or a car from a drive and a data sheet",
     ),
     "fmu": Command(
         "fmu", "build the observer ECU as an FMI 2.0 co-simulation FMU, or document its variables"

@@ -1,4 +1,5 @@
-"""``vecu identify``: calibrate the ekf estimator of a car from runs with truth."""
+"""``vecu identify``: calibrate the ekf estimator of a car from runs with truth, or from a drive
+and a data sheet (``tools.identify.drive``)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,15 @@ from tools.errors import UserError
 from tools.fileio import check_input, check_output_file, read_text, write_text
 
 NAME = "identify"
-HELP = "calibrate the ekf estimator ([estimator] of a vehicle file) from runs with truth"
+HELP = "calibrate the ekf estimator from runs with truth, or a car from a drive and a data sheet"
+
+
+def _drive_help() -> str:
+    from tools.identify.drive.command import HELP_TEXT
+
+    return HELP_TEXT
+
+
 DESCRIPTION = """\
 Identify the [estimator] section of a vehicle parameter file (what the ekf observer mode
 needs beyond the vehicle's geometry) from runs that carry the plant's ground truth:
@@ -44,10 +53,14 @@ Examples:
   vecu identify --log runs/a/traffic.log runs/b/traffic.log --base cr_vehicle2 \\
                 --test-log runs/c/traffic.log -o mine.toml
 Needs scipy, an optional extra: pip install "vecu[fit]".
+
 """
+DESCRIPTION += _drive_help()
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from tools.identify.drive import command as drive_cmd
+
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument(
         "--vehicle",
@@ -111,6 +124,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="realistic|ideal|FILE",
         help="sensor models of the simulations (default realistic)",
     )
+    drive_cmd.add_arguments(p, src)
 
 
 def _progress(text: str) -> None:
@@ -131,6 +145,15 @@ def _command_line(args: argparse.Namespace) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from tools.identify.drive import command as drive_cmd
+
+    if args.sheet_template:
+        return drive_cmd.run_template(args)
+    if args.drive is not None:
+        return drive_cmd.run_drive(args)
+    for opt in ("sheet", "dbc", "mapping"):
+        if getattr(args, opt) is not None:
+            raise UserError(f"--{opt} goes with --drive (calibration from a drive)")
     from tools.tirefit import require_scipy
 
     require_scipy()  # before any simulation: one sentence naming the extra

@@ -36,8 +36,10 @@ SUGGEST = """\
   vecu mapping suggest --dbc DBC [--out FILE [--force]]
       drafts a mapping from the DBC's signal names and units (wheel speeds, yaw rate,
       lateral/longitudinal acceleration, steering angle) for you to confirm; signs cannot
-      be read from names: run `check` on it. An existing FILE is never replaced (it may be
-      your confirmed mapping) unless --force is given.
+      be read from names: run `check` on it. With --out it also writes the car's data sheet
+      to fill beside it (FILE's stem + .sheet.toml), for `vecu identify --drive`, which
+      writes the car's vehicle file: the draft points at no other car's calibration. An
+      existing FILE (or sheet) is never replaced (it may be yours) unless --force is given.
 
 """
 EXAMPLES = """\
@@ -73,18 +75,25 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _suggest(args) -> int:
+    from tools.identify.drive.sheet import TEMPLATE
     from tools.replay.dbcload import load_foreign_dbc
-    from tools.replay.suggest import draft, suggest
+    from tools.replay.suggest import draft, sheet_path, suggest
 
+    sheet = None
     if args.out is not None:  # before the work: never over the DBC or an existing mapping
-        check_output_file(args.out, "--out", [(args.dbc, "--dbc")], new=not args.force)
+        sheet = sheet_path(args.out)
+        for target in (args.out, sheet):
+            check_output_file(target, "--out", [(args.dbc, "--dbc")], new=not args.force)
     db = load_foreign_dbc(args.dbc)
-    text = draft(suggest(db), args.dbc.name)
-    if args.out is None:
+    text = draft(suggest(db), args.dbc.name, sheet.name if sheet else "SHEET.toml")
+    if args.out is None or sheet is None:
         print(text, end="")
         return 0
     write_text(args.out, text)
+    write_text(sheet, TEMPLATE)
     print(f"wrote {args.out}: confirm each line, then run vecu mapping check on a log")
+    print(f"wrote {sheet}: fill it from the car's papers, then vecu identify --drive LOG "
+          f"--sheet {sheet} --dbc {args.dbc} --mapping {args.out} -o CAR.toml")  # fmt: skip
     return 0
 
 

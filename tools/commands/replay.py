@@ -20,6 +20,7 @@ from tools.outdir import OutputDir
 from tools.replay import counters as cnt
 from tools.replay.candump import CandumpWriter
 from tools.replay.columns import UNITS_NAME, units_doc
+from tools.replay.consistency import line as consistency_line
 from tools.replay.convert import OUR_MESSAGES, ForeignConverter
 from tools.replay.coverage import judge
 from tools.replay.runner import EST_KEYS, Replayer, ReplayResult
@@ -172,6 +173,8 @@ def _replay(args: argparse.Namespace, foreign, od: OutputDir, warnings: list[str
             doc["warnings"].append(f"the log {args.log} is truncated ({cut}): log truncated "
                                    f"after {frames.count} frames")  # fmt: skip
         doc["metrics"] = truth.metrics() if truth is not None else None
+        doc["consistency"] = rep.consistency.result()
+        doc["warnings"] += [f"physics consistency: {f}" for f in doc["consistency"]["fails"]]
         od.write_json(UNITS_NAME, units_doc(EST_KEYS, doc["reference_units"], ecu.outputs.db))
         od.write_json("summary.json", doc)  # standard JSON (no NaN)
         od.commit()
@@ -298,6 +301,7 @@ def _print(args, doc: dict, res: ReplayResult) -> None:
         f"cycles, timeouts {sum(v for k, v in c.items() if k.startswith('timeouts_'))}, "
         f"E2E-rejected frames {c['frames_rx'] - c['frames_taken'] - c['unknown_id']}"
     )
+    print(consistency_line(doc["consistency"]))
     if doc["stopped_by"]:
         print(f"interrupted: stopped by {doc['stopped_by']} after {doc['duration_s']:.2f} s of "
               "log; the files hold the cycles run")  # fmt: skip

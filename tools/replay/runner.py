@@ -34,9 +34,11 @@ import numpy as np
 from ecu.runtime import slots as rs
 from ecu.runtime.clock import ECU_CYCLE_NS, RateKeeper
 from ecu.runtime.ecu import ObserverEcu
+from ecu.runtime.iomap import I_AX, I_AY, I_WS, I_YAW
 from tools.embedded import ESTIMATES
 from tools.replay import counters as cnt
 from tools.replay.columns import quality_slots
+from tools.replay.consistency import Consistency
 from tools.replay.convert import ForeignConverter, Stream
 from tools.replay.sinks import MemorySink
 from tools.replay.timeline import DEFAULT_MAX_GAP_S, DEFAULT_REORDER_S, Timeline
@@ -112,6 +114,11 @@ class Replayer:
             o.signal_slot("EST_VEHICLE_ANGLES", "YAW_TURNS"),
         )
         self._q = quality_slots(EST_KEYS, ecu.io)  # EST_QUALITY: the code of each estimate
+        # the inputs as decoded (consistency.INPUTS), and the physics they hold the estimates to
+        io = ecu.io
+        self._in_slots = np.array([*(io[I_WS + k] for k in range(4)), io[I_AX], io[I_AY],
+                                   io[I_YAW]], np.intp)  # fmt: skip
+        self.consistency = Consistency(ecu.params, EST_KEYS)
         self.ref_names = list(converter.mapping.reference) if converter else []
 
     # --- the loop ---------------------------------------------------------------------------
@@ -286,6 +293,7 @@ class Replayer:
         self._meta[i] = (self._t_off + k * P * 1e-9, self._seg, ecu.c[rs.C_OUTPUTS_VALID],
                          self._seg_t0 + k * P * 1e-9)  # fmt: skip
         self._vals[i] = ecu.outputs.values
+        np.take(ecu.inputs.values, self._in_slots, out=self._in[i])
         self._tx[i] = ecu.tx_bytes
         if refs:
             self._refs[i] = refs
@@ -303,6 +311,7 @@ class Replayer:
         self._vals = np.zeros((b, self.ecu.outputs.values.size))
         self._tx = np.zeros((b, *self.ecu.tx_bytes.shape), dtype=np.uint8)
         self._refs = np.full((b, len(self.ref_names)), np.nan)
+        self._in = np.full((b, self._in_slots.size), np.nan)
         self._fed_log: list[can.Message] = []
         self._n = 0
 
@@ -319,6 +328,7 @@ class Replayer:
         seg = meta[:, 1].astype(np.int64)
         quality = vals[:, self._q].astype(np.int8)
         self._sink.write(meta[:, 0], seg, valid, est, self._refs[:n], quality)
+        self.consistency.add(est, quality, self._in[:n])
         if self.truth is not None and self.converter is None:
             self.truth.estimates(seg, valid, est)
         self.out += n * len(ecu_ids := self.ecu.outputs.frame_id)

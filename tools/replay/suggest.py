@@ -6,13 +6,17 @@ spellings real DBCs use) and by unit (a wheel speed in km/h, m/s or rad/s, a yaw
 deg/s or rad/s, ...), picks the best per input, and ``draft(...)`` writes the TOML with the
 DBC's unit and a comment per line. A steering angle with a "fraction" or "fine" companion
 in the same message becomes a sum (``signals = [...]``). Signs cannot be read from names:
-the draft says so, and ``vecu mapping check`` tells them from a log.
+the draft says so, and ``vecu mapping check`` tells them from a log. Nothing in the draft
+points at another car: its ``params`` line is left for the vehicle file that
+``vecu identify --drive`` writes from this car's drive and data sheet (``sheet_path``: the
+sheet template the command writes beside the mapping, ``tools.identify.drive.sheet``).
 """
 
 from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from pathlib import Path
 
 from tools.replay import units
 
@@ -95,14 +99,25 @@ def suggest(db) -> dict[str, Pick]:
     return picks
 
 
-def draft(picks: dict[str, Pick], dbc_name: str) -> str:
+def sheet_path(mapping_out: Path) -> Path:
+    """The data sheet drafted beside a mapping ``X.toml``: ``X.sheet.toml``."""
+    return mapping_out.with_name(mapping_out.stem + ".sheet.toml")
+
+
+def draft(picks: dict[str, Pick], dbc_name: str, sheet: str = "SHEET.toml") -> str:
+    car = dbc_name.rsplit(".", 1)[0]
     lines = [
         f"# Drafted by `vecu mapping suggest` from {dbc_name}: CONFIRM every line.",
         "# Names and units come from the DBC; signs cannot: run",
-        "#   vecu mapping check LOG --dbc DBC --mapping THIS_FILE",
+        "#   vecu mapping check LOG --dbc DBC --mapping THIS_FILE --params CAR.toml",
         "# on a log of the car driving (turns, braking) and apply what it says.",
-        f'name = "{dbc_name.rsplit(".", 1)[0]}"',
-        'params = "cr_vehicle2"      # replace with the car\'s parameter file (or give --params)',
+        "# This car's vehicle file does not exist yet: fill the data sheet",
+        f"# {sheet} (vecu identify --sheet-template writes one), then calibrate from a drive:",
+        f"#   vecu identify --drive LOG --sheet {sheet} --dbc DBC --mapping THIS_FILE",
+        f"#                 -o {car}.toml",
+        f'# and set params = "{car}.toml" below (or give --params to replay and check).',
+        f'name = "{car}"',
+        f'# params = "{car}.toml"',
         "",
         "[inputs]",
     ]
