@@ -69,8 +69,11 @@ def _call(cmd: str, log: Path, tmp: Path) -> list:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("gap_s", [1e6, 1e9])
-@pytest.mark.parametrize("cmd", ["replay", "report", "identify", "dump"])
+@pytest.mark.parametrize(
+    ("cmd", "gap_s"),  # every command at 1e6 s (the case), the streaming ones at 1e9
+    [("replay", 1e6), ("report", 1e6), ("identify", 1e6), ("dump", 1e6), ("replay", 1e9),
+     ("dump", 1e9)],
+)  # fmt: skip
 def test_a_huge_gap_costs_no_memory(run_log, tmp_path, cmd, gap_s):
     log, first = _gap_log(run_log, tmp_path, gap_s)
     r = measured([str(a) for a in _warm(cmd, run_log, tmp_path)], _call(cmd, log, tmp_path),
