@@ -33,6 +33,7 @@ import pytest
 
 from common.errors import ConfigError
 from ecu.com.codec import load_database
+from ecu.observer import load_params
 from tools.cli import main
 from tools.replay.mapping import load_mapping
 
@@ -162,3 +163,50 @@ def test_log_without_mapped_frames(tmp_path, capsys):
                "--out", str(tmp_path)])  # fmt: skip
     assert rc == 2
     assert "has no frame of the mapped messages ID_D0, ID_D4" in capsys.readouterr().err
+
+
+SHEET = """\
+name = "subaru_impreza_gd"
+mass = 1500.0
+front_axle_mass = 900.0
+rear_axle_mass = 600.0
+cg_height = 0.52
+wheelbase = 2.525
+track_front = 1.48
+track_rear = 1.47
+tire = "225/45 R17"
+drive = "AWD"
+drive_share_front = 0.5
+steering_ratio = 16.6
+"""
+
+
+def test_the_car_is_calibrated_from_its_drive_and_replays_consistent(log_path, tmp_path, capsys):
+    """The whole path of a new user (issue 22): a data sheet from the car's papers, a vehicle
+    file calibrated from this drive alone (no truth: `vecu identify --drive` through the car's
+    DBC and mapping), then the ekf mode replays the log with it and its physics hold."""
+    sheet = tmp_path / "sheet.toml"
+    sheet.write_text(SHEET)
+    car = tmp_path / "subaru.toml"
+    rc = main(["identify", "--drive", str(log_path), "--sheet", str(sheet), "--dbc", str(DBC),
+               "--mapping", "subaru_motec", "-o", str(car)])  # fmt: skip
+    out = capsys.readouterr().out
+    assert rc == 0 and car.is_file()
+    # what this drive lacks is said (a town drive: ay's 95th percentile under 1 m/s^2)
+    assert "no cornering above" in out and "cornering stiffness from the prior" in out
+    params = load_params(str(car))
+    assert params.has_estimator, "the ekf mode's section is written"
+    # 225/45 R17: 0.317 m unloaded; the drive's wheel speeds against the sheet's scale
+    assert all(0.30 < r < 0.32 for r in params.rolling_radius), params.rolling_radius
+    assert (tmp_path / "subaru.identify.json").is_file()
+    text = car.read_text()
+    assert "cr_vehicle" not in text, "nothing points at another car"
+    rc = main(["replay", str(log_path), "--dbc", str(DBC), "--mapping", "subaru_motec",
+               "--params", str(car), "--mode", "ekf", "--out", str(tmp_path / "rp")])  # fmt: skip
+    assert rc == 0
+    doc = json.loads((tmp_path / "rp" / "summary.json").read_text())
+    assert doc["params"] == "subaru_impreza_gd" and doc["mode"] == "ekf"
+    cons = doc["consistency"]
+    assert cons["fails"] == [], cons["fails"]
+    assert cons["cycles"]["sum_fx_rms_g"] > 1000
+    assert "consistency: " in capsys.readouterr().out
