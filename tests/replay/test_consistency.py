@@ -7,6 +7,7 @@ yaw rate then disagrees with the gyro's) is flagged in the summary and on stderr
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -92,6 +93,25 @@ def test_each_law_catches_its_own_error(key):
     assert [f.split()[0] for f in fails] == [key], fails
 
 
+def test_wheels_against_the_cars_speed_signal():
+    """A vehicle file whose radii are 5 % large reads the wheels 5 % fast against the log's
+    own speed signal (a mapping's reference named ``speed``)."""
+    p, est, q, inputs, _ = _cycles(ax=-0.5)
+    refs = np.full((inputs.shape[0], 2), 20.0)  # ("brake", "speed"): the car's 20 m/s
+    c = Consistency(p, EST_KEYS, ["brake", "Speed"])
+    c.add(est, q, inputs, refs)
+    assert abs(c.result()["figures"]["radius_ratio"]) < 0.01, "right radii"
+    big = dataclasses.replace(p, rolling_radius=tuple(1.05 * r for r in p.rolling_radius))
+    c = Consistency(big, EST_KEYS, ["brake", "Speed"])
+    c.add(est, q, inputs, refs)
+    res = c.result()
+    assert res["figures"]["radius_ratio"] == pytest.approx(0.05, abs=0.01)
+    assert [f.split()[0] for f in res["fails"]] == ["radius_ratio"]
+    c = Consistency(big, EST_KEYS, ["brake", "throttle"])  # no speed signal: not judged
+    c.add(est, q, inputs, refs)
+    assert c.result()["figures"]["radius_ratio"] is None
+
+
 def test_only_valid_cycles_count():
     p, est, q, inputs, col = _cycles()
     est[:, col["fx_FL"]] = 0.0  # wrong, but sent DEGRADED
@@ -122,7 +142,9 @@ def test_a_replay_states_its_consistency_and_flags_a_vehicle_file_that_does_not_
 ):
     doc, text = _replay(mb_log, tmp_path / "right", capsys)
     assert doc["fails"] == [], doc["fails"]
-    assert all(doc["cycles"][k] > 100 for k in doc["figures"]), doc["cycles"]
+    # (our own log has no speed signal: the radii's figure is not judged)
+    assert doc["figures"]["radius_ratio"] is None
+    assert all(doc["cycles"][k] > 100 for k in doc["figures"] if k != "radius_ratio")
     assert "consistency: " in text and ": consistent" in text
     wrong = tmp_path / "wrong_track.toml"
     src = PARAMS.read_text(encoding="utf-8")

@@ -10,6 +10,12 @@ the laws they must obey, on the cycles whose estimates were sent VALID (per esti
     sum_fz_mean       mean of sum Fz / (M g) - 1            [-]  the loads carry the car
     torque_sign_share share of the cycles with |ax| > AX_SIGN where the sign of the sum of the
                       torques is the sign of the motion's need (drive or brake)   [-]
+    radius_ratio      mean wheel speed (w R of the vehicle file) over the log's own speed
+                      signal (a mapping's reference named like SPEED_REFERENCES), minus 1,
+                      where that is above V_REF and |ax| < AX_SIGN: the file's radii, for
+                      angular wheel speeds (a mapping's linear ones, km/h, are turned into
+                      rad/s with those radii, so the ratio then checks the car's wheel
+                      speeds against its own speed signal)                        [-]
     yaw_rate_rms      RMS of the yaw rate estimate minus the rear wheels' (v_RR - v_RL) /
                       (2 E_r), low-passed over YAW_TAU, above V_MIN, |ax| < AX_SIGN [rad/s]
 Each figure has a limit (``LIMITS``); ``fails`` lists those beyond, with what the figure
@@ -44,7 +50,10 @@ LIMITS: dict[str, tuple[float, str, str]] = {
     "sum_fz_mean": (0.05, "abs<=", "the mass of the vehicle file is not the car's"),
     "torque_sign_share": (0.9, ">=", "torques against the motion: a sign or the brake split"),
     "yaw_rate_rms": (0.02, "<=", "the gyro or the rear track does not fit the wheels"),
+    "radius_ratio": (0.03, "abs<=", "the rolling radii do not fit the car's speed (tire size)"),
 }
+SPEED_REFERENCES = ("speed", "vehicle_speed", "vx", "v")  # reference names read as its speed
+V_REF = 5.0  # [m/s] the speed reference below is not compared
 WHEELS = ("FL", "FR", "RL", "RR")
 # raw input columns the replay records per cycle
 INPUTS = ("ws_FL", "ws_FR", "ws_RL", "ws_RR", "ax", "ay", "yaw_rate")
@@ -53,7 +62,9 @@ INPUTS = ("ws_FL", "ws_FR", "ws_RL", "ws_RR", "ax", "ay", "yaw_rate")
 class Consistency:
     """Sums over the VALID cycles of the figures of the module docstring."""
 
-    def __init__(self, params: VehicleParams, est_keys: Sequence[str]) -> None:
+    def __init__(
+        self, params: VehicleParams, est_keys: Sequence[str], ref_names: Sequence[str] = ()
+    ) -> None:
         self.m = params.mass
         self.g = params.gravity
         self.radii = np.asarray(params.rolling_radius, float)
@@ -69,6 +80,10 @@ class Consistency:
         self._fz = 0.0
         self._sign_ok = 0
         self._d = math.nan  # the low-passed yaw-rate difference, carried across blocks
+        names = [n.lower() for n in ref_names]
+        self._i_ref = next((names.index(n) for n in SPEED_REFERENCES if n in names), None)
+        self._v_sum = self._ref_sum = 0.0
+        self._n["ref"] = 0
 
     def _cols(self, quantity: str) -> list[int]:
         return [self.col[f"{quantity}_{w}"] for w in WHEELS]
@@ -76,9 +91,9 @@ class Consistency:
     def _valid(self, quality: np.ndarray, cols: list[int]) -> np.ndarray:
         return (quality[:, cols] == 0).all(axis=1)
 
-    def add(self, est: np.ndarray, quality: np.ndarray, inputs: np.ndarray) -> None:
+    def add(self, est: np.ndarray, quality: np.ndarray, inputs: np.ndarray, refs=None) -> None:
         """One block: ``est`` (n, len(est_keys)) as sent, ``quality`` the same shape (0 VALID),
-        ``inputs`` (n, len(INPUTS)) as decoded, SI."""
+        ``inputs`` (n, len(INPUTS)) as decoded, SI; ``refs`` (n, len(ref_names)), SI."""
         mg = self.m * self.g
         ws, ax_m, ay_m, _r_m = inputs[:, :4], inputs[:, 4], inputs[:, 5], inputs[:, 6]
         ax = ax_m / (1.0 + self.g * self.k_pitch)  # the accelerometers' tilt's gravity off
@@ -106,6 +121,12 @@ class Consistency:
         ok = (quality[:, ir] == 0) & (v.mean(axis=1) > V_MIN) & quiet & np.isfinite(d)
         self._sq["r"] += float(np.sum(d[ok] ** 2))
         self._n["r"] += int(ok.sum())
+        if self._i_ref is not None and refs is not None:
+            ref = refs[:, self._i_ref]
+            ok = np.isfinite(ref) & (ref > V_REF) & quiet & np.isfinite(v).all(axis=1)
+            self._v_sum += float(v[ok].mean(axis=1).sum())
+            self._ref_sum += float(ref[ok].sum())
+            self._n["ref"] += int(ok.sum())
 
     def _smoothed(self, d: np.ndarray) -> np.ndarray:
         """``d`` low-passed over YAW_TAU, carried across blocks (a NaN restarts it): the
@@ -130,6 +151,7 @@ class Consistency:
             "sum_fz_mean": self._fz / n_fz if n_fz else None,
             "torque_sign_share": self._sign_ok / n_sign if n_sign else None,
             "yaw_rate_rms": rms("r"),
+            "radius_ratio": self._v_sum / self._ref_sum - 1.0 if self._n["ref"] else None,
         }
 
     def result(self) -> dict:
@@ -146,7 +168,7 @@ class Consistency:
         cycles = {
             "sum_fx_rms_g": self._n["fx"], "sum_fy_rms_g": self._n["fy"],
             "sum_fz_mean": self._n["fz"], "torque_sign_share": self._n["sign"],
-            "yaw_rate_rms": self._n["r"],
+            "yaw_rate_rms": self._n["r"], "radius_ratio": self._n["ref"],
         }  # fmt: skip
         return {"figures": fig, "cycles": cycles, "limits": {k: v[0] for k, v in LIMITS.items()},
                 "fails": fails}  # fmt: skip
@@ -164,5 +186,6 @@ def line(result: dict) -> str:
         f"consistency: sum Fx - M ax {fmt('sum_fx_rms_g', '.3f')} g RMS, sum Fy - M ay "
         f"{fmt('sum_fy_rms_g', '.3f')} g RMS, sum Fz / M g {fmt('sum_fz_mean', '+.1f', 100, ' %')},"
         f" torque sign {fmt('torque_sign_share', '.0f', 100, ' %')}, yaw rate vs wheels "
-        f"{fmt('yaw_rate_rms', '.4f')} rad/s RMS: {verdict}"
+        f"{fmt('yaw_rate_rms', '.4f')} rad/s RMS, wheels / speed signal "
+        f"{fmt('radius_ratio', '+.1f', 100, ' %')}: {verdict}"
     )

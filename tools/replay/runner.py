@@ -118,8 +118,8 @@ class Replayer:
         io = ecu.io
         self._in_slots = np.array([*(io[I_WS + k] for k in range(4)), io[I_AX], io[I_AY],
                                    io[I_YAW]], np.intp)  # fmt: skip
-        self.consistency = Consistency(ecu.params, EST_KEYS)
         self.ref_names = list(converter.mapping.reference) if converter else []
+        self.consistency = Consistency(ecu.params, EST_KEYS, self.ref_names)
 
     # --- the loop ---------------------------------------------------------------------------
     def run(
@@ -328,7 +328,7 @@ class Replayer:
         seg = meta[:, 1].astype(np.int64)
         quality = vals[:, self._q].astype(np.int8)
         self._sink.write(meta[:, 0], seg, valid, est, self._refs[:n], quality)
-        self.consistency.add(est, quality, self._in[:n])
+        self.consistency.add(est, quality, self._in[:n], self._refs[:n])
         if self.truth is not None and self.converter is None:
             self.truth.estimates(seg, valid, est)
         self.out += n * len(ecu_ids := self.ecu.outputs.frame_id)
