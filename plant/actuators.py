@@ -32,6 +32,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 
 from common.errors import ConfigError
+from common.tomlread import read_toml
 from plant.models.base import Command
 
 PARAMS_DIR = Path(__file__).parent / "params"
@@ -77,7 +78,7 @@ def load_plant_params(vehicle: int) -> PlantParams:
             f"available: {', '.join(have)}"
         )
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = read_toml(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML ({exc})") from None
     values = {}

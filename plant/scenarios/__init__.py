@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from common.errors import ConfigError
+from common.tomlread import read_toml
 
 SCENARIO_DIR = Path(__file__).parent
 DEFAULT = "paper_braking_in_turn"
@@ -101,7 +102,7 @@ def load_file(path: str | Path) -> Scenario:
     """Read and validate a scenario file (any path)."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = read_toml(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ConfigError(f"scenario file {path} does not exist") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:

@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from common.errors import ConfigError
+from common.tomlread import read_toml
 from plant.sensors.faults import KINDS, WHEEL_GROUPS, SensorFault, check
 
 
@@ -144,7 +145,7 @@ def load_toml(path: str | Path, base: str = "realistic") -> SensorConfig:
     """
     p = Path(path)
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
+        data = read_toml(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ConfigError(f"sensor configuration file {str(p)!r} does not exist.") from None
     except (OSError, UnicodeDecodeError) as exc:

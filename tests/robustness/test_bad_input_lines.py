@@ -39,6 +39,8 @@ def files(tmp_path) -> dict[str, Path]:
         z.writestr("readme.txt", "not an FMU")
     f["a_file"] = tmp_path / "a_file"
     f["a_file"].write_text("keep\n")
+    f["deep"] = tmp_path / "deep.toml"  # 100 000 levels: Python's RecursionError in tomllib
+    f["deep"].write_text("a = " + "[" * 100_000 + "]" * 100_000 + "\n")
     return f
 
 
@@ -72,6 +74,17 @@ CASES = {
                                  "out.toml"], "not UTF-8"),
     "identify --seed -1": (["identify", "--vehicle", "1", "--seed", "-1", "-o", "out.toml"],
                            "--seed"),
+    # a TOML file nested 100 000 levels deep (3000 lines of RecursionError before)
+    "run --params deep": (["run", "--params", "deep", "--duration", "0.1"], "nested too deep"),
+    "run --scenario deep": (["run", "--scenario", "deep", "--duration", "0.1"],
+                            "nested too deep"),
+    "plant --sensors deep": (["plant", "--sensors", "deep", "--duration", "0.1"],
+                             "nested too deep"),
+    "replay --mapping deep": ([*FOREIGN, "--mapping", "deep"], "nested too deep"),
+    "campaign deep": (["campaign", "deep"], "nested too deep"),
+    "hil-check --tolerances deep": (["hil-check", "--tolerances", "deep"], "nested too deep"),
+    "identify --sheet deep": (["identify", "--drive", "fixcar.log", "--sheet", "deep", "-o",
+                               "out.toml"], "nested too deep"),
 }  # fmt: skip
 
 

@@ -52,6 +52,7 @@ from typing import Any
 import numpy as np
 
 from common.errors import ConfigError
+from common.tomlread import read_toml
 from ecu.observer import MODE_NAMES
 from plant import scenarios
 from plant.sensors.config import PRESETS
@@ -340,7 +341,7 @@ def load_spec(spec_path: str | Path) -> Spec:
 
     path = Path(spec_path).resolve()
     try:
-        doc = tomllib.loads(read_text(spec_path, "SPEC"))
+        doc = read_toml(read_text(spec_path, "SPEC"))
     except tomllib.TOMLDecodeError as exc:
         raise _err(path, f"not valid TOML ({exc})") from None
     _check_keys(path, "", doc, TOP_KEYS)

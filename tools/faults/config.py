@@ -53,6 +53,7 @@ from pathlib import Path
 from typing import Any
 
 from common.errors import ConfigError
+from common.tomlread import read_toml
 from tools.errors import UserError
 from tools.fileio import read_text
 
@@ -220,7 +221,7 @@ def load_toml(path: str | Path) -> FaultConfig:
     if not path.exists():
         raise ConfigError(f"fault file {path} does not exist.")
     try:
-        doc = tomllib.loads(read_text(path, "fault file"))
+        doc = read_toml(read_text(path, "fault file"))
     except UserError as exc:
         raise ConfigError(f"{exc}.") from None
     except tomllib.TOMLDecodeError as exc:

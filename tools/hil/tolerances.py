@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from common.errors import ConfigError
+from common.tomlread import read_toml
 
 DEFAULT_PATH = Path(__file__).with_name("tolerances") / "default.toml"
 SECTIONS = ("cycle_time", "e2e", "latency", "timeout", "values")
@@ -42,12 +43,13 @@ class Tolerances:
 
 def _read(path: Path) -> dict:
     try:
-        with path.open("rb") as f:
-            return tomllib.load(f)
+        return read_toml(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ConfigError(f"tolerances file {str(path)!r} does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(f"tolerances file {str(path)!r} is not valid TOML: {exc}") from None
+    except OSError as exc:
+        raise ConfigError(f"tolerances file {str(path)!r} cannot be read: {exc.strerror}") from None
 
 
 def _number(where: str, v: object) -> float:

@@ -12,6 +12,7 @@ import tomllib
 from pathlib import Path
 
 from common.errors import ConfigError
+from common.tomlread import read_toml
 from ecu.observer.params import PARAMS_DIR, params_from_dict
 from tools.errors import UserError
 from tools.identify.tomlout import replace_section
@@ -48,7 +49,7 @@ def compose(base_text: str, section: str, fname: str) -> str:
     """The base text with ``section`` as its [estimator]; ``UserError`` if it does not load."""
     text = replace_section(base_text, "estimator", section)
     try:
-        params_from_dict(tomllib.loads(text), fname)
+        params_from_dict(read_toml(text), fname)
     except (ConfigError, tomllib.TOMLDecodeError) as exc:
         msg = f"the identified parameters do not pass the parameter check: {exc}"
         raise UserError(msg) from None

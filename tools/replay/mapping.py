@@ -50,6 +50,7 @@ from pathlib import Path
 from typing import Any
 
 from common.errors import ConfigError
+from common.tomlread import read_toml
 from ecu.observer import load_params
 from ecu.observer.params import VehicleParams
 from tools.fileio import read_text, spec_file
@@ -166,7 +167,7 @@ def load_mapping(name_or_path: str | Path, db, params: str | Path | None = None)
     path = resolve_mapping_path(name_or_path)
     text = read_text(path, "--mapping")  # a binary or non-UTF-8 file: one sentence
     try:
-        doc = tomllib.loads(text)
+        doc = read_toml(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"mapping {path} is not valid TOML ({exc})") from None
     where = f"mapping {path.name}"

@@ -17,6 +17,7 @@ import tomllib
 import numpy as np
 
 from common.errors import ConfigError
+from common.tomlread import read_toml
 from ecu.observer.ekf_params import LEARNING, NOISE, TIRE_KEYS, WHEELS
 from ecu.observer.params import params_from_dict
 from tools.errors import UserError
@@ -169,7 +170,7 @@ def vehicle_text(cal: Calibration, command: str, mismatches: list[Mismatch]) -> 
     table, comments = _estimator(cal, f"vecu identify --drive ({', '.join(cal.drives)})")
     text = "\n".join(lines) + "\n" + format_section("estimator", table, comments) + "\n"
     try:
-        params_from_dict(tomllib.loads(text), "the drive-calibrated file")
+        params_from_dict(read_toml(text), "the drive-calibrated file")
     except (ConfigError, tomllib.TOMLDecodeError) as exc:
         raise UserError(
             f"the calibrated parameters do not pass the parameter check: {exc}"

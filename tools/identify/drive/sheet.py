@@ -36,6 +36,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from common.tomlread import read_toml
 from tools.errors import UserError
 from tools.fileio import read_text
 
@@ -248,7 +249,7 @@ def load_sheet(path: str | Path) -> Sheet:
     """Read and validate a data sheet file (module docstring)."""
     text = read_text(path, "--sheet")  # missing, binary, non-UTF-8, a folder: one sentence
     try:
-        doc = tomllib.loads(text)
+        doc = read_toml(text)
     except tomllib.TOMLDecodeError as exc:
         raise UserError(f"--sheet {path} is not valid TOML ({exc})") from None
     return parse_sheet(doc, f"--sheet {path}")
