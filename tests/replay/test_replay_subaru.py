@@ -209,4 +209,6 @@ def test_the_car_is_calibrated_from_its_drive_and_replays_consistent(log_path, t
     cons = doc["consistency"]
     assert cons["fails"] == [], cons["fails"]
     assert cons["cycles"]["sum_fx_rms_g"] > 1000
-    assert "consistency: " in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "consistency: " in out
+    assert "vehicle file subaru_impreza_gd, ekf mode" in out, "replay says what it ran"

@@ -301,6 +301,7 @@ def _print(args, doc: dict, res: ReplayResult) -> None:
         f"cycles, timeouts {sum(v for k, v in c.items() if k.startswith('timeouts_'))}, "
         f"E2E-rejected frames {c['frames_rx'] - c['frames_taken'] - c['unknown_id']}"
     )
+    print(f"vehicle file {doc['params']}, {doc['mode']} mode")
     print(consistency_line(doc["consistency"]))
     if doc["stopped_by"]:
         print(f"interrupted: stopped by {doc['stopped_by']} after {doc['duration_s']:.2f} s of "
