@@ -247,16 +247,18 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     cd = math.cos(u[ob.DELTA])
     r_f = (vk1 - vk0) / (2.0 * p[P_EF] * cd)
     r_r = (vk3 - vk2) / (2.0 * p[P_ER])
+    # the wheels' own speeds' median: ax's reference (its dv/dt, below; not slip-corrected)
+    v_med = median4(
+        u[ob.OMEGA + 0] * p[P_RR + 0], u[ob.OMEGA + 1] * p[P_RR + 1],
+        u[ob.OMEGA + 2] * p[P_RR + 2], u[ob.OMEGA + 3] * p[P_RR + 3],
+    )  # fmt: skip
     if x[g + I_PRIMED] == 0.0:
         x[g + I_R_LAST] = u[ob.YAW_RATE]
         x[g + I_R_PREV] = u[ob.YAW_RATE]
         x[g + I_D_PREV] = u[ob.DELTA]
         x[g + I_DRDT] = 0.0
         x[g + I_DDT] = 0.0
-        x[g + I_V_PREV] = median4(
-            u[ob.OMEGA + 0] * p[P_RR + 0], u[ob.OMEGA + 1] * p[P_RR + 1],
-            u[ob.OMEGA + 2] * p[P_RR + 2], u[ob.OMEGA + 3] * p[P_RR + 3],
-        )  # fmt: skip
+        x[g + I_V_PREV] = v_med
         x[g + I_DVDT] = u[ob.AX]
         prime_steps(u, x)
         x[g + I_PRIMED] = 1.0
@@ -311,10 +313,6 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     # wheel's 27 % step had ax blamed and replaced by the step's dv/dt). Of the wheels' own
     # speeds, not the slip-corrected ones: their slips come from ax, which this checks
     # (measured: ax ramped 3 m/s^2 off in 50 ms moved the corrected median's dv/dt +2 m/s^2)
-    v_med = median4(
-        u[ob.OMEGA + 0] * p[P_RR + 0], u[ob.OMEGA + 1] * p[P_RR + 1],
-        u[ob.OMEGA + 2] * p[P_RR + 2], u[ob.OMEGA + 3] * p[P_RR + 3],
-    )  # fmt: skip
     dv_raw = (v_med - x[g + I_V_PREV]) / DT
     x[g + I_V_PREV] = v_med
     if abs(dv_raw) <= DVDT_MAX:
