@@ -22,11 +22,15 @@ sensor is compared with what the others imply, low-passed over G_X_TAU:
                       (dVy/dt and the roll's gravity are in the allowance); on a calibrated
                       vehicle ay / (1 + g k_roll) - r v beyond ROLL_KNOWN_FLOOR + 0.15 max(..)
                       + 0.4 v |dr/dt| (the roll's gravity removed): ay is out (u's ay := what
-                      it would read of r v), flagged ACCEL_FAULT
+                      it would read of r v), flagged ACCEL_FAULT; in steady turns an offset
+                      the transient allowance lets through (``aysteady``), the same way
     ax                ax - dv/dt (the wheels' median, low-passed; a step of it is not taken)
                       beyond G_AX_LIMIT + 0.3 |ax|:
                       ax is out (u's ax := dv/dt), flagged ACCEL_FAULT; ax and dv/dt of
-                      opposite signs (AX_OPPOSITE_*): held out at once, named if it lasts
+                      opposite signs (AX_OPPOSITE_*): held out at once, named if it lasts;
+                      named by the wheels' consistency too (``integrity``: an axle that only
+                      ax makes disagree), then out until a speed change shows it within
+                      AX_WHEELS_CLEAR of dv/dt
                       (ay and ax are judged only below LIMIT_HANDLING of |r v| and |dv/dt|:
                       at the friction limit the kinematics do not hold)
     steering          d - L r / v beyond
@@ -50,8 +54,8 @@ that was out leaves the yaw angle (its integral) lost until the ECU is reset: YA
 What cannot be seen here, or not at once (measured on the braking in turn, vehicle 2): a sign
 flip of ay below ~1 m/s^2 or of the steering below ~8 deg of steering wheel (no step: the
 low-passed residuals, ~5 cycles calibrated); a steering-scale error under ~30 %; a gyro scale
-error under ~20 % (the speed-scale check, after 0.5 s of steady turning); an ay offset of 1
-m/s^2 in a turn.
+error under ~20 % (the speed-scale check, after 0.5 s of steady turning); an ay offset under
+~0.6 + 0.05 |ay| m/s^2 in a turn (``aysteady``: a road's bank reads the same).
 The ekf mode takes an input that is out out of its filter (``ekf_slots.A_OUT``), the other
 modes run on the substitutes. Float states in ``x[X_INTEG + I_X:]``, flags in C_XFLAGS.
 """
@@ -64,6 +68,7 @@ from common.jit import kernel
 from ecu.observer import slots as ob
 from ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_K_SUSP
 from ecu.observer.params import P_EF, P_ER, P_G, P_LF, P_LR, P_RR, P_STEER_RATIO
+from ecu.runtime.aysteady import I_AYS, N_AYS_STATES, ay_steady
 from ecu.runtime.slots import (
     C_CYCLES,
     C_GYRO_SCALE,
@@ -130,8 +135,8 @@ I_RAW = I_X + 22  # 3: this cycle's gyro, ay, ax as measured (spikes removed), b
 # I_X + 28 .. 39: ecu.runtime.steps's (I_LAST, I_RUN, ...)
 I_AY_SUB = I_X + 28 + N_STEP_STATES  # [m/s^2] ay's substitute of the last cycle it was out
 I_AX_SUB = I_AY_SUB + 1  # [m/s^2] ax's
-N_X_STATES = 30 + N_STEP_STATES
-assert I_LAST == I_X + 28 and I_X + N_X_STATES <= ob.N_INTEG
+N_X_STATES = 30 + N_STEP_STATES + N_AYS_STATES  # aysteady's at the end
+assert I_LAST == I_X + 28 and I_AYS == I_AX_SUB + 1 and I_X + N_X_STATES <= ob.N_INTEG
 
 # bits of C_XFLAGS (this cycle); C_XFLAG_CYCLES counts the cycles of each
 XF_GYRO_SPIKE = 1
@@ -195,6 +200,9 @@ AX_OPPOSITE_MIN = 0.4  # [m/s^2]
 AX_OPPOSITE_DIFF = 0.8  # [m/s^2]
 AX_OPPOSITE_CYCLES = 10  # [cycles]
 EVIDENCE_AX = 1.0  # [m/s^2] |dv/dt| that shows the same for ax: a speed change
+AX_WHEELS_CLEAR = 0.3  # [m/s^2] ax - dv/dt less the learnt offset that clears an ax the
+# wheels' consistency named (its own limit's half, 0.75-1 m/s^2, let a 1 m/s^2 offset back in)
+I_AX_WHEELS = 94  # 1 while ax is out as named by the wheels' consistency (``integrity``)
 RATE_SMOOTH = 0.1  # [s] low-pass of a signal before its rate of change is taken (``_rate``)
 DRDT_TAU = 0.05  # [s] low-pass of |dr/dt| (the limits' transient allowance)
 LIMIT_HANDLING = 0.8  # [g] |r v| or |dv/dt| beyond: the accelerometers' checks hold (measured:
@@ -341,10 +349,19 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         if seed & SEED_AY:
             seed_residual(x, g + I_AYR, u[ob.AY] / tilt - rv)
         ay_bad = _judge(x, g + I_AYR, u[ob.AY] / tilt - rv, a, lim_ay, ay_bad, steady_turn)
+        if known:  # an offset the transient limit lets through (``aysteady``)
+            res_s = u[ob.AY] - rv * tilt - x[g + I_GYRO_OFS + 1]  # in ay's units
+            ay_bad = ay_steady(x, g, res_s, rv, steady_turn, p[P_G]) or ay_bad
         lim_ax = cfg[G_AX_LIMIT] + 0.3 * min(abs(u[ob.AX]), abs(dvdt) + cfg[G_AX_LIMIT])
         if seed & SEED_AX:
             seed_residual(x, g + I_AXR, u[ob.AX] - dvdt)
         ax_bad = _judge(x, g + I_AXR, u[ob.AX] - dvdt, a, lim_ax, ax_bad, abs(dvdt) > EVIDENCE_AX)
+        if x[g + I_AX_WHEELS] != 0.0:  # named by the wheels' consistency (``integrity``): out
+            # until a speed change shows ax, less the offset learnt straight, on dv/dt
+            ofs_ax = x[g + I_AXR] - x[g + I_GYRO_OFS + 2]
+            if abs(dvdt) > EVIDENCE_AX and abs(ofs_ax) < AX_WHEELS_CLEAR:
+                x[g + I_AX_WHEELS] = 0.0
+            ax_bad = ax_bad or x[g + I_AX_WHEELS] != 0.0
         # the wheels slowing down while ax reads a push (or the other way round): ax is held
         # out (u's ax := dv/dt, the estimates DEGRADED) from the first cycle; lasting, it is
         # named (module docstring). The residual's low-pass took 0.13 s at a brake onset,

@@ -29,7 +29,11 @@ Runs inside the compiled cycle (``ecu.runtime.cycle``), on the held inputs u of 
                  further from the other axle's speed (both projected to the CG); it is taken
                  out (the ekf mode drops its measurement; the other modes get its partner's
                  speed carried over by the same kinematics) until evidence clears it: mild
-                 driving with |d| below G_CONS_CLEAR and half of G_CONS_MILD. A 1.5 %
+                 driving with |d| below G_CONS_CLEAR and half of G_CONS_MILD. An axle that
+                 agrees (below half of both limits) once the slips are taken with ax the
+                 wheels' own dv/dt (plus the offset or grade the offset monitor learnt) is
+                 not a wheel's fault but ax's: none is flagged, and after AX_EXPLAINS_TIME ax
+                 is out (ACCEL_FAULT, ``crosscheck``'s ax stage keeps it). A 1.5 %
                  mis-scaled wheel is flagged within ~0.1 s of mild driving, a 3 % one within
                  ~0.15 s in any. The check holds (keeps its state) below G_CONS_VMIN and while
                  a wheel is near lifting (quasi-static load < LIFT_SHARE of its static load).
@@ -76,6 +80,8 @@ from ecu.runtime.crosscheck import (
     XF_STEER,
     check_sensors,
 )
+from ecu.runtime.crosscheck import I_AX_WHEELS as I_X_AX_WHEELS
+from ecu.runtime.crosscheck import I_DVDT as I_X_DVDT
 from ecu.runtime.crosscheck import I_PRIMED as I_X_PRIMED
 from ecu.runtime.frontrear import I_VREF_SET, front_rear, ground_speed
 from ecu.runtime.slots import (
@@ -122,6 +128,12 @@ I_PRIMED = 7  # 1 once I_V_PREV holds a value
 I_SLIPS = 8  # 4: scratch, the expected slips of this cycle
 assert I_SLIPS + 4 <= 12  # 12.. is ecu.runtime.publish's scratch (Q_SCRATCH, 21 slots)
 I_CONS_M = 33  # 2: low-passed disagreement of the axles in mild driving [-]
+# 85..: after crosscheck's block: the consistency's second hypothesis (ax := the wheels' dv/dt)
+I_SLIPS_ALT = 85  # 4: scratch, the expected slips with that ax
+I_CONS_ALT = 89  # 2: low-passed disagreement of the axles with them [-]
+I_CONS_M_ALT = 91  # 2: the same in mild driving [-]
+I_AX_EXPLAINS = 93  # [s] time in a row only the IMU's ax made an axle disagree
+assert I_AX_EXPLAINS < I_X_AX_WHEELS < ob.N_INTEG
 # 35..39: ecu.runtime.frontrear's; I_X.. ecu.runtime.crosscheck's
 
 OFS_GYRO, OFS_AY, OFS_AX = 1, 2, 4  # bits of C_OFFSET_FLAGS
@@ -133,6 +145,7 @@ LIFT_SHARE = 0.35  # [-] a wheel load below this share of its static load: consi
 # mild driving, where the slip model is good to ~0.2 % (measured: left/right 0.19 %, front/rear
 # 0.39 % low-passed, on the shipped scenarios x vehicles 1 and 2): the sensitive stages judge
 SETTLE_FLAGS = XF_STEER | XF_AXLES  # flags that start a settling period without an input out
+AX_EXPLAINS_TIME = 0.2  # [s] an axle's disagreement that only ax explains, this long: ax out
 MILD_AX = 2.0  # [m/s^2]
 MILD_AY = 5.0  # [m/s^2]
 
@@ -233,6 +246,16 @@ def check_wheels(u, x, p, c, cfg) -> None:
         least = _expected_slips(u, p, slips)
         held = abs(v) < cfg[G_CONS_VMIN] or least < LIFT_SHARE
     mild = not held and abs(u[ob.AX]) < MILD_AX and abs(u[ob.AY]) < MILD_AY
+    # the second hypothesis: the slips with ax the wheels' own dv/dt plus the offset (or grade)
+    # the straight-driving monitor learnt. An axle that disagrees with the IMU's ax in the
+    # slips and agrees with this one is no wheel's fault: ax is (measured: ax 1 m/s^2 off in a
+    # turn, the inner rear wheel's expected slip 0.75 % off its partner's; RL was blamed)
+    slips_alt = x[g + I_SLIPS_ALT : g + I_SLIPS_ALT + 4]
+    ax_taken = u[ob.AX]
+    u[ob.AX] = x[g + I_X_DVDT] + x[g + I_OFS + 2]
+    _expected_slips(u, p, slips_alt)
+    u[ob.AX] = ax_taken
+    ax_explains = False
     xflags = front_rear(u, x, p, c, cfg, slips, v, mild)
     r = u[ob.YAW_RATE]
     a = DT / cfg[G_CONS_TAU]
@@ -250,8 +273,12 @@ def check_wheels(u, x, p, c, cfg) -> None:
         if not held:
             d = (vl - vr + 2.0 * e * r * cd) / v
             x[g + I_CONS + axle] += a * (d - x[g + I_CONS + axle])
+            va = ground_speed(u, p, slips_alt, kl) - ground_speed(u, p, slips_alt, kr)
+            d_alt = (va + 2.0 * e * r * cd) / v
+            x[g + I_CONS_ALT + axle] += a * (d_alt - x[g + I_CONS_ALT + axle])
             if mild:
                 x[g + I_CONS_M + axle] += am * (d - x[g + I_CONS_M + axle])
+                x[g + I_CONS_M_ALT + axle] += am * (d_alt - x[g + I_CONS_M_ALT + axle])
         dl = x[g + I_CONS + axle]
         dm = x[g + I_CONS_M + axle]
         flagged = c[C_INCONSISTENT + kl] + c[C_INCONSISTENT + kr] > 0
@@ -271,6 +298,12 @@ def check_wheels(u, x, p, c, cfg) -> None:
             theirs_r = theirs / (2.0 * eo * math.cos(u[ob.DELTA + 2 * o]))
             if mine_r * theirs_r > 0.0 and abs(theirs_r) > 0.5 * abs(mine_r):
                 bad = False
+            elif (
+                abs(x[g + I_CONS_ALT + axle]) < 0.5 * cfg[G_CONS_LIMIT]
+                and abs(x[g + I_CONS_M_ALT + axle]) < 0.5 * cfg[G_CONS_MILD]
+            ):
+                bad = False  # the second hypothesis explains it: ax, not a wheel
+                ax_explains = True
         if bad:
             if not flagged:
                 # the wheel further from the other axle's speed (both at the CG) is the bad one
@@ -296,6 +329,10 @@ def check_wheels(u, x, p, c, cfg) -> None:
             c[C_INCONSISTENT + kl] = 0
             c[C_INCONSISTENT + kr] = 0
     flags = (c[C_XFLAGS] & ~XF_AXLES) | xflags
+    x[g + I_AX_EXPLAINS] = x[g + I_AX_EXPLAINS] + DT if ax_explains else 0.0
+    if x[g + I_AX_EXPLAINS] >= AX_EXPLAINS_TIME:
+        flags |= XF_AX  # out from the next cycle, until crosscheck's evidence clears it
+        x[g + I_X_AX_WHEELS] = 1.0
     # a new input out (or the steering): the estimates it fed until it was found are settling
     if (out & ~int(x[XAUX + A_OUT]) & OUT_INPUTS) != 0 or (
         flags & ~c[C_XFLAGS_PREV] & SETTLE_FLAGS

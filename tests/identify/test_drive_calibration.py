@@ -164,6 +164,24 @@ def test_the_file_runs_the_ekf_and_says_where_each_key_came_from(results):
     assert m["valid_fraction"] > 0.9 and m["vx_max_abs_err"] < 0.2, m
 
 
+def test_the_drive_calibrated_ekf_beats_the_paper_where_no_drive_shows_the_physics(results):
+    """A sine with dwell (a test scenario, never identified on), vehicle 2: the sideslip
+    rests on the camber's share no drive shows (the prior ``CAMBER_PER_STIFFNESS`` K_y; with
+    0 in its place Vy was 0.59 m/s off, 12.7x the truth-calibrated ekf's), the loads in the
+    roll transients on the dampers' share of the load transfer (2 zeta; without it Fz 85 daN
+    off, the paper's 63)."""
+    from tools.bench.multimode import run_modes
+
+    drive = run_modes(
+        "sine_with_dwell", 2, "realistic", 0, ("ekf",), params=str(results["plain"]["file"])
+    )["ekf"]["metrics"]
+    ref = run_modes("sine_with_dwell", 2, "realistic", 0, ("ekf", "paper"), params="cr_vehicle2")
+    truth, paper = ref["ekf"]["metrics"], ref["paper"]["metrics"]
+    assert drive["vy_max_abs_err"] < 4.0 * truth["vy_max_abs_err"], (drive, truth)
+    for key in ("fz_max_abs_err_daN", "fy_rel_rms_err", "yaw_max_abs_err_deg"):
+        assert drive[key] < paper[key], (key, drive[key], paper[key])
+
+
 def test_drive_fitted_values_are_recovered(results):
     plain, faulty = (results[k]["parameters"] for k in ("plain", "faulty"))
     r0, r1 = plain["wheels.rolling_radius"]["value"], faulty["wheels.rolling_radius"]["value"]

@@ -121,7 +121,9 @@ def _sheet_params(cal: Calibration) -> None:
         Param(priors.F_RR * s.rolling_radius, "prior", note=f"[m] f_rr R, f_rr = {priors.F_RR}"),
     )
     k_roll = cal.tilt.roll.gradient if cal.tilt.imu_gravity else 0.0
-    load = priors.load_coefficients(s, k_roll)
+    load = priors.load_coefficients(
+        s, k_roll, roll_damping=cal.tilt.roll.damping, pitch_damping=cal.tilt.pitch.damping
+    )
     put(
         "estimator.loads",
         Param(
@@ -131,7 +133,8 @@ def _sheet_params(cal: Calibration) -> None:
                 f"sheet + load transfer: c0 static, M h / (2 L) on axf, M h / (2 E) on ay (roll "
                 f"centre {priors.ROLL_CENTRE} m) and ayf (the rest, the roll's lever included), "
                 "front "
-                f"roll-stiffness share {priors.ROLL_SHARE_FRONT}; the rest 0"
+                f"roll-stiffness share {priors.ROLL_SHARE_FRONT}; the dampers' shares 2 zeta "
+                "of the pitch and roll terms; the rest 0"
             ),
         ),
     )
@@ -222,6 +225,16 @@ def _drive_params(cal: Calibration) -> None:
             "estimator.tire.stiffness_x",
             Param(tire["stiffness_x"], "prior", tire["stiffness_x"] * priors.TIRE_PRIOR_SHARE),
         )
+    put(
+        "estimator.tire.camber_roll",
+        Param(
+            tire["camber_roll"],
+            "prior",
+            0.5 * tire["camber_roll"],
+            f"[1/rad] {priors.CAMBER_PER_STIFFNESS:g} x stiffness_y: no drive shows it "
+            "(only a sideslip reference would)",
+        ),
+    )
     b = slip.balance
     if b.value is not None:
         put(

@@ -16,6 +16,8 @@ spread, narrow enough for a wrong entry:
                       (``priors.STIFFNESS_RANGE``): a wrong mass or axle split makes the
                       loads and the forces disagree (only where the yaw inertia comes from
                       the sheet: with the prior M lf lr the mass cancels out, see below)
+    drive layout      the sheet's driven axle turning slower than its free one under drive
+                      (a negative slip stiffness): the layout on the sheet is wrong
     CG height         h / mean track outside ``H_TRACK`` (sedans about 0.35-0.45, SUVs
                       0.45-0.55): a plausibility bound, not a measurement
 
@@ -129,6 +131,16 @@ def mismatches(cal: Calibration, drives: Sequence[DriveTable]) -> list[Mismatch]
                     f"({', '.join(f'{x:.4f}' for x in r)} m): tires of different sizes or a soft "
                     "tire"
                 ),
+            )
+        )
+    kd = cal.slip.drive
+    if kd.value is not None and kd.value < 0.0 and s.drive in ("RWD", "FWD"):
+        other = "FWD" if s.drive == "RWD" else "RWD"
+        out.append(
+            Mismatch(
+                "drive",
+                f"under drive the sheet's free axle turns faster than its driven one ({kd.rows} "
+                f'rows): the car is not {s.drive}; give drive = "{other}" or "AWD"',
             )
         )
     for key, (lo, hi) in priors.STIFFNESS_RANGE.items():

@@ -161,7 +161,6 @@ def run_drive(args: argparse.Namespace) -> int:
     cal = calibrate(drives, sheet)
     found = mismatches(cal, drives)
     cmd = "vecu identify --drive " + " ".join(str(p) for p in args.drive) + f" --sheet {args.sheet}"
-    text = vehicle_text(cal, cmd, found)
     meta = {
         "command": cmd,
         "sheet": str(args.sheet),
@@ -179,6 +178,7 @@ def run_drive(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 1
+    text = vehicle_text(cal, cmd, found)  # (after the mismatches: a value out of range is one)
     write_text(args.out, text)
     write_text(json_path(args.out), json.dumps(to_json(cal, meta, found), indent=1) + "\n")
     print(f"vecu identify: {cmd}")
