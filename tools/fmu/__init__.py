@@ -3,9 +3,11 @@
 - ``ports``: the FMU's variables, read from the DBC files (signal level and bus level).
 - ``memorybus``: the in-memory ``can.BusABC`` between the FMU's ports and the ECU.
 - ``slave``: the ``Fmi2Slave`` that drives ``ecu.runtime.ecu.ObserverEcu`` one cycle per step.
+- ``hostsafety``: what keeps pythonfmu 0.7's FMI layer from crashing the process hosting the FMU.
 - ``build``: packs the slave into an ``.fmu`` with pythonfmu (``vecu fmu build``).
 - ``doc``: ``docs/FMU.md``, the variables table generated from ``modelDescription.xml``.
 - ``bench``: the wall time of one 10 ms step through FMPy beside ``ecu.cycle``.
+- ``soak``: fresh-process co-simulations (fmpy, a plain slave, ``cosim``): their exit codes.
 
 pythonfmu and FMPy are the optional extra ``vecu[fmu]``, imported through
 ``require_pythonfmu`` (one sentence naming the extra when missing) or inside functions.

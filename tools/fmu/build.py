@@ -2,7 +2,9 @@
 
 The FMU holds (pythonfmu's layout):
     modelDescription.xml              the variables of ``tools.fmu.ports``, DBC units
-    binaries/linux64/VecuEcu.so       pythonfmu's prebuilt FMI layer (also win64)
+    binaries/linux64/VecuEcu.so       pythonfmu's prebuilt FMI layer (also win64), used as
+                                      shipped: the slave balances its faults from Python
+                                      (``tools.fmu.hostsafety``), nothing is compiled here
     resources/vecu_ecu.py             the slave script: a subclass of ``tools.fmu.slave``
     resources/vecu_fmu.json           the build's defaults of the params and mode parameters
     resources/params/NAME.toml        the vehicle parameter set given at build time

@@ -85,12 +85,16 @@ class FmuInstance:
             self.set(name, value)
 
     def _call(self, fn: Any, *args: Any) -> Any:
-        """An FMI call; one that fails leaves the instance for freeInstance only (FMI 2.0:
-        after an error or fatal status, terminate must not be called)."""
+        """An FMI call; one that fails with fmi2Error or fmi2Fatal leaves the instance for
+        freeInstance only (FMI 2.0: after those, terminate must not be called). A refused
+        step (fmi2Discard, ``FMICallException.status`` 2) leaves it usable."""
+        from fmpy.fmi2 import fmi2Error
+
         try:
             return fn(*args)
-        except Exception:
-            self.failed = True
+        except Exception as exc:
+            if getattr(exc, "status", fmi2Error) >= fmi2Error:
+                self.failed = True
             raise
 
     def initialize(self) -> None:

@@ -19,7 +19,15 @@ Bad use is one sentence in the FMU's log with an FMI error status (pythonfmu 0.7
 Python exception into fmi2Fatal, logged as ``Fatal py exception encountered: [call]
 PyObject_CallMethod`` and then the sentence): a parameter set that does not load, an
 unknown mode or port set, theta out of range (at exitInitializationMode); an input of the
-chosen port set never set before the first doStep; a communication step other than 10 ms.
+chosen port set never set before the first doStep; a communication step other than 10 ms;
+an input outside its DBC range (a quality outside 0 .. 3, a byte outside 0 .. 255, a
+physical value beyond the range by more than half an LSB; NaN is the invalid value of a
+Real input); a value reference that is not a variable of the FMU or not of the call's type.
+A step that cannot be carried out is refused with fmi2Discard (``do_step`` returns False;
+pythonfmu 0.7 has no fmi2Error from Python) and one sentence logged with that status,
+nothing computed, the instance usable: a step size or point that is not finite, a step
+size not positive, a point before the end of the last step (time going backwards).
+The instance never crashes its host: ``tools.fmu.hostsafety``.
 """
 
 from __future__ import annotations
@@ -38,7 +46,7 @@ import numpy as np
 import dbc
 from common import dbcfiles
 from common.errors import ConfigError
-from ecu.com.layout import S_INVALID
+from ecu.com.layout import F_OFFSET, F_SCALE, S_HAS_INVALID, S_INVALID, S_RAW_MAX, S_RAW_MIN
 from ecu.observer import load_params
 from ecu.runtime.clock import ECU_CYCLE_NS
 from ecu.runtime.ecu import ObserverEcu
@@ -46,33 +54,28 @@ from plant.contract import dbcfile
 from plant.contract.encoder import Encoder
 from tools.fmu import CONFIG_FILE, PARAMS_DIR, require_pythonfmu
 from tools.fmu import ports as P
+from tools.fmu.hostsafety import (  # noqa: F401  (pin_namespace: the slave script's import)
+    Boolean,
+    FmuError,
+    GuardedSlave,
+    Integer,
+    Real,
+    String,
+    fmi_entry,
+    guard_library_exit,
+    pin_namespace,
+)
 from tools.fmu.memorybus import MemoryBus
 from tools.modes import CHOICES, resolve_mode
 
 pythonfmu = require_pythonfmu()  # the slave's base class: needed when this module loads
-Fmi2Slave, Fmi2Causality, Fmi2Variability = (
-    pythonfmu.Fmi2Slave,
-    pythonfmu.Fmi2Causality,
-    pythonfmu.Fmi2Variability,
-)
-Boolean, Integer, Real, String = (
-    pythonfmu.Boolean,
-    pythonfmu.Integer,
-    pythonfmu.Real,
-    pythonfmu.String,
-)
+Fmi2Causality, Fmi2Variability = pythonfmu.Fmi2Causality, pythonfmu.Fmi2Variability
+Fmi2Status = pythonfmu.enums.Fmi2Status
 STEP_S = ECU_CYCLE_NS / 1e9  # [s] the communication step: one ECU cycle
 STEP_TOL_S = 1e-9  # [s] a step this close to 10 ms is 10 ms
 PORT_SETS = ("signal", "bus")
 THETA_RANGE = (1.0, 1000.0)  # [1/s] as ecu.observer.params checks it
 _TYPES = {P.REAL: Real, P.INTEGER: Integer, P.BOOLEAN: Boolean}
-
-
-class FmuError(Exception):
-    """A user's mistake: its text is the one sentence pythonfmu logs (it logs the repr)."""
-
-    def __repr__(self) -> str:
-        return str(self)
 
 
 def read_config(resources: str | None) -> dict[str, str]:
@@ -85,35 +88,21 @@ def read_config(resources: str | None) -> dict[str, str]:
     return cfg
 
 
-_PINNED: list[dict[str, Any]] = []
+def input_range(codec: Any, k: int) -> tuple[float, float, bool, str]:
+    """(lo, hi, NaN allowed, the range as text) of input signal ``k``: the DBC's raw range in
+    physical units, widened by half an LSB (what the encoder rounds into it)."""
+    lay = codec.layout
+    scale, offset = lay.sig_f[k, F_SCALE], lay.sig_f[k, F_OFFSET]
+    a, b = sorted(float(r) * scale + offset for r in lay.sig_i[k, [S_RAW_MIN, S_RAW_MAX]])
+    nan_ok = bool(lay.sig_i[k, S_HAS_INVALID])
+    unit = f" {lay.units[k]}" if lay.units[k] else ""
+    text = f"{a:g} .. {b:g}{unit}" + (" (NaN: invalid)" if nan_ok else "")
+    if P.is_integer_signal(codec, k):
+        return a, b, False, text
+    return a - 0.5 * abs(scale), b + 0.5 * abs(scale), nan_ok, text
 
 
-def pin_namespace(namespace: dict[str, Any]) -> None:
-    """Keep one more reference to the slave script's namespace; the script calls this.
-
-    pythonfmu 0.7's FMI layer, on each instantiation, runs the script once more in the
-    module's namespace and then releases one reference to that namespace that it never
-    took: without a reference for each run the namespace is freed under the module (the
-    second instance finds ``module has no attribute 'VecuEcu'``, the process may crash).
-    """
-    _PINNED.append(namespace)
-
-
-_FAILED: list[Any] = []
-
-
-def keep_on_failure(slave: Fmi2Slave) -> None:
-    """Keep one more reference to a slave whose FMI call is about to raise.
-
-    When a call raises, pythonfmu 0.7's FMI layer releases its references to the instance,
-    its log queue and its class, and releases them again when the instance is freed: the
-    second release would free live objects (a crash in a later garbage collection). The
-    references kept here balance it; a failed instance stays allocated.
-    """
-    _FAILED.extend((slave, slave.log_queue, type(slave)))
-
-
-class EcuSlave(Fmi2Slave):
+class EcuSlave(GuardedSlave):
     """The vecu observer ECU, one 10 ms cycle per communication step."""
 
     author = "vecu"
@@ -129,6 +118,7 @@ class EcuSlave(Fmi2Slave):
 
     def _construct(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
+        guard_library_exit(self.resources)  # the host's exit (tools.fmu.hostsafety, fault 1)
         cfg = read_config(self.resources)
         self.params = str(cfg["params"])
         self.mode = str(cfg["mode"])
@@ -142,7 +132,10 @@ class EcuSlave(Fmi2Slave):
         self.bus: MemoryBus | None = None
         self._rx = P.output_codec()  # a receiver of the ECU's frames (the ECU's own codec)
         self._rx.values[:] = math.nan  # nothing received before the first step
-        self.table = P.port_table(P.input_codec(), self._rx)
+        inputs = P.input_codec()
+        self.table = P.port_table(inputs, self._rx)
+        self._ranges = [input_range(inputs, p.slot) for p in self.table.signal_inputs]
+        self._t_end: float | None = None  # [s] end of the last step carried out
         self._units: dict[str, str] = {}
         self._register_parameters()
         self._register_inputs()
@@ -235,8 +228,7 @@ class EcuSlave(Fmi2Slave):
             self._units[port.name] = port.unit
 
     def _fail(self, text: str) -> FmuError:
-        keep_on_failure(self)
-        return FmuError(text)
+        return FmuError(text)  # raised inside an ``fmi_entry``: it keeps the references
 
     def _integer_output(self, k: int) -> int:
         v = self._rx.values[k]
@@ -246,6 +238,9 @@ class EcuSlave(Fmi2Slave):
 
     # --- setters --------------------------------------------------------------------------
     def _set_signal(self, i: int, name: str, v: float) -> None:
+        lo, hi, nan_ok, text = self._ranges[i]
+        if not (lo <= v <= hi or (nan_ok and math.isnan(v))):
+            raise self._fail(f"input {name} = {v:g} is outside its DBC range; give {text}")
         self._sig_in[i] = v
         self._unset["signal"].discard(name)
 
@@ -289,15 +284,10 @@ class EcuSlave(Fmi2Slave):
                 return str(packed)
         return name
 
+    @fmi_entry
     def exit_initialization_mode(self) -> None:
-        try:
-            with dbcfiles.uncached():
-                self._initialize()
-        except FmuError:
-            raise
-        except Exception:
-            keep_on_failure(self)
-            raise
+        with dbcfiles.uncached():
+            self._initialize()
 
     def _initialize(self) -> None:
         if self.port_set not in PORT_SETS:
@@ -352,16 +342,31 @@ class EcuSlave(Fmi2Slave):
             )
         self._checked = True
 
+    @fmi_entry
     def do_step(self, current_time: float, step_size: float) -> bool:
-        try:
-            return self._step(current_time, step_size)
-        except FmuError:
-            raise
-        except Exception:
-            keep_on_failure(self)
-            raise
+        refused = self._refused(current_time, step_size)
+        if refused:  # fmi2Discard: nothing computed, the master may step again
+            self.log(refused, Fmi2Status.discard)
+            return False
+        self._step(current_time, step_size)
+        self._t_end = current_time + step_size
+        return True
 
-    def _step(self, current_time: float, step_size: float) -> bool:
+    def _refused(self, t: float, h: float) -> str | None:
+        """The sentence refusing a step that cannot be carried out, None for a good one."""
+        if not math.isfinite(h) or h <= 0.0:
+            return f"the communication step size is {h:g} s; give {STEP_S:g} s"
+        if not math.isfinite(t):
+            return f"the communication point is {t:g} s; give a finite time"
+        end = self._t_end
+        if end is not None and t < end - STEP_TOL_S:
+            return (
+                f"the communication point {t:.9g} s is before the end of the last step "
+                f"({end:.9g} s): time cannot go backwards; step on from {end:.9g} s"
+            )
+        return None
+
+    def _step(self, current_time: float, step_size: float) -> None:
         if abs(step_size - STEP_S) > STEP_TOL_S:
             raise self._fail(
                 f"the communication step is {step_size * 1e3:g} ms but the ECU runs a "
@@ -395,8 +400,8 @@ class EcuSlave(Fmi2Slave):
             self._tx_count[mi] += 1
             rx.decode(mi, msg.data, t_ns)
         bus.sent.clear()
-        return True
 
+    @fmi_entry
     def terminate(self) -> None:
         if self.bus is not None:
             self.bus.shutdown()
