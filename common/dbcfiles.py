@@ -7,8 +7,10 @@ copy instead of parsing (about 0.3-0.7 ms instead of 3-9 ms a file). A campaign 
 builds plant and ECU for every run (four DBC parses, most of a run's construction time);
 with the cache it parses each DBC once. Every call returns a database of its own (a caller
 may change it). A file changed on disk is parsed again; a missing or broken file is a
-``ConfigError`` of one sentence (never kept). At most ``MAX_ENTRIES`` sets of files are
-kept, the oldest dropped first.
+``ConfigError`` of one sentence (never kept), quoting at most an excerpt of the file
+(``parse_error``); a file given twice is read once, and messages a file defines twice are one
+warning in the log instead of cantools' two lines per message (``add_files``). At most
+``MAX_ENTRIES`` sets of files are kept, the oldest dropped first.
 
 ``with uncached():`` parses afresh and keeps nothing: the FMU's slave (``tools.fmu.slave``)
 builds its codecs so. pythonfmu 0.7 releases some of an instance's references twice when a
@@ -20,6 +22,7 @@ kept, as before the cache.
 
 from __future__ import annotations
 
+import logging
 import pickle
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
@@ -27,9 +30,11 @@ from pathlib import Path
 
 import cantools
 
-from common.errors import ConfigError
+from common.errors import EXCERPT_CHARS, ConfigError, excerpt, printable
 
+log = logging.getLogger(__name__)
 MAX_ENTRIES = 32
+MARK = ">>!<<"  # where cantools' (textparser's) syntax error points in the quoted line
 _cache: dict[tuple, bytes] = {}
 _uncached = 0  # > 0 inside ``uncached()``
 
@@ -51,13 +56,7 @@ def load_dbc(paths: str | Path | Iterable[str | Path]) -> cantools.database.can.
     if kept is not None:
         return pickle.loads(kept)
     db = cantools.database.can.Database()
-    for p in files:
-        try:
-            db.add_dbc_file(str(p))
-        except Exception as exc:  # cantools raises several types for a broken file
-            text = str(exc).strip()
-            first = text.splitlines()[0] if text else type(exc).__name__
-            raise ConfigError(f"DBC file {p} cannot be parsed ({first}); fix the file") from None
+    add_files(db, files)
     if _uncached:
         return db
     try:
@@ -68,6 +67,80 @@ def load_dbc(paths: str | Path | Iterable[str | Path]) -> cantools.database.can.
         _cache.pop(next(iter(_cache)))
     _cache[key] = data
     return db
+
+
+def add_files(db: cantools.database.can.Database, files: Iterable[Path]) -> None:
+    """Parse ``files`` into ``db``: a broken file is a ``ConfigError`` (``parse_error``), a
+    file given twice is read once, messages defined twice are one warning (``duplicates``)
+    instead of cantools' two log lines per message."""
+    unique: dict[Path, Path] = {}
+    for p in files:
+        unique.setdefault(p.resolve(), p)
+    files = list(unique.values())
+    with _quiet_overwrites():
+        for p in files:
+            try:
+                db.add_dbc_file(str(p))
+            except Exception as exc:  # cantools raises several types for a broken file
+                raise ConfigError(parse_error(p, exc)) from None
+    twice = duplicates(db)
+    if twice:
+        shown = ", ".join(twice[:5]) + (f" and {len(twice) - 5} more" if len(twice) > 5 else "")
+        log.warning(
+            "DBC file %s defines %s more than once; the last definition is used",
+            " + ".join(str(p) for p in files),
+            shown,
+        )
+
+
+def duplicates(db: cantools.database.can.Database) -> list[str]:
+    """The messages ``db`` holds twice (the same name or frame ID), e.g. "WHEEL_SPEEDS (0x1A0)"."""
+    names: dict[str, int] = {}
+    ids: dict[tuple[int, bool], int] = {}
+    for m in db.messages:
+        names[m.name] = names.get(m.name, 0) + 1
+        key = (m.frame_id, bool(m.is_extended_frame))
+        ids[key] = ids.get(key, 0) + 1
+    out = []
+    for m in db.messages:
+        label = f"{printable(m.name)} (0x{m.frame_id:X})"
+        twice = names[m.name] > 1 or ids[(m.frame_id, bool(m.is_extended_frame))] > 1
+        if twice and label not in out:
+            out.append(label)
+    return out
+
+
+class _NoOverwrite(logging.Filter):
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not str(record.msg).startswith("Overwriting message")
+
+
+@contextmanager
+def _quiet_overwrites() -> Iterator[None]:
+    """cantools' "Overwriting message ..." log lines left out (``add_files`` says it once)."""
+    quiet = _NoOverwrite()
+    cantools_log = logging.getLogger("cantools.database.can.database")
+    cantools_log.addFilter(quiet)
+    try:
+        yield
+    finally:
+        cantools_log.removeFilter(quiet)
+
+
+def parse_error(path: str | Path, exc: BaseException) -> str:
+    """The sentence for a DBC file cantools could not parse: its first line, the file's text
+    it quotes cut to an excerpt around the place it points at (a binary file's bytes or a
+    line of 50 MB are never repeated whole)."""
+    text = str(exc).strip()
+    first = text.split("\n", 1)[0].strip() if text else type(exc).__name__
+    head, quote, rest = first.partition(': "')
+    if quote and MARK in rest:  # 'Invalid syntax at line 5, column 9: "BA_ >>!<<xyz..."'
+        before, _, after = rest.removesuffix('"').partition(MARK)
+        n = EXCERPT_CHARS // 2
+        what = f'{excerpt(head)}: "{excerpt(before, n, end=True)}{MARK}{excerpt(after, n)}"'
+    else:
+        what = excerpt(first, 2 * EXCERPT_CHARS)
+    return f"DBC file {path} cannot be parsed ({what}); fix the file"
 
 
 @contextmanager

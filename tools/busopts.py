@@ -4,7 +4,8 @@ Where the bus settings come from, first match wins per key (python-can's own ord
 command line in front and our default at the very end):
 
 1. ``--interface``, ``--channel``, ``--bitrate`` and ``--bus-opt KEY=VALUE`` (repeatable;
-   any keyword of the python-can bus class, e.g. ``--bus-opt receive_own_messages=True``);
+   any keyword of the python-can bus class, e.g. ``--bus-opt receive_own_messages=True``;
+   a flag python-can knows must be True or False, a bitrate an integer in range: ``bus_opt``);
 2. python-can's ``can.rc``, then the environment variables ``CAN_INTERFACE``,
    ``CAN_CHANNEL``, ``CAN_BITRATE`` (and ``CAN_CONFIG``, a JSON dict);
 3. a python-can config file: ``--bus-config FILE[:SECTION]`` (INI, section ``[default]``
@@ -31,6 +32,8 @@ from typing import Any
 import can
 from can.util import cast_from_string, load_config, load_environment_config, load_file_config
 
+from common.errors import excerpt
+from tools.argtypes import int_range
 from tools.errors import UserError
 from tools.fileio import check_input
 
@@ -46,6 +49,12 @@ CHANNEL_EXAMPLES = {
     "serial": "/dev/ttyUSB0",
     "seeedstudio": "/dev/ttyUSB0",
 }
+BITRATE_RANGE = (1_000, 10_000_000)  # [bit/s] of --bitrate (classic CAN: up to 1 Mbit/s)
+BITRATE_KEYS = {"bitrate": BITRATE_RANGE, "data_bitrate": (1_000, 20_000_000)}  # CAN FD data
+# python-can's flags of every bus (BusABC and its drivers): a value other than True/False
+# (receive_own_messages=maybe) would be taken as true, silently
+BOOL_KEYS = ("receive_own_messages", "fd", "local_loopback", "preserve_timestamps",
+             "ignore_rx_error_frames", "single_handle", "is_fd")  # fmt: skip
 NEEDS_CHANNEL = ("socketcan", "slcan", "serial", "seeedstudio", "socketcand")
 ROUTE_FIX = (
     "add a multicast route, e.g. sudo ip route add 224.0.0.0/4 dev lo for an IPv4 group or "
@@ -83,7 +92,12 @@ def add_bus_arguments(
         help=f"channel of the interface (e.g. vcan0, 239.74.163.2, PCAN_USBBUS1); default: "
         f"python-can's config, else {default_channel} for {default_interface}",
     )
-    g.add_argument("--bitrate", type=int, metavar="BPS", help="bitrate in bit/s, e.g. 500000")
+    g.add_argument(
+        "--bitrate",
+        type=int_range(*BITRATE_RANGE),
+        metavar="BPS",
+        help=f"bitrate in bit/s, {BITRATE_RANGE[0]} .. {BITRATE_RANGE[1]}, e.g. 500000",
+    )
     g.add_argument(
         "--bus-config",
         metavar="FILE[:SECTION]",
@@ -97,6 +111,28 @@ def add_bus_arguments(
         help="extra keyword for the python-can bus, repeatable (e.g. receive_own_messages=True)",
     )
     parser.set_defaults(_bus_default=(default_interface, default_channel))
+
+
+def bus_opt(text: str) -> tuple[str, Any]:
+    """``--bus-opt KEY=VALUE`` as (key, typed value): a keyword name, a flag python-can's
+    buses know (``BOOL_KEYS``) True or False, a bitrate (``BITRATE_KEYS``) an integer in
+    range; ``UserError`` otherwise."""
+    key, sep, raw = text.partition("=")
+    key, raw = key.strip(), raw.strip()
+    if not sep or not key:
+        raise UserError(f"--bus-opt {text!r} is not KEY=VALUE; write e.g. --bus-opt fd=False")
+    if not key.isidentifier():
+        raise UserError(f"--bus-opt {text!r}: {key!r} is not a keyword name (letters, digits, _)")
+    val = cast_from_string(raw)
+    if key in BOOL_KEYS:
+        if val not in (True, False) or isinstance(val, float):  # 0 and 1 are taken too
+            raise UserError(f"--bus-opt {key} must be True or False, got {raw!r}")
+        return key, bool(val)
+    if key in BITRATE_KEYS:
+        lo, hi = BITRATE_KEYS[key]
+        if isinstance(val, bool) or not isinstance(val, int) or not lo <= val <= hi:
+            raise UserError(f"--bus-opt {key} must be an integer in [{lo}, {hi}], got {raw!r}")
+    return key, val
 
 
 def _split_config(spec: str | None) -> tuple[str | None, str]:
@@ -134,10 +170,8 @@ def resolve_bus_config(args: argparse.Namespace) -> dict[str, Any]:
     default_interface, default_channel = getattr(args, "_bus_default", ("virtual", "vecu"))
     given: dict[str, Any] = {}
     for opt in args.bus_opt or []:
-        key, sep, val = opt.partition("=")
-        if not sep or not key.strip():
-            raise UserError(f"--bus-opt {opt!r} is not KEY=VALUE; write e.g. --bus-opt fd=False")
-        given[key.strip()] = cast_from_string(val.strip())
+        key, val = bus_opt(opt)
+        given[key] = val
     for key in ("interface", "channel", "bitrate"):
         if getattr(args, key, None) is not None:
             given[key] = getattr(args, key)
@@ -176,7 +210,12 @@ def _bad_ini(path: str | None, exc: configparser.Error) -> str:
 
 def describe_bus(bus: can.BusABC, args: argparse.Namespace) -> str:
     """What ``open_bus(args)`` opened, for the user: the bus's own description when it has
-    one, else the interface and channel it was opened with."""
+    one, else the interface and channel it was opened with (an excerpt: a channel is any
+    text the user gave)."""
+    return excerpt(_describe(bus, args), 160)
+
+
+def _describe(bus: can.BusABC, args: argparse.Namespace) -> str:
     info = str(getattr(bus, "channel_info", "") or "")
     if info and info.lower() not in ("unknown", "none"):
         return info

@@ -7,7 +7,9 @@ NAME's module alone, which adds its full options and description.
 A user's mistake (a wrong option or number, ``UserError``, ``ConfigError``, a missing
 or unreadable file, a bus that cannot be opened, a scenario the plant cannot simulate) is
 printed as one sentence on stderr with exit status 2, never a traceback (argparse's usage
-text is left out: ``vecu CMD --help`` has it); Ctrl-C (SIGINT) and SIGTERM, during start-up
+text is left out: ``vecu CMD --help`` has it); the sentence is one printable line of at
+most ``MAX_MESSAGE_CHARS`` (``one_line``: what it quotes of an argument or a file cannot
+break the line or flood the terminal); Ctrl-C (SIGINT) and SIGTERM, during start-up
 imports too, print "interrupted" and exit with 130 and 143 (``tools.shutdown``). Exit
 status 1 is the command's own verdict (a run with no valid estimate or figures that cannot
 be computed, a failed HIL check), stated on stderr;
@@ -24,7 +26,7 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
-from common.errors import ConfigError
+from common.errors import ConfigError, excerpt, printable
 from tools.commands import COMMANDS
 from tools.errors import UserError
 from tools.shutdown import EXIT_SIGINT, EXIT_SIGTERM, Terminated, raise_on_sigterm
@@ -45,11 +47,25 @@ Then:        vecu <command> --help
 LOG_LEVELS = (logging.WARNING, logging.INFO, logging.DEBUG)
 
 
+MAX_MESSAGE_CHARS = 1000  # [characters] of an error sentence on stderr
+
+
+def one_line(text: str, limit: int = MAX_MESSAGE_CHARS) -> str:
+    """An error message as one printable line of at most ``limit`` characters: newlines and
+    other control characters escaped (``common.errors.printable``); a longer one keeps its
+    start (the option it names) and its end (the fix), "... ..." between them."""
+    text = text.strip()
+    shown = printable(text) if len(text) <= limit else ""
+    if shown and len(shown) <= limit:
+        return shown
+    return f"{excerpt(text, limit * 2 // 3)} {excerpt(text, limit // 3 - 1, end=True)}"
+
+
 class OneLineParser(argparse.ArgumentParser):
     """An ``ArgumentParser`` whose errors are one sentence (no usage block) and exit 2."""
 
     def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message}; see {self.prog} --help\n")
+        self.exit(2, one_line(f"{self.prog}: error: {message}; see {self.prog} --help") + "\n")
 
 
 def command_in(argv: Sequence[str]) -> str | None:
@@ -112,6 +128,12 @@ def _model_range_error(exc: BaseException) -> bool:
     return cls is not None and isinstance(exc, cls)
 
 
+def _error(message: str) -> int:
+    """A user's mistake: ``message`` as one line on stderr (``one_line``), exit status 2."""
+    print(one_line(message), file=sys.stderr)
+    return 2
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     name = command_in(argv)
@@ -140,22 +162,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{prefix}: interrupted{' by SIGTERM' if term else ''}", file=sys.stderr)
         return EXIT_SIGTERM if term else EXIT_SIGINT
     except (UserError, ConfigError) as exc:
-        print(f"{prefix}: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(f"{prefix}: error: {exc}")
     except FileNotFoundError as exc:
-        print(f"{prefix}: error: file not found: {exc.filename or exc}", file=sys.stderr)
-        return 2
+        return _error(f"{prefix}: error: file not found: {exc.filename or exc}")
     except (IsADirectoryError, NotADirectoryError, PermissionError) as exc:
         # a last net: the commands check their paths first and name the option
-        print(f"{prefix}: error: cannot use {exc.filename!r} ({exc.strerror})", file=sys.stderr)
-        return 2
+        return _error(f"{prefix}: error: cannot use {exc.filename!r} ({exc.strerror})")
     except Exception as exc:
         if not _model_range_error(exc):
             raise
         # a scenario that drives the model out of its range
-        print(f"{prefix}: error: {exc}; make the scenario milder (it must end "
-              "above ~3 m/s without a spin)", file=sys.stderr)  # fmt: skip
-        return 2
+        return _error(f"{prefix}: error: {exc}; make the scenario milder (it must end "
+                      "above ~3 m/s without a spin)")  # fmt: skip
     finally:
         restore()
 

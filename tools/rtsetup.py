@@ -132,10 +132,12 @@ def _priority(text: str) -> int:
 
 
 def _cpu(text: str) -> int:
+    """A CPU of this machine, 0 .. cpu_count - 1 (a larger one overflowed the affinity mask)."""
+    top = (os.cpu_count() or 4096) - 1
     try:
         v = int(text)
     except ValueError:
         v = -1
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be a CPU number (0, 1, ...), got {text!r}")
+    if not 0 <= v <= top:
+        raise argparse.ArgumentTypeError(f"must be a CPU number 0 .. {top}, got {text!r}")
     return v

@@ -29,6 +29,7 @@ FIT_EXTRA = 'pip install "vecu[fit]"'
 # Bounds of the fitted coefficients (the same ranges the parameter loader accepts).
 C_LOW = (0.05, 0.5, 0.0)
 C_HIGH = (3.0, 500.0, 2.0)
+MIN_SLIP_SPAN = 1e-6  # [-] a narrower span carries no curve (and breaks the initial line fit)
 
 
 @dataclass(frozen=True)
@@ -96,8 +97,11 @@ def fit_burckhardt(
     ok = np.isfinite(g) & np.isfinite(m)
     wts = np.ones_like(g) if weights is None else np.asarray(weights, dtype=np.float64)
     g, m, wts = g[ok], m[ok], wts[ok]
-    if g.size < 3 or np.ptp(g) <= 0.0 or m.max() <= 0.0:
-        raise ValueError("need at least 3 finite samples spanning a range of slip with mu > 0")
+    if g.size < 3 or np.ptp(g) < MIN_SLIP_SPAN or m.max() <= 0.0:
+        raise ValueError(
+            f"need at least 3 finite samples spanning a range of slip (>= {MIN_SLIP_SPAN:g}) "
+            "with mu > 0"
+        )
     # Initial guess: c1 ~ peak mu, c2 from the initial slope c1 c2 ~ dmu/dg near 0, small c3.
     order = np.argsort(g)
     gs, ms = g[order], m[order]
@@ -170,8 +174,9 @@ def fit_burckhardt_combined(
     ok = np.isfinite(gl) & np.isfinite(gt) & np.isfinite(mx) & np.isfinite(my)
     gl, gt, mx, my = gl[ok], gt[ok], mx[ok], my[ok]
     g = np.hypot(gl, gt)
-    if g.size < 3 or np.ptp(g) <= 0.0:
-        raise ValueError("need at least 3 finite samples spanning a range of slip")
+    if g.size < 3 or np.ptp(g) < MIN_SLIP_SPAN:
+        raise ValueError(f"need at least 3 finite samples spanning a range of slip "
+                         f"(>= {MIN_SLIP_SPAN:g})")  # fmt: skip
     m = np.hypot(mx, my)
     pure = fit_burckhardt(g, m)  # the resultant curve is a good start
     x0 = np.array([pure.c1, pure.c2, pure.c3])

@@ -31,6 +31,8 @@ F_SCALE, F_OFFSET = range(2)
 N_F = 2
 KIND_DATA, KIND_CRC, KIND_COUNTER = 0, 1, 2
 MAX_STD_ID = 0x7FF
+MAX_CYCLE_MS = 1_000_000  # [ms] longest GenMsgCycleTime (its nanoseconds stay an int64)
+INT64_MAX = 2**63 - 1
 
 
 @dataclass(frozen=True)
@@ -47,17 +49,29 @@ class Layout:
     comments: tuple[str, ...]
 
 
-def _raw_bounds(sig, where: str) -> tuple[int, int]:
+def _width(sig) -> tuple[int, int]:
+    """The raws a signal's bits can hold."""
     if sig.is_signed:
-        lo, hi = -(1 << (sig.length - 1)), (1 << (sig.length - 1)) - 1
-    else:
-        lo, hi = 0, (1 << sig.length) - 1
+        return -(1 << (sig.length - 1)), (1 << (sig.length - 1)) - 1
+    return 0, (1 << sig.length) - 1
+
+
+def _raw_bounds(sig, where: str) -> tuple[int, int]:
+    lo, hi = _width(sig)
     scale, offset = float(sig.scale), float(sig.offset)
     if scale == 0:
         raise ConfigError(f"{where} has a scale of 0; give it a non-zero factor in the DBC")
+    if not (math.isfinite(scale) and math.isfinite(offset)):
+        raise ConfigError(f"{where} has a factor or offset that is not a finite number")
+    if hi > INT64_MAX:
+        raise ConfigError(f"{where} is an unsigned 64-bit signal; the codec's raws are int64")
     if sig.minimum is not None and sig.maximum is not None:
         a = (float(sig.minimum) - offset) / scale
         b = (float(sig.maximum) - offset) / scale
+        if not (math.isfinite(a) and math.isfinite(b)):
+            raise ConfigError(
+                f"{where} has a range [{sig.minimum}|{sig.maximum}] that is not finite raws"
+            )
         rmin, rmax = min(a, b), max(a, b)
         lo = max(lo, math.ceil(rmin - 1e-6))
         hi = min(hi, math.floor(rmax + 1e-6))
@@ -69,6 +83,15 @@ def _raw_bounds(sig, where: str) -> tuple[int, int]:
 def _attr(obj, name: str, default):
     attrs = getattr(getattr(obj, "dbc", None), "attributes", None) or {}
     return attrs[name].value if name in attrs else default
+
+
+def _whole(value, lo: int, hi: int, what: str) -> int:
+    """``value`` (a DBC number) as an integer in [lo, hi], else a ``ConfigError``."""
+    if isinstance(value, float) and math.isfinite(value) and value.is_integer():
+        value = int(value)
+    if not isinstance(value, int) or not lo <= value <= hi:  # a huge int: no float() of it
+        raise ConfigError(f"{what} is {value!r:.40}; it must be an integer in [{lo}, {hi}]")
+    return value
 
 
 def build_layout(db, *, require_cycle_time: bool = True) -> Layout:
@@ -94,7 +117,9 @@ def build_layout(db, *, require_cycle_time: bool = True) -> Layout:
         cycle = m.cycle_time
         if require_cycle_time and not cycle:
             raise ConfigError(f"{where} has no GenMsgCycleTime attribute; add one in the DBC")
-        data_id = int(_attr(m, "E2E_DataID", 0)) or m.frame_id
+        data_id = _whole(_attr(m, "E2E_DataID", 0), 0, 0xFFFF, f"E2E_DataID of {where}")
+        data_id = data_id or m.frame_id
+        cycle = _whole(cycle or 0, 0, MAX_CYCLE_MS, f"GenMsgCycleTime of {where} [ms]")
         has_crc = has_ctr = False
         msg_i[mi] = (
             m.frame_id,
@@ -102,7 +127,7 @@ def build_layout(db, *, require_cycle_time: bool = True) -> Layout:
             k,
             len(m.signals),
             data_id,
-            int(cycle or 0) * 1_000_000,
+            cycle * 1_000_000,
             0,
         )
         for s in m.signals:
@@ -117,6 +142,8 @@ def build_layout(db, *, require_cycle_time: bool = True) -> Layout:
                 raise ConfigError(f"{sw} runs past the end of the {m.length}-byte frame")
             lo, hi = _raw_bounds(s, sw)
             inv = _attr(s, "InvalidRaw", None)
+            if inv is not None:
+                inv = _whole(inv, *_width(s), f"InvalidRaw of {sw}")
             kind = KIND_DATA
             if s.name == "CRC" and s.start == 0 and s.length == 8:
                 kind, has_crc = KIND_CRC, True

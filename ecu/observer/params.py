@@ -23,7 +23,7 @@ import numpy as np
 
 from common.checks import number, per_wheel
 from common.errors import ConfigError
-from common.tomlread import read_toml
+from common.tomlread import read_toml_file
 from ecu.observer.ekf_params import P_K0, P_K_END, parse_estimator
 
 PARAMS_DIR = Path(__file__).with_name("params")
@@ -348,7 +348,7 @@ def load_params(name_or_path: str | Path) -> VehicleParams:
     """Load and validate a vehicle parameter file by name (shipped) or path."""
     path = _resolve(name_or_path)
     try:
-        doc = read_toml(path.read_text(encoding="utf-8"))
+        doc = read_toml_file(path)  # not UTF-8, binary: a TOMLDecodeError too
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML ({exc}).") from None
     return params_from_dict(doc, str(path))

@@ -93,6 +93,7 @@ class SensorConfig:
 
 MAX_TEETH = 1000  # [-] beyond any ABS tone wheel
 MAX_RING = 65_536  # [-] edge slots per wheel (memory: 8 bytes each)
+MAX_SETTING = 1e15  # largest magnitude of any setting (ns as int64, no float overflow)
 
 
 def offsets() -> SensorConfig:
@@ -120,13 +121,15 @@ def _section(cls: type, data: Any, where: str) -> Any:
             )
         want = type(getattr(cls(), key))
         if want is float and isinstance(val, int) and not isinstance(val, bool):
-            continue
+            val = data[key] = float(val)  # an integer where a float goes: checked as one
         if not isinstance(val, want) or (want is int and isinstance(val, bool)):
             raise ConfigError(f"{where}: {key} must be a {want.__name__}, got {val!r}.")
         if want in (int, float) and not math.isfinite(val):  # nan passes every comparison
             raise ConfigError(f"{where}: {key} must be a finite number, got {val!r}.")
         if want in (int, float) and val < 0 and key not in SIGNED:
             raise ConfigError(f"{where}: {key} must not be negative, got {val!r}.")
+        if want in (int, float) and abs(val) > MAX_SETTING:  # the models' int64 and float64
+            raise ConfigError(f"{where}: {key} = {val:.6g} is beyond {MAX_SETTING:g}.")
     return cls(**data)
 
 

@@ -72,8 +72,10 @@ def run(args: argparse.Namespace) -> int:
                 f"--compare: {str(args.compare)!r} has no figures (not vecu bench JSON)"
             )
     sections = suite.SECTIONS
-    if args.only:
+    if args.only is not None:  # "" is no section, not all of them
         sections = tuple(s.strip() for s in args.only.split(",") if s.strip())
+        if not sections:
+            raise UserError(f"--only: name one or more sections of {', '.join(suite.SECTIONS)}")
         bad = [s for s in sections if s not in suite.SECTIONS]
         if bad:
             raise UserError(f"--only: unknown section {bad[0]!r}; use {', '.join(suite.SECTIONS)}")

@@ -6,11 +6,14 @@ import argparse
 import sys
 from pathlib import Path
 
+from tools import argtypes
 from tools.errors import UserError
 
 NAME = "campaign"
 HELP = "run a sweep or a fleet of logs on dask.distributed (Parquet results, resumable, report)"
 EXTRA = 'pip install "vecu[campaign]"'
+MAX_WORKERS = 256
+MAX_WORST = 1000
 MAX_RUNS = 100_000  # tools.campaign.spec.MAX_RUNS (not imported here: --help stays light)
 DESCRIPTION = f"""\
 Run every run a campaign spec describes (scenarios x vehicles x models x modes x sensor
@@ -60,13 +63,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="campaign: results folder (default campaigns/<spec name>); report: the "
         "report's folder (default DIR/report)",
     )
-    p.add_argument("--workers", type=int, metavar="N",
-                   help="worker processes of the local cluster (default one per core)")  # fmt: skip
+    p.add_argument("--workers", type=argtypes.int_range(1, MAX_WORKERS), metavar="N",
+                   help=f"worker processes of the local cluster, 1 .. {MAX_WORKERS} (default "
+                   "one per core)")  # fmt: skip
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                    help="submit to this dask scheduler instead of starting a local cluster "
                    "(its workers need the same vecu installed)")  # fmt: skip
-    p.add_argument("--worst", type=int, default=10, metavar="N",
-                   help="report: list the N worst runs of each headline metric (10)")  # fmt: skip
+    p.add_argument("--worst", type=argtypes.int_range(1, MAX_WORST), default=10, metavar="N",
+                   help=f"report: list the N worst runs of each headline metric, 1 .. "
+                   f"{MAX_WORST} (10)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar or lines")
 
 
@@ -85,8 +90,6 @@ def run(args: argparse.Namespace) -> int:
         return _report(args)
     if args.results is not None:
         raise UserError(f"unexpected argument {args.results!r}: give one SPEC.toml")
-    if args.workers is not None and not 1 <= args.workers <= 256:
-        raise UserError("--workers must be 1 .. 256")
     if args.workers is not None and args.scheduler:
         raise UserError("--workers is for the local cluster; not with --scheduler")
     if args.scheduler and "://" not in args.scheduler:
@@ -158,8 +161,6 @@ def _report(args: argparse.Namespace) -> int:
 
     if args.results is None:
         raise UserError("vecu campaign report needs the campaign's folder: report DIR")
-    if not 1 <= args.worst <= 1000:
-        raise UserError("--worst must be 1 .. 1000")
     html = write_report(Path(args.results), args.out, worst=args.worst)
     print(f"vecu campaign report: {html}")
     return 0

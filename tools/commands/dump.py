@@ -92,8 +92,12 @@ def _filter_keys(decoder: FrameDecoder, names: list[str] | None) -> set[tuple[in
     for n in names:
         key = decoder.message_id(n)
         if key is None:
-            known = ", ".join(m.name for m in decoder.db.messages)
-            raise UserError(f"--filter {n!r} is neither a message of the DBC nor an ID ({known})")
+            listed = [m.name for m in decoder.db.messages]
+            known = ", ".join(listed[:12]) + (", ..." if len(listed) > 12 else "")
+            raise UserError(
+                f"--filter {n!r} is neither a message of the DBC ({known}) nor a hex frame "
+                "ID from 0x000 to 0x1FFFFFFF (29 bits)"
+            )
         keys.add(key)
     return keys
 

@@ -161,7 +161,9 @@ def run(args: argparse.Namespace) -> int:
 
     if args.vehicle is not None and args.vehicle not in VEHICLES:
         known = ", ".join(map(str, VEHICLES))
-        raise UserError(f"unknown vehicle {args.vehicle}; the CommonRoad sets are {known}")
+        raise UserError(
+            f"--vehicle: unknown vehicle {args.vehicle}; the CommonRoad sets are {known}"
+        )
     if args.log is not None and args.base is None:
         raise UserError("--log needs --base NAME|FILE (the vehicle file to add [estimator] to)")
     if args.vehicle is not None and args.test_log:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -10,10 +11,11 @@ import can
 
 from ecu.observer import MODE_NAMES
 from ecu.runtime.ecu import ObserverEcu
+from tools.argtypes import SECONDS_MAX
 from tools.busopts import HELP_EPILOG, add_bus_arguments, open_bus
 from tools.errors import UserError
 from tools.fileio import PendingFile, check_output_file, json_text, spec_file
-from tools.inspect.logio import check_readable, open_writer, read_log
+from tools.inspect.logio import check_readable, check_writable_format, open_writer, read_log
 from tools.modes import CHOICES, resolve_mode
 from tools.modes import HELP as MODE_HELP
 from tools.outdir import OutputDir
@@ -126,8 +128,12 @@ def _inputs(args: argparse.Namespace, mapping, params_file) -> list:
 
 def run(args: argparse.Namespace) -> int:
     check_readable(args.log)
-    if not args.max_gap > 0:
-        raise UserError(f"--max-gap must be a positive number of seconds, got {args.max_gap}")
+    given = [o for o in BUS_OPTIONS if getattr(args, o.lstrip("-").replace("-", "_"), None)]
+    if given and not args.realtime:  # offline, no bus is opened: the option would be ignored
+        raise UserError(f"{given[0]} goes with --realtime (the bus the replay sends onto)")
+    if not (math.isfinite(args.max_gap) and 0 < args.max_gap <= SECONDS_MAX):
+        raise UserError(f"--max-gap must be a positive number of seconds up to "
+                        f"{SECONDS_MAX:g}, got {args.max_gap}")  # fmt: skip
     params_file = spec_file(args.params, "--params")
     foreign = load_foreign(args.mapping, args.dbc, args.params)
     mapping = foreign.mapping if foreign else None
@@ -135,10 +141,9 @@ def run(args: argparse.Namespace) -> int:
     inputs = _inputs(args, mapping, params_file)
     if args.out_log is not None:
         check_output_file(args.out_log, "--log", inputs)
+        check_writable_format(args.out_log)
     warnings = list(foreign.warnings) if foreign else []
     with OutputDir(out, "--out", inputs) as od:  # checked and locked; renamed in at the end
-        for w in warnings:  # once the outputs are known to be writable
-            _warn(w)
         return _replay(args, foreign, od, warnings)
 
 
@@ -185,7 +190,7 @@ def _replay(args: argparse.Namespace, foreign, od: OutputDir, warnings: list[str
             own_log.discard()  # nothing left after a failure (a no-op after the commit)
         if bus is not None:
             bus.shutdown()
-    for w in doc["warnings"][len(warnings) :]:
+    for w in doc["warnings"]:  # the DBC's and mapping's too: a refused replay is one sentence
         _warn(w)
     if args.json:
         print(json_text(doc))
@@ -195,6 +200,7 @@ def _replay(args: argparse.Namespace, foreign, od: OutputDir, warnings: list[str
     return stop.exit_status or 0
 
 
+BUS_OPTIONS = ("--interface", "--channel", "--bitrate", "--bus-config", "--bus-opt")
 STATUS_ID = 0x320  # ECU_STATUS: OBSERVER_MODE is bits 12..13 (byte 1, high nibble's low 2 bits)
 SCAN_FRAMES = 5000  # frames of an own log looked at for the recorded ECU's mode
 

@@ -81,9 +81,9 @@ def run(args: argparse.Namespace) -> int:
     from tools.report.build import build_report  # matplotlib only when asked for
 
     _check_run(args.run)
-    _warn_truncated(args.run)
     spec_file(args.params, "--params")
     rep = build_report(args.run, args.out, args.params, progress=not args.no_progress)
+    _warn_truncated(args.run)  # after the report: a refused one is one sentence
     figs = rep.out_dir / "figures"
     print(f"wrote {len(rep.figures)} figures into {figs}, {rep.markdown}, {rep.html}")
     return 0

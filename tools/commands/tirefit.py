@@ -33,6 +33,7 @@ from tools.tirefit import (
 NAME = "tirefit"
 HELP = "fit Burckhardt c1 c2 c3 to a tire curve (CSV or CommonRoad Magic Formula)"
 DESCRIPTION = __doc__
+CSV_LIMIT = 10.0  # [-] largest |slip| and |mu| of a CSV curve (a real tire's mu is below ~3)
 MAX_POINTS = 1000  # samples per curve (the combined grid is points^2 / 4 Magic Formula calls)
 
 
@@ -85,6 +86,14 @@ def read_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
         mu = np.array([float(r["mu"]) for r in rows])
     except (TypeError, ValueError):
         raise UserError(f"{path}: every slip and mu value must be a number") from None
+    for name, v in (("slip", slip), ("mu", mu)):
+        beyond = np.flatnonzero(np.abs(v) > CSV_LIMIT)  # NaN rows are left out of the fit
+        if beyond.size:
+            i = int(beyond[0])
+            raise UserError(
+                f"{path}: {name} {v[i]:g} in data row {i + 1} is beyond +-{CSV_LIMIT:g}; "
+                "slip is a ratio (or tan alpha), mu a friction coefficient"
+            )
     return slip, mu
 
 

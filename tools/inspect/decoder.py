@@ -44,6 +44,8 @@ class Decoded:
     note: str | None = None  # the ECU ignores this frame before any check, and why
 
 
+MAX_STANDARD_ID = 0x7FF  # 11-bit identifiers
+MAX_EXTENDED_ID = 0x1FFFFFFF  # 29-bit identifiers
 FD_NOTE = "CAN FD frame, ignored by the ECU (the contract is classic CAN)"
 
 
@@ -80,15 +82,17 @@ class FrameDecoder:
         self._names = {m.name: m for m in self.db.messages}
 
     def message_id(self, name_or_id: str) -> tuple[int, bool] | None:
-        """(frame ID, extended) for a message name or a hex/decimal ID; None if neither."""
+        """(frame ID, extended) for a message name or a hex ID (0x0A0 or 0A0) of at most 29
+        bits; None if neither."""
         m = self._names.get(name_or_id)
         if m is not None:
             return m.frame_id, m.is_extended_frame
-        try:
-            fid = int(name_or_id, 0) if name_or_id.lower().startswith("0x") else int(name_or_id, 16)
-        except ValueError:
-            return None
-        return fid, fid > 0x7FF
+        text = name_or_id.strip()
+        digits = text[2:] if text.lower().startswith("0x") else text
+        if not digits or not all(c in "0123456789abcdefABCDEF" for c in digits):
+            return None  # int() would take "-1", "+5", "1_0" and other digits
+        fid = int(digits, 16)
+        return (fid, fid > MAX_STANDARD_ID) if fid <= MAX_EXTENDED_ID else None
 
     def message_name(self, msg: can.Message) -> str | None:
         m = self._lookup(msg)

@@ -122,12 +122,15 @@ def read_log(path: str | Path) -> LogFrames:
     return LogFrames(check_readable(path))
 
 
-def check_writable_format(path: str | Path) -> None:
-    """``UserError`` unless python-can (and what is installed) can write ``path``'s suffix."""
+def check_writable_format(path: str | Path, option: str = "--log") -> None:
+    """``UserError`` (naming ``option``) unless python-can (and what is installed) can write
+    ``path``'s suffix."""
     suffix = _suffix(Path(path))
     if suffix not in WRITE_SUFFIXES:
         kinds = ", ".join(WRITE_SUFFIXES)
-        raise UserError(f"cannot write a log as {suffix or 'no suffix'!r}; use one of {kinds}")
+        raise UserError(
+            f"{option}: cannot write a log as {suffix or 'no suffix'!r}; use one of {kinds}"
+        )
     if suffix == ".mf4":
         _need_asammdf()
 

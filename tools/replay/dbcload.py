@@ -14,7 +14,8 @@ from pathlib import Path
 
 import cantools
 
-from common.errors import ConfigError
+from common.dbcfiles import add_files
+from common.errors import ConfigError, excerpt
 
 
 def load_foreign_dbc(path: str | Path) -> cantools.database.can.Database:
@@ -23,11 +24,7 @@ def load_foreign_dbc(path: str | Path) -> cantools.database.can.Database:
     if not p.is_file():
         raise ConfigError(f"DBC file {p} does not exist; give the path of a .dbc file")
     db = cantools.database.can.Database(strict=False)
-    try:
-        db.add_dbc_file(str(p))
-    except Exception as exc:  # cantools raises several types for a broken file
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ConfigError(f"DBC file {p} cannot be parsed ({first}); fix the file") from None
+    add_files(db, [p])  # a broken file: one sentence quoting an excerpt of it
     return db
 
 
@@ -36,7 +33,8 @@ def message_defect(msg) -> str | None:
     try:
         msg.refresh(strict=True)
     except Exception as exc:  # cantools.database.errors.Error and friends
-        return str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        text = str(exc).strip()
+        return excerpt(text.split("\n", 1)[0], 160) if text else type(exc).__name__
     finally:
         msg.refresh(strict=False)
     return None

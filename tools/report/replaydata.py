@@ -14,7 +14,6 @@ replay folder from a run folder by the CSV's header (a ``segment`` column, no ``
 
 from __future__ import annotations
 
-import csv
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,7 +25,7 @@ from ecu.com.codec import load_database
 from tools.fileio import read_text
 from tools.inspect.logio import read_log
 from tools.replay.columns import UNITS_NAME
-from tools.report.rundata import read_table
+from tools.report.rundata import csv_rows, read_table, whole_column
 
 # input signals shown, by message of our input DBC (the frames the replay fed to the ECU)
 INPUT_SIGNALS: dict[str, tuple[str, ...]] = {
@@ -53,8 +52,8 @@ class ReplayData:
 
 
 def _header(csv_path: Path) -> list[str]:
-    with csv_path.open(newline="") as f:
-        return next(csv.reader(f), [])
+    rows = csv_rows(csv_path, 1)
+    return rows[0] if rows else []
 
 
 def is_replay_folder(path: Path) -> bool:
@@ -124,12 +123,17 @@ def load_replay(path: str | Path) -> ReplayData:
         meta = doc if isinstance(doc, dict) else {}
     keys = [h.removeprefix("est_") for h in head if h.startswith("est_")]
     t = col["t"]
+    csv = path / "estimates.csv"
+
+    def whole(name: str, lo: int, hi: int, dtype=np.int8) -> np.ndarray:
+        return whole_column(csv, name, col.get(name, np.zeros(t.size)), lo, hi, dtype)
+
     return ReplayData(
         t=t,
-        valid=col.get("valid", np.zeros(t.size)).astype(np.int8),
-        segment=col.get("segment", np.zeros(t.size)).astype(np.int64),
+        valid=whole("valid", 0, 1),
+        segment=whole("segment", 0, 2**31, np.int64),
         est={k: col[f"est_{k}"] for k in keys},
-        quality={k: col[f"q_{k}"].astype(np.int8) for k in keys if f"q_{k}" in col},
+        quality={k: whole(f"q_{k}", -1, 127) for k in keys if f"q_{k}" in col},  # -1: none
         refs={h.removeprefix("ref_"): col[h] for h in head if h.startswith("ref_")},
         units=_units(path, head, meta.get("reference_units") or {}),
         meta=meta,

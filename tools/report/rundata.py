@@ -22,6 +22,7 @@ log into segments, and its folder has a report of its own).
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 import math
 from dataclasses import dataclass, field
@@ -104,12 +105,28 @@ def _log_series(path: Path) -> dict[str, np.ndarray]:
     return out
 
 
+MAX_CELL = 1e12  # largest magnitude of a run table's value (times from 1e9 s, forces in N)
+
+
+def csv_rows(path: Path, limit: int | None = None) -> list[list[str]]:
+    """The rows of a CSV file of a run folder (the first ``limit``); ``UserError`` (one
+    sentence) for text that is not UTF-8 (past the start ``check_input`` looked at) or not
+    CSV (a field beyond the csv module's limit: a line of megabytes)."""
+    try:
+        with path.open(newline="", encoding="utf-8") as f:
+            return list(itertools.islice(csv.reader(f), limit))
+    except UnicodeDecodeError as exc:
+        raise UserError(f"RUN: {str(path)!r} is not UTF-8 text (byte {exc.start} of a "
+                        "line); save it as UTF-8") from None  # fmt: skip
+    except csv.Error as exc:
+        raise UserError(f"RUN: {str(path)!r} is not a CSV table ({exc})") from None
+
+
 def read_table(path: Path) -> tuple[list[str], np.ndarray]:
     """A CSV of numbers with a header row (estimates.csv of a run or a replay): the header
-    and the rows; ``UserError`` (one sentence) for no rows, a cell that is not a number or a
-    row of another length."""
-    with path.open(newline="") as f:
-        rows = list(csv.reader(f))
+    and the rows; ``UserError`` (one sentence) for no rows, a cell that is not a number or
+    is beyond ``MAX_CELL`` (infinite), a row of another length."""
+    rows = csv_rows(path)
     if len(rows) < 2:
         raise UserError(f"RUN: {str(path)!r} holds no rows")
     try:
@@ -118,7 +135,25 @@ def read_table(path: Path) -> tuple[list[str], np.ndarray]:
         raise UserError(f"RUN: {str(path)!r} has a cell that is not a number") from None
     if data.ndim != 2 or data.shape[1] != len(rows[0]):
         raise UserError(f"RUN: {str(path)!r} has rows of another length than its header")
+    big = np.abs(data) > MAX_CELL  # NaN (an invalid estimate) is kept; no vecu value is this
+    if big.any():  # large (squares in the metrics would overflow)
+        i, j = (int(k[0]) for k in np.nonzero(big))
+        raise UserError(f"RUN: {str(path)!r}: {rows[0][j]} is {data[i, j]:g} in data row "
+                        f"{i + 1}, beyond +-{MAX_CELL:g}; is it a vecu run's table?")  # fmt: skip
     return rows[0], data
+
+
+def whole_column(
+    path: Path, name: str, values: np.ndarray, lo: int, hi: int, dtype=np.int8
+) -> np.ndarray:
+    """The column ``name`` of a run's CSV as integers ``lo`` .. ``hi`` (a flag, a code, a
+    segment); ``UserError`` naming the first row that holds anything else (NaN, 1e308, 0.5)."""
+    ok = np.isfinite(values) & (values >= lo) & (values <= hi) & (values == np.floor(values))
+    if not ok.all():
+        i = int(np.flatnonzero(~ok)[0])
+        raise UserError(f"RUN: {str(path)!r}: {name} is {values[i]:g} in data row {i + 1}; "
+                        f"it must be an integer {lo} .. {hi}")  # fmt: skip
+    return values.astype(dtype)
 
 
 def _read_csv(path: Path) -> dict[str, np.ndarray]:
@@ -156,7 +191,7 @@ def load_run(path: str | Path) -> RunData:
         idx = np.clip(np.searchsorted(series["t"], c["t"] - 1e-6), 0, series["t"].size - 1)
         return RunData(
             t=c["t"],
-            valid=c["valid"].astype(np.int8),
+            valid=whole_column(csv_path, "valid", c["valid"], 0, 1),
             est={k: c[f"est_{k}"] for k in KEYS},
             truth={k: c[f"true_{k}"] for k in KEYS},
             swa=series["swa"][idx][:n],

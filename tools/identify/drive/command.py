@@ -109,7 +109,9 @@ def _base_file(sheet, folder: Path) -> Path:
     return path
 
 
-def _read_drives(args: argparse.Namespace, sheet) -> list:
+def _read_drives(args: argparse.Namespace, sheet) -> tuple[list, list[str]]:
+    """The drives' tables and the warnings about the other car's DBC and mapping (said by
+    the caller once the drives are read and calibrated: a refused one is one sentence)."""
     from tools.identify.drive.source import read_foreign_log, read_own_log
     from tools.inspect.logio import check_readable
 
@@ -121,16 +123,14 @@ def _read_drives(args: argparse.Namespace, sheet) -> list:
                 "the sheet's speed_reference names a mapping's [reference]; our "
                 "bus has none: remove it, or give --dbc and --mapping"
             )
-        return [read_own_log(p).cut(args.duration) for p in args.drive]
+        return [read_own_log(p).cut(args.duration) for p in args.drive], []
     from tools.replay.setup import load_foreign
 
     with tempfile.TemporaryDirectory() as tmp:
         foreign = load_foreign(args.mapping, args.dbc, str(_base_file(sheet, Path(tmp))))
-    for w in foreign.warnings:
-        print(f"warning: {w}", file=sys.stderr)
     return [
         read_foreign_log(p, foreign, sheet.speed_reference).cut(args.duration) for p in args.drive
-    ]
+    ], list(foreign.warnings)
 
 
 def run_drive(args: argparse.Namespace) -> int:
@@ -157,9 +157,11 @@ def run_drive(args: argparse.Namespace) -> int:
         inputs.append((args.dbc, "--dbc"))
     for target in (args.out, json_path(args.out)):
         check_output_file(target, "-o", inputs)
-    drives = _read_drives(args, sheet)
+    drives, warned = _read_drives(args, sheet)
     cal = calibrate(drives, sheet)
     found = mismatches(cal, drives)
+    for w in warned:
+        print(f"warning: {w}", file=sys.stderr)
     cmd = "vecu identify --drive " + " ".join(str(p) for p in args.drive) + f" --sheet {args.sheet}"
     meta = {
         "command": cmd,
