@@ -56,3 +56,18 @@ def straight_pedal(
         ),
         lateral=LateralProgram(mode="swa", points=((0.0, 0.0),)),
     )
+
+
+def held_speed(
+    name: str, description: str, v: float, duration: float, lateral: LateralProgram
+) -> Scenario:
+    """Vehicle 2 at speed ``v`` held throughout, steered by ``lateral``."""
+    return Scenario(
+        name=name,
+        description=description,
+        duration=duration,
+        initial_speed=v,
+        vehicle=2,
+        longitudinal=(LongitudinalSegment(t=0.0, mode="speed", speed=v),),
+        lateral=lateral,
+    )
