@@ -33,19 +33,14 @@ sensor is compared with what the others imply, low-passed over G_X_TAU:
                       AX_WHEELS_CLEAR of dv/dt
                       (ay and ax are judged only below LIMIT_HANDLING of |r v| and |dv/dt|:
                       at the friction limit the kinematics do not hold)
-    steering          d - L r / v beyond
-                          lim_d = G_STEER_LIMIT + 0.5 |L r / v| + 0.003 |ay| + 0.03 |dr/dt|
-                      (the understeer of a car up to 0.003 rad per m/s^2): a flipped sign or
-                      a gross scale (seen in a turn); the steering is out (u's angles := L r /
-                      v), flagged STEER_FAULT. While straight and steady (|r| < STRAIGHT_R less
-                      the gyro offset integrity's monitor sees, |ay| < STRAIGHT_AY) its zero
-                      offset is learnt (STEER_OFS_TAU, from its first sample) and, beyond
-                      STEER_OFS_MIN, taken off the road-wheel angles up to G_OFS_STEER; beyond
-                      that, STEER_FAULT. Until it is known the ekf mode learns no offset.
+    steering          d - L r / v beyond its limit in a turn (a flipped sign, a gross
+                      scale), its zero offset learnt while straight (``steering``): out (u's
+                      angles := L r / v), flagged STEER_FAULT; until the offset is known the
+                      ekf mode learns no offset.
     speed scale       every wheel off by one scale, or the gyro's scale, from ay = r v in
                       steady turns (``speedscale.speed_scale``): Vx INVALID, or the gyro out
-Each residual is judged twice (``_judge``): low-passed over G_X_TAU against its limit, and
-over FAST_TAU against FAST_FACTOR times it (a gross fault is out within a cycle or two). The
+Each residual is judged twice (``residual.judge``): low-passed over G_X_TAU against its limit,
+and over FAST_TAU against FAST_FACTOR times it (a gross fault is out within a cycle or two). The
 limits are ~1.4-2x the largest residual measured on the shipped scenarios x vehicles 1 and 2
 (realistic sensors, fault-free: slow lim_g 0.50, ay 0.74, steering 0.56; fast 0.47, 0.25, 0.20
 and ax 0.74 of theirs). A flag clears only on evidence: the residual below half of both limits
@@ -67,8 +62,9 @@ import math
 from common.jit import kernel
 from ecu.observer import slots as ob
 from ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_K_SUSP
-from ecu.observer.params import P_EF, P_ER, P_G, P_LF, P_LR, P_RR, P_STEER_RATIO
+from ecu.observer.params import P_EF, P_ER, P_G, P_RR
 from ecu.runtime.aysteady import I_AYS, N_AYS_STATES, ay_steady
+from ecu.runtime.residual import DT, judge, rate
 from ecu.runtime.slots import (
     C_CYCLES,
     C_GYRO_SCALE,
@@ -83,18 +79,19 @@ from ecu.runtime.slots import (
     G_CONS_VMIN,
     G_GYRO_JUMP,
     G_GYRO_LIMIT,
-    G_OFS_STEER,
     G_SPIKE_FLAG,
     G_SPIKE_MAX,
-    G_STEER_LIMIT,
     G_X_TAU,
 )
-from ecu.runtime.speedscale import (
-    I_GYRO_OFS,
-    STEADY_DRDT,
-    XF_SCALE,
-    lowpass,
-    speed_scale,
+from ecu.runtime.speedscale import I_GYRO_OFS, XF_SCALE, lowpass, speed_scale
+from ecu.runtime.steering import (
+    EVIDENCE_DRDT,
+    I_D_PREV,
+    I_DDT,
+    I_DOFS,
+    I_DOFS_T,
+    I_DRES,
+    check_steering,
 )
 from ecu.runtime.steps import (
     HELD_AX,
@@ -103,7 +100,6 @@ from ecu.runtime.steps import (
     N_STEP_STATES,
     SEED_AX,
     SEED_AY,
-    SEED_STEER,
     frozen_gyro,
     hold_steps,
     prime_steps,
@@ -114,21 +110,17 @@ from ecu.runtime.validate import median4
 # float states (relative to ob.X_INTEG): after integrity's (0..11) and the quality scratch
 I_X = 40
 I_R_LAST = I_X + 0  # [rad/s] the last yaw rate taken from the gyro
-I_GF = I_X + 1  # [rad/s] 2: r_g - r_f low-passed slow, fast (``_judge``)
+I_GF = I_X + 1  # [rad/s] 2: r_g - r_f low-passed slow, fast (``residual.judge``)
 I_GR = I_X + 3  # [rad/s] 2: r_g - r_r
 I_GFR = I_X + 5  # [rad/s] 2: r_f - r_r
 I_AYR = I_X + 7  # [m/s^2] 2: ay - r v
 I_AXR = I_X + 9  # [m/s^2] 2: ax - dv/dt
-I_DRES = I_X + 11  # [rad] 2: d - L r / v
-I_DOFS = I_X + 13  # [rad] learnt zero offset of the road-wheel angle
-I_DRDT = I_X + 14  # [rad/s^2] dr/dt of the yaw rate taken, smoothed (``_rate``)
+# I_X + 11 .. 13, 19 .. 21: ecu.runtime.steering's (I_DRES, I_DOFS, I_DOFS_T, I_D_PREV, I_DDT)
+I_DRDT = I_X + 14  # [rad/s^2] dr/dt of the yaw rate taken, smoothed (``residual.rate``)
 I_R_PREV = I_X + 15  # [rad/s] the yaw rate taken, low-passed (RATE_SMOOTH)
 I_V_PREV = I_X + 16  # [m/s] the wheels' median speed of the previous cycle
 I_DVDT = I_X + 17  # [m/s^2] low-passed dv/dt of the wheels' median speed
 I_PRIMED = I_X + 18  # 1 once the previous-cycle states hold values
-I_DOFS_T = I_X + 19  # [s] straight driving seen by the steering-offset learning
-I_D_PREV = I_X + 20  # [rad] the front road-wheel angle as measured, low-passed (RATE_SMOOTH)
-I_DDT = I_X + 21  # [rad/s] its rate of change, smoothed (``_rate``)
 I_RAW = I_X + 22  # 3: this cycle's gyro, ay, ax as measured (spikes removed), before any
 # substitute: what ``integrity.check_offsets`` judges
 # I_X + 25 .. 27: ecu.runtime.speedscale's (I_RHO, I_RGW, I_RHO_T)
@@ -137,6 +129,7 @@ I_AY_SUB = I_X + 28 + N_STEP_STATES  # [m/s^2] ay's substitute of the last cycle
 I_AX_SUB = I_AY_SUB + 1  # [m/s^2] ax's
 N_X_STATES = 30 + N_STEP_STATES + N_AYS_STATES  # aysteady's at the end
 assert I_LAST == I_X + 28 and I_AYS == I_AX_SUB + 1 and I_X + N_X_STATES <= ob.N_INTEG
+assert (I_DRES, I_DOFS, I_DOFS_T, I_D_PREV) == (I_X + 11, I_X + 13, I_X + 19, I_X + 20)
 
 # bits of C_XFLAGS (this cycle); C_XFLAG_CYCLES counts the cycles of each
 XF_GYRO_SPIKE = 1
@@ -164,15 +157,6 @@ OUT_STEER_UNKNOWN = 7  # the steering's zero offset is not learnt yet (the ekf l
 OUT_SPIKE = 8  # bits 8..11: wheel k's sample of this cycle was a spike (replaced)
 OUT_INPUTS = (1 << OUT_STEER_UNKNOWN) - 1  # the bits of inputs out of the filter (0..6)
 
-DT = 0.01  # [s] ECU cycle
-STRAIGHT_R = 0.005  # [rad/s] |yaw rate| below which the steering offset is learnt
-STRAIGHT_AY = 0.3  # [m/s^2]
-TURN_R = 0.05  # [rad/s] |yaw rate| above which the steering's sign and scale are judged
-STEADY_DDELTA = 0.003  # [rad/s] |d delta/dt| (smoothed) below which the steering is steady
-FAST_TAU = 0.03  # [s] the fast stage of each residual (a gross fault within a cycle or two) ...
-FAST_FACTOR = 2.0  # [-] ... judged against this many times the limit (measured fault-free:
-# ay 0.50, steering 0.40, gyro 0.94, ax 1.47 of their limits at FAST_TAU: ax's limit is capped
-# by the wheels' own dv/dt, see check_sensors)
 # ay against r v on a calibrated vehicle (the roll's gravity removed): measured fault-free, the
 # slow residual 0.59 and the fast 0.35 of this limit (sine with dwell, vehicle 1, at the worst);
 # a flipped ay at 1 m/s^2 is out within a few cycles (with the uncalibrated limit: never)
@@ -181,16 +165,7 @@ ROLL_KNOWN_REL = 0.15  # [-]
 ROLL_KNOWN_DYN = 0.4  # [s]: of v |dr/dt| (dVy/dt in a transient)
 AX_SUBSTITUTE_MAX = 15.0  # [m/s^2] the substitute for ax stays a car's
 EVIDENCE_AY = 1.5  # [m/s^2] |r v| that shows an ay flag was wrong (or right): a turn
-EVIDENCE_DRDT = 0.1  # [rad/s^2] |dr/dt| below which a turn is steady enough to clear a flag
 # (a transient's allowance in the limits must not clear one: a flipped ay cleared at a brake)
-STEER_OFS_TAU = 0.2  # [s] low-pass of the steering's zero offset (from its first straight sample)
-STEER_OFS_MIN = 5e-4  # [rad] of road-wheel angle (~0.5 deg of steering wheel): a smaller learnt
-# offset is the car's own straight-ahead angle, which the ekf's model agrees with (measured:
-# taking off the 1.7e-4 rad learnt fault-free cost the ekf 0.57 deg of yaw: v d / L leaks into
-# its gyro offset)
-STEER_OFS_START = 0.05  # [s] straight driving seen before it is taken off the angles: the ekf
-# learns its gyro offset only with the steering near zero, and a steering offset it does not
-# know leaks into it (measured: 3 deg taken off after 0.2 s still cost 0.6 deg of yaw)
 # ax (less the offset the straight-driving monitor sees: a grade it learnt) and the wheels'
 # dv/dt of opposite signs, both beyond AX_OPPOSITE_MIN and apart by more than
 # AX_OPPOSITE_DIFF: measured fault-free (every cycle of accel_then_brake, vehicles 1 and 2, and
@@ -203,8 +178,6 @@ EVIDENCE_AX = 1.0  # [m/s^2] |dv/dt| that shows the same for ax: a speed change
 AX_WHEELS_CLEAR = 0.3  # [m/s^2] ax - dv/dt less the learnt offset that clears an ax the
 # wheels' consistency named (its own limit's half, 0.75-1 m/s^2, let a 1 m/s^2 offset back in)
 I_AX_WHEELS = 94  # 1 while ax is out as named by the wheels' consistency (``integrity``)
-RATE_SMOOTH = 0.1  # [s] low-pass of a signal before its rate of change is taken (``_rate``)
-DRDT_TAU = 0.05  # [s] low-pass of |dr/dt| (the limits' transient allowance)
 LIMIT_HANDLING = 0.8  # [g] |r v| or |dv/dt| beyond: the accelerometers' checks hold (measured:
 # sine with dwell, vehicle 2, Monte Carlo cars: at |r v| 0.9 g the inside front wheel spun up
 # 11 % in 0.1 s, the wheels' dv/dt read +4.7 m/s^2 and ax, then ay, were flagged on 6 of 24 runs)
@@ -213,29 +186,8 @@ DVDT_TAU = 0.1  # [s] low-pass of dv/dt (the ax substitute: ABS ripple different
 
 
 @kernel
-def _rate(x, i_smooth: int, i_rate: int, value: float) -> float:
-    """The rate of change of a noisy signal: low-passed first (RATE_SMOOTH), then its
-    difference low-passed (DRDT_TAU); raw differences of the gyro are its noise, ~0.14 rad/s^2
-    a cycle, where a steady turn must read below STEADY_DRDT."""
-    old = x[i_smooth]
-    new = lowpass(x, i_smooth, value, DT / RATE_SMOOTH)
-    return lowpass(x, i_rate, (new - old) / DT, DT / DRDT_TAU)
-
-
-@kernel
 def _axle_ok(c, kl: int) -> bool:
     return c[C_INCONSISTENT + kl] == 0 and c[C_INCONSISTENT + kl + 1] == 0
-
-
-@kernel
-def _judge(x, i: int, value: float, a: float, lim: float, was: bool, evidence: bool) -> bool:
-    """One residual, slow (x[i], tau G_X_TAU) and fast (x[i + 1], FAST_TAU, FAST_FACTOR x the
-    limit): True when it is beyond; once so, until evidence shows it below half of both."""
-    slow = lowpass(x, i, value, a)
-    fast = lowpass(x, i + 1, value, DT / FAST_TAU)
-    if was:
-        return not (evidence and abs(slow) < 0.5 * lim and abs(fast) < 0.5 * FAST_FACTOR * lim)
-    return abs(slow) > lim or abs(fast) > FAST_FACTOR * lim
 
 
 @kernel
@@ -298,9 +250,9 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     was = (flags_prev & XF_GYRO) != 0
     gyro_bad = was
     if judged:
-        bf = _judge(x, g + I_GF, rg - r_f, a, lim_g, was, True)
-        br = _judge(x, g + I_GR, rg - r_r, a, lim_g, was, True)
-        wheels_agree = not _judge(x, g + I_GFR, r_f - r_r, a, lim_g, False, True)
+        bf = judge(x, g + I_GF, rg - r_f, a, lim_g, was, True)
+        br = judge(x, g + I_GR, rg - r_r, a, lim_g, was, True)
+        wheels_agree = not judge(x, g + I_GFR, r_f - r_r, a, lim_g, False, True)
         same_way = x[g + I_GF] * x[g + I_GR] > 0.0
         gyro_bad = (bf and br and same_way and wheels_agree) if not was else (bf or br)
     if frozen_gyro(x, x[g + I_RAW], 0.5 * (r_f + r_r), judged):
@@ -314,7 +266,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         u[ob.YAW_RATE] = r_ref
         out |= 1 << OUT_GYRO
     # the yaw rate taken, its rate of change (the limits' transient allowance)
-    _rate(x, g + I_R_PREV, g + I_DRDT, r_ref)
+    rate(x, g + I_R_PREV, g + I_DRDT, r_ref)
     # --- accelerometers against the kinematics (cleared only with evidence: a manoeuvre)
     # dv/dt of the wheels' median (one wheel's fault moves it little); a change faster than any
     # car's is a step of a wheel's measurement, not an acceleration: not taken (measured: a
@@ -348,14 +300,14 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         steady_turn = abs(rv) > EVIDENCE_AY and drdt < EVIDENCE_DRDT
         if seed & SEED_AY:
             seed_residual(x, g + I_AYR, u[ob.AY] / tilt - rv)
-        ay_bad = _judge(x, g + I_AYR, u[ob.AY] / tilt - rv, a, lim_ay, ay_bad, steady_turn)
+        ay_bad = judge(x, g + I_AYR, u[ob.AY] / tilt - rv, a, lim_ay, ay_bad, steady_turn)
         if known:  # an offset the transient limit lets through (``aysteady``)
             res_s = u[ob.AY] - rv * tilt - x[g + I_GYRO_OFS + 1]  # in ay's units
             ay_bad = ay_steady(x, g, res_s, rv, steady_turn, p[P_G]) or ay_bad
         lim_ax = cfg[G_AX_LIMIT] + 0.3 * min(abs(u[ob.AX]), abs(dvdt) + cfg[G_AX_LIMIT])
         if seed & SEED_AX:
             seed_residual(x, g + I_AXR, u[ob.AX] - dvdt)
-        ax_bad = _judge(x, g + I_AXR, u[ob.AX] - dvdt, a, lim_ax, ax_bad, abs(dvdt) > EVIDENCE_AX)
+        ax_bad = judge(x, g + I_AXR, u[ob.AX] - dvdt, a, lim_ax, ax_bad, abs(dvdt) > EVIDENCE_AX)
         if x[g + I_AX_WHEELS] != 0.0:  # named by the wheels' consistency (``integrity``): out
             # until a speed change shows ax, less the offset learnt straight, on dv/dt
             ofs_ax = x[g + I_AXR] - x[g + I_GYRO_OFS + 2]
@@ -391,45 +343,14 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     if speed_scale(u, x, p, c, cfg, rg, r_f, r_r, v, drdt, held, gyro_bad or ay_bad, moving):
         flags |= XF_SCALE
     # --- steering: its zero offset while straight, its sign and scale against the yaw rate
-    wb = p[P_LF] + p[P_LR]
-    d_kin = wb * r_ref / max(abs(v), 1.0)
-    # straight and steady: a turn-in (the yaw rate lags the steering) is not an offset
-    ddt = abs(_rate(x, g + I_D_PREV, g + I_DDT, u[ob.DELTA]))
-    # (a turn-in is slow enough to pass as steady at 0.01 rad/s of road-wheel angle, and its
-    # yaw rate lags: learnt as an offset, it cost 0.5-0.9 deg of yaw on the test set)
-    steady = drdt < STEADY_DRDT and ddt < STEADY_DDELTA
-    # the yaw rate less the gyro offset the straight-driving monitor sees (integrity's I_OFS):
-    # a 0.5 deg/s offset would read as 1 mrad of steering at 20 m/s
-    r_c = r_ref - (0.0 if gyro_bad else x[g + I_GYRO_OFS])
-    d_straight = wb * r_c / max(abs(v), 1.0)
-    straight = abs(r_c) < STRAIGHT_R and abs(u[ob.AY]) < STRAIGHT_AY and steady
-    if moving and straight:
-        if x[g + I_DOFS_T] == 0.0:
-            x[g + I_DOFS] = u[ob.DELTA] - d_straight  # the first sample: no low-pass lag
-        x[g + I_DOFS_T] += DT
-        lowpass(x, g + I_DOFS, u[ob.DELTA] - d_straight, DT / STEER_OFS_TAU)
-    limit_ofs = cfg[G_OFS_STEER] / p[P_STEER_RATIO]
-    ofs = x[g + I_DOFS]
-    if abs(ofs) > limit_ofs:
+    beyond, unknown, steer_bad = check_steering(
+        u, x, p, cfg, g, a, seed, r_ref, v, drdt, gyro_bad, moving, (flags_prev & XF_STEER) != 0
+    )
+    if beyond:
         flags |= XF_STEER_OFS
-        ofs = limit_ofs if ofs > 0.0 else -limit_ofs
-    if x[g + I_DOFS_T] < STEER_OFS_START:
+    if unknown:
         out |= 1 << OUT_STEER_UNKNOWN  # the ekf learns no offset before the steering's is known
-    elif abs(ofs) > STEER_OFS_MIN:  # learnt: taken off
-        u[ob.DELTA + 0] -= ofs
-        u[ob.DELTA + 1] -= ofs
-    steer_bad = (flags_prev & XF_STEER) != 0
-    if moving:
-        lim_d = cfg[G_STEER_LIMIT] + 0.5 * abs(d_kin) + 0.003 * abs(u[ob.AY]) + 0.03 * drdt
-        if seed & SEED_STEER:
-            seed_residual(x, g + I_DRES, u[ob.DELTA] - d_kin)
-        steer_bad = _judge(
-            x, g + I_DRES, u[ob.DELTA] - d_kin, a, lim_d, steer_bad,
-            abs(r_ref) > TURN_R and drdt < EVIDENCE_DRDT,
-        )  # fmt: skip
     if steer_bad:
         flags |= XF_STEER
-        u[ob.DELTA + 0] = d_kin
-        u[ob.DELTA + 1] = d_kin
     c[C_XFLAGS] = flags | (flags_prev & XF_AXLES)  # (judged and counted by ``integrity``)
     return out

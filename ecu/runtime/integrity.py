@@ -146,6 +146,8 @@ LIFT_SHARE = 0.35  # [-] a wheel load below this share of its static load: consi
 # 0.39 % low-passed, on the shipped scenarios x vehicles 1 and 2): the sensitive stages judge
 SETTLE_FLAGS = XF_STEER | XF_AXLES  # flags that start a settling period without an input out
 AX_EXPLAINS_TIME = 0.2  # [s] an axle's disagreement that only ax explains, this long: ax out
+AX_ALT_SAME = 0.02  # [m/s^2] the two ax closer: one set of slips (0.02 m/s^2 of ax moves a
+# wheel's slip by ~1e-4, both of an axle alike: their difference well under the mild 4.5e-3)
 MILD_AX = 2.0  # [m/s^2]
 MILD_AY = 5.0  # [m/s^2]
 
@@ -252,9 +254,14 @@ def check_wheels(u, x, p, c, cfg) -> None:
     # turn, the inner rear wheel's expected slip 0.75 % off its partner's; RL was blamed)
     slips_alt = x[g + I_SLIPS_ALT : g + I_SLIPS_ALT + 4]
     ax_taken = u[ob.AX]
-    u[ob.AX] = x[g + I_X_DVDT] + x[g + I_OFS + 2]
-    _expected_slips(u, p, slips_alt)
-    u[ob.AX] = ax_taken
+    ax_alt = x[g + I_X_DVDT] + x[g + I_OFS + 2]
+    if abs(ax_alt - ax_taken) < AX_ALT_SAME:  # the same slips (most cycles): not recomputed
+        for k in range(4):
+            slips_alt[k] = slips[k]
+    else:
+        u[ob.AX] = ax_alt
+        _expected_slips(u, p, slips_alt)
+        u[ob.AX] = ax_taken
     ax_explains = False
     xflags = front_rear(u, x, p, c, cfg, slips, v, mild)
     r = u[ob.YAW_RATE]
