@@ -25,7 +25,7 @@ from tools import argtypes
 from tools.errors import UserError
 from tools.fileio import check_input
 
-MODELS = ("mb", "twotrack")
+MODELS = ("mb", "twotrack", "mb_cr")
 CATALOGUE = "catalogue:"  # prefix of a sensor spec naming a case of the fault catalogue
 SENSORS_HELP = (
     "sensor models: realistic (ABS edge timing, IMU noise, bias and gravity; default), ideal "
@@ -49,8 +49,10 @@ def add_plant_arguments(p: argparse.ArgumentParser, repeat_scenario: bool = Fals
                        help=f"scenario to drive (default {scenarios.DEFAULT}); shipped: "
                        f"{shipped}, or a scenario .toml file")  # fmt: skip
     p.add_argument("--model", choices=MODELS, default="mb",
-                   help="plant vehicle model: CommonRoad multi-body (mb, default) or the "
-                   "paper's two-track model driven by known torques (twotrack, lighter)",
+                   help="plant vehicle model: CommonRoad multi-body, compiled (mb, default), "
+                   "the paper's two-track model driven by known torques (twotrack, lighter) "
+                   "or the multi-body model through the CommonRoad package itself (mb_cr, "
+                   "the reference: the same numbers, about 20x slower)",
                    )  # fmt: skip
     p.add_argument("--seed", type=argtypes.seed, default=0, metavar="N",
                    help=f"sensor models' seed, 0 .. {argtypes.SEED_MAX} (default 0)")  # fmt: skip

@@ -27,7 +27,14 @@ KERNELS_ECU = ("ecu/runtime/cycle.ecu_cycle",)
 KERNELS_CODEC = ("ecu/com/kernels.decode_frame",)
 KERNELS_PLANT = ("plant/contract/encoder.pack_frame", "plant/sensors/abs_wheel.abs_measure")
 KERNELS_TWOTRACK = ("plant/models/twotrack._plant_step",)
+KERNELS_MB = ("plant/models/mb_compiled._plant_step",)
 KERNELS_OPEN_LOOP = ("ecu/observer/uio.open_loop_step",)
+
+
+def plant_kernels(model: str) -> tuple[str, ...]:
+    """The kernels a plant on vehicle model ``model`` compiles (the sensors' and the model's)."""
+    own = {"mb": KERNELS_MB, "twotrack": KERNELS_TWOTRACK}.get(model, ())
+    return KERNELS_PLANT + own
 
 
 class Progress:

@@ -1,7 +1,10 @@
 """Vehicle models of the plant behind one interface (``plant.models.base.VehicleModel``).
 
 ``make_model(name, vehicle, rolling_resistance)`` builds one by name:
-    "mb"        CommonRoad multi-body model (``plant.models.multibody``), the reference plant
+    "mb"        CommonRoad multi-body model, compiled (``plant.models.mb_compiled``: the
+                package's equations as numba kernels), the reference plant, the default
+    "mb_cr"     the same model through the CommonRoad package itself
+                (``plant.models.multibody``: pure Python, ~20x slower; the cross-check)
     "twotrack"  the paper's eq. 17 driven by known torques, the "BO" model
                 (``plant.models.twotrack``: the plant's own equations and parameters)
 """
@@ -12,7 +15,7 @@ from common.errors import ConfigError
 from plant.models.base import Command, VehicleModel
 from plant.variation import Variation
 
-MODEL_NAMES = ("mb", "twotrack")
+MODEL_NAMES = ("mb", "twotrack", "mb_cr")
 
 __all__ = ["MODEL_NAMES", "Command", "VehicleModel", "make_model"]
 
@@ -23,6 +26,10 @@ def make_model(
     """The vehicle model ``name`` for CommonRoad parameter set ``vehicle`` (``variation``:
     the car of a Monte Carlo draw, ``plant.variation``)."""
     if name == "mb":
+        from plant.models.mb_compiled import CompiledMultibodyModel
+
+        return CompiledMultibodyModel(vehicle, rolling_resistance, variation)
+    if name == "mb_cr":
         from plant.models.multibody import MultibodyModel
 
         return MultibodyModel(vehicle, rolling_resistance, variation)

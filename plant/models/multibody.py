@@ -1,10 +1,12 @@
-"""Adapter for the CommonRoad multi-body model (``vehiclemodels.vehicle_dynamics_mb``).
+"""Adapter for the CommonRoad multi-body model (``vehiclemodels.vehicle_dynamics_mb``): "mb_cr".
 
 The package's model (Althoff & Würsching, "CommonRoad: Vehicle Models", 2020): 29 states
 (sprung mass 6 DOF, two unsprung axles, four wheel spins, two compliant joints), Magic Formula
 tires with combined slip, parameter sets 1-3 (``vehiclemodels.parameters_vehicle1..3``; set 4 is
 the semi-trailer truck, which has no multi-body parameters). It plays the role Callas plays in
-the paper.
+the paper. The plant's default ``"mb"`` is the same model compiled (``plant.models.mb_compiled``,
+the package's equations restated as numba kernels); this adapter, ``"mb_cr"``, runs the package
+itself and is the reference the compiled one is tested against.
 
 Inputs. The package takes (steering velocity of the front wheels [rad/s], longitudinal
 acceleration [m/s^2]); the acceleration enters only as wheel torques,
@@ -81,7 +83,7 @@ def mb_parameters(vehicle: int):
 class MultibodyModel:
     """CommonRoad MB behind ``plant.models.base.VehicleModel`` (ISO truth, per-wheel torques)."""
 
-    name = "mb"
+    name = "mb_cr"  # make_model's name: the package path, the reference
 
     def __init__(
         self, vehicle: int = 2, rolling_resistance: float = 0.0, variation: Variation | None = None

@@ -172,13 +172,25 @@ def _allocations(quick: bool) -> tuple[dict, dict]:
 def _plant(quick: bool) -> tuple[dict, dict]:
     from tools.bench import plant_bench
 
-    r = plant_bench.run(mb_repeats=1, tt_repeats=1 if quick else 3)
-    return r, {
+    r = plant_bench.run(mb_repeats=1 if quick else 3, tt_repeats=1 if quick else 3)
+    f = {
         f"plant.{m}.speed": _value(
             r[m]["realtime_factor"], "sim s / wall s", f"target >= {r[m]['target']:g}"
         )
-        for m in ("mb", "twotrack")
+        for m in ("mb", "mb_cr", "twotrack")
     }
+    # the compiled multi-body model (mb) beside the CommonRoad package (mb_cr), same run:
+    # the model alone, and the whole plant (sensors, 100 Hz samples, broadcaster)
+    ratio, cpu = r["compiled_over_package"], r["compiled_over_package_cpu"]
+    f["plant.mb.speed"]["vs"] += f"; {ratio['sim']:.1f}x mb_cr (per CPU s {cpu['sim']:.1f}x)"
+    for level, key in (("model", "model_realtime_factor"), ("plant", "plant_realtime_factor")):
+        f[f"plant.mb.{level}_speed"] = _value(
+            r["mb"][key],
+            "sim s / wall s",
+            f"{ratio[level]:.1f}x mb_cr (per CPU s {cpu[level]:.1f}x)",
+        )
+        f[f"plant.mb_cr.{level}_speed"] = _value(r["mb_cr"][key], "sim s / wall s", "reference")
+    return r, f
 
 
 RUNNERS: dict[str, Callable[[bool], tuple[dict, dict]]] = {

@@ -7,7 +7,7 @@ A spec (``tools/campaign/examples/demo.toml`` has every key, commented):
     [sweep]                             # the product of these lists, one run each
     scenarios = ["paper_braking_in_turn", "step_steer"]   # names or .toml files
     vehicles = [2]                      # CommonRoad sets; omitted: each scenario's own
-    models = ["twotrack"]               # mb | twotrack                 (default ["mb"])
+    models = ["twotrack"]               # mb | twotrack | mb_cr         (default ["mb"])
     modes = ["ekf", "paper"]            # auto | ekf | paper | extended (default ["auto"])
     sensors = ["realistic"]             # presets, sensor .toml files or catalogue:NAME[@ONSET]
     seeds = [0, 1, 2]                   # or {start = 0, count = 3}

@@ -15,7 +15,7 @@ from tools.busopts import HELP_EPILOG, add_bus_arguments, describe_bus, open_bus
 from tools.errors import UserError
 from tools.fileio import check_input, check_output_file, same_file
 from tools.plantopts import add_plant_arguments
-from tools.progress import KERNELS_PLANT, KERNELS_TWOTRACK, Progress, compile_notice
+from tools.progress import Progress, compile_notice, plant_kernels
 
 log = logging.getLogger(__name__)
 
@@ -133,8 +133,7 @@ def run(args: argparse.Namespace) -> int:
     bus = open_bus(args)
     where = describe_bus(bus, args)
     if not args.no_progress:
-        twotrack = KERNELS_TWOTRACK if args.model == "twotrack" else ()
-        compile_notice("vecu hil-check", KERNELS_PLANT + twotrack)
+        compile_notice("vecu hil-check", plant_kernels(args.model))
     sessions = []
     wall0 = time.perf_counter()
     try:

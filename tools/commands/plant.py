@@ -24,7 +24,7 @@ from tools import rtsetup
 from tools.argtypes import run_seconds
 from tools.busopts import HELP_EPILOG, add_bus_arguments, describe_bus, open_bus
 from tools.plantopts import add_plant_arguments, load_scenario, make_simulation, sensor_config
-from tools.progress import KERNELS_PLANT, KERNELS_TWOTRACK, compile_notice
+from tools.progress import compile_notice, plant_kernels
 from tools.shutdown import StopFlag
 
 log = logging.getLogger(__name__)
@@ -96,9 +96,7 @@ def run(args: argparse.Namespace) -> int:
     inputs = Encoder.from_dbc(dbc.path(dbc.INPUTS))
     truth = None if args.no_truth else Encoder.from_dbc(dbc.path(dbc.TRUTH))
     bus = open_bus(args)
-    compile_notice(
-        "vecu plant", KERNELS_PLANT + (KERNELS_TWOTRACK if args.model == "twotrack" else ())
-    )
+    compile_notice("vecu plant", plant_kernels(args.model))
     # SIGINT/SIGTERM end the loop after its current slot; the summary is still printed
     with StopFlag() as stop:
         try:
