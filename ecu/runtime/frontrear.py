@@ -8,8 +8,12 @@ where an axle has a wheel the left/right check flagged, from its other wheel car
 the track. In mild driving, (a_f - a_r) / v low-passed (G_FR_TAU) beyond G_FR_LIMIT means an
 axle is off as a whole (both its wheels mis-scaled: a wrong tire size on one axle); the axle
 that moved away from a speed reference (ax integrated, pulled to the wheels over G_FR_REF_TAU)
-is the one, when it moved at least twice as far as the other. Float states in
-``x[X_INTEG + I_FR:]``; the axle flags in C_AXLE_FLAG, XF_AXLES where it cannot tell.
+is the one, when it moved at least twice as far as the other. A fast stage beside it (FR_FAST_TAU
+against FR_FAST_FACTOR x the limit, after FR_FAST_AFTER of mild driving, while no axle's own
+wheels disagree: one stepped wheel is the left/right check's) names a step of an axle's scale
+within a few cycles, and in its own cycle when that cycle's disagreement alone is beyond
+FR_RAW_FACTOR x the limit, before the filter takes it. Float states in ``x[X_INTEG + I_FR:]``
+and I_FR_FAST.. I_MILD_T; the axle flags in C_AXLE_FLAG, XF_AXLES where it cannot tell.
 """
 
 from __future__ import annotations
@@ -36,7 +40,24 @@ I_FR = 35  # [-] low-passed front/rear disagreement of the axles' speeds at the 
 I_VREF = 36  # [m/s] speed reference: ax integrated, pulled slowly to the wheels
 I_AXDEV = 37  # 2: low-passed deviation of each axle's speed from the reference [-]
 I_VREF_SET = 39  # 1 once I_VREF holds a value
+I_FR_FAST = 96  # [-] the same disagreement low-passed over FR_FAST_TAU (a step of an axle)
+I_AXDEV_FAST = 97  # 2: the axles' deviations from the reference over FR_FAST_TAU [-]
+I_MILD_T = 99  # [s] mild driving seen in a row
 DT = 0.01  # [s] ECU cycle
+FR_FAST_TAU = 0.03  # [s] the fast stage: a step of an axle's scale is out within a few cycles
+FR_FAST_FACTOR = 2.5  # [-] ... judged against this many times G_FR_LIMIT (measured fault-free,
+# every shipped scenario x vehicles 1 and 2, realistic sensors: |fast| at most 0.85 of it). The
+# slow stage alone took 0.14 s to name a 3 % step of the rear axle while the ekf followed it
+# (Vx 0.23 m/s, torques 290 N m off, sent VALID)
+FR_RAW_FACTOR = 3.0  # [-] a cycle's own disagreement beyond this many times G_FR_LIMIT (in
+# the same mild driving) seeds the fast stage: a step of an axle is out in its own cycle,
+# before the ekf takes it (measured fault-free: at most 1.12 of G_FR_LIMIT; the ekf took a 3 %
+# step of the rear axle into the torques at once, 290 N m sent VALID for that cycle)
+FR_LR_QUIET = 0.02  # [-] an axle's own left/right disagreement this cycle beyond (G_CONS_LIMIT):
+# one wheel stepped, the left/right check's to name; the fast stage does not judge the axles
+FR_FAST_AFTER = 0.2  # [s] of mild driving in a row before the fast stage judges: the slips'
+# model lags a pedal change (measured: full throttle to a brake, the drive slip of 3.5 % read
+# 2.8 % of front/rear disagreement while ax crossed the mild band)
 
 
 @kernel
@@ -57,6 +78,20 @@ def axle_speed(u, p, c, slips, kl: int, r: float) -> float:
     if c[C_INCONSISTENT + kl + 1] > 0:
         return vl + e * r * cd
     return 0.5 * (vl + vr)
+
+
+@kernel
+def _left_right_quiet(u, p, c, slips, r: float, v: float) -> bool:
+    """No axle whose wheels (neither flagged) disagree beyond FR_LR_QUIET this cycle."""
+    for kl in (0, 2):
+        if c[C_INCONSISTENT + kl] + c[C_INCONSISTENT + kl + 1] > 0:
+            continue
+        e = p[P_EF] if kl == 0 else p[P_ER]
+        cd = math.cos(u[ob.DELTA + kl])
+        d = ground_speed(u, p, slips, kl) - ground_speed(u, p, slips, kl + 1) + 2.0 * e * r * cd
+        if abs(d) > FR_LR_QUIET * abs(v):
+            return False
+    return True
 
 
 @kernel
@@ -86,16 +121,31 @@ def front_rear(u, x, p, c, cfg, slips, v: float, mild: bool) -> int:
     if abs(v) < cfg[G_CONS_VMIN]:
         return c[C_XFLAGS] & XF_AXLES
     a = DT / cfg[G_FR_TAU]
+    af = DT / FR_FAST_TAU
+    x[g + I_MILD_T] = x[g + I_MILD_T] + DT if mild else 0.0
+    judged = x[g + I_MILD_T] >= FR_FAST_AFTER and _left_right_quiet(u, p, c, slips, r, v)
     if mild:
-        x[g + I_FR] += a * ((a_f - a_r) / v - x[g + I_FR])
-        x[g + I_AXDEV] += a * ((a_f - x[g + I_VREF]) / v - x[g + I_AXDEV])
-        x[g + I_AXDEV + 1] += a * ((a_r - x[g + I_VREF]) / v - x[g + I_AXDEV + 1])
+        d_fr, dev_f, dev_r = (a_f - a_r) / v, (a_f - x[g + I_VREF]) / v, (a_r - x[g + I_VREF]) / v
+        x[g + I_FR] += a * (d_fr - x[g + I_FR])
+        x[g + I_AXDEV] += a * (dev_f - x[g + I_AXDEV])
+        x[g + I_AXDEV + 1] += a * (dev_r - x[g + I_AXDEV + 1])
+        if not judged:  # from zero when judged again: what one wheel's step (the left/right
+            # check's to name) put in it must not stay
+            af, d_fr, dev_f, dev_r = 1.0, 0.0, 0.0, 0.0
+        elif abs(d_fr) > FR_RAW_FACTOR * cfg[G_FR_LIMIT]:
+            af = 1.0  # a step of an axle: judged on this cycle's own disagreement
+        x[g + I_FR_FAST] += af * (d_fr - x[g + I_FR_FAST])
+        x[g + I_AXDEV_FAST] += af * (dev_f - x[g + I_AXDEV_FAST])
+        x[g + I_AXDEV_FAST + 1] += af * (dev_r - x[g + I_AXDEV_FAST + 1])
+    lim = cfg[G_FR_LIMIT]
     d = abs(x[g + I_FR])
+    fast = judged and abs(x[g + I_FR_FAST]) > FR_FAST_FACTOR * lim
     was = c[C_AXLE_FLAG] + c[C_AXLE_FLAG + 1] > 0 or (c[C_XFLAGS] & XF_AXLES) != 0
-    if d > cfg[G_FR_LIMIT] or (was and (d > 0.5 * cfg[G_FR_LIMIT] or not mild)):
+    if d > lim or fast or (was and (d > 0.5 * lim or not mild)):
         if not was or (c[C_XFLAGS] & XF_AXLES) != 0:
-            dev_f = abs(x[g + I_AXDEV])
-            dev_r = abs(x[g + I_AXDEV + 1])
+            i_dev = I_AXDEV if d > lim else I_AXDEV_FAST  # the stage that saw it
+            dev_f = abs(x[g + i_dev])
+            dev_r = abs(x[g + i_dev + 1])
             c[C_AXLE_FLAG] = 0
             c[C_AXLE_FLAG + 1] = 0
             if dev_f > 2.0 * dev_r:

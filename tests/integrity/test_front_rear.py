@@ -15,16 +15,18 @@ import dataclasses
 import numpy as np
 import pytest
 
-from ecu.observer import MODE_EKF
+from ecu.observer import MODE_EKF, MODE_PAPER
+from ecu.observer.ekf_slots import A_OUT, XAUX
 from ecu.observer.params import P_ER
 from ecu.runtime.crosscheck import XF_AXLES
-from ecu.runtime.iomap import O_Q, O_WS_FAULT, QI_VX
-from ecu.runtime.quality import Q_INVALID, WS_INCONSISTENT
+from ecu.runtime.iomap import O_Q, O_WS_FAULT, QI_VX, QUALITY_ORDER
+from ecu.runtime.quality import Q_INVALID, Q_VALID, WS_INCONSISTENT
 from ecu.runtime.slots import C_AXLE_FLAG, C_XFLAGS, DEFAULTS, G_FR_LIMIT
 from plant.scenarios import LateralProgram, Scenario
 from plant.sensors.config import PRESETS
 from plant.sensors.faults import SensorFault
 from tests.integrity.runs import held_speed, record
+from tools.bench.valid_metrics import estimate_key
 from tools.embedded import EmbeddedRun
 
 WHEELS = ("FL", "FR", "RL", "RR")
@@ -80,3 +82,54 @@ def test_one_flagged_wheel_in_a_tight_turn_is_no_axles_fault(bad: str):
     others = [j for j in range(4) if j != k]
     assert not ws[after][:, others].any(), f"another wheel blamed for {bad}"
     assert not (vx_q[after] == Q_INVALID).any(), "Vx sent INVALID for one wheel"
+
+
+STEP_AT = 2.0  # [s] the rear axle's scale steps here, in steady straight driving
+
+
+def _straight() -> Scenario:
+    return held_speed(
+        "straight_held", "70 km/h held, straight", 19.4444, 3.0,
+        LateralProgram(mode="swa", points=((0.0, 0.0),)),
+    )  # fmt: skip
+
+
+def _worst_valid(res, names: tuple[str, ...], after: float) -> float:
+    """The largest |estimate - truth| of ``names`` sent VALID from ``after`` on."""
+    worst = 0.0
+    late = res.t >= after
+    for name in names:
+        j = QUALITY_ORDER.index(name)
+        err = np.abs(res.est[estimate_key(name)] - res.truth[estimate_key(name)])
+        ok = late & (res.quality[:, j] == Q_VALID)
+        worst = max(worst, float(err[ok].max()) if ok.any() else 0.0)
+    return worst
+
+
+@pytest.mark.parametrize("mode", [MODE_EKF, MODE_PAPER])
+def test_a_step_of_an_axle_is_out_in_its_own_cycle(mode: int):
+    """Both rear wheels 3 % fast from one sample on (a wrong tire size fitted, a tooth count):
+    the axles' disagreement jumps beyond the fast stage's limit at once; the rear axle is out
+    of the filter in that cycle, before any torque or force took it (the slow stage alone took
+    0.14 s: torques 290 N m off sent VALID)."""
+    sensors = dataclasses.replace(
+        PRESETS["realistic"](),
+        faults=(SensorFault("wheel_scale", wheels=("RL", "RR"), size=0.03, onset=STEP_AT),),
+    )
+    run = EmbeddedRun(_straight(), mode=mode, sensors=sensors)
+    rows = record(run, lambda r: (int(r.ecu.c[C_AXLE_FLAG + 1]), int(r.ecu.x[XAUX + A_OUT])))
+    res = run.run()
+    t = np.array([a for a, _ in rows])
+    rear = np.array([b[0] for _, b in rows])
+    first = t[np.flatnonzero(rear)[0]]
+    assert STEP_AT <= first <= STEP_AT + 0.011, f"the rear axle out at {first} s"
+    if mode == MODE_EKF:
+        out = np.array([b[1] for _, b in rows])
+        k = int(np.flatnonzero(t == first)[0])
+        assert out[k] & 0b1100 == 0b1100, "both rear wheels out of the filter in that cycle"
+    torques = tuple(f"T_{w}" for w in WHEELS)
+    forces = tuple(f"FX_{w}" for w in WHEELS)
+    base_t = _worst_valid(res, torques, 1.0)  # fault-free part of the same run, for scale
+    assert _worst_valid(res, torques, STEP_AT) < max(60.0, 2.0 * base_t)
+    assert _worst_valid(res, forces, STEP_AT) < 300.0
+    assert _worst_valid(res, ("VX",), STEP_AT) < 0.06
