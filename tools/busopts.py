@@ -64,7 +64,7 @@ HELP_EPILOG = """\
 bus examples:
   --interface virtual --channel vecu             in-process only (tests, vecu run)
   --interface udp_multicast --channel 239.74.163.2   separate processes on one host,
-                                                 no root needed (pip install msgpack)
+                                                 no root needed
   --interface socketcan --channel vcan0          Linux virtual CAN; create it with
       sudo ip link add dev vcan0 type vcan && sudo ip link set up vcan0
   --interface pcan --channel PCAN_USBBUS1 --bitrate 500000      a real adapter

@@ -67,6 +67,9 @@ def test_run_writes_every_figure_and_the_page(short_run):
     assert all(f"](figures/{stem}.png)" in md for stem in FIGURES)
     assert html.count('src="data:image/png;base64,') == len(FIGURES)
     assert "<table>" in html and "paper (SPEC 5)" in html
+    # the default mode on a calibrated vehicle is the ekf: its estimates are not called UIO
+    assert json.loads((short_run / "summary.json").read_text())["mode"] == "ekf"
+    assert "| EKF (this run) |" in md and "UIO" not in md
 
 
 def test_table_numbers_agree_with_the_metrics(short_run):

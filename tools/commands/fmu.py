@@ -33,11 +33,32 @@ Examples:
   vecu fmu doc vecu_ecu.fmu                              # print the table of a built FMU
 docs/FMU.md says how to load the FMU in a co-simulation master (FMPy, Simulink, ...).
 """
+BUILD_DESCRIPTION = """\
+Write the observer ECU as an FMI 2.0 co-simulation FMU (one 10 ms ECU cycle per
+communication step; ports and parameters: `vecu fmu --help`, the variables: `vecu fmu doc`).
+--params is packed in the FMU as the default of its params parameter, --mode as the default
+of its mode parameter; both can be changed in the master before initialisation. The FMU is
+written under a temporary name and renamed; an existing -o FILE is never replaced.
+
+Examples:
+  vecu fmu build -o vecu_ecu.fmu                         # cr_vehicle2, mode auto
+  vecu fmu build --params my_car.toml -o my_car.fmu      # packs my_car.toml in the FMU
+"""
+DOC_DESCRIPTION = """\
+Print (or write with -o) the table of an FMU's variables, generated from its
+modelDescription.xml: name, causality, type, unit, start value, description. Without an FMU
+it documents the one `vecu fmu build` makes by default. docs/FMU.md is this table with
+how to load the FMU in a co-simulation master.
+
+Examples:
+  vecu fmu doc vecu_ecu.fmu                              # print the table of a built FMU
+  vecu fmu doc -o docs/FMU.md
+"""
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     sub = p.add_subparsers(dest="action", metavar="build|doc", required=True)
-    b = sub.add_parser("build", help="write the FMU", description=DESCRIPTION,
+    b = sub.add_parser("build", help="write the FMU", description=BUILD_DESCRIPTION,
                        formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     b.add_argument(
         "--params",
@@ -50,7 +71,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     b.add_argument("-o", "--out", type=Path, required=True, metavar="FILE.fmu",
                    help="the FMU to write (a temporary name, then renamed)")  # fmt: skip
     d = sub.add_parser("doc", help="print or write the variables table of an FMU",
-                       description=DESCRIPTION,
+                       description=DOC_DESCRIPTION,
                        formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     d.add_argument("fmu", nargs="?", type=Path,
                    help="a built FMU (default: the default `vecu fmu build`)")  # fmt: skip

@@ -32,7 +32,7 @@ from tools.tirefit import (
 
 NAME = "tirefit"
 HELP = "fit Burckhardt c1 c2 c3 to a tire curve (CSV or CommonRoad Magic Formula)"
-DESCRIPTION = __doc__
+DESCRIPTION = (__doc__ or "").replace("``", "")  # the help shows plain names
 CSV_LIMIT = 10.0  # [-] largest |slip| and |mu| of a CSV curve (a real tire's mu is below ~3)
 MAX_POINTS = 1000  # samples per curve (the combined grid is points^2 / 4 Magic Formula calls)
 

@@ -32,7 +32,7 @@ from tools.progress import KERNELS_CODEC, KERNELS_OPEN_LOOP, Progress, compile_n
 from tools.report import replaypage
 from tools.report.figures import make_figures
 from tools.report.openloop import open_loop
-from tools.report.page import table_rows, write_html, write_markdown
+from tools.report.page import observer_name, table_rows, write_html, write_markdown
 from tools.report.replaydata import is_replay_folder, load_replay
 from tools.report.replayfigs import make_figures as replay_figures
 from tools.report.replayfigs import quality_shares
@@ -104,16 +104,17 @@ def _build(run: Path, od: OutputDir, params: str | None, bar: Progress):
         else run.name
     )
     title = f"vecu report: {what}"
+    observer = observer_name(meta.get("mode"))
     staging = _staging(out)
     try:
-        drawn = make_figures(data, bo, staging, what)
+        drawn = make_figures(data, bo, staging, what, observer)
         bar.update_to(3)
         figures = {stem: out / "figures" / p.name for stem, p in drawn.items()}
-        meta_lines = _meta_lines(run, data, params)
+        meta_lines = _meta_lines(run, data, params, observer)
         rows = table_rows(uio_m, bo_m)
         md, page = out / "report.md", out / "report.html"
-        write_markdown(od.pending(md.name), title, meta_lines, rows, figures)
-        write_html(od.pending(page.name), title, meta_lines, rows, drawn)
+        write_markdown(od.pending(md.name), title, meta_lines, rows, figures, observer)
+        write_html(od.pending(page.name), title, meta_lines, rows, drawn, observer)
         od.write_json("metrics.json", {"uio": uio_m, "bo": bo_m})
         _swap_in(staging, out / "figures")
         od.commit()
@@ -157,12 +158,12 @@ def _staging(out: Path) -> Path:
     return staging
 
 
-def _meta_lines(run: Path, data, params: str) -> list[str]:
+def _meta_lines(run: Path, data, params: str, observer: str) -> list[str]:
     return [
         f"source: {run}",
         f"{data.t.size} ECU cycles ({data.t.size * 0.01:.2f} s), observer parameters {params}",
-        "reference = the plant's ground truth; UIO = the ECU's estimates as sent on the bus; "
-        "rows scored where the estimates were valid",
+        f"reference = the plant's ground truth; {observer} = the ECU's estimates as sent on the "
+        "bus; rows scored where the estimates were valid",
     ]
 
 

@@ -60,23 +60,25 @@ def _series(data: RunData, bo: dict, key: str, scale: float):
     return ref * scale, est * scale, model * scale
 
 
-def _panel(ax_top, ax_err, t, ref, est, model, unit, with_bo=True) -> None:
+def _panel(ax_top, ax_err, t, ref, est, model, unit, with_bo=True, observer="UIO") -> None:
     ax_top.plot(t, ref, **STYLE["ref"])
     if with_bo:
         ax_top.plot(t, model, **STYLE["bo"])
-    ax_top.plot(t, est, **STYLE["uio"])
+    ax_top.plot(t, est, **{**STYLE["uio"], "label": f"observer ({observer})"})
     ax_top.set_ylabel(unit)
     ax_top.grid(alpha=0.3)
     if with_bo:
         ax_err.plot(t, model - ref, **{**STYLE["bo"], "label": "BO - reference"})
-    ax_err.plot(t, est - ref, **{**STYLE["uio"], "label": "UIO - reference"})
+    ax_err.plot(t, est - ref, **{**STYLE["uio"], "label": f"{observer} - reference"})
     ax_err.axhline(0.0, color="black", lw=0.6)
     ax_err.set_ylabel(f"error [{unit}]")
     ax_err.set_xlabel("time [s]")
     ax_err.grid(alpha=0.3)
 
 
-def make_figures(data: RunData, bo: dict, out_dir: Path, title: str = "") -> dict[str, Path]:
+def make_figures(
+    data: RunData, bo: dict, out_dir: Path, title: str = "", observer: str = "UIO"
+) -> dict[str, Path]:
     """Write every figure of ``FIGURES`` into ``out_dir``; returns stem -> path."""
     out_dir.mkdir(parents=True, exist_ok=True)
     t = data.t + ALIGN_CYCLES * 0.01
@@ -95,7 +97,7 @@ def make_figures(data: RunData, bo: dict, out_dir: Path, title: str = "") -> dic
         for j, w in enumerate(cols):
             k = f"{key}_{w}" if w else key
             ref, est, model = _series(data, bo, k, scale)
-            _panel(axes[0, j], axes[1, j], t, ref, est, model, unit, with_bo)
+            _panel(axes[0, j], axes[1, j], t, ref, est, model, unit, with_bo, observer)
             if w:
                 axes[0, j].set_title(f"{w} wheel")
         axes[0, 0].legend(loc="best", fontsize=8)

@@ -2,9 +2,10 @@
 
 ``report.md`` links the PNGs (``figures/<name>.png``, relative); ``report.html`` is
 self-contained (the PNGs embedded as base64 data URIs). The table has one row per metric:
-this run's observer (UIO), the open-loop model on the same rows (BO), the paper's figure
-(SPEC section 5, ``tools.metrics.PAPER_TARGETS``) and whether the UIO meets it. Numbers are
-printed with 4 significant digits (``fmt``).
+this run's observer (named after its mode, ``observer_name``: EKF, UIO), the open-loop
+model on the same rows (BO), the paper's figure (SPEC section 5,
+``tools.metrics.PAPER_TARGETS``) and whether the observer meets it. Numbers are printed with
+4 significant digits (``fmt``).
 """
 
 from __future__ import annotations
@@ -62,15 +63,27 @@ def table_rows(uio: dict, bo: dict) -> list[tuple[str, str, str, str, str, str]]
     return rows
 
 
-HEAD = ("metric", "unit", "UIO (this run)", "BO (this run)", "paper (SPEC 5)", "met")
+OBSERVER_NAMES = {"ekf": "EKF", "paper": "UIO", "extended": "UIO extended"}  # by mode
 
 
-def write_markdown(path: Path, title: str, meta_lines: list[str], rows, figures: dict) -> None:
+def observer_name(mode: object) -> str:
+    """What a run's estimates are called in its report: the mode's observer."""
+    return OBSERVER_NAMES.get(str(mode), "observer")
+
+
+def head(observer: str = "UIO") -> tuple[str, ...]:
+    return ("metric", "unit", f"{observer} (this run)", "BO (this run)", "paper (SPEC 5)", "met")
+
+
+def write_markdown(
+    path: Path, title: str, meta_lines: list[str], rows, figures: dict, observer: str = "UIO"
+) -> None:
+    cols = head(observer)
     out = [f"# {title}", ""]
     out += [f"- {line}" for line in meta_lines]
     out += ["", "## Accuracy beside the paper's figures", ""]
-    out.append("| " + " | ".join(HEAD) + " |")
-    out.append("|" + "---|" * len(HEAD))
+    out.append("| " + " | ".join(cols) + " |")
+    out.append("|" + "---|" * len(cols))
     out += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in rows]
     out += ["", BO_NOTE, "", "## Figures", ""]
     for stem, p in figures.items():
@@ -78,7 +91,9 @@ def write_markdown(path: Path, title: str, meta_lines: list[str], rows, figures:
     path.write_text("\n".join(out))
 
 
-def write_html(path: Path, title: str, meta_lines: list[str], rows, figures: dict) -> None:
+def write_html(
+    path: Path, title: str, meta_lines: list[str], rows, figures: dict, observer: str = "UIO"
+) -> None:
     e = html.escape
     parts = [
         "<!DOCTYPE html>",
@@ -90,7 +105,7 @@ def write_html(path: Path, title: str, meta_lines: list[str], rows, figures: dic
         f"<h1>{e(title)}</h1><ul>",
         *[f"<li>{e(line)}</li>" for line in meta_lines],
         "</ul><h2>Accuracy beside the paper's figures</h2><table><tr>",
-        *[f"<th>{e(h)}</th>" for h in HEAD],
+        *[f"<th>{e(h)}</th>" for h in head(observer)],
         "</tr>",
     ]
     for r in rows:
