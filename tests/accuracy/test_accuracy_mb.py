@@ -5,7 +5,8 @@ on test-set scenarios (never tuned on).
 Limits are 1.3 x the figures measured when they were set (``MEASURED``, from
 ``python -m tools.bench.accuracy``; the same plant run seen by one ECU per mode, as the bench
 does). A change that makes any mode worse by more than 30 % on any figure fails here; an
-improvement should lower ``MEASURED`` (the test says so when a figure beats it by half).
+improvement must lower ``MEASURED``: a figure that beats it by half fails too, saying so (its
+1.3 x limit would let it get 2.6 times worse unseen).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from tools.bench.multimode import run_modes
 
 MODES = ("paper", "extended", "ekf")
 MARGIN = 1.3
+STALE = 0.5  # a figure below STALE x its MEASURED: MEASURED is out of date
 KEYS = (
     "vx_max_abs_err",
     "vy_max_abs_err",
@@ -52,6 +54,21 @@ MEASURED: dict[str, dict[str, dict[str, float]]] = {
 }  # fmt: skip
 
 
+def _judge(label: str, metrics: dict, measured: dict[str, float]) -> None:
+    """Every figure within MARGIN x its MEASURED, and none below STALE x it."""
+    stale = []
+    for key, ref in measured.items():
+        got = metrics.get(key)
+        assert got is not None and math.isfinite(got), f"{label}: {key} missing"
+        assert got <= MARGIN * ref, f"{label}: {key} {got:.4g} > 1.3 x {ref:.4g}"
+        if got < STALE * ref:
+            stale.append(f"{key} {got:.4g} (MEASURED {ref:.4g})")
+    assert not stale, (
+        f"{label}: better by more than half than MEASURED, which must be lowered to the new "
+        f"figures (python -m tools.bench.accuracy): {', '.join(stale)}"
+    )
+
+
 @pytest.fixture(scope="module", params=sorted(MEASURED))
 def scored(request):
     return request.param, run_modes(request.param, 2, "realistic", 0, MODES)
@@ -62,10 +79,7 @@ def test_no_mode_gets_worse(scored, mode):
     scenario, res = scored
     m = res[mode]["metrics"]
     assert m["valid_fraction"] > 0.97
-    for key, ref in MEASURED[scenario][mode].items():
-        got = m.get(key)
-        assert got is not None and math.isfinite(got), f"{scenario} {mode}: {key} missing"
-        assert got <= MARGIN * ref, f"{scenario} {mode}: {key} {got:.4g} > 1.3 x {ref:.4g}"
+    _judge(f"{scenario} {mode}", m, MEASURED[scenario][mode])
 
 
 def test_the_ekf_mode_beats_the_paper_mode_where_the_paper_is_weak(scored):
@@ -88,7 +102,13 @@ SINE_V1_EKF = {
 def test_the_ekf_mode_on_a_sine_with_dwell_on_another_car():
     m = run_modes("sine_with_dwell", 1, "realistic", 0, ("ekf",))["ekf"]["metrics"]
     assert m["valid_fraction"] > 0.95
-    for key, ref in SINE_V1_EKF.items():
-        got = m.get(key)
-        assert got is not None and math.isfinite(got), key
-        assert got <= MARGIN * ref, f"sine_with_dwell v1 ekf: {key} {got:.4g} > 1.3 x {ref:.4g}"
+    _judge("sine_with_dwell v1 ekf", m, SINE_V1_EKF)
+
+
+def test_a_figure_better_by_half_fails_asking_for_new_measured():
+    ref = {"vx_max_abs_err": 0.02, "torque_rms_err": 10.0}
+    _judge("same", {"vx_max_abs_err": 0.021, "torque_rms_err": 10.0}, ref)
+    with pytest.raises(AssertionError, match=r"must be lowered.*torque_rms_err 4\.9 "):
+        _judge("better", {"vx_max_abs_err": 0.02, "torque_rms_err": 4.9}, ref)
+    with pytest.raises(AssertionError, match=r"vx_max_abs_err 0\.03 > 1\.3 x"):
+        _judge("worse", {"vx_max_abs_err": 0.03, "torque_rms_err": 10.0}, ref)

@@ -27,6 +27,7 @@ import cantools
 import pytest
 
 import dbc
+from tests.runtime.procgroup import end, start
 from tools.embedded import LOG_EPOCH_S
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -37,11 +38,27 @@ LINE = re.compile(r"^\((\d+\.\d{6})\) vcan0 ([0-9A-F]{3})#([0-9A-F]{16})( [RT])?
 FRAMES_PER_CYCLE = sum(len(cantools.database.load_file(str(p)).messages) for p in dbc.all_paths())
 
 
+_started: list[Proc] = []
+
+
+@pytest.fixture(autouse=True)
+def _end_every_process():
+    """Every process a test started is ended with its group (SIGTERM, then SIGKILL) when the
+    test ends, whatever happened (tests/runtime/procgroup.py)."""
+    yield
+    while _started:
+        proc = _started.pop()
+        end(proc.p)
+        proc._t.join(timeout=10)
+        for s in (proc.p.stdout, proc.p.stderr):
+            s.close()
+
+
 class Proc:
-    """A vecu subprocess whose stderr is collected in a thread."""
+    """A vecu subprocess in a process group of its own; stderr collected in a thread."""
 
     def __init__(self, args: list[str]) -> None:
-        self.p = subprocess.Popen(
+        self.p = start(
             [*VECU, *args],
             cwd=ROOT,
             env=ENV,
@@ -52,6 +69,7 @@ class Proc:
         self.err: list[str] = []
         self._t = threading.Thread(target=self._pump, daemon=True)
         self._t.start()
+        _started.append(self)
 
     def _pump(self) -> None:
         for line in self.p.stderr:
@@ -68,9 +86,10 @@ class Proc:
 
     def stop(self, sig: int) -> tuple[int, str, str]:
         self.p.send_signal(sig)
-        out, _ = self.p.communicate(timeout=120)
+        # communicate reads stderr too, racing the pump thread for its last lines: both kept
+        out, rest = self.p.communicate(timeout=120)
         self._t.join(timeout=10)
-        return self.p.returncode, out, "".join(self.err)
+        return self.p.returncode, out, "".join(self.err) + (rest or "")
 
 
 def _stderr_has(proc: Proc, text: str):

@@ -2,127 +2,81 @@
 and against the deliberately faulty ECU (``tools.hil.faulty_ecu``): each fault is caught by name.
 
 Both processes run with a SCHED_FIFO priority where the OS allows it (``chrt``), as a HIL rig
-would: on a loaded 2-core box a normal-priority process can stall for tens of ms, which the
-bench itself reports (check ``bench_realtime``) but which would make the verdicts noisy.
-For the same reason the sessions use ``tests/data/hil/vm_tolerances.toml``: the default
-contract with the longest allowed frame gap and the jitter limit relaxed for this VM.
+would, each in a process group of its own that the test ends whatever happens
+(``tests/runtime/procgroup.py``). The sessions use ``tests/data/hil/vm_tolerances.toml``:
+the shipped contract with the limits on the speed of a reaction (timeout, recovery) wide
+enough that only a missing reaction fails them.
 
-These are the only tests that run the timing checks across processes, but the clean ECU's
-session asserts only its behaviour checks: whether a timing check passes on this shared box
-depends on its load as much as on the ECU (CI saw bench_realtime fail with 3 bench periods
-skipped), and no rate, latency or jitter of it is a pass/fail. The faults' sessions assert
-that timing fails where a fault makes the ECU slower or its period wrong (load cannot hide
-that). The limits the checks hold the ECU to, and the margin each leaves over what the ECU
-states or needs:
-    cycle_time      median interval 10 +- 0.5 ms (the loop keeps absolute deadlines: its
-                    median is 10.00 ms; the wrong_period fault runs at 12 ms, 4x the margin);
-                    jitter p99 <= 6 ms and longest interval <= 100 ms (VM file: steal time
-                    of 30-60 ms is seen on this box; a lost frame shows as 20 ms)
-    response        slowest probe answer <= 14 ms: one cycle of phase wait (10 ms) plus
-                    processing (~1 ms on this box) plus 3 ms
-    processing      fastest probe answer <= 3.5 ms: ~1 ms processing and bus plus the 1 ms
-                    sweep step; the late fault adds 6 ms
-    timeout         invalid <= 50 ms after the last wheel-speed frame (the ECU states 40 ms:
-                    one cycle of slack); valid again <= 150 ms (10 good cycles + E2E re-sync
-                    + one cycle of phase slack)
+No timing of this shared box is a pass/fail here: whether a timing check (bench_realtime,
+cycle_time, response_latency, processing_latency) passes depends on the box's load as much as
+on the ECU (CI saw bench_realtime fail with 3 bench periods skipped, and the shipped jitter
+and 3.5 ms processing limits are a real rig's). What the test judges instead is what the
+check reports: every check of the contract present, each with its reason and its figures, and
+each timing verdict the one its own figures and the limits give. The faults judge the figures
+the injected numbers put in the report, in the direction load cannot hide (load only adds
+delay): the wrong_period ECU's 12 ms loop shows as a median interval of 12 ms, every answer of
+the late ECU comes after its 6 ms sleep. The verdict logic itself, timing included, is tested
+on synthetic recordings with exact arrival times in ``test_hil_parts.py``; timing as such is
+the bench's (``vecu bench``).
 """
 
 from __future__ import annotations
 
 import json
 import os
-import subprocess
 import sys
-import threading
-import time
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
+import cantools
 import pytest
 
+import dbc
+from tests.runtime.procgroup import Child
+from tools.hil.checks import BENCH_LATE_FRACTION
+from tools.hil.faulty_ecu import FAULTS
 from tools.netns import NetNs, rt_prefix
 
 GROUP = "239.74.163.11"
 BUS = ["--interface", "udp_multicast", "--channel", GROUP]
 VECU = [sys.executable, "-m", "tools.cli"]
 FAULTY = [sys.executable, "-m", "tools.hil.faulty_ecu"]
-# short sessions: wheel-speed gap at 1.5 s, probes after it, values scored before and after
-# the shipped contract, with the two limits that measure this VM relaxed (see the file)
-VM_TOLERANCES = os.path.join(os.path.dirname(__file__), "..", "data", "hil", "vm_tolerances.toml")
-HIL = [
-    "hil-check",
-    *BUS,
-    "--model",
-    "twotrack",
-    "--duration",
-    "5",
-    "--gap-at",
-    "1.5",
-    "--wait",
-    "60",
-    "--tolerances",
-    VM_TOLERANCES,
-]
+VM_TOLERANCES = Path(__file__).resolve().parents[1] / "data" / "hil" / "vm_tolerances.toml"
+HIL = ["hil-check", *BUS, "--model", "twotrack", "--duration", "5", "--gap-at", "1.5",
+       "--wait", "60", "--tolerances", str(VM_TOLERANCES)]  # fmt: skip
 ENV = {**os.environ, "PYTHONUNBUFFERED": "1"}
 # the checks that judge timing (of the ECU and of the bench on this shared box)
 TIMING = ("bench_realtime", "cycle_time.", "response_latency", "processing_latency")
+OUTPUTS = cantools.database.load_file(str(dbc.path(dbc.OUTPUTS))).messages
+# what each group of checks reports (``measured``)
+FIGURES = {
+    "bench_realtime": {"late_periods", "skipped_periods"},
+    "cycle_time": {"frames", "median_ms", "jitter_p99_ms", "max_ms"},
+    "e2e_crc": {"frames", "crc_errors", "sequence_errors", "lost"},
+    "e2e_counter": {"frames", "crc_errors", "sequence_errors", "lost"},
+    "response_latency": {"probes", "answered", "responses_ms"},
+    "processing_latency": {"probes", "answered", "responses_ms"},
+    "timeout_reaction": {"gap_ms", "frames_in_gap"},
+    "recovery": {"recover_ms"},
+    "timeout_independent": {"invalid"},
+}
+LATENCY_FIGURES = {"max_ms", "min_ms", "median_ms"}  # once enough probes were answered
 
 
-def _start(cmd: list[str]) -> tuple[subprocess.Popen, list[str]]:
-    proc = subprocess.Popen(
-        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=ENV
-    )
-    lines: list[str] = []
-
-    def pump():
-        for line in proc.stderr:
-            lines.append(line)
-
-    proc.pump = threading.Thread(target=pump, daemon=True)
-    proc.pump.start()
-    return proc, lines
-
-
-def _stop(proc: subprocess.Popen) -> None:
-    if proc.poll() is None:
-        proc.terminate()
-    try:
-        proc.wait(timeout=30)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait(timeout=10)
-    proc.pump.join(timeout=10)
-    proc.stderr.close()
-
-
-def _session(tmp_path, ecu_cmd: list[str]) -> tuple[subprocess.CompletedProcess, dict, ET.Element]:
+def _session(tmp_path, ecu_cmd: list[str]) -> tuple[int, str, dict, ET.Element]:
+    """(exit status, stdout, JSON report, JUnit root) of one hil-check session."""
+    junit, js = tmp_path / "hil.xml", tmp_path / "hil.json"
     with NetNs() as ns:
         if not ns.ok:
             pytest.skip(f"no network namespace for the udp_multicast test: {ns.why}")
-        ecu, ecu_err = _start([*ns.prefix(), *rt_prefix(20), *ecu_cmd, *BUS, "--duration", "60"])
-        try:
-            junit, js = tmp_path / "hil.xml", tmp_path / "hil.json"
-            res = subprocess.run(
-                [
-                    *ns.prefix(),
-                    *rt_prefix(10),
-                    *VECU,
-                    *HIL,
-                    "--junit",
-                    str(junit),
-                    "--json",
-                    str(js),
-                ],
-                capture_output=True,
-                text=True,
-                timeout=150,
-                env=ENV,
-            )
-            time.sleep(0.1)
-            assert ecu.poll() is None, "".join(ecu_err)[-2000:]
-        finally:
-            _stop(ecu)
-    assert res.returncode in (0, 1), res.stderr
-    return res, json.loads(js.read_text()), ET.parse(junit).getroot()
+        ecu_cmd = [*ns.prefix(), *rt_prefix(20), *ecu_cmd, *BUS, "--duration", "60"]
+        hil_cmd = [*ns.prefix(), *rt_prefix(10), *VECU, *HIL, "--junit", str(junit),
+                   "--json", str(js)]  # fmt: skip
+        with Child(ecu_cmd, stdout=False, env=ENV) as ecu, Child(hil_cmd, env=ENV) as hil:
+            rc = hil.wait(timeout=150)
+            assert ecu.p.poll() is None, ecu.text()[-2000:]  # the ECU ran the whole session
+    assert rc in (0, 1), hil.text()
+    return rc, "".join(hil.out), json.loads(js.read_text()), ET.parse(junit).getroot()
 
 
 def _failures(root: ET.Element) -> dict[str, str]:
@@ -133,34 +87,63 @@ def _failures(root: ET.Element) -> dict[str, str]:
     }
 
 
+def _timing_verdict(check: dict, tol: dict, periods: int) -> bool:
+    """The verdict the check's own figures give against the limits the report names."""
+    m, group = check["measured"], check["name"].split(".", 1)[0]
+    if group == "bench_realtime":
+        late = m["late_periods"] / max(periods, 1)
+        return m["skipped_periods"] == 0 and late <= BENCH_LATE_FRACTION
+    if group == "cycle_time":
+        period = next(o.cycle_time for o in OUTPUTS if o.name == check["name"].split(".")[1])
+        ct = tol["cycle_time"]
+        return (
+            abs(m["median_ms"] - period) <= ct["period_tol_ms"]
+            and m["jitter_p99_ms"] <= ct["jitter_p99_ms"]
+            and m["max_ms"] <= ct["max_gap_ms"]
+        )
+    lat = tol["latency"]
+    if m["answered"] < max(lat["min_answered"], 1):
+        return False
+    if group == "response_latency":
+        return m["max_ms"] <= lat["response_max_ms"]
+    return m["min_ms"] <= lat["processing_max_ms"]
+
+
 @pytest.mark.slow
 @pytest.mark.netns
 def test_hil_check_passes_against_vecu_ecu_in_its_own_process(tmp_path):
-    res, report, root = _session(tmp_path, [*VECU, "ecu"])
-    # every behaviour check must pass; the timing checks are judged and reported, but this
-    # shared box's load decides them as much as the ECU does (a skipped bench period, a
-    # stall): not a pass/fail of the suite (CI saw bench_realtime fail with 3 periods skipped)
+    rc, stdout, report, root = _session(tmp_path, [*VECU, "ecu"])
+    session = report["sessions"][0]
+    checks = {c["name"]: c for c in session["checks"]}
     failed = [f.split(":", 1)[1] for f in report["failed"]]
-    behaviour = [f for f in failed if not f.startswith(TIMING)]
-    assert not behaviour, res.stdout
-    assert res.returncode == (1 if failed else 0), res.stdout
-    names = [c["name"] for c in report["sessions"][0]["checks"]]
-    for group in (
-        "cycle_time.EST_WHEEL_TORQUE",
-        "e2e_crc.ECU_STATUS",
-        "e2e_counter.EST_TIRE_FX",
-        "response_latency",
-        "processing_latency",
-        "timeout_reaction.EST_VEHICLE_SPEED",
-        "recovery.EST_TIRE_FY",
-        "timeout_independent.EST_TIRE_FZ",
-        "values.vx",
-        "values.torque",
-    ):
-        assert group in names
-    assert root.get("failures") == str(len(failed)) and int(root.get("tests")) == len(names)
-    lat = next(c for c in report["sessions"][0]["checks"] if c["name"] == "processing_latency")
-    assert lat["measured"]["answered"] >= 6
+    # every behaviour check passes (their limits judge the reaction, not its speed)
+    behaviour = [n for n in failed if not n.startswith(TIMING)]
+    assert not behaviour, stdout
+    # every check of the contract is there, with a one-line reason and its figures
+    groups = {"ecu_present", "bench_realtime", "response_latency", "processing_latency",
+              "timeout_independent.EST_TIRE_FZ", "values.vx", "values.torque"}  # fmt: skip
+    for o in OUTPUTS:
+        groups |= {f"cycle_time.{o.name}", f"e2e_crc.{o.name}", f"e2e_counter.{o.name}"}
+    for msg in ("EST_WHEEL_TORQUE", "EST_TIRE_FX", "EST_TIRE_FY", "EST_VEHICLE_SPEED"):
+        groups |= {f"timeout_reaction.{msg}", f"recovery.{msg}"}
+    assert groups <= set(checks), groups - set(checks)
+    for name, c in checks.items():
+        assert c["reason"].strip() and "\n" not in c["reason"], name
+        assert FIGURES.get(c["name"].split(".", 1)[0], set()) <= set(c["measured"]), name
+    # the timing checks: reported, judged by their own figures (not by this test)
+    tol = report["settings"]["tolerances"]
+    periods = session["timeline"]["periods"]
+    for name, c in checks.items():
+        if name.startswith(TIMING):
+            enough = max(tol["latency"]["min_answered"], 1)
+            if name.endswith("_latency") and c["measured"]["answered"] >= enough:
+                assert set(c["measured"]) >= LATENCY_FIGURES, name
+            assert c["passed"] == _timing_verdict(c, tol, periods), (name, c)
+    # the exit status, the JSON and the JUnit file say the same
+    assert rc == (1 if failed else 0), stdout
+    assert set(failed) == {n for n, c in checks.items() if not c["passed"]}
+    assert set(_failures(root)) == set(failed)
+    assert root.get("failures") == str(len(failed)) and int(root.get("tests")) == len(checks)
 
 
 @pytest.mark.slow
@@ -175,10 +158,23 @@ def test_hil_check_passes_against_vecu_ecu_in_its_own_process(tmp_path):
     ],
 )
 def test_hil_check_catches_each_injected_fault_by_name(tmp_path, fault, caught_by):
-    res, report, root = _session(tmp_path, [*FAULTY, "--fault", fault])
-    assert res.returncode == 1, res.stdout
+    rc, stdout, report, root = _session(tmp_path, [*FAULTY, "--fault", fault])
+    assert rc == 1, stdout
     failed = _failures(root)
     hits = {n: m for n, m in failed.items() if n.startswith(caught_by)}
     assert hits, f"{fault} not caught by {caught_by}: failures {failed}"
     assert all(m.strip() for m in hits.values())  # each failure has a one-line reason
     assert any(f.split(":", 1)[1].startswith(caught_by) for f in report["failed"])
+    checks = {c["name"]: c for c in report["sessions"][0]["checks"]}
+    injected = FAULTS[fault]
+    if fault == "wrong_period":  # every output message: a 12 ms median (load only lengthens)
+        for o in OUTPUTS:
+            c = checks[f"cycle_time.{o.name}"]
+            assert not c["passed"] and c["measured"]["median_ms"] > injected - 0.5, c
+            assert "median interval" in c["reason"], c
+    if fault == "late":  # no answer before the injected sleep, however the box ran
+        c = checks["processing_latency"]
+        assert c["measured"]["responses_ms"], c
+        assert min(c["measured"]["responses_ms"]) >= injected, c
+    if fault == "bad_crc":  # every output message gets bad frames
+        assert len(hits) == len(OUTPUTS), hits

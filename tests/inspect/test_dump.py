@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import gzip
+import shutil
 import threading
 import time
 from pathlib import Path
@@ -132,14 +134,16 @@ def test_empty_log_is_an_error(tmp_path, capsys):
     assert "holds no CAN frames" in capsys.readouterr().err
 
 
-SUBARU = Path(__file__).resolve().parents[3] / "shared" / "data" / "subaru-motec"
+# the repository's trimmed copy of the Subaru log (SOURCE.md there), as the replay tests use
+SUBARU = Path(__file__).resolve().parents[1] / "data" / "subaru-motec"
 
 
-@pytest.mark.skipif(not (SUBARU / "can_sample.log").is_file(), reason="Subaru log not present")
-def test_dump_with_a_users_dbc_has_no_e2e_verdicts(capsys):
-    log, db = SUBARU / "can_sample.log", SUBARU / "sample_can_spec.dbc"
+def test_dump_with_a_users_dbc_has_no_e2e_verdicts(tmp_path, capsys):
+    log, db = tmp_path / "can_sample.log", SUBARU / "sample_can_spec.dbc"
+    with gzip.open(SUBARU / "can_sample.log.gz", "rb") as src, log.open("wb") as dst:
+        shutil.copyfileobj(src, dst)
     args = ["dump", str(log), "--dbc", str(db), "--filter", "ID_D0", "--count", "2"]
     assert main(args) == 0
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 2 and all(" 0D0#" in x and "ID_D0" in x for x in lines)
-    assert "STEER_ANGLE=-8.8 deg" in lines[0] and "e2e=" not in lines[0]
+    assert "STEER_ANGLE=-8.8 deg" in lines[0] and not any("e2e=" in x for x in lines)

@@ -1,7 +1,11 @@
 """The extended mode's longitudinal channel: slips from w^, own relaxation, ax force balance.
 
-On the BO oracle (``conftest``), with the extended load model set to eq. 16's so that only the
-longitudinal additions differ from the paper mode.
+Its claims (the wheel-speed ripple filtered, an accelerometer offset estimated) on the
+CommonRoad multi-body plant (``tools.embedded``, the paper's braking in turn), not the
+observer's own model; its parameters and equations on the BO oracle (``conftest``). In both,
+the extended load model is set to eq. 16's so that only the longitudinal additions differ
+from the paper mode. Bounds: the figures measured when they were set (given beside each) with
+a margin; the runs are deterministic (lockstep, seed 0).
 """
 
 from __future__ import annotations
@@ -12,9 +16,10 @@ from ecu.observer import MODE_EXTENDED, MODE_PAPER, load_params, new_input, new_
 from ecu.observer import params as P
 from ecu.observer import slots as S
 from ecu.observer.model import tilt_compensated, tilt_compensated_lagged
+from tools.embedded import EmbeddedRun
+from tools.plantopts import sensor_config
 
-MS = 1000  # samples per second (1 ms steps)
-FRAME = 10  # [samples] one 100 Hz frame: a measurement is held for 10 steps
+CYCLE = 0.01  # [s] one ECU cycle on the plant
 
 
 def _eq16_loads(p: np.ndarray) -> np.ndarray:
@@ -26,8 +31,24 @@ def _eq16_loads(p: np.ndarray) -> np.ndarray:
     return p
 
 
-def _with_inputs(bo: dict, u: np.ndarray) -> dict:
-    return {**bo, "u": u}
+def _on_plant(mode: int, sensors, params=_eq16_loads, duration: float | None = None) -> dict:
+    """The paper's braking in turn on the multi-body plant: per cycle the Fx and Vx errors of
+    the sent estimates against the truth, and the observer's ax offset estimate b_ax."""
+    run = EmbeddedRun("paper_braking_in_turn", mode=mode, sensors=sensors, truth=False,
+                      duration=duration)  # fmt: skip
+    run.ecu.p[:] = params(run.ecu.p)
+    bax, inner = [], run.cycle
+
+    def cycle(k: int, t_ns: int) -> None:
+        inner(k, t_ns)
+        bax.append(run.ecu.x[S.BAX])
+
+    run.cycle = cycle
+    res = run.run()
+    n = res.est["vx"].size
+    fx = np.array([res.est[f"fx_{w}"] - res.truth[f"fx_{w}"] for w in S.WHEELS])
+    return {"t": np.arange(n) * CYCLE, "fx": fx, "vx": res.est["vx"] - res.truth["vx"],
+            "bax": np.array(bax[:n])}  # fmt: skip
 
 
 def test_shipped_and_default_parameters():
@@ -68,40 +89,50 @@ def test_paper_mode_ignores_the_extended_parameters(bo, p_cr2, run_obs):
     np.testing.assert_array_equal(a["y"], b["y"])
 
 
-def test_wheel_speed_ripple_is_filtered(bo, p_cr2, run_obs):
-    """0.09 rad/s RMS of frame-held noise on the wheel speeds (the ABS ripple of the realistic
-    sensors): the extended mode's F^x error is less than half the paper mode's."""
-    rng = np.random.default_rng(1)
-    u = bo["u"].copy()
-    n = u.shape[0]
-    noise = np.repeat(rng.standard_normal((n // FRAME + 1, 4)) * 0.09, FRAME, axis=0)[:n]
-    u[:, S.OMEGA : S.OMEGA + 4] += noise
-    data = _with_inputs(bo, u)
-    p = _eq16_loads(p_cr2)
-    late = slice(MS, None)
+def test_wheel_speed_ripple_is_filtered():
+    """The realistic sensors' ABS ripple (toothed wheels, frame-held): the extended mode's F^x
+    error is less than half the paper mode's (measured: 53 against 131 N RMS, 0.40; on ideal
+    sensors 49 against 52 N: the gain is the ripple's, not a better model's)."""
     rms = {}
     for mode in (MODE_PAPER, MODE_EXTENDED):
-        est = run_obs(data, p, mode)
-        assert np.all(np.isfinite(est["x"]))
-        err = est["x"][late, S.FX : S.FX + 4] - bo["x"][late, S.FX : S.FX + 4]
+        run = _on_plant(mode, "realistic")
+        err = run["fx"][:, run["t"] >= 1.0]
+        assert np.all(np.isfinite(err))
         rms[mode] = float(np.sqrt(np.mean(err**2)))
     assert rms[MODE_EXTENDED] < 0.5 * rms[MODE_PAPER], rms
 
 
-def test_accelerometer_offset_is_estimated(bo, p_cr2, run_obs):
+def _ax_offset_sensors(tmp_path, size: float):
+    """Ideal sensors with a constant accelerometer offset of ``size`` [m/s^2] from the start."""
+    f = tmp_path / "ax_offset.toml"
+    f.write_text(f'base = "ideal"\n[[fault]]\nkind = "ax_offset"\nsize = {size}\nonset = 0.0\n')
+    return sensor_config(str(f))
+
+
+def test_accelerometer_offset_is_estimated(tmp_path):
     """A constant 0.2 m/s^2 accelerometer offset ends in b_ax, not in Vx^ or F^x."""
-    u = bo["u"].copy()
-    u[:, S.AX] += 0.2
-    p = _eq16_loads(p_cr2)
-    est = run_obs(_with_inputs(bo, u), p, MODE_EXTENDED)
-    steady = slice(3 * MS, 4 * MS)  # 3 tau_b after the start, before the brake ramp
-    assert np.abs(est["x"][steady, S.BAX] - 0.2).max() < 0.02
-    assert np.abs(est["x"][steady, S.VX] - bo["x"][steady, S.VX]).max() < 0.01
-    err = est["x"][steady, S.FX : S.FX + 4] - bo["x"][steady, S.FX : S.FX + 4]
-    assert np.abs(err).max() < 30.0  # [N] (0.2 m/s^2 M = 220 N uncorrected)
+    steady = slice(round(3.0 / CYCLE), round(4.0 / CYCLE))  # 3 tau_b in, before the braking
+    clean = _on_plant(MODE_EXTENDED, "ideal", duration=4.0)
+    biased = _on_plant(MODE_EXTENDED, _ax_offset_sensors(tmp_path, 0.2), duration=4.0)
+    # b_ax is the plant's own (0.000-0.002 m/s^2) plus the offset (measured 0.194-0.204)
+    assert np.abs(biased["bax"][steady] - clean["bax"][steady] - 0.2).max() < 0.02
+    assert np.abs(biased["vx"][steady]).max() < 0.01  # [m/s] (measured 0.0059; clean 0.0042)
+
+    def rms(run: dict) -> float:
+        return float(np.sqrt(np.mean(run["fx"][:, steady] ** 2)))
+
+    # [N] measured 29.8 against 26.6 clean; without the offset estimate 50.9 (0.2 M ~ 220 N
+    # of bias taken up by the slips)
+    assert rms(biased) < rms(clean) + 10.0
+
     # Without the offset estimate the bias balances against the slips: a Vx^ offset of about
-    # (sigma k_fx / v) M b v / (4 C_s) ~ 0.08 m/s.
-    p[P.P_EXT_AX_TAU] = 0.0
-    est = run_obs(_with_inputs(bo, u), p, MODE_EXTENDED)
-    err0 = np.abs(est["x"][steady, S.VX] - bo["x"][steady, S.VX]).max()
-    assert err0 > 0.04
+    # (sigma k_fx / v) M b v / (4 C_s) (measured 0.17 m/s on this plant)
+    def no_offset_estimate(p: np.ndarray) -> np.ndarray:
+        p = _eq16_loads(p)
+        p[P.P_EXT_AX_TAU] = 0.0
+        return p
+
+    uncorrected = _on_plant(MODE_EXTENDED, _ax_offset_sensors(tmp_path, 0.2), no_offset_estimate,
+                            duration=4.0)  # fmt: skip
+    assert np.abs(uncorrected["vx"][steady]).min() > 0.08
+    assert rms(uncorrected) > rms(clean) + 15.0

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.runtime.procgroup import end, start
 from tools.replay.runner import Replayer
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -87,7 +88,7 @@ def test_partial_stretch_is_reported(fixcar, capsys):
     rc, _out, err = fixcar.replay(capsys, log=fixcar.log_with(lines))
     assert rc == 0, err
     assert "input swa (STEERING (0x1C0 on can0)) covers only part of the log: seen from " \
-        "0.00 s to 2.99 s of 6.01 s" in err  # fmt: skip
+        "0.00 s to 2.99 s of 6.00 s" in err  # fmt: skip
     doc = _summary(fixcar)
     assert doc["inputs"]["STEERING (0x1C0 on can0)"]["partial"] is True
     assert doc["inputs"]["CHASSIS (0x1B0 on can0)"]["partial"] is False
@@ -143,8 +144,8 @@ def test_sigterm_writes_the_summary_with_stopped_by(fixcar):
     cmd = [sys.executable, "-m", "tools.cli", "replay", str(log), "--dbc", str(fixcar.dbc),
            "--mapping", str(fixcar.mapping), "--out", str(out)]  # fmt: skip
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    proc = start(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                 text=True)  # fmt: skip
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and proc.poll() is None:
@@ -155,10 +156,11 @@ def test_sigterm_writes_the_summary_with_stopped_by(fixcar):
         assert proc.poll() is None, "the replay ended before it could be interrupted"
         proc.send_signal(signal.SIGTERM)
         stdout, stderr = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
+    finally:  # its group ended whatever happened (SIGTERM, SIGKILL after a grace period)
+        running = proc.returncode is None
+        end(proc)
+        if running:
+            proc.communicate()  # the pipes drained and closed
     assert proc.returncode == 143, stderr  # 128 + SIGTERM, as `vecu run` (issue 23)
     doc = json.loads((out / "summary.json").read_text())
     assert doc["stopped_by"] == "SIGTERM"

@@ -11,14 +11,19 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import pytest
 
+from tests.runtime.procgroup import end, start
+
 ROOT = Path(__file__).resolve().parents[2]
 pytestmark = pytest.mark.slow
+TIMEOUT_S = 1800.0  # [s] a replay still running after this hangs (a guard, not a judgement)
 
 
 def _copies(fixcar, copies: int, gap_at: int | None = None, name: str = "big.log") -> Path:
@@ -40,9 +45,16 @@ def _replay_rss(fixcar, log: Path, out: Path) -> tuple[int, dict]:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     errfile = out.parent / f"{out.name}.stderr"
     with errfile.open("w") as err:
-        proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=err)
-        _pid, status, usage = os.wait4(proc.pid, 0)  # reaps it: the child's own peak RSS
-        proc.returncode = os.waitstatus_to_exitcode(status)
+        proc = start(cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=err)
+        # its group is killed if it hangs (wait4 has no timeout) and ended whatever happens
+        watchdog = threading.Timer(TIMEOUT_S, end, (proc, signal.SIGKILL, 0.0))
+        watchdog.start()
+        try:
+            _pid, status, usage = os.wait4(proc.pid, 0)  # reaps it: the child's own peak RSS
+            proc.returncode = os.waitstatus_to_exitcode(status)
+        finally:
+            watchdog.cancel()
+            end(proc)
     assert proc.returncode == 0, errfile.read_text()
     return usage.ru_maxrss * 1024, json.loads((out / "summary.json").read_text())
 
@@ -59,5 +71,7 @@ def test_a_million_frames_and_a_huge_gap_in_bounded_memory(fixcar):
     assert doc_big["frames_in_log"] == 439 * 2280
     assert rss_big - rss_small < 64e6  # ten times the frames, the same memory
     assert doc_gap["segments"]["count"] == 2
-    assert abs(doc_gap["cycles"] - doc_small["cycles"]) <= 2  # the gap runs no cycle
+    # the gap runs no cycle: at most one more per segment where its cycles end (the boundary
+    # between the senders' bursts, tools.replay.phase) and one of rounding
+    assert abs(doc_gap["cycles"] - doc_small["cycles"]) <= 1 + doc_gap["segments"]["count"]
     assert rss_gap - rss_small < 32e6

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import textwrap
@@ -14,6 +15,7 @@ import pytest
 sys.path.insert(0, os.path.dirname(__file__))
 from robust_helpers import LOG, digest, leftovers, one_sentence
 
+from tests.runtime.procgroup import end, start
 from tools import fileio, outdir
 from tools.errors import UserError
 
@@ -80,7 +82,7 @@ HOLDER = textwrap.dedent(
 def test_run_refuses_a_folder_another_process_writes(vecu, tmp_path):
     """The measured failure: two runs on one --out stitched one traffic.log from both."""
     out = tmp_path / "out"
-    with subprocess.Popen(
+    with start(
         [sys.executable, "-c", HOLDER, str(out)],
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
@@ -93,8 +95,7 @@ def test_run_refuses_a_folder_another_process_writes(vecu, tmp_path):
             one_sentence(err, "--out", "in use by another vecu process", f"pid {holder.pid}")
             assert sorted(p.name for p in out.iterdir()) == [fileio.LOCK_NAME]
         finally:
-            holder.kill()  # killed, not ended: the lock dies with it
-            holder.wait(30)
+            end(holder, signal.SIGKILL)  # killed, not ended: the lock dies with it
     rc, _, err = vecu([*RUN, "--out", str(out)])
     assert rc == 0, err
     assert {"traffic.log", "estimates.csv", "summary.json"} <= {p.name for p in out.iterdir()}
@@ -110,7 +111,7 @@ def test_a_run_that_crashes_leaves_the_old_results_whole(vecu, tmp_path, monkeyp
 
     monkeypatch.setattr("tools.commands.run.write_estimates_csv", crash)
     with pytest.raises(RuntimeError, match="disk full"):
-        vecu([*RUN, "--seed", "5", "--out", str(out)])
+        vecu([*RUN, "--seed", "5", "--out", str(out), "--force"])  # another run: replace it
     assert {p.name: digest(p) for p in out.iterdir()} == before
     assert not leftovers(out)
 

@@ -26,6 +26,8 @@ import pytest
 sys.path.insert(0, os.path.dirname(__file__))
 from badlogs import LINE, ROOT, frames_in
 
+from tests.runtime.procgroup import end
+
 STOP_S = 20.0  # [s] from the signal to the exit, at most (it takes about 0.1 .. 2 s)
 START_S = 240.0  # [s] for a command to begin its work (a cold numba cache compiles)
 STATUS = {signal.SIGINT: 130, signal.SIGTERM: 143}
@@ -83,9 +85,9 @@ class Command:
         return rc
 
     def kill(self) -> None:
-        if self.p.poll() is None:
-            os.killpg(self.p.pid, signal.SIGKILL)
-            self.p.wait(timeout=30)
+        # the whole group, even when the command itself has ended: nothing it started (a
+        # campaign's workers) outlives the test (tests/runtime/procgroup.py)
+        end(self.p, signal.SIGKILL)
         for s in (self.p.stdout, self.p.stderr):
             s.close()
 

@@ -1,21 +1,29 @@
 """Plant and ECU as two OS processes on udp_multicast inside a network namespace.
 
-A third process (python-can's own ``can.logger``) records the traffic. The estimates
-must arrive through the plant's run (their rate is reported, not judged: a shared box's
-load) and agree with the truth frames of the same log about as well as the in-process run
-does. A SocketCAN variant runs where the kernel has vcan.
+A third process (``udprecorder.py``: python-can's own bus and log writer) records the
+traffic. Judged is what a shared 2-core box cannot change: every frame arrived and in order.
+The plant's every input frame reached the ECU (its E2E counts, no repeat, jump or loss) and
+the recorder; every cycle the ECU ran (its own count) is on the bus, its frames' counters and
+cycle counter in sequence; and the estimates agree with the truth frames of the same log
+about as well as the in-process run does. The frame rate is printed, never judged (CI saw 74
+and 85 Hz; issue 26). A SocketCAN variant runs where the kernel has vcan.
+
+Every process runs in a process group of its own, ended in ``finally`` (``procgroup``):
+SIGTERM, SIGKILL after a grace period, so a run with SIGINT ignored neither hangs nor leaves
+a process behind.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import re
 import signal
 import socket
-import subprocess
 import sys
-import threading
 import time
+from pathlib import Path
 
 import can
 import cantools
@@ -23,38 +31,32 @@ import numpy as np
 import pytest
 
 import dbc
+from tests.runtime.procgroup import Child
 from tools.embedded import EmbeddedRun
 from tools.netns import NetNs, rt_prefix
 
 GROUP = "239.74.163.7"
 DURATION = 6.0
+HERE = Path(__file__).resolve().parent
 VECU = [sys.executable, "-m", "tools.cli"]
+# the ECU with a receive buffer that a stall of the loaded box cannot overflow (bigrcvbuf.py)
+VECU_BIGBUF = [sys.executable, str(HERE / "bigrcvbuf.py"), "tools.cli"]
+RECORDER = [sys.executable, str(HERE / "udprecorder.py")]
 DB = cantools.database.can.Database()
 for _p in dbc.all_paths():
     DB.add_dbc_file(str(_p))
-
-
-def _wait_for(proc, text: str, timeout: float) -> list[str]:
-    """Collect proc's stderr lines in a thread until ``text`` appears (the ECU says so)."""
-    lines: list[str] = []
-
-    def pump():
-        for line in proc.stderr:
-            lines.append(line)
-
-    threading.Thread(target=pump, daemon=True).start()
-    t_end = time.monotonic() + timeout
-    while time.monotonic() < t_end:
-        if any(text in line for line in lines):
-            return lines
-        if proc.poll() is not None:
-            break
-        time.sleep(0.05)
-    raise AssertionError(f"{text!r} not seen in time; stderr: {''.join(lines)[-2000:]}")
+INPUTS = [m.name for m in cantools.database.load_file(str(dbc.path(dbc.INPUTS))).messages]
+TRUTHS = [m.name for m in cantools.database.load_file(str(dbc.path(dbc.TRUTH))).messages]
+OUTPUTS = [m.name for m in cantools.database.load_file(str(dbc.path(dbc.OUTPUTS))).messages]
+STATUS = DB.get_message_by_name("ECU_STATUS")
+COUNTER_MODULO = 15  # E2E alive counter 0..14
+# ecu.com.e2e's receiver slots, as `vecu ecu --summary-json` writes them ("e2e": name -> slot)
+RX_N_OK, RX_N_REPEATED, RX_N_WRONGSEQUENCE, RX_N_OKSOMELOST, RX_N_ERROR = 6, 7, 8, 9, 10
+PLANT_LINE = re.compile(r"vecu plant: (\d+) frames over")
 
 
 def _series(log_path):
-    """(t, values) per message name from a python-can log."""
+    """(t, values) per message name from a python-can log, in the order recorded."""
     out: dict[str, list] = {}
     for msg in can.LogReader(str(log_path)):
         try:
@@ -65,6 +67,12 @@ def _series(log_path):
             (msg.timestamp, DB.decode_message(msg.arbitration_id, msg.data, decode_choices=False))
         )
     return out
+
+
+def _steps(series, name: str, signal_name: str, modulo: int) -> np.ndarray:
+    """The steps of a counter signal from frame to frame of one message, modulo its range."""
+    values = np.array([v[signal_name] for _t, v in series[name]], dtype=np.int64)
+    return np.diff(values) % modulo
 
 
 def _score(series):
@@ -84,60 +92,87 @@ def _score(series):
     return np.sqrt(np.mean(np.square(ev))), np.sqrt(np.mean(np.square(et))), len(ev)
 
 
+def _session(ns: NetNs, tmp_path: Path) -> tuple[Path, dict, int]:
+    """Recorder, ECU and plant in the namespace; (log, the ECU's summary, plant frames)."""
+    bus = ["--interface", "udp_multicast", "--channel", GROUP]
+    log = tmp_path / "traffic.log"
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    # SCHED_FIFO where permitted: two real-time processes on a loaded 2-core machine keep
+    # their 10 ms period only with it, as on a real rig (the recorder too: not needed for
+    # its count, its buffer holds seconds of traffic, but it keeps the log's times honest)
+    rt = rt_prefix(50)
+    with contextlib.ExitStack() as procs:  # each ended (its whole group) whatever happens
+        rec = procs.enter_context(Child(
+            [*ns.prefix(), *rt_prefix(40), *RECORDER, "udp_multicast", GROUP, str(log),
+             hex(STATUS.frame_id)], stdin=True, env=env))  # fmt: skip
+        rec.wait_for("recording", timeout=120, stream="out")
+        # the ECU runs until stopped: a plant that compiles its kernels on a cold cache may
+        # take many seconds before its first frame
+        ecu = procs.enter_context(Child(
+            [*ns.prefix(), *rt, *VECU_BIGBUF, "ecu", *bus, "--duration", "300",
+             "--summary-json", str(tmp_path / "ecu.json")], stdout=False, env=env))  # fmt: skip
+        ecu.wait_for("running on", timeout=180)
+        plant = procs.enter_context(Child(
+            [*ns.prefix(), *rt, *VECU, "plant", *bus, "--model", "twotrack", "--realtime",
+             "--duration", str(DURATION)], env=env))  # fmt: skip
+        assert plant.wait(timeout=180) == 0, plant.text()
+        # the ECU has taken the plant's last frame once two of its cycles ran behind the
+        # recorder's marker (udprecorder.py): no time to wait out, no frame left in flight
+        rec.send("drain")
+        rec.wait_for("drained", timeout=120, stream="out")
+        assert ecu.stop(signal.SIGTERM, timeout=60) == 0, ecu.text()
+        assert rec.stop(signal.SIGTERM, timeout=60) == 0, rec.text()
+    sent = PLANT_LINE.search(plant.text())
+    assert sent, plant.text()
+    return log, json.loads((tmp_path / "ecu.json").read_text()), int(sent.group(1))
+
+
 @pytest.mark.slow
 @pytest.mark.netns
 def test_plant_and_ecu_as_two_processes_on_udp_multicast(tmp_path):
     with NetNs() as ns:
         if not ns.ok:
             pytest.skip(ns.why)
-        bus = ["--interface", "udp_multicast", "--channel", GROUP]
-        log = tmp_path / "traffic.log"
-        env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-        # SCHED_FIFO where permitted: two real-time processes on a loaded 2-core machine
-        # keep their 10 ms period only with it, as on a real rig
-        rt = rt_prefix(50)
-        logger = [sys.executable, "-m", "can.logger", "-i", "udp_multicast", "-c", GROUP]
-        # the recorder too: a starved logger drops datagrams, which would read as ECU cycles
-        # lost (CI: 74 and 85 Hz logged with the recorder at normal priority)
-        rec = subprocess.Popen([*ns.prefix(), *rt_prefix(40), *logger, "-f", str(log)], env=env,
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
-        # the ECU runs until stopped (SIGINT once the plant is done): a plant that compiles
-        # its kernels on a cold cache may take many seconds before its first frame
-        ecu_cmd = [*VECU, "ecu", *bus, "--duration", "300",
-                   "--summary-json", str(tmp_path / "ecu.json")]  # fmt: skip
-        ecu = subprocess.Popen([*ns.prefix(), *rt, *ecu_cmd], stdout=subprocess.DEVNULL,
-                               stderr=subprocess.PIPE, text=True, env=env)  # fmt: skip
-        try:
-            _wait_for(ecu, "running on", timeout=180)
-            plant_cmd = [*VECU, "plant", *bus, "--model", "twotrack", "--realtime",
-                         "--duration", str(DURATION)]  # fmt: skip
-            plant = subprocess.run([*ns.prefix(), *rt, *plant_cmd], capture_output=True,
-                                   text=True, timeout=180, env=env)  # fmt: skip
-            assert plant.returncode == 0, plant.stderr
-            time.sleep(0.2)  # the last frames reach the ECU and the recorder
-            ecu.send_signal(signal.SIGINT)
-            ecu.wait(timeout=60)
-            assert ecu.returncode == 0
-        finally:
-            for p in (ecu, rec):
-                if p.poll() is None:
-                    p.send_signal(signal.SIGINT)
-                p.wait(timeout=30)
-            ecu.stderr.close()
+        log, summary, plant_frames = _session(ns, tmp_path)
     series = _series(log)
+    counters = summary["counters"]
+    cycles = counters["cycles"]
     est = np.array([t for t, _ in series["EST_WHEEL_TORQUE"]])
     truth = np.array([t for t, _ in series["TRUTH_VEHICLE_SPEED"]])
-    # over the plant's run the ECU sends one torque frame per 10 ms cycle. The rate is
-    # reported, not judged: on a shared 2-core box the recorder and the ECU lose cycles to
-    # load (CI: 74 and 85 Hz recorded; issue 26). Judged is that the ECU ran through the
-    # plant's run and that its estimates agree with the truth (below).
     during = est[(est >= truth[0]) & (est <= truth[-1])]
     rate = (during.size - 1) / (during[-1] - during[0])
-    summary = json.loads((tmp_path / "ecu.json").read_text())
     print(f"cross-process: {rate:.1f} Hz of torque frames recorded", summary["realtime"])
-    assert during.size > 0.5 * DURATION * 100, (rate, summary["counters"]["cycles"])
+    # every frame the plant sent is on the bus, each message's counter in sequence
+    recorded = {name: len(series.get(name, [])) for name in INPUTS + TRUTHS}
+    assert sum(recorded.values()) == plant_frames, (recorded, plant_frames)
+    for name in INPUTS + TRUTHS:
+        steps = _steps(series, name, "COUNTER", COUNTER_MODULO)
+        assert np.all(steps == 1), (name, np.flatnonzero(steps != 1)[:5], steps[steps != 1][:5])
+    # ... and every input frame reached the ECU, in order (its E2E verdicts). A cycle late on
+    # this shared box (ticks skipped: counted, not timed) takes only the newest frame of each
+    # message it finds waiting: the one before it has no verdict and the next reads "OK, some
+    # lost", once per late cycle at most; anything else is a loss or a disorder between nodes
+    rt = summary["realtime"]
+    late = int(rt["skipped_ticks"]) + int(rt["deadline_misses"])
+    for name in INPUTS:
+        rx = summary["counters"]["e2e"][name]
+        bad = [rx[str(k)] for k in (RX_N_REPEATED, RX_N_WRONGSEQUENCE, RX_N_ERROR)]
+        ok, lost = rx[str(RX_N_OK)], rx[str(RX_N_OKSOMELOST)]
+        assert bad == [0, 0, 0] and lost <= late, (name, rx, late)
+        assert recorded[name] - late <= ok + lost <= recorded[name], (name, rx, late)
+    # every cycle the ECU ran is on the bus: each output once per cycle, in sequence
+    assert counters["tx_errors"] == 0 and counters["tx_frames"] == cycles * len(OUTPUTS)
+    for name in OUTPUTS:
+        assert len(series[name]) == cycles, (name, len(series[name]), cycles)
+        steps = _steps(series, name, "COUNTER", COUNTER_MODULO)
+        assert np.all(steps == 1), (name, np.flatnonzero(steps != 1)[:5])
+    assert np.all(_steps(series, "ECU_STATUS", "CYCLE_COUNTER", 256) == 1)
+    # the ECU ran before the plant's first frame and after its last
+    assert est[0] < truth[0] and est[-1] > truth[-1]
     vx_rms, tq_rms, n = _score(series)
-    assert n > 0.8 * DURATION * 100
+    # a sample to compute an RMS from (how many cycles the ECU ran in the plant's 6 s is
+    # the box's load, not judged; 100 % of them is about 600, a stalled box still > 50)
+    assert n >= 50, (n, cycles)
     # the same scenario in one process, lockstep
     ref = EmbeddedRun(model="twotrack", duration=DURATION).run()
     ok = ref.valid == 1
@@ -166,32 +201,24 @@ def _has_vcan() -> str | None:
 def test_plant_and_ecu_on_socketcan_vcan0(tmp_path):
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     bus_args = ["--interface", "socketcan", "--channel", "vcan0"]
-    ecu = subprocess.Popen(
-        [*VECU, "ecu", *bus_args, "--duration", "6"],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=env,
-    )
     listener = can.Bus(interface="socketcan", channel="vcan0")
     try:
-        _wait_for(ecu, "running on", timeout=180)
-        plant = subprocess.run(
-            [*VECU, "plant", *bus_args, "--model", "twotrack", "--realtime", "--duration", "3"],
-            capture_output=True,
-            text=True,
-            timeout=120,
-        )
-        assert plant.returncode == 0, plant.stderr
-        est = []
-        t_end = time.monotonic() + 1.0
-        while time.monotonic() < t_end:
-            msg = listener.recv(0.1)
-            if msg is not None and msg.arbitration_id == 0x300:
-                est.append(msg.timestamp)
-        assert len(est) >= 80
+        with contextlib.ExitStack() as procs:  # each ended (its whole group) whatever happens
+            ecu = procs.enter_context(
+                Child([*VECU, "ecu", *bus_args, "--duration", "6"], stdout=False, env=env)
+            )
+            ecu.wait_for("running on", timeout=180)
+            plant = procs.enter_context(Child(
+                [*VECU, "plant", *bus_args, "--model", "twotrack", "--realtime",
+                 "--duration", "3"], env=env))  # fmt: skip
+            assert plant.wait(timeout=120) == 0, plant.text()
+            est = []
+            t_end = time.monotonic() + 1.0
+            while time.monotonic() < t_end:
+                msg = listener.recv(0.1)
+                if msg is not None and msg.arbitration_id == 0x300:
+                    est.append(msg.timestamp)
+            assert est  # the ECU still sends after the plant's run (its rate is not judged)
+            assert ecu.stop(signal.SIGTERM, timeout=60) == 0, ecu.text()
     finally:
         listener.shutdown()
-        ecu.send_signal(signal.SIGINT)
-        ecu.wait(timeout=30)
-        ecu.stderr.close()

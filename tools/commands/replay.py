@@ -11,6 +11,7 @@ import can
 
 from ecu.observer import MODE_NAMES
 from ecu.runtime.ecu import ObserverEcu
+from tools import summary
 from tools.argtypes import SECONDS_MAX
 from tools.busopts import HELP_EPILOG, add_bus_arguments, open_bus
 from tools.errors import UserError
@@ -25,6 +26,7 @@ from tools.replay.columns import UNITS_NAME, units_doc
 from tools.replay.consistency import line as consistency_line
 from tools.replay.convert import OUR_MESSAGES, ForeignConverter
 from tools.replay.coverage import judge
+from tools.replay.phase import describe as describe_phase
 from tools.replay.runner import EST_KEYS, Replayer, ReplayResult
 from tools.replay.setup import load_foreign
 from tools.replay.sinks import CsvSink
@@ -51,9 +53,11 @@ summary); frames out of order by a few ms are sorted back. An input never seen, 
 below the rate the ECU needs, ends the replay with exit 2 naming it (--allow-missing to run
 anyway); an input that covers only part of the log is a warning.
 
-Writes into --out (default runs/replay-<log name>), each file renamed into place only when
-the replay succeeded (never over an input, nor into a folder holding one; the folder is
-locked while the replay lasts: a second replay into it is refused):
+Writes into --out (default runs/replay-<log name>, or runs/replay-<its folder>-<log name>
+for a log outside the current folder: runs/replay-paper_braking_in_turn-mb-seed0-traffic for
+a run's traffic.log), each file renamed into place only when the replay succeeded (never
+over an input, nor into a folder holding one; the folder is locked while the replay lasts:
+a second replay into it is refused; the report of an earlier replay there is removed):
   ecu.log         the ECU's frames, candump -L (--log FILE for another name or format)
   estimates.csv   t, valid, est_*, ref_* (a mapping's references, in SI units), segment,
                   q_* (the ECU's quality of each estimate: 0 VALID, 1 DEGRADED, 2 INVALID)
@@ -91,6 +95,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--log", dest="out_log", type=Path, metavar="FILE", help="ECU frames log")
     p.add_argument(
         "--with-inputs", action="store_true", help="also log the input frames fed to the ECU"
+    )
+    p.add_argument(
+        "--cycles-from-first-frame",
+        action="store_true",
+        help="start the ECU's 10 ms cycles at the log's first frame; by default they are "
+        "placed between the senders' bursts, so that frames of one instant sent a few ms "
+        "apart (another sender's phase) meet in one cycle",
     )
     p.add_argument(
         "--max-gap",
@@ -137,14 +148,24 @@ def run(args: argparse.Namespace) -> int:
     params_file = spec_file(args.params, "--params")
     foreign = load_foreign(args.mapping, args.dbc, args.params)
     mapping = foreign.mapping if foreign else None
-    out = args.out or Path("runs") / f"replay-{args.log.stem}"
+    out = args.out or default_out(args.log)
     inputs = _inputs(args, mapping, params_file)
     if args.out_log is not None:
         check_output_file(args.out_log, "--log", inputs)
         check_writable_format(args.out_log)
     warnings = list(foreign.warnings) if foreign else []
-    with OutputDir(out, "--out", inputs) as od:  # checked and locked; renamed in at the end
+    # checked and locked; renamed in at the end, an earlier replay's report removed then
+    with OutputDir(out, "--out", inputs, replaces=("report",)) as od:
         return _replay(args, foreign, od, warnings)
+
+
+def default_out(log: Path) -> Path:
+    """runs/replay-<log stem>, with the name of the log's folder before it when that is not
+    the current one: every run's log is a traffic.log, each replay of one gets its own."""
+    folder = log.resolve().parent
+    if folder == Path.cwd().resolve():
+        return Path("runs") / f"replay-{log.stem}"
+    return Path("runs") / f"replay-{folder.name}-{log.stem}"
 
 
 def _replay(args: argparse.Namespace, foreign, od: OutputDir, warnings: list[str]) -> int:
@@ -163,7 +184,8 @@ def _replay(args: argparse.Namespace, foreign, od: OutputDir, warnings: list[str
         truth = TruthScore(EST_KEYS) if conv is None else None
         rep = Replayer(ecu, conv, writer=writer, log_inputs=args.with_inputs,
                        max_gap_s=args.max_gap, sink=sink, truth=truth,
-                       label=f"the log {args.log}")  # fmt: skip
+                       label=f"the log {args.log}",
+                       align=not args.cycles_from_first_frame)  # fmt: skip
         ecu.warm_up()
         frames = read_log(args.log)
         try:
@@ -285,6 +307,7 @@ def _check_and_summarise(args, rep: Replayer, res: ReplayResult, warnings, stopp
         "frames_out": res.frames_out,
         "valid_fraction": res.valid_cycles / res.cycles if res.cycles else 0.0,
         "segments": tl.doc(),
+        "cycle_phase": {**rep.phase.doc(), "summary": describe_phase(rep.phase)},
         "inputs": cov.doc,
         "reference_units": {k: s.si_unit for k, s in mapping.reference.items()} if mapping else {},
         "frames_undecodable": conv.frames_undecodable if conv else 0,
@@ -308,6 +331,9 @@ def _print(args, doc: dict, res: ReplayResult) -> None:
         f"E2E-rejected frames {c['frames_rx'] - c['frames_taken'] - c['unknown_id']}"
     )
     print(f"vehicle file {doc['params']}, {doc['mode']} mode")
+    print(doc["cycle_phase"]["summary"])  # where the cycles begin (tools.replay.phase)
+    if doc["metrics"]:  # the log has truth frames (vecu run's): scored as vecu run scores
+        print("\n".join(summary.metrics_table(doc["metrics"], doc["mode"])))
     print(consistency_line(doc["consistency"]))
     if doc["stopped_by"]:
         print(f"interrupted: stopped by {doc['stopped_by']} after {doc['duration_s']:.2f} s of "

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import hashlib
+import re
 import sys
 from pathlib import Path
 
@@ -47,6 +49,15 @@ Examples:
   vecu run --realtime --duration 3           # paced at 100 Hz on the monotonic clock
   vecu run --faults "seed=1; drop=0.01; corrupt=0.01"   # fault injection (tools.faults)
   vecu run --vary "mass=1.08; friction=0.9"  # a heavier car on a slipperier road
+The default --out is runs/<scenario>-<model>-seed<N>, followed by whatever else makes the
+run differ from `vecu run`'s defaults: the mode (when not the one auto picks), the sensors
+(when not realistic), -vN (another vehicle), the parameter set, the faults, the variation,
+the duration (-2s) and -notruth; e.g. runs/step_steer-twotrack-seed0-offsets. So two
+different runs never share a folder, and the same command again replaces its own results
+(a lockstep run gives the same ones). A folder that holds another run's results (its
+summary.json says which) is refused, naming what differs: give another --out, or --force
+to replace them. Whenever a run replaces results, the report beside them goes too (it
+described the old ones): a new one is drawn, or none with --no-report.
 SIGINT or SIGTERM stops the run after the current cycle; the log, the CSV and the summary
 are still written, for the cycles run (no report: `vecu report DIR` draws one); it says
 "interrupted" and exits with 130 (SIGINT) or 143 (SIGTERM). The files are written under
@@ -96,7 +107,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--out",
         type=Path,
         metavar="DIR",
-        help="output folder (default runs/<scenario>-<model>-seed<N>)",
+        help="output folder (default runs/<scenario>-<model>-seed<N>[-what else differs "
+        "from the defaults], see above)",
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace the results of another run in --out (and the report beside them)",
     )
     p.add_argument(
         "--faults",
@@ -123,6 +140,70 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--no-report", action="store_true", help="skip the report (figures and page, vecu report)"
     )
+
+
+# what a run folder holds (refused when they are another run's), and what goes with them
+OUTPUTS = ("traffic.log", "estimates.csv", "summary.json", "report")
+# summary.json's keys that have always named a run (a folder from before "run" existed)
+LEGACY_KEYS = ("scenario", "model", "seed", "sensors", "mode", "vary")
+
+
+def run_identity(args: argparse.Namespace, scenario, mode: int) -> dict:
+    """What makes the results of this command line what they are (summary.json's "run"):
+    the same again replaces them, another one is refused (``OutputDir.refuse_other_results``)."""
+    short = args.duration is not None and args.duration < scenario.duration
+    own_file = spec_file(args.scenario, "--scenario")
+    return {
+        "scenario": scenario.name,
+        "scenario_file": str(own_file) if own_file else None,
+        "model": args.model,
+        "seed": args.seed,
+        "sensors": args.sensors,
+        "mode": MODE_NAMES[mode],
+        "params": args.params or observer_params_for(scenario.vehicle),
+        "vehicle": scenario.vehicle,
+        "faults": args.faults,
+        "vary": args.vary,
+        "duration": args.duration if short else None,
+        "truth": not args.no_truth,
+    }
+
+
+def _slug(text: str) -> str:
+    """``text`` as a part of a folder name: letters, digits and ``.@+`` kept, the rest ``_``;
+    a long one shortened with a hash of the whole."""
+    slug = re.sub(r"[^A-Za-z0-9.@+]+", "_", text).strip("_.") or "x"
+    if len(slug) > 32:
+        slug = f"{slug[:23]}_{hashlib.sha1(text.encode()).hexdigest()[:8]}"
+    return slug
+
+
+def _stem(spec: str) -> str:
+    """A file's stem, a name as it is: a preset, a parameter set."""
+    return Path(spec).stem if spec.endswith(".toml") or Path(spec).is_file() else spec
+
+
+def default_out(args: argparse.Namespace, scenario, mode: int, auto_mode: int) -> Path:
+    """runs/<scenario>-<model>-seed<N>, then what else differs from the defaults (the help)."""
+    parts = [scenario.name, args.model, f"seed{args.seed}"]
+    if mode != auto_mode:
+        parts.append(MODE_NAMES[mode])
+    if args.sensors != "realistic":
+        parts.append(_stem(args.sensors))
+    if args.vehicle is not None:
+        parts.append(f"v{scenario.vehicle}")
+    if args.params:
+        parts.append(_stem(args.params))
+    if args.faults:
+        faults_file = spec_file(args.faults, "--faults", by_path=False)
+        parts.append("faults-" + (_stem(args.faults) if faults_file else args.faults))
+    if args.vary:
+        parts.append("vary-" + args.vary)
+    if args.duration is not None and args.duration < scenario.duration:
+        parts.append(f"{args.duration:g}s")
+    if args.no_truth:
+        parts.append("notruth")
+    return Path("runs") / "-".join(_slug(p) for p in parts)
 
 
 def write_estimates_csv(path: Path, result) -> None:
@@ -158,17 +239,22 @@ def run(args: argparse.Namespace) -> int:
     vary = parse_vary(args.vary) if args.vary else None
     if vary is not None:
         sensors = vary.sensors(sensors)
-    out = args.out or Path("runs") / f"{scenario.name}-{args.model}-seed{args.seed}"
     faults = load_faults(args.faults) if args.faults else None
     if args.params:
         load_params(args.params)
-    mode = resolve_mode(args.mode, args.params or observer_params_for(scenario.vehicle))
-    with OutputDir(out, "--out", inputs) as outdir:  # checked, locked; written at the end
-        return _run(args, scenario, sensors, faults, outdir, mode, vary)
+    params = args.params or observer_params_for(scenario.vehicle)
+    mode = resolve_mode(args.mode, params)
+    out = args.out or default_out(args, scenario, mode, resolve_mode("auto", params))
+    identity = run_identity(args, scenario, mode)
+    # checked and locked; another run's results refused, the same run's replaced (with their
+    # report: a new one is drawn below, or none) when this one is written, at its end
+    with OutputDir(out, "--out", inputs, replaces=("report",)) as outdir:
+        outdir.refuse_other_results(OUTPUTS, identity, legacy=LEGACY_KEYS, force=args.force)
+        return _run(args, scenario, sensors, faults, outdir, mode, vary, identity)
 
 
 def _run(
-    args: argparse.Namespace, scenario, sensors, faults, outdir: OutputDir, mode, vary=None
+    args: argparse.Namespace, scenario, sensors, faults, outdir: OutputDir, mode, vary, identity
 ) -> int:
     out = outdir.path
     wrap = bus_wrapper(faults) if faults else None
@@ -217,6 +303,7 @@ def _run(
         "realtime": result.realtime,
         "faults": fault_summary,
         "stopped_by": stop.signal_name,
+        "run": identity,  # what these results are of: another run's are not replaced silently
     }
     outdir.write_json("summary.json", doc)
     outdir.commit()

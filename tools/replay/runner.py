@@ -6,7 +6,9 @@
 The log is read once, as a stream: memory is bounded whatever its length (a chunk of
 frames and a block of ``block_cycles`` output rows at a time). Cycle k of a segment runs at
 t_k = k P after the segment's first frame (P = 10 ms) and takes the frames with
-t_(k-1) < t <= t_k (``cycles``). The cycle's input frames are staged into the ECU's
+t_(k-1) + o < t <= t_k + o, o the offset that puts the boundaries between the senders'
+bursts (``phase``: found on the log's first frames, read ahead; o = 0 with ``align`` off,
+as ``cycles`` groups them). The cycle's input frames are staged into the ECU's
 receive stage exactly as ``ObserverEcu.drain`` would stage them from a bus (same order,
 receive time t_k), then ``ObserverEcu.compute(t_k)`` validates, observes and encodes. The
 ECU's frames are stamped t_k (log time) and handed to the writer; in real time they are also
@@ -22,6 +24,7 @@ The only calls into the ECU are ``stage.put``/``clear``, ``compute``, ``transmit
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from collections import Counter
@@ -40,6 +43,7 @@ from tools.replay import counters as cnt
 from tools.replay.columns import quality_slots
 from tools.replay.consistency import Consistency
 from tools.replay.convert import ForeignConverter, Stream
+from tools.replay.phase import LOOKAHEAD, CyclePhase, phase_of
 from tools.replay.sinks import MemorySink
 from tools.replay.timeline import DEFAULT_MAX_GAP_S, DEFAULT_REORDER_S, Timeline
 
@@ -97,6 +101,7 @@ class Replayer:
         sink=None,
         truth=None,
         label: str = "the log",
+        align: bool = True,
     ) -> None:
         self.ecu, self.converter, self.writer = ecu, converter, writer
         self.label = label  # names the log in an error ("the log PATH")
@@ -105,6 +110,8 @@ class Replayer:
         self.block_cycles = block_cycles
         self.sink = sink
         self.truth = truth  # a ``truth.TruthScore`` (own logs): the log's truth per cycle
+        self.align = align  # cycles placed between the senders' bursts (``phase``)
+        self.phase = CyclePhase(None, asked=not align)
         self.ecu.publish_timing = False
         self._out_ids = {int(f) for f in ecu.outputs.frame_id}
         o = ecu.outputs
@@ -139,6 +146,13 @@ class Replayer:
         self._staged = _Staged()
         streams = conv.streams if conv else self._own_streams()
         own_idx = {(s.frame_id, False): i for i, s in enumerate(streams)} if not conv else {}
+        frames = iter(frames)
+        if self.align:  # the log's start read ahead (bounded) for the senders' phases
+            head = list(itertools.islice(frames, LOOKAHEAD))
+            keys = [((s.frame_id, s.extended), s.message, s.channel) for s in streams]
+            self.phase = phase_of(head, keys)
+            frames = itertools.chain(head, frames)
+        off = 0
         tl = Timeline(self.max_gap_s, self.reorder_s, label=self.label)
         ids: Counter = Counter()
         chunk = 1 if realtime else self.block_cycles
@@ -157,10 +171,11 @@ class Replayer:
                     t0 = tl.segments[0].t0
                 t_off = tl.segments[seg].t0 - t0
                 self._seg, self._t_off, self._seg_t0 = seg, t_off, tl.segments[seg].t0
+                off = self.phase.offset_ns(tl.segments[seg].t0)
                 t_cov = self.cycles * P * 1e-9  # replayed log time before this segment
             key = (msg.arbitration_id, msg.is_extended_id)
             ids[key] += 1
-            k = -(-t_ns // P) if t_ns > 0 else 0
+            k = -(-(t_ns - off) // P) if t_ns > off else 0  # the cycle ending after it
             if conv is not None:
                 if k >= conv.k_next + chunk:
                     self._run_block(k)
