@@ -143,6 +143,10 @@ class EstimateRecorder:
         )
         self._code_buf = np.zeros(_N_CODES)
         self.codes_sent = np.zeros((n, _N_CODES), dtype=np.int8)
+        # the inputs as the ECU decoded them (tools.replay.consistency.INPUTS)
+        self.input_slots = np.array([*io_map[io.I_WS : io.I_WS + 4], io_map[io.I_AX],
+                                     io_map[io.I_AY], io_map[io.I_YAW]], np.intp)  # fmt: skip
+        self.inputs = np.full((n, self.input_slots.size), np.nan)
 
     def record(self, k: int, t_ns: int, truth: np.ndarray) -> None:
         vals = self.ecu.outputs.values
@@ -153,6 +157,7 @@ class EstimateRecorder:
         self.valid[k] = self.ecu.c[rs.C_OUTPUTS_VALID]
         np.take(vals, self.code_slots, out=self._code_buf, mode="clip")  # no buffer
         self.codes_sent[k] = self._code_buf  # small integers: exact in int8
+        np.take(self.ecu.inputs.values, self.input_slots, out=self.inputs[k])
 
     def codes(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(quality (m x 21), sensor_fault (m), diag (m x len(DIAG_NAMES)))``, int8, of the
@@ -201,6 +206,8 @@ class RunResult:
     diag: np.ndarray = field(  # ECU_DIAG's reasons as sent, columns DIAG_NAMES
         default_factory=lambda: np.zeros((0, len(DIAG_NAMES)), np.int8)
     )
+    # aligned like ``est``: the ECU's decoded inputs (tools.replay.consistency.INPUTS)
+    inputs: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))
 
 
 class EmbeddedRun:
@@ -377,6 +384,7 @@ class EmbeddedRun:
             quality=quality,
             sensor_fault=sensor_fault,
             diag=diag,
+            inputs=self.recorder.inputs[: tt.size],
         )
 
 

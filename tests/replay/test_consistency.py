@@ -153,3 +153,22 @@ def test_a_replay_states_its_consistency_and_flags_a_vehicle_file_that_does_not_
     doc, text = _replay(mb_log, tmp_path / "wrong", capsys, "--params", str(wrong))
     assert [f.split()[0] for f in doc["fails"]] == ["yaw_rate_rms"], doc["fails"]
     assert "warning: physics consistency: yaw_rate_rms" in text
+
+
+def test_a_run_states_the_consistency_a_replay_of_its_log_gives(tmp_path, capsys):
+    """``vecu run`` prints and keeps the same physics consistency as a replay of its log (the
+    estimates as sent, the inputs as the ECU decoded them), from the run itself."""
+    out = tmp_path / "run"
+    args = ["run", "--scenario", "paper_braking_in_turn", "--duration", "6.0", "--out", str(out)]
+    assert main([*args, "--no-report", "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    mine = json.loads((out / "summary.json").read_text())["consistency"]
+    assert "consistency: " in text and ": consistent" in text
+    theirs, _ = _replay(out / "traffic.log", tmp_path / "replay", capsys)
+    # the run scores the cycles its truth is aligned with: the last one or two are not there
+    assert all(0 <= theirs["cycles"][k] - mine["cycles"][k] <= 2 for k in theirs["cycles"])
+    for key, value in theirs["figures"].items():
+        if value is None:
+            assert mine["figures"][key] is None, key
+        else:  # the replay decodes the log: the estimates to their DBC resolution
+            assert mine["figures"][key] == pytest.approx(value, rel=0.02, abs=1e-4), key

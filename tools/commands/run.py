@@ -23,6 +23,8 @@ from tools.modes import add_mode_argument, resolve_mode
 from tools.outdir import OutputDir
 from tools.plantopts import add_plant_arguments, load_scenario, sensor_config
 from tools.progress import KERNELS_ECU, KERNELS_PLANT, KERNELS_TWOTRACK, Progress, compile_notice
+from tools.replay.consistency import line as consistency_line
+from tools.replay.consistency import of_run as consistency_of_run
 from tools.shutdown import StopFlag
 from tools.vary import parse_vary
 from tools.verdict import run_verdict
@@ -302,6 +304,8 @@ def _run(
         "wall_s": result.wall_s,
         "realtime": result.realtime,
         "faults": fault_summary,
+        # the laws the estimates obey, from the run itself (as a replay of its log says)
+        "consistency": consistency_of_run(run_.ecu.params, result),
         "stopped_by": stop.signal_name,
         "run": identity,  # what these results are of: another run's are not replaced silently
     }
@@ -316,6 +320,7 @@ def _run(
         )
         print(summary.render(result, title))
         print("\n".join(reaction_lines(result.counters, fault_summary)))
+        print(consistency_line(doc["consistency"]))
         if stop():
             print(f"interrupted: stopped by {stop.signal_name} after {result.sim_s:.2f} s "
                   "simulated; the files hold the cycles run")  # fmt: skip

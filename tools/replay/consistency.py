@@ -26,7 +26,7 @@ cannot show: the mass itself. Every estimator here builds its loads from the fil
 
 ``Consistency`` accumulates block by block (the replay's output blocks), so memory does not
 grow with the log. Not done here: the ECU itself sending the estimates DEGRADED when these fail
-(the figures are the replay's, after the fact).
+(the figures are the replay's and ``vecu run``'s, after the fact: ``of_run``).
 """
 
 from __future__ import annotations
@@ -172,6 +172,23 @@ class Consistency:
         }  # fmt: skip
         return {"figures": fig, "cycles": cycles, "limits": {k: v[0] for k, v in LIMITS.items()},
                 "fails": fails}  # fmt: skip
+
+
+def of_run(params: VehicleParams, res) -> dict:
+    """``Consistency.result()`` of a ``vecu run`` (``tools.embedded.RunResult``): its
+    estimates and qualities as sent and the inputs the ECU decoded, the figures a replay of
+    its log gives, from the run itself (no truth used)."""
+    from ecu.runtime.iomap import QUALITY_ORDER
+    from tools.replay.columns import QUALITY_OF
+
+    keys = list(res.est)
+    c = Consistency(params, keys)
+    n = min(len(res.t), res.inputs.shape[0], res.quality.shape[0])
+    if n:
+        est = np.column_stack([res.est[k][:n] for k in keys])
+        cols = [QUALITY_ORDER.index(QUALITY_OF[k]) for k in keys]
+        c.add(est, res.quality[:n, cols], res.inputs[:n])
+    return c.result()
 
 
 def line(result: dict) -> str:
