@@ -71,7 +71,7 @@ for name in names:
     assert "site-packages" in (mod.__file__ or ""), (name, mod.__file__)
 print(len(names), "modules")
 assert not failed, failed
-assert extra_only == ["tools.fmu.slave"], extra_only
+assert extra_only == ["tools.fmu.hostsafety", "tools.fmu.slave"], extra_only
 """
 
 INSTALLED_FILES = """\
