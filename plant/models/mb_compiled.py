@@ -44,7 +44,8 @@ from plant.models.base import Command, ModelRangeError, resultant_torque
 from plant.models.multibody import DT, MAX_SETTLED, MIN_SPEED, SETTLE_TIME, mb_parameters
 from plant.variation import Variation
 
-_SETTLED: dict[tuple, np.ndarray] = {}  # settled start states (this model's own cache)
+# settled start states and their feedback (torques, loads) (this model's own cache)
+_SETTLED: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
 # feedback slots ``fb``
 FB_TORQUE = 0  # [N m] 4 resultant wheel torques of the step
@@ -232,9 +233,9 @@ class CompiledMultibodyModel:
                 self.step(DT, cmd)
             if len(_SETTLED) >= MAX_SETTLED:  # a campaign's worker sees many varied cars
                 _SETTLED.pop(next(iter(_SETTLED)))
-            _SETTLED[key] = self.x.copy()
+            _SETTLED[key] = (self.x.copy(), self._fb.copy())
         x = self.x
-        x[:] = _SETTLED[key]
+        x[:], self._fb[:] = _SETTLED[key]  # the feedback too: the first step's torques use it
         scale = vx0 / x[E.VX] if x[E.VX] > 0.0 else 1.0
         x[E.X_POS], x[E.Y_POS], x[E.YAW] = 0.0, 0.0, -yaw0
         x[E.VX] = vx0

@@ -57,7 +57,7 @@ from plant.variation import Variation
 
 DT = 1e-3  # [s] default fixed step (see the module docstring)
 SETTLE_TIME = 3.0  # [s] suspension settling before t = 0 (see ``MultibodyModel._settle``)
-_SETTLED: dict[tuple, list[float]] = {}  # settled start states
+_SETTLED: dict[tuple, tuple[list[float], np.ndarray]] = {}  # settled states, their torques
 MAX_SETTLED = 64  # kept at most (oldest dropped)
 MIN_SPEED = 1.0  # [m/s] below it the package heads for its kinematic switch: a ModelRangeError
 MB_SETS = (1, 2, 3)
@@ -129,8 +129,10 @@ class MultibodyModel:
                 self.step(DT, cmd)
             if len(_SETTLED) >= MAX_SETTLED:  # a campaign's worker sees many varied cars
                 _SETTLED.pop(next(iter(_SETTLED)))
-            _SETTLED[key] = list(self.x)
-        x = self.x = list(_SETTLED[key])
+            _SETTLED[key] = (list(self.x), self._torque.copy())
+        settled, torque = _SETTLED[key]
+        x = self.x = list(settled)
+        self._torque[:] = torque  # the truth at t = 0 the same whether settled now or cached
         scale = vx0 / x[VX] if x[VX] > 0.0 else 1.0
         x[X_POS], x[Y_POS], x[YAW] = 0.0, 0.0, -yaw0
         x[VX] = vx0
