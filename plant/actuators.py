@@ -22,6 +22,11 @@ Models:
 The lags are discretised exactly for a step held input: ``y += (1 - exp(-dt/tau)) (u - y)``.
 
 Parameters: ``plant/params/vehicle<N>.toml`` for CommonRoad vehicle N (``load_plant_params``).
+
+Compiled: ``actuator_update`` is one kernel over the constants ``ap`` (``actuator_params``,
+slots ``AP_*``) and the state vector ``state`` (slots ``AS_*``), called by ``Actuators.update``
+and, inside the compiled plant step, by ``plant.fused``; its arithmetic is the former
+per-step Python's, operation for operation, so the commands are bit-identical.
 """
 
 from __future__ import annotations
@@ -31,7 +36,10 @@ import tomllib
 from dataclasses import dataclass, fields
 from pathlib import Path
 
+import numpy as np
+
 from common.errors import ConfigError
+from common.jit import kernel
 from common.tomlread import read_toml
 from plant.models.base import Command
 
@@ -97,21 +105,111 @@ def _lag_gain(dt: float, tau: float) -> float:
     return 1.0 - math.exp(-dt / tau)
 
 
+@kernel
+def py_max(a, b):
+    """Python's ``max(a, b)`` of two floats: the first unless the second is greater (so the
+    signed zeros and NaN come out as Python's)."""
+    return b if b > a else a
+
+
+@kernel
+def py_min(a, b):
+    """Python's ``min(a, b)`` of two floats: the first unless the second is smaller."""
+    return b if b < a else a
+
+
+# constants ``ap``
+AP_MAX_DSWA = 0  # [rad] steering-wheel travel per step (the road wheels' rate limit)
+AP_STEER_RATIO = 1  # [-]
+AP_G_BRAKE = 2  # [-] brake lag gain per step
+AP_G_DRIVE = 3  # [-] powertrain lag gain per step
+AP_BRAKE_GAIN = 4  # [N m/N]
+AP_BRAKE_FRONT = 5  # [-] brake balance front
+AP_DRIVE_FRONT = 6  # [-] drive share front
+AP_MAX_TORQUE = 7  # [N m]
+AP_MAX_POWER = 8  # [W]
+N_AP = 9
+# state ``state``
+AS_SWA = 0  # [rad] steering-wheel angle after the rate limit
+AS_PRESSURE = 1  # [N] lagged pedal force (stands for the line pressure)
+AS_DRIVE = 2  # [N m] lagged total drive torque
+N_AS = 3
+
+
+@kernel
+def actuator_update(ap, st, swa_demand, drive_demand, pedal_force, omega_driven, delta, drive,
+                    brake) -> None:  # fmt: skip
+    """One plant step of the actuators' state ``st``; writes the command's ``delta``,
+    ``drive`` and ``brake`` (4 each); ``omega_driven`` [rad/s] is the mean speed of the
+    driven wheels. Arithmetic as the former per-step Python's, bit for bit."""
+    # Steering: rate limit at the road wheels, both fronts the same angle.
+    m = ap[AP_MAX_DSWA]
+    dswa = py_min(py_max(swa_demand - st[AS_SWA], -m), m)
+    st[AS_SWA] += dswa
+    d = st[AS_SWA] / ap[AP_STEER_RATIO]
+    delta[0] = d
+    delta[1] = d
+    delta[2] = 0.0
+    delta[3] = 0.0
+    # Brakes: hydraulic lag, balance front/rear, half per wheel.
+    st[AS_PRESSURE] += ap[AP_G_BRAKE] * (py_max(pedal_force, 0.0) - st[AS_PRESSURE])
+    tb = ap[AP_BRAKE_GAIN] * st[AS_PRESSURE]
+    front = ap[AP_BRAKE_FRONT]
+    brake[0] = brake[1] = 0.5 * front * tb
+    brake[2] = brake[3] = 0.5 * (1.0 - front) * tb
+    # Powertrain: torque and power limits, lag, axle split, open differentials.
+    limit = ap[AP_MAX_TORQUE]
+    if omega_driven > 1.0:
+        limit = py_min(limit, ap[AP_MAX_POWER] / omega_driven)
+    demand = py_min(py_max(drive_demand, 0.0), limit)
+    st[AS_DRIVE] += ap[AP_G_DRIVE] * (demand - st[AS_DRIVE])
+    share = ap[AP_DRIVE_FRONT]
+    drive[0] = drive[1] = 0.5 * share * st[AS_DRIVE]
+    drive[2] = drive[3] = 0.5 * (1.0 - share) * st[AS_DRIVE]
+
+
+def actuator_params(params: PlantParams, dt: float) -> np.ndarray:
+    """The constants ``ap`` of ``actuator_update`` for plant step ``dt`` [s]."""
+    ap = np.zeros(N_AP)
+    ap[AP_MAX_DSWA] = params.max_steer_rate * params.steering_ratio * dt
+    ap[AP_STEER_RATIO] = params.steering_ratio
+    ap[AP_G_BRAKE] = _lag_gain(dt, params.brake_tau)
+    ap[AP_G_DRIVE] = _lag_gain(dt, params.drive_tau)
+    ap[AP_BRAKE_GAIN] = params.brake_gain
+    ap[AP_BRAKE_FRONT] = params.brake_balance_front
+    ap[AP_DRIVE_FRONT] = params.drive_share_front
+    ap[AP_MAX_TORQUE] = params.max_drive_torque
+    ap[AP_MAX_POWER] = params.max_drive_power
+    return ap
+
+
 class Actuators:
-    """Steering, brakes and powertrain with their states (filter outputs)."""
+    """Steering, brakes and powertrain with their states (filter outputs, ``state``)."""
 
     def __init__(self, params: PlantParams, dt: float) -> None:
         self.params = params
         self.dt = dt
-        self._max_dswa = params.max_steer_rate * params.steering_ratio * dt  # [rad] per step
-        self._g_brake = _lag_gain(dt, params.brake_tau)
-        self._g_drive = _lag_gain(dt, params.drive_tau)
+        self.ap = actuator_params(params, dt)
+        self.state = np.zeros(N_AS)
         self.reset()
 
     def reset(self, swa: float = 0.0) -> None:
-        self.swa = swa  # [rad] steering-wheel angle after the rate limit
-        self.pressure = 0.0  # [N] lagged pedal force (stands for the line pressure)
-        self.drive = 0.0  # [N m] lagged total drive torque
+        self.state[:] = (swa, 0.0, 0.0)
+
+    @property
+    def swa(self) -> float:
+        """[rad] steering-wheel angle after the rate limit."""
+        return float(self.state[AS_SWA])
+
+    @property
+    def pressure(self) -> float:
+        """[N] lagged pedal force (stands for the line pressure)."""
+        return float(self.state[AS_PRESSURE])
+
+    @property
+    def drive(self) -> float:
+        """[N m] lagged total drive torque."""
+        return float(self.state[AS_DRIVE])
 
     def update(
         self,
@@ -122,26 +220,6 @@ class Actuators:
         cmd: Command,
     ) -> None:
         """One plant step; ``omega_driven`` [rad/s] is the mean speed of the driven wheels."""
-        p = self.params
-        # Steering: rate limit at the road wheels, both fronts the same angle.
-        dswa = min(max(swa_demand - self.swa, -self._max_dswa), self._max_dswa)
-        self.swa += dswa
-        delta = self.swa / p.steering_ratio
-        cmd.swa = self.swa
-        cmd.delta[0] = delta
-        cmd.delta[1] = delta
-        cmd.delta[2] = 0.0
-        cmd.delta[3] = 0.0
-        # Brakes: hydraulic lag, balance front/rear, half per wheel.
-        self.pressure += self._g_brake * (max(pedal_force, 0.0) - self.pressure)
-        tb = p.brake_gain * self.pressure
-        cmd.brake[0] = cmd.brake[1] = 0.5 * p.brake_balance_front * tb
-        cmd.brake[2] = cmd.brake[3] = 0.5 * (1.0 - p.brake_balance_front) * tb
-        # Powertrain: torque and power limits, lag, axle split, open differentials.
-        limit = p.max_drive_torque
-        if omega_driven > 1.0:
-            limit = min(limit, p.max_drive_power / omega_driven)
-        demand = min(max(drive_demand, 0.0), limit)
-        self.drive += self._g_drive * (demand - self.drive)
-        cmd.drive[0] = cmd.drive[1] = 0.5 * p.drive_share_front * self.drive
-        cmd.drive[2] = cmd.drive[3] = 0.5 * (1.0 - p.drive_share_front) * self.drive
+        actuator_update(self.ap, self.state, swa_demand, drive_demand, pedal_force,
+                        omega_driven, cmd.delta, cmd.drive, cmd.brake)  # fmt: skip
+        cmd.swa = float(self.state[AS_SWA])

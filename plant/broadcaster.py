@@ -9,16 +9,21 @@ that same instant, so a log scores estimates without any time alignment. (At 500
 13 frames of one instant take about 3.3 ms on the wire; pass ``phase_ns`` to spread them.)
 ``send_due(t_ns, truth)`` sends every message due at or before t_ns once; if the caller
 was late by more than a cycle the missed slots are skipped (counted in ``skipped``), never
-sent in a burst, and the schedule stays on its grid.
+sent in a burst, and the schedule stays on its grid. The schedule is integer arithmetic in one
+compiled call per instant (``due_entries``), and an instant before the next due time
+(``next_due_ns``, kept) returns at once.
 
 Data path per instant: ``suite.sample(t_ns)`` -> measurement vector -> ``inputs.values``
-(through an index table built once) -> ``inputs.encode`` (``plant.contract.encoder``: DBC
-rounding and saturation, cantools packing, E2E header) -> the message's preallocated
-``can.Message`` (its ``data`` *is* the encoder's bytearray) -> ``bus.send``.
+(through an index table built once) -> ``inputs.encode_many`` of the due input messages, one
+compiled call (``plant.contract.encoder``: DBC rounding and saturation, the bit placement
+cantools reads from the DBC, E2E header); the truth likewise (``truth_values``, then
+``truth.encode_many``) -> each due message's preallocated ``can.Message`` (its ``data`` *is*
+the encoder's bytearray) -> ``bus.send``, in the order of the messages (inputs first).
 ``Message.timestamp`` is set to the simulated time [s]; buses that keep it (virtual with
 ``preserve_timestamps=True``) deliver it. A ``can.CanOperationError`` on send is counted in
 ``send_errors`` and the frame is lost (its E2E counter has advanced, so a receiver sees the
-loss), never raised.
+loss), never raised. Any other exception from the bus or a listener propagates; the frames of
+that instant not sent by then are lost the same way (not counted in ``sent``).
 
 The plant is a supplier of its own on the bus: it reads the contract (the DBC) with cantools
 and writes the E2E header from the SPEC's definition (``plant.contract``); it shares no code
@@ -81,11 +86,66 @@ TRUTH_SIGNALS: tuple[tuple[str, str, int], ...] = (
 TRUTH_YAW = ("TRUTH_VEHICLE_ANGLES", "YAW_ANGLE", "YAW_TURNS")
 
 
+# slots of the schedule's state ``state``
+ST_N_IN, ST_N_TRUTH, ST_SKIPPED, ST_NEXT = range(4)
+NO_DUE = np.iinfo(np.int64).max
+
+
 @kernel
 def copy_slots(dst, dst_idx, src, src_idx):
     """dst[dst_idx[k]] = src[src_idx[k]] for every k (no temporaries)."""
     for k in range(dst_idx.shape[0]):
         dst[dst_idx[k]] = src[src_idx[k]]
+
+
+@kernel
+def truth_values(values, dst, truth, src, yaw_slot, turns_slot) -> None:
+    """The truth encoder's ``values`` from ``truth``: the direct copies, then the yaw as
+    ``wrap_yaw`` splits it."""
+    copy_slots(values, dst, truth, src)
+    yaw = truth[T.YAW]
+    if not math.isfinite(yaw):
+        values[yaw_slot] = math.nan
+        values[turns_slot] = math.nan
+        return
+    turns = np.floor((yaw + math.pi) / (2.0 * math.pi))
+    values[yaw_slot] = yaw - 2.0 * math.pi * turns
+    values[turns_slot] = turns
+
+
+@kernel
+def due_entries(t_ns, next_k, cycle, phase, is_input, mi, due, in_mis, tr_mis, sent,
+                state) -> int:  # fmt: skip
+    """The entries due at ``t_ns`` into ``due`` (their messages into ``in_mis`` / ``tr_mis``,
+    counts in ``state``), each moved to its next slot after ``t_ns`` (the slots passed over
+    added to ``state[ST_SKIPPED]``) and counted in ``sent``; ``state[ST_NEXT]``: the next due
+    time. Returns the number of entries due."""
+    nd = 0
+    n_in = 0
+    n_tr = 0
+    nxt = NO_DUE
+    for e in range(next_k.shape[0]):
+        k = next_k[e]
+        if k * cycle[e] + phase[e] <= t_ns:
+            due[nd] = e
+            nd += 1
+            if is_input[e]:
+                in_mis[n_in] = mi[e]
+                n_in += 1
+            else:
+                tr_mis[n_tr] = mi[e]
+                n_tr += 1
+            k_new = (t_ns - phase[e]) // cycle[e] + 1
+            state[ST_SKIPPED] += k_new - k - 1
+            next_k[e] = k_new
+            sent[e] += 1
+        t_next = next_k[e] * cycle[e] + phase[e]
+        if t_next < nxt:
+            nxt = t_next
+    state[ST_N_IN] = n_in
+    state[ST_N_TRUTH] = n_tr
+    state[ST_NEXT] = nxt
+    return nd
 
 
 def wrap_yaw(yaw: float) -> tuple[float, float]:
@@ -179,56 +239,88 @@ class Broadcaster:
         if phase_ns:
             raise ConfigError(f"phase given for unknown message(s): {', '.join(phase_ns)}")
         n = len(self.names)
-        self._next_k = [0] * n  # index of the next frame of each message
+        self._n = n
+        self._next_k = np.zeros(n, dtype=np.int64)  # index of the next frame of each message
+        self._cycle = np.array(self.cycle_ns, dtype=np.int64)
+        self._phase = np.array(self.phase_ns, dtype=np.int64)
+        self._is_input_a = np.array(self._is_input, dtype=np.bool_)
+        self._mi_a = np.array(self._mi, dtype=np.int64)
+        self._due = np.zeros(n, dtype=np.int64)  # entries due at this instant
+        self._in_mis = np.zeros(n, dtype=np.int64)  # their input messages
+        self._tr_mis = np.zeros(n, dtype=np.int64)  # their truth messages
+        self._state = np.zeros(4, dtype=np.int64)  # slots ST_*
+        self._all = list(range(n))
+        self._next_due = min(self.phase_ns)  # [ns] (every message's first slot k = 0)
         self.sent = np.zeros(n, dtype=np.int64)  # frames sent per message
         self.send_errors = 0  # can.CanOperationError on send
         self.listeners: list = []  # callables(msg) called with each frame sent (logging)
-        self.skipped = 0  # schedule slots missed because send_due was called late
         self.tick_ns = math.gcd(*self.cycle_ns, *self.phase_ns)  # [ns] finest grid
+
+    @property
+    def skipped(self) -> int:
+        """Schedule slots missed because send_due was called late."""
+        return int(self._state[ST_SKIPPED])
 
     def next_due_ns(self) -> int:
         """The earliest simulated time [ns] at which a frame is due."""
-        due = zip(self._next_k, self.cycle_ns, self.phase_ns, strict=True)
-        return min(k * c + p for k, c, p in due)
+        return self._next_due
 
     def send_due(self, t_ns: int, truth_vec: np.ndarray | None) -> int:
         """Send every message due at or before ``t_ns``; returns the frames sent."""
+        if t_ns < self._next_due:
+            return 0
+        if truth_vec is None and self.truth is not None and self._truth_due(t_ns):
+            raise ValueError("send_due needs the truth vector when truth frames are on")
+        st = self._state
+        nd = due_entries(t_ns, self._next_k, self._cycle, self._phase, self._is_input_a,
+                         self._mi_a, self._due, self._in_mis, self._tr_mis, self.sent,
+                         st)  # fmt: skip
+        self._next_due = int(st[ST_NEXT])
+        n_in, n_tr = int(st[ST_N_IN]), int(st[ST_N_TRUTH])
+        if n_in:
+            meas = self.suite.sample(t_ns)
+            copy_slots(self.inputs.values, self._in_dst, meas, self._in_src)
+            self.inputs.encode_many(self._in_mis, n_in)
+        if n_tr:
+            enc = self.truth
+            truth_values(enc.values, self._tr_dst, truth_vec, self._tr_src, self._yaw_slot,
+                         self._turns_slot)  # fmt: skip
+            enc.encode_many(self._tr_mis, n_tr)
+        return self._send(self._all if nd == self._n else self._due[:nd].tolist(), t_ns)
+
+    def _truth_due(self, t_ns: int) -> bool:
+        due = zip(self._next_k.tolist(), self.cycle_ns, self.phase_ns, self._is_input, strict=True)
+        return any(k * c + p <= t_ns and not inp for k, c, p, inp in due)
+
+    def _send(self, entries: list[int], t_ns: int) -> int:
+        """Put the encoded frames of ``entries`` on the bus (``due_entries`` counted them in
+        ``sent``: a frame not sent is taken off again)."""
+        ts = t_ns * 1e-9
+        send, msgs, listeners = self.bus.send, self._msg, self.listeners
         sent = 0
-        sampled = False
-        truth_filled = False
-        for e in range(len(self._mi)):
-            cycle, phase, k = self.cycle_ns[e], self.phase_ns[e], self._next_k[e]
-            if k * cycle + phase > t_ns:
-                continue
-            enc = self._enc[e]
-            if self._is_input[e]:
-                if not sampled:
-                    meas = self.suite.sample(t_ns)
-                    copy_slots(enc.values, self._in_dst, meas, self._in_src)
-                    sampled = True
-            elif not truth_filled:
-                if truth_vec is None:
-                    raise ValueError("send_due needs the truth vector when truth frames are on")
-                copy_slots(enc.values, self._tr_dst, truth_vec, self._tr_src)
-                yaw, turns = wrap_yaw(float(truth_vec[T.YAW]))
-                enc.values[self._yaw_slot] = yaw
-                enc.values[self._turns_slot] = turns
-                truth_filled = True
-            enc.encode(self._mi[e])
-            msg = self._msg[e]
-            msg.timestamp = t_ns * 1e-9
-            try:
-                self.bus.send(msg)
-            except can.CanOperationError as exc:
-                if self.send_errors == 0:
-                    log.warning("CAN send failed (counted, not raised from now on): %s", exc)
-                self.send_errors += 1
-            else:
-                self.sent[e] += 1
+        handed = 0  # entries whose frame the bus took or refused
+        try:
+            for e in entries:
+                msg = msgs[e]
+                msg.timestamp = ts
+                try:
+                    send(msg)
+                except can.CanOperationError as exc:
+                    handed += 1
+                    self._refused(e, exc)
+                    continue
+                handed += 1
                 sent += 1
-                for fn in self.listeners:
+                for fn in listeners:
                     fn(msg)
-            k_new = (t_ns - phase) // cycle + 1
-            self.skipped += k_new - k - 1
-            self._next_k[e] = k_new
+        except BaseException:
+            for e in entries[handed:]:  # the frames this instant did not send
+                self.sent[e] -= 1
+            raise
         return sent
+
+    def _refused(self, e: int, exc: can.CanOperationError) -> None:
+        if self.send_errors == 0:
+            log.warning("CAN send failed (counted, not raised from now on): %s", exc)
+        self.send_errors += 1
+        self.sent[e] -= 1

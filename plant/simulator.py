@@ -8,6 +8,12 @@ One fixed step ``dt`` (integer nanoseconds, ``dt_ns``), in this order:
 Step listeners are how sensor models see every plant step (the toothed-wheel ABS model needs
 edge timing at the plant's step). ``truth`` is the model's own vector, updated in place.
 
+``advance_to`` and ``run`` take whole batches of steps in one compiled call where the model,
+the driver, the actuators and the listeners allow (``plant.fused``: the compiled models with
+no listener or one sensor suite); the truth and every state are the same, bit for bit, as
+``step`` called as often. ``step`` is one step: the driver and actuators in one kernel
+(``plant.fused.control.control_step``), the model, the listeners.
+
 Determinism: the plant has no random input; the same scenario, model and ``dt`` give
 bit-identical truth. ``seed`` seeds ``Simulation.rng`` (a ``numpy.random.Generator``) for the
 components that need randomness (sensor noise), so one seed reproduces a whole run.
@@ -24,6 +30,8 @@ from plant import scenarios
 from plant import truth as T
 from plant.actuators import Actuators, load_plant_params
 from plant.driver import Driver
+from plant.fused import fused_runner
+from plant.fused.control import control_step
 from plant.models import make_model
 from plant.models.base import Command
 from plant.scenarios import Scenario
@@ -68,11 +76,14 @@ class Simulation:
             self.model.wheelbase,
         )
         self.actuators = Actuators(self.params, self.dt)
-        self._listeners: list[StepListener] = []
+        self.listeners: list[StepListener] = []
         share = self.params.drive_share_front
-        self._w_front, self._w_rear = 0.5 * share, 0.5 * (1.0 - share)
+        # [-] weights of the driven wheels' mean speed (front pair, rear pair)
+        self.w_front, self.w_rear = 0.5 * share, 0.5 * (1.0 - share)
         self.t_ns = 0
         self.model.reset(self.scenario.initial_speed)
+        self._fused_key: tuple | None = None  # what the cached runner was built for
+        self._fused = None
 
     @property
     def finished(self) -> bool:
@@ -81,25 +92,54 @@ class Simulation:
 
     def add_step_listener(self, fn: StepListener) -> None:
         """Call ``fn(truth, t_ns)`` after every plant step (``truth`` is the live vector)."""
-        self._listeners.append(fn)
+        self.listeners.append(fn)
 
     def step(self) -> None:
         """One plant step (see the module docstring for the order)."""
-        tr, d = self.truth, self.driver
-        d.update(self.t_ns * 1e-9, tr, self.dt)
-        w = tr[T.OMEGA : T.OMEGA + 4]
-        omega_driven = self._w_front * (w[0] + w[1]) + self._w_rear * (w[2] + w[3])
-        self.actuators.update(d.swa, d.drive, d.pedal, omega_driven, self.cmd)
-        self.model.step(self.dt, self.cmd)
+        tr, d, a, c = self.truth, self.driver, self.actuators, self.cmd
+        if type(d) is Driver and type(a) is Actuators:  # both as one kernel
+            c.swa = control_step(self.t_ns * 1e-9, tr, self.dt, d.dp, d.seg, d.pts, d.state,
+                                 self.w_front, self.w_rear, a.ap, a.state, c.delta, c.drive,
+                                 c.brake)  # fmt: skip
+        else:
+            d.update(self.t_ns * 1e-9, tr, self.dt)
+            w = tr[T.OMEGA : T.OMEGA + 4]
+            omega_driven = self.w_front * (w[0] + w[1]) + self.w_rear * (w[2] + w[3])
+            a.update(d.swa, d.drive, d.pedal, omega_driven, c)
+        self.model.step(self.dt, c)
         self.t_ns += self.dt_ns
-        for fn in self._listeners:
+        for fn in self.listeners:
             fn(tr, self.t_ns)
+
+    def steps(self, n: int) -> None:
+        """``n`` plant steps: in compiled batches where possible (module docstring), else
+        ``step`` n times; the same results either way."""
+        while n > 0:
+            key = (self.model, self.driver, self.actuators, *self.listeners)
+            if key != self._fused_key:  # built once per set of parts
+                self._fused_key, self._fused = key, fused_runner(self)
+            if self._fused is None:
+                for _ in range(n):
+                    self.step()
+                return
+            done = self._fused(n, self.t_ns)
+            self.t_ns += done * self.dt_ns
+            self.cmd.swa = self.actuators.swa
+            if done == n:
+                return
+            # the model refused a step (undone in the kernel): run it again step by step,
+            # which raises the model's own ModelRangeError
+            self.model.step(self.dt, self.cmd)
+            self.t_ns += self.dt_ns
+            for fn in self.listeners:
+                fn(self.truth, self.t_ns)
+            n -= done + 1
 
     def advance_to(self, t_ns: int) -> None:
         """Step while a whole step fits before ``t_ns`` (never past the scenario's end)."""
         end = min(int(t_ns), self.duration_ns)
-        while self.t_ns + self.dt_ns <= end:
-            self.step()
+        if self.t_ns + self.dt_ns <= end:
+            self.steps((end - self.t_ns) // self.dt_ns)
 
     def run(self, rate_hz: float | None = 100.0) -> dict[str, np.ndarray]:
         """Run to the end; return the truth sampled at ``rate_hz`` (None: every step).
@@ -120,8 +160,7 @@ class Simulation:
         t = np.empty(n)
         for i in range(n):
             if i:
-                for _ in range(stride):
-                    self.step()
+                self.steps(stride)
             rows[i] = self.truth
             t[i] = self.t_ns * 1e-9
         out = {name: rows[:, k].copy() for k, name in enumerate(T.NAMES)}

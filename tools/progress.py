@@ -25,9 +25,14 @@ from typing import IO, Any
 # caller is compiled together with what it calls)
 KERNELS_ECU = ("ecu/runtime/cycle.ecu_cycle",)
 KERNELS_CODEC = ("ecu/com/kernels.decode_frame",)
-KERNELS_PLANT = ("plant/contract/encoder.pack_frame", "plant/sensors/abs_wheel.abs_measure")
-KERNELS_TWOTRACK = ("plant/models/twotrack._plant_step",)
-KERNELS_MB = ("plant/models/mb_compiled._plant_step",)
+KERNELS_PLANT = (
+    "plant/contract/encoder.pack_frame",
+    "plant/contract/encoder.pack_frames",
+    "plant/sensors/abs_wheel.abs_measure",
+    "plant/sensors/suite.suite_sample",
+)
+KERNELS_TWOTRACK = ("plant/models/twotrack._plant_step", "plant/fused/twotrack.run_twotrack")
+KERNELS_MB = ("plant/models/mb_compiled._plant_step", "plant/fused/mb.run_mb")
 KERNELS_OPEN_LOOP = ("ecu/observer/uio.open_loop_step",)
 
 

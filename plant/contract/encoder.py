@@ -21,6 +21,11 @@ cantools call, no allocation) quantizes, or-s each raw into the frame with those
 the alive counter into the COUNTER signal's bits and the CRC (the plant's own table,
 ``plant.contract.e2e``, from the message's ``Header``) into byte 0.
 
+``encode_many(mis, n)`` encodes the first ``n`` messages of ``mis`` in one compiled call
+(``pack_frames``: the broadcaster's instant, every due frame), the same bytes and counters as
+``encode`` of each in turn. The alive counters live in ``counters`` (one per message; a
+message's ``Header.counter`` reads and writes its slot), so both paths share them.
+
 E2E header: a message with signals CRC (start 0, 8 bits) and COUNTER (start 8, 4 bits)
 carries it, with the Data ID of its ``E2E_DataID`` attribute (the frame ID where the
 attribute is 0 or missing, the vecu DBC convention). The tests check every frame against
@@ -45,6 +50,8 @@ CRC_TABLE = np.array(e2e.TABLE, dtype=np.uint8)  # the plant's own table (plant.
 FI_LO, FI_HI, FI_INVALID, FI_HAS_INVALID, FI_RUN0, FI_NRUN = range(6)
 CRC_SIGNAL = ("CRC", 0, 8)  # name, start bit, length
 COUNTER_SIGNAL = ("COUNTER", 8, 4)
+# columns of the per-message plan ``plan``
+PL_FIRST, PL_STOP, PL_CRC, PL_CRUN0, PL_NCRUN = range(5)
 MAX_BITS = 62  # longest signal the packer handles (its bit runs are int64 arithmetic)
 RANGE_EPS = 1e-6  # [raw LSB] a DBC bound within this of an integer raw is that raw
 
@@ -180,10 +187,47 @@ def pack_frame(values, first, stop, fi, ff, runs, out, counter, counter_runs, cr
 
 
 @kernel
+def pack_frames(mis, n, values, plan, fi, ff, runs, cruns, counters, frames, crc_table,
+                saturations) -> None:  # fmt: skip
+    """``pack_frame`` for messages ``mis[:n]``: message m's fields ``plan[m]`` (first, stop,
+    CRC start or -1, its first counter run in ``cruns`` and their number), its counter
+    ``counters[m]`` (advanced 0..14 where it has a header), its frame ``frames[m]``."""
+    for j in range(n):
+        m = mis[j]
+        crc_start = plan[m, PL_CRC]
+        counter = 0
+        if crc_start >= 0:
+            counter = counters[m]
+            counters[m] = (counter + 1) % e2e.COUNTER_MODULO
+        c0 = plan[m, PL_CRUN0]
+        counter_runs = cruns[c0 : c0 + plan[m, PL_NCRUN]]
+        pack_frame(values, plan[m, PL_FIRST], plan[m, PL_STOP], fi, ff, runs, frames[m], counter,
+                   counter_runs, crc_start, crc_table, saturations)  # fmt: skip
+
+
+@kernel
 def _run_bits(raw, src, width, dst):
     """Bits src..src+width-1 of ``raw`` (two's complement) moved to frame bits dst.."""
     part = (np.int64(raw) >> np.int64(src)) & ((np.int64(1) << np.int64(width)) - np.int64(1))
     return np.uint64(part) << np.uint64(dst)
+
+
+class CounterHeader(e2e.Header):
+    """An ``e2e.Header`` whose alive counter is slot ``index`` of the encoder's ``counters``."""
+
+    __slots__ = ("_counters", "_index")
+
+    def __init__(self, data_id: int, counters: np.ndarray, index: int) -> None:
+        self._counters, self._index = counters, index
+        super().__init__(data_id)
+
+    @property  # type: ignore[override]
+    def counter(self) -> int:
+        return int(self._counters[self._index])
+
+    @counter.setter
+    def counter(self, value: int) -> None:
+        self._counters[self._index] = value
 
 
 class Encoder:
@@ -200,13 +244,16 @@ class Encoder:
         self.frames = [bytearray(m.length) for m in msgs]
         self.headers: list[e2e.Header | None] = []
         self.signal_names: list[tuple[str, str]] = []  # (message, signal) per value slot
+        self.counters = np.zeros(len(msgs), dtype=np.int64)  # alive counter of the next frame
         self._plans: list[tuple] = []
         all_fields: list[Field] = []
-        for m in msgs:
+        for mi, m in enumerate(msgs):
             where = f"message {m.name} (0x{m.frame_id:X})"
             if m.length > 8:
                 raise ConfigError(f"{where} is {m.length} bytes; classic CAN frames have 8 at most")
             hdr = e2e_header(m, where)
+            if hdr is not None:
+                hdr = CounterHeader(hdr.data_id, self.counters, mi)
             header_names = (CRC_SIGNAL[0], COUNTER_SIGNAL[0]) if hdr is not None else ()
             fields = tuple(
                 field_of(m, s, f"signal {s.name} of {where}")
@@ -234,6 +281,15 @@ class Encoder:
             runs += f.runs
         self._runs = np.array(runs, dtype=np.int64).reshape(-1, 3)
         self._views = [np.frombuffer(b, dtype=np.uint8) for b in self.frames]
+        self._frames_t = tuple(self._views)  # one typed argument of ``pack_frames``
+        self._plan = np.zeros((len(msgs), 5), dtype=np.int64)
+        cruns: list[np.ndarray] = []
+        for mi, (hdr, counter_runs, first, stop) in enumerate(self._plans):
+            c0 = sum(len(c) for c in cruns)
+            crc = -1 if hdr is None else hdr.start
+            self._plan[mi] = (first, stop, crc, c0, len(counter_runs))
+            cruns.append(counter_runs)
+        self._cruns = np.concatenate([np.zeros((0, 3), dtype=np.int64), *cruns])
         self.values = np.zeros(len(self.signal_names), dtype=np.float64)
         self.saturations = np.zeros(len(self.signal_names), dtype=np.int64)
         self._index = {name: i for i, name in enumerate(self.message_names)}
@@ -282,6 +338,14 @@ class Encoder:
         pack_frame(self.values, first, stop, self._fi, self._ff, self._runs, self._views[mi],
                    counter, counter_runs, crc_start, CRC_TABLE, self.saturations)  # fmt: skip
         return self.frames[mi]
+
+    def encode_many(self, mis: np.ndarray, n: int) -> None:
+        """Frames of messages ``mis[:n]`` (int64) from ``values``, in one compiled call; each
+        as ``encode`` would make it (counters advanced), in its preallocated bytearray."""
+        if n:
+            pack_frames(mis, n, self.values, self._plan, self._fi, self._ff, self._runs,
+                        self._cruns, self.counters, self._frames_t, CRC_TABLE,
+                        self.saturations)  # fmt: skip
 
     def set_values(self, mi: int, values: dict[str, float]) -> None:
         """Write physical values by signal name (slow path for tools and tests)."""

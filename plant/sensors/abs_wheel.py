@@ -93,6 +93,19 @@ def abs_advance(phi, omega_prev, j_next, ring, head, count, bounds, omega, t0_ns
 
 
 @kernel
+def abs_step(phi, omega_prev, j_next, ring, head, count, bounds, omega, t_last, t_ns, res_ns):
+    """One plant step to ``t_ns`` (``abs_advance`` from ``t_last[0]``); the first step only
+    takes ``omega`` as the starting speeds. ``t_last`` (1,) int64: the last step's time, -1
+    before the first, set to ``t_ns``."""
+    if t_last[0] < 0:
+        omega_prev[:] = omega
+    else:
+        abs_advance(phi, omega_prev, j_next, ring, head, count, bounds, omega, t_last[0], t_ns,
+                    res_ns)  # fmt: skip
+    t_last[0] = t_ns
+
+
+@kernel
 def abs_measure(
     ring, head, count, t_ns, pitch, window_ns, degraded_age_ns, timeout_ns, res_ns, out, q
 ):
@@ -165,19 +178,21 @@ class ToothedWheels:
         self.ring = np.zeros((4, cfg.ring), dtype=np.int64)
         self.head = np.zeros(4, dtype=np.int64)
         self.count = np.zeros(4, dtype=np.int64)
-        self.t_ns = -1  # time of the last plant step, -1 before the first one
+        self.t_last = np.full(1, -1, dtype=np.int64)  # [ns] last plant step, -1 before one
+
+    @property
+    def t_ns(self) -> int:
+        """[ns] time of the last plant step, -1 before the first one."""
+        return int(self.t_last[0])
+
+    def step_arrays(self) -> tuple:
+        """The arguments of ``abs_step`` before ``omega`` (the compiled plant step's hook)."""
+        return (self.phi, self.omega_prev, self.j_next, self.ring, self.head, self.count,
+                self.bounds)  # fmt: skip
 
     def advance(self, omega: np.ndarray, t_ns: int) -> None:
         """Plant step to t_ns with wheel speeds ``omega`` (4,) [rad/s]."""
-        if self.t_ns < 0:
-            self.omega_prev[:] = omega
-            self.t_ns = t_ns
-            return
-        abs_advance(
-            self.phi, self.omega_prev, self.j_next, self.ring, self.head, self.count,
-            self.bounds, omega, self.t_ns, t_ns, self.cfg.timer_res_ns,
-        )  # fmt: skip
-        self.t_ns = t_ns
+        abs_step(*self.step_arrays(), omega, self.t_last, t_ns, self.cfg.timer_res_ns)
 
     def measure(self, t_ns: int, out: np.ndarray, quality: np.ndarray) -> None:
         """Write the four measured speeds [rad/s] and quality codes (views of length 4)."""

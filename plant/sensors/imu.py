@@ -28,11 +28,32 @@ import math
 
 import numpy as np
 
+from common.jit import kernel
 from plant import truth as T
 from plant.sensors import slots as S
 from plant.sensors.config import ImuConfig
 
 G = 9.80665  # [m/s^2] standard gravity
+
+
+@kernel
+def imu_sample(truth, bias, sigma, n, noisy, gravity, out) -> None:
+    """The IMU's reading of ``truth`` into ``out`` (module docstring); ``n`` (3,) holds the
+    sample's standard normal draws when ``noisy`` (scaled by ``sigma`` in place), else 0."""
+    ax = truth[T.AX]
+    ay = truth[T.AY]
+    r = truth[T.YAW_RATE]
+    if gravity:
+        st, ct = math.sin(truth[T.PITCH]), math.cos(truth[T.PITCH])
+        sp, cp = math.sin(truth[T.ROLL]), math.cos(truth[T.ROLL])
+        ax, ay, r = ct * ax - st * G, cp * ay + sp * (st * ax + ct * G), cp * ct * r
+    if noisy:
+        for i in range(3):
+            n[i] *= sigma[i]
+    out[S.AX] = ax + bias[0] + n[0]
+    out[S.AY] = ay + bias[1] + n[1]
+    out[S.YAW_RATE] = r + bias[2] + n[2]
+    out[S.IMU_QUALITY] = S.Q_OK
 
 
 class Imu:
@@ -54,22 +75,18 @@ class Imu:
         )
         self._noisy = bool(on and np.any(self.sigma > 0.0))
         self._gravity = bool(on and cfg.gravity)
-        self._n = np.zeros(3)
+        self.noise = np.zeros(3)  # the sample's draws (0 when not noisy)
+
+    def draw(self) -> None:
+        """The sample's random draws (3 standard normals into ``noise``) when noisy."""
+        if self._noisy:
+            self.rng.standard_normal(out=self.noise)
+
+    def kernel_args(self) -> tuple:
+        """The arguments of ``imu_sample`` after ``truth`` and before ``out``."""
+        return self.bias, self.sigma, self.noise, self._noisy, self._gravity
 
     def sample(self, truth: np.ndarray, out: np.ndarray) -> None:
         """Sample the IMU from ``truth`` into the measurement vector ``out``."""
-        ax = truth[T.AX]
-        ay = truth[T.AY]
-        r = truth[T.YAW_RATE]
-        if self._gravity:
-            st, ct = math.sin(truth[T.PITCH]), math.cos(truth[T.PITCH])
-            sp, cp = math.sin(truth[T.ROLL]), math.cos(truth[T.ROLL])
-            ax, ay, r = ct * ax - st * G, cp * ay + sp * (st * ax + ct * G), cp * ct * r
-        n = self._n
-        if self._noisy:
-            self.rng.standard_normal(out=n)
-            n *= self.sigma
-        out[S.AX] = ax + self.bias[0] + n[0]
-        out[S.AY] = ay + self.bias[1] + n[1]
-        out[S.YAW_RATE] = r + self.bias[2] + n[2]
-        out[S.IMU_QUALITY] = S.Q_OK
+        self.draw()
+        imu_sample(truth, *self.kernel_args(), out)

@@ -13,9 +13,23 @@ import math
 
 import numpy as np
 
+from common.jit import kernel
 from plant import truth as T
 from plant.sensors import slots as S
 from plant.sensors.config import SasConfig
+
+
+@kernel
+def sas_sample(truth, sigma, resolution, noise, out) -> None:
+    """The sensor's reading of ``truth`` into ``out``; ``noise`` (1,): the sample's standard
+    normal draw (read only when ``sigma > 0``)."""
+    v = truth[T.SWA]
+    if sigma > 0.0:
+        v += sigma * noise[0]
+    if resolution > 0.0:
+        v = resolution * math.floor(v / resolution + 0.5)
+    out[S.SWA] = v
+    out[S.SAS_QUALITY] = S.Q_OK
 
 
 class SteeringAngleSensor:
@@ -26,13 +40,18 @@ class SteeringAngleSensor:
         self.rng = rng
         self.sigma = cfg.sigma if cfg.enabled else 0.0  # [rad]
         self.resolution = cfg.resolution if cfg.enabled else 0.0  # [rad]
+        self.noise = np.zeros(1)  # the sample's draw
+
+    def draw(self) -> None:
+        """The sample's random draw (one standard normal into ``noise``) when noisy."""
+        if self.sigma > 0.0:
+            self.noise[0] = self.rng.standard_normal()
+
+    def kernel_args(self) -> tuple:
+        """The arguments of ``sas_sample`` after ``truth`` and before ``out``."""
+        return self.sigma, self.resolution, self.noise
 
     def sample(self, truth: np.ndarray, out: np.ndarray) -> None:
         """Sample the steering-wheel angle from ``truth`` into ``out``."""
-        v = truth[T.SWA]
-        if self.sigma > 0.0:
-            v += self.sigma * self.rng.standard_normal()
-        if self.resolution > 0.0:
-            v = self.resolution * math.floor(v / self.resolution + 0.5)
-        out[S.SWA] = v
-        out[S.SAS_QUALITY] = S.Q_OK
+        self.draw()
+        sas_sample(truth, *self.kernel_args(), out)

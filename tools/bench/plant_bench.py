@@ -1,9 +1,10 @@
 """Plant benchmark: simulated seconds per wall second of each vehicle model in lockstep.
 
 For each model the paper's scenario (10 s, vehicle 2) runs through ``Simulation.advance_to``
-step by step (driver, actuators, model, truth: everything a lockstep run does except the sensor
-listeners). Construction (numba compile or cache load, the multi-body settling) is timed
-separately and not counted. Targets: >= 5x real time (mb), >= 2x (mb_cr), >= 20x (twotrack).
+(driver, actuators, model, truth: everything a lockstep run does except the sensor listeners;
+on the compiled models whole batches of steps in one kernel, ``plant.fused``). Construction
+(numba compile or cache load, the multi-body settling) is timed separately and not counted.
+Targets: >= 100x real time (mb: issue 25's goal), >= 2x (mb_cr), >= 20x (twotrack).
 
 The multi-body model runs on both paths, measured in the same run: ``mb`` (compiled,
 ``plant.models.mb_compiled``) and ``mb_cr`` (the CommonRoad package, ``plant.models.multibody``),
@@ -13,6 +14,12 @@ each at three levels, so that the ratio and what is left of the plant's time can
     plant    the whole plant of a lockstep run: sim, the realistic sensor suite at every step
              (toothed-wheel ABS edges), its 100 Hz samples and the broadcaster encoding every
              input and truth frame (onto a bus that drops them)
+and, for mb only, plant and ECU together (``tools.embedded.EmbeddedRun`` in lockstep, the
+realistic sensors, truth frames on, no log): ``embedded`` on the copy-free lockstep bus (what
+campaigns use), ``embedded_virtual`` on python-can's virtual bus (what ``vecu run`` uses).
+Each level gives ``*_us_per_step`` (wall per 1 ms plant step), so the cost of each part is the
+difference of two levels: the model (model), the controls and batching (sim - model), the
+sensors and the broadcaster (plant - sim), the ECU and the bus (embedded - plant).
 ``compiled_over_package`` gives mb / mb_cr per level (``_cpu``: per CPU second of the process,
 steadier on a shared box). The package's right-hand side alone is also timed (4 calls a
 step), so that the package figure can be explained.
@@ -42,9 +49,9 @@ from plant.models.base import Command, ModelRangeError
 from plant.simulator import Simulation
 
 SCENARIO = "paper_braking_in_turn"
-# [sim s / wall s] mb: SPEC's lockstep figure for the multi-body plant (there with the ECU);
-# mb_cr: the package path's former target; twotrack: the lighter model's
-TARGETS = {"mb": 5.0, "mb_cr": 2.0, "twotrack": 20.0}
+# [sim s / wall s] mb: issue 25's goal for the multi-body plant (SPEC's lockstep figure, with
+# the ECU, is 5x); mb_cr: the package path's former target; twotrack: the lighter model's
+TARGETS = {"mb": 100.0, "mb_cr": 2.0, "twotrack": 20.0}
 LEVELS = ("model", "sim", "plant")
 # Largest |compiled - package| allowed per truth quantity over a whole run (SI units); both
 # paths evaluate the same floating-point expressions, so they agree bit for bit in practice.
@@ -99,6 +106,14 @@ def _plant_loop(model: str, end_s: float | None = None):
         bus.shutdown()
 
     return run, end
+
+
+def _embedded_loop(model: str, bus: str, end_s: float | None = None):
+    """(run, simulated ns): plant and ECU of ``vecu run`` in lockstep on ``bus``, no log."""
+    from tools.embedded import EmbeddedRun
+
+    er = EmbeddedRun(SCENARIO, model=model, bus=bus, duration=end_s)
+    return (lambda: er.run()), er.sim.duration_ns
 
 
 def _commands(model: str) -> list[Command]:
@@ -166,10 +181,17 @@ def _one(model: str, repeats: int, levels=("sim",)) -> dict:
         "meets_target": rt >= TARGETS[model],
     }
     cmds = _commands(model) if "model" in levels else []
-    loops = {"model": lambda: _model_loop(model, cmds), "plant": lambda: _plant_loop(model)}
+    loops = {
+        "model": lambda: _model_loop(model, cmds),
+        "plant": lambda: _plant_loop(model),
+        "embedded": lambda: _embedded_loop(model, "lockstep"),
+        "embedded_virtual": lambda: _embedded_loop(model, "virtual"),
+    }
     if "plant" in levels:
         _plant_loop(model, 0.05)[0]()  # warm-up: the sensor and codec kernels
-    for level in ("model", "plant"):
+    if "embedded" in levels:
+        _embedded_loop(model, "lockstep", 0.05)[0]()  # warm-up: the ECU's kernels
+    for level in loops:
         if level in levels:
             wall, cpu = _timed(loops[level], repeats)
             out[f"{level}_realtime_factor"] = _median(wall)
@@ -197,7 +219,7 @@ def run(
 ) -> dict:
     """Measure the models; write JSON to ``out_path`` if given; return the dict."""
     result = {
-        "mb": _one("mb", mb_repeats, LEVELS),
+        "mb": _one("mb", mb_repeats, (*LEVELS, "embedded", "embedded_virtual")),
         "mb_cr": _one("mb_cr", cr_repeats, LEVELS),
         "twotrack": _one("twotrack", tt_repeats),
     }
