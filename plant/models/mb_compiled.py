@@ -41,7 +41,7 @@ from plant import truth as T
 from plant.models import mb_eqs as E
 from plant.models import mb_params as P
 from plant.models.base import Command, ModelRangeError, resultant_torque
-from plant.models.multibody import DT, MAX_SETTLED, MIN_SPEED, SETTLE_TIME, mb_parameters
+from plant.models.multibody import DT, MAX_SETTLED, MIN_SPEED, SETTLE_TIME, set_vehicle
 from plant.variation import Variation
 
 # settled start states and their feedback (torques, loads) (this model's own cache)
@@ -197,16 +197,8 @@ class CompiledMultibodyModel:
     def __init__(
         self, vehicle: int = 2, rolling_resistance: float = 0.0, variation: Variation | None = None
     ) -> None:
-        self.variation = variation or Variation()
-        self.p = self.variation.apply_mb(mb_parameters(vehicle))  # the package's object
+        set_vehicle(self, vehicle, rolling_resistance, variation)  # the package's object p
         self.params = P.pack_mb_params(self.p)  # read once: the kernels' P_* vector
-        self.vehicle = vehicle
-        self.f_rr = float(rolling_resistance)  # [-] rolling-resistance coefficient
-        self.truth = T.new_truth()
-        self.mass = float(self.p.m)  # [kg]
-        self.radius = float(self.p.R_w)  # [m] effective wheel radius
-        self.wheel_inertia = float(self.p.I_y_w)  # [kg m^2]
-        self.wheelbase = float(self.p.a + self.p.b)  # [m]
         self.x = np.zeros(E.N_X)  # MB state (SAE, ``mb_eqs``)
         self._f0 = np.zeros(E.N_X)  # input-free derivative at x
         self._w = np.zeros(E.N_W)  # tire results at the last evaluated state

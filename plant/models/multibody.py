@@ -80,6 +80,21 @@ def mb_parameters(vehicle: int):
     return getattr(mod, f"parameters_vehicle{vehicle}")()
 
 
+def set_vehicle(model, vehicle: int, rolling_resistance: float, variation: Variation | None):
+    """What both multi-body models (the package's path and the compiled one) keep of their
+    car: the package's parameter object ``p`` (the variation applied), ``truth`` and the
+    figures the plant reads (mass, radius, wheel inertia, wheelbase)."""
+    model.variation = variation or Variation()
+    model.p = model.variation.apply_mb(mb_parameters(vehicle))
+    model.vehicle = vehicle
+    model.f_rr = float(rolling_resistance)  # [-] rolling-resistance coefficient
+    model.truth = T.new_truth()
+    model.mass = float(model.p.m)  # [kg]
+    model.radius = float(model.p.R_w)  # [m] effective wheel radius
+    model.wheel_inertia = float(model.p.I_y_w)  # [kg m^2]
+    model.wheelbase = float(model.p.a + model.p.b)  # [m]
+
+
 class MultibodyModel:
     """CommonRoad MB behind ``plant.models.base.VehicleModel`` (ISO truth, per-wheel torques)."""
 
@@ -88,15 +103,7 @@ class MultibodyModel:
     def __init__(
         self, vehicle: int = 2, rolling_resistance: float = 0.0, variation: Variation | None = None
     ) -> None:
-        self.variation = variation or Variation()
-        self.p = self.variation.apply_mb(mb_parameters(vehicle))
-        self.vehicle = vehicle
-        self.f_rr = float(rolling_resistance)  # [-] rolling-resistance coefficient
-        self.truth = T.new_truth()
-        self.mass = float(self.p.m)  # [kg]
-        self.radius = float(self.p.R_w)  # [m] effective wheel radius
-        self.wheel_inertia = float(self.p.I_y_w)  # [kg m^2]
-        self.wheelbase = float(self.p.a + self.p.b)  # [m]
+        set_vehicle(self, vehicle, rolling_resistance, variation)
         self.x: list[float] = [0.0] * N_MB  # MB state (SAE), a list: the package indexes it
         self._f0: list[float] = [0.0] * N_MB  # input-free derivative at x
         self._torque = np.zeros(4)  # [N m] resultant wheel torques of the current step

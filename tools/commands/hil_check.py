@@ -124,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
     from tools.hil import report, tolerances
     from tools.hil.checks import run_checks
     from tools.hil.rig import HilRig
-    from tools.rtsetup import prepare_realtime, release_realtime
+    from tools.rtsetup import realtime
     from tools.shutdown import StopFlag
 
     _check_args(args)
@@ -136,7 +136,6 @@ def run(args: argparse.Namespace) -> int:
         compile_notice("vecu hil-check", plant_kernels(args.model))
     sessions = []
     wall0 = time.perf_counter()
-    prepared = False
     try:
         rigs = [
             HilRig(
@@ -144,9 +143,7 @@ def run(args: argparse.Namespace) -> int:
             )
             for s in names
         ]
-        prepare_realtime(None)
-        prepared = True
-        with StopFlag() as stop:
+        with realtime(), StopFlag() as stop:  # the set-up released on any way out
             for name, rig in zip(names, rigs, strict=True):
                 print(
                     f"vecu hil-check: {name} ({rig.duration_s:.1f} s) on {where}", file=sys.stderr
@@ -171,8 +168,6 @@ def run(args: argparse.Namespace) -> int:
                 if stop():
                     break
     finally:
-        if prepared:  # the heap unfrozen again (a caller in the same process, a test)
-            release_realtime()
         bus.shutdown()
     settings = {
         "model": args.model,
