@@ -89,7 +89,7 @@ X_EKF = N_X_UIO
 # The ECU's integrity monitor (``ecu.runtime.integrity``) keeps its filters after the ekf block:
 # they are per-sensor states of the ECU, saved and reset with the observer's.
 X_INTEG = X_EKF + NK + 3 * NK * NK + 6 * NK + N_AUX
-N_INTEG = 100
+N_INTEG = 132
 N_X = X_INTEG + N_INTEG
 
 # ---- measured input u ----------------------------------------------------------------------

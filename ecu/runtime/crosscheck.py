@@ -5,7 +5,7 @@ and the axles' left/right consistency, on the held inputs u of the cycle (every 
 sensor is compared with what the others imply, low-passed over G_X_TAU:
     wheel yaw rates   r_f = (v_FR - v_FL) / (2 E_F cos d),  r_r = (v_RR - v_RL) / (2 E_R),
                       v_k = w_k R_k / (1 + s_k) with the expected slips s_k of the axles'
-                      shares of M ax (``integrity._expected_slips``)
+                      shares of M ax (``slips.expected_slips``)
     steps             ay, ax and the steering: a change no car makes in a cycle is held, then
                       its residual below judged at once (``steps``)
     gyro spike        |r_g - r_last| > G_GYRO_JUMP in one cycle (a car's yaw acceleration
@@ -178,11 +178,34 @@ EVIDENCE_AX = 1.0  # [m/s^2] |dv/dt| that shows the same for ax: a speed change
 AX_WHEELS_CLEAR = 0.3  # [m/s^2] ax - dv/dt less the learnt offset that clears an ax the
 # wheels' consistency named (its own limit's half, 0.75-1 m/s^2, let a 1 m/s^2 offset back in)
 I_AX_WHEELS = 94  # 1 while ax is out as named by the wheels' consistency (``integrity``)
+# The gyro outvoted (``_outvoted``): the gyro and the wheels' yaw rate r_w apart by more than a
+# limit, ay against r_g v as far, and ay agreeing with r_w v within this share of that gap: the
+# gyro is out, not ay. Judged in steady turning with its own limit VOTE_FLOOR + VOTE_REL |r_w|
+# (no slip allowance: two witnesses agree), and with G_GYRO_LIMIT when ay's own check trips
+# (measured: a gyro offset of 5 deg/s in a braking turn, vehicle 1, was named ACCEL_FAULT after
+# 1.2 s, the gyro after 3.1 s, its yaw angle 15 deg off sent VALID meanwhile). The limit: the
+# vote fired on no fault-free cycle of every shipped scenario x vehicles 1, 2 x realistic and
+# offsets presets down to 0.02 + 0.03 |r_w|, on 7 at 0.015 + 0.04 |r_w| (ramp steer, offsets,
+# vehicle 2); with it a 5 deg/s offset is out after 0.3-0.55 s, 2 deg/s after 0.5-2 s in a turn
+VOTE_SHARE = 0.5  # [-]
+VOTE_FLOOR = 0.02  # [rad/s]
+VOTE_REL = 0.05  # [-]
 LIMIT_HANDLING = 0.8  # [g] |r v| or |dv/dt| beyond: the accelerometers' checks hold (measured:
 # sine with dwell, vehicle 2, Monte Carlo cars: at |r v| 0.9 g the inside front wheel spun up
 # 11 % in 0.1 s, the wheels' dv/dt read +4.7 m/s^2 and ax, then ay, were flagged on 6 of 24 runs)
 DVDT_MAX = 12.0  # [m/s^2] a per-cycle change of the median speed beyond: a step, not taken
 DVDT_TAU = 0.1  # [s] low-pass of dv/dt (the ax substitute: ABS ripple differentiated)
+
+
+@kernel
+def _outvoted(x, g: int, v: float, lim: float) -> bool:
+    """Two out of three: the gyro and the wheels' yaw rate r_w apart by more than ``lim``
+    [rad/s], ay against the gyro as far, and ay agreeing with r_w within VOTE_SHARE of that
+    (low-passed residuals: r_g - r_w, and ay / tilt - r_g v over v; ``v`` [m/s] > 0)."""
+    a_w = 0.5 * (x[g + I_GF] + x[g + I_GR])  # r_g - r_w
+    b_v = x[g + I_AYR] / v  # ay / (tilt v) - r_g
+    c_w = b_v + a_w  # ay / (tilt v) - r_w: ay against the wheels
+    return abs(a_w) > lim and abs(b_v) > lim and abs(c_w) < VOTE_SHARE * abs(a_w)
 
 
 @kernel
@@ -250,11 +273,19 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     was = (flags_prev & XF_GYRO) != 0
     gyro_bad = was
     if judged:
-        bf = judge(x, g + I_GF, rg - r_f, a, lim_g, was, True)
-        br = judge(x, g + I_GR, rg - r_r, a, lim_g, was, True)
+        # a gyro that was out is cleared only in mild driving, where lim_g has no allowance
+        # for the slips (measured: a 5 deg/s offset cleared at a brake onset in a turn, where
+        # half of lim_g grew beyond it, and its yaw rate went out VALID 0.09 rad/s off)
+        mild = acc <= 0.4 and drdt < EVIDENCE_DRDT
+        bf = judge(x, g + I_GF, rg - r_f, a, lim_g, was, mild)
+        br = judge(x, g + I_GR, rg - r_r, a, lim_g, was, mild)
         wheels_agree = not judge(x, g + I_GFR, r_f - r_r, a, lim_g, False, True)
         same_way = x[g + I_GF] * x[g + I_GR] > 0.0
         gyro_bad = (bf and br and same_way and wheels_agree) if not was else (bf or br)
+        if not gyro_bad and wheels_agree and same_way and drdt < EVIDENCE_DRDT and v > 5.0:
+            # outvoted: ay (last cycle's residual) agrees with the wheels, both against it
+            lim_v = VOTE_FLOOR + VOTE_REL * abs(r_f + r_r) * 0.5
+            gyro_bad = _outvoted(x, g, v, lim_v)
     if frozen_gyro(x, x[g + I_RAW], 0.5 * (r_f + r_r), judged):
         gyro_bad = True  # its reading froze while the wheels' yaw rate moved (``steps``)
     if c[C_GYRO_SCALE] > 0:
@@ -298,9 +329,22 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         else:
             lim_ay = cfg[G_AY_LIMIT] + 0.3 * big + 0.3 * abs(v) * drdt
         steady_turn = abs(rv) > EVIDENCE_AY and drdt < EVIDENCE_DRDT
-        if seed & SEED_AY:
+        if seed & SEED_AY or (gyro_bad and not was):
+            # (a gyro out since this cycle: ay's residual restarts from the wheels' yaw rate)
             seed_residual(x, g + I_AYR, u[ob.AY] / tilt - rv)
         ay_bad = judge(x, g + I_AYR, u[ob.AY] / tilt - rv, a, lim_ay, ay_bad, steady_turn)
+        newly_ay = ay_bad and not flags_prev & XF_AY
+        # ay found off against the gyro: the wheels' yaw rate is the third vote
+        voted = newly_ay and judged and not gyro_bad and v > 1.0
+        if voted and _outvoted(x, g, v, cfg[G_GYRO_LIMIT]):
+            gyro_bad = True  # the gyro it is: ay agrees with the wheels
+            flags |= XF_GYRO | XF_YAW_LOST
+            r_ref = 0.5 * (r_f + r_r)
+            u[ob.YAW_RATE] = r_ref
+            out |= 1 << OUT_GYRO
+            rv = r_ref * v
+            seed_residual(x, g + I_AYR, u[ob.AY] / tilt - rv)
+            ay_bad = False
         if known:  # an offset the transient limit lets through (``aysteady``)
             res_s = u[ob.AY] - rv * tilt - x[g + I_GYRO_OFS + 1]  # in ay's units
             ay_bad = ay_steady(x, g, res_s, rv, steady_turn, p[P_G]) or ay_bad

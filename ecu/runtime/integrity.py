@@ -2,6 +2,8 @@
 
 Runs inside the compiled cycle (``ecu.runtime.cycle``), on the held inputs u of the cycle:
   ``check_wheels`` (before the observer step)
+    frozen       a wheel's reading repeated exactly while the others' speed moved: named at
+                 once (``frozenwheel``)
     spike        a wheel speed further than G_SPIKE_ABS + G_SPIKE_REL w from the observer's
                  prediction w^ (x[W], every mode keeps it) is replaced by the prediction
                  (zero innovation: T^ and the forces hold), at most G_SPIKE_MAX samples in a row
@@ -60,10 +62,8 @@ import numpy as np
 
 from common.jit import kernel
 from ecu.observer import slots as ob
-from ecu.observer.ekf_params import P_K_BBAL, P_K_DSPLIT, P_K_PRESENT, P_K_TIRE
 from ecu.observer.ekf_slots import A_OUT, XAUX
-from ecu.observer.model import wheel_load
-from ecu.observer.params import P_C1, P_C2, P_C3, P_EF, P_ER, P_H, P_LF, P_LR, P_M, P_RR
+from ecu.observer.params import P_EF, P_ER, P_RR
 from ecu.runtime.crosscheck import (
     I_AX_SUB,
     I_AY_SUB,
@@ -84,6 +84,8 @@ from ecu.runtime.crosscheck import I_AX_WHEELS as I_X_AX_WHEELS
 from ecu.runtime.crosscheck import I_DVDT as I_X_DVDT
 from ecu.runtime.crosscheck import I_PRIMED as I_X_PRIMED
 from ecu.runtime.frontrear import I_VREF_SET, front_rear, ground_speed
+from ecu.runtime.frozenwheel import frozen_wheels
+from ecu.runtime.slips import expected_slips
 from ecu.runtime.slots import (
     C_AXLE_FLAG,
     C_CYCLES,
@@ -153,38 +155,6 @@ MILD_AY = 5.0  # [m/s^2]
 
 
 @kernel
-def _slip_stiffness(p, k: int) -> float:
-    """Longitudinal slip stiffness per unit load [1/unit slip] of the vehicle's tire model."""
-    if p[P_K_PRESENT] == 1.0:
-        return p[P_K_TIRE + 2]
-    return p[P_C1 + k] * p[P_C2 + k] - p[P_C3 + k]
-
-
-@kernel
-def _expected_slips(u, p, out) -> float:
-    """Slip of each wheel if the axle's share of M ax is split equally left and right.
-
-    Returns the smallest wheel load as a share of its static load (quasi-static, eq. 16).
-    """
-    ax = u[ob.AX]
-    if p[P_K_PRESENT] == 1.0:
-        front = p[P_K_BBAL] if ax < 0.0 else p[P_K_DSPLIT]
-    else:
-        front = 0.6 if ax < 0.0 else 0.5
-    share_f = p[P_LR] / (p[P_LF] + p[P_LR])
-    least = 1.0
-    for k in range(4):
-        share = front if k < 2 else 1.0 - front
-        fx = 0.5 * share * p[P_M] * ax
-        fz = wheel_load(p, k, ax, u[ob.AY], share_f, p[P_H])
-        fz0 = wheel_load(p, k, 0.0, 0.0, share_f, p[P_H])
-        least = min(least, fz / fz0)
-        stiff = _slip_stiffness(p, k) * fz
-        out[k] = fx / stiff if stiff > 1.0 else 0.0
-    return least
-
-
-@kernel
 def reprime(x) -> None:
     """After cycles without the observer (an outage): the monitors' previous-cycle states
     (speeds, rates, the speed reference) start again from the next cycle's inputs."""
@@ -223,6 +193,7 @@ def check_wheels(u, x, p, c, cfg) -> None:
     left/right consistency (module docstring); replaces bad samples in u and tells the ekf
     mode which inputs are out of its filter (``ekf_slots.A_OUT``)."""
     g = ob.X_INTEG
+    frozen = frozen_wheels(u, x, p, c)  # on the readings as decoded (``frozenwheel``)
     spiked = _spikes(u, x, c, cfg)
     slips = x[g + I_SLIPS : g + I_SLIPS + 4]
     # an accelerometer out since an earlier cycle: its substitutes give the slips, which the
@@ -233,7 +204,7 @@ def check_wheels(u, x, p, c, cfg) -> None:
         u[ob.AY] = x[g + I_AY_SUB]
     if c[C_XFLAGS] & XF_AX:
         u[ob.AX] = x[g + I_AX_SUB]
-    least = _expected_slips(u, p, slips)
+    least = expected_slips(u, p, slips)
     u[ob.AY], u[ob.AX] = ay_raw, ax_raw
     v = 0.0
     for k in range(4):
@@ -245,7 +216,7 @@ def check_wheels(u, x, p, c, cfg) -> None:
     if out & ((1 << OUT_AX) | (1 << OUT_AY)):
         # an accelerometer out: the slips its shares of M ax and the loads gave were wrong too
         # (measured: ay's sign flipped mirrored the loads, and the left/right check blamed FL)
-        least = _expected_slips(u, p, slips)
+        least = expected_slips(u, p, slips)
         held = abs(v) < cfg[G_CONS_VMIN] or least < LIFT_SHARE
     mild = not held and abs(u[ob.AX]) < MILD_AX and abs(u[ob.AY]) < MILD_AY
     # the second hypothesis: the slips with ax the wheels' own dv/dt plus the offset (or grade)
@@ -260,7 +231,7 @@ def check_wheels(u, x, p, c, cfg) -> None:
             slips_alt[k] = slips[k]
     else:
         u[ob.AX] = ax_alt
-        _expected_slips(u, p, slips_alt)
+        expected_slips(u, p, slips_alt)
         u[ob.AX] = ax_taken
     ax_explains = False
     xflags = front_rear(u, x, p, c, cfg, slips, v, mild)
@@ -294,6 +265,12 @@ def check_wheels(u, x, p, c, cfg) -> None:
         bad = abs(dl) > cfg[G_CONS_LIMIT] or abs(dm) > cfg[G_CONS_MILD]
         if flagged:
             bad = abs(dl) > cfg[G_CONS_CLEAR] or abs(dm) > 0.5 * cfg[G_CONS_MILD] or not mild
+        stuck = (frozen >> kl) & 3
+        if stuck and not flagged:
+            c[C_INCONSISTENT + (kl if stuck & 1 else kr)] = 1  # named, not voted
+            flagged = bad = True
+        elif stuck:
+            bad = True
         if bad and not flagged:
             # both axles off the gyro the same way, by about as much: the gyro's fault, not a
             # wheel's (``crosscheck`` judges it); one axle off alone is a wheel

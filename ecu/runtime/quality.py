@@ -7,7 +7,8 @@ start VALID and are lowered by these rules (the worst wins):
     observer not converged (y[CONVERGED] == 0)     every estimate but Fz        DEGRADED
     wheel k flagged SPIKE (integrity, last 1 s)      T_k, FX_k                    DEGRADED
     wheel k flagged INCONSISTENT                     T_k, FX_k, FY_k              INVALID
-                                                     VX, VY, SIDESLIP             DEGRADED
+                                                     VX, VY, SIDESLIP,            DEGRADED
+                                                     the other FX_*, T_*
     gyro offset beyond its range                     YAW_RATE, YAW_ANGLE          INVALID
                                                      VY, SIDESLIP, FY_*           DEGRADED
     ay offset beyond its range                       VY, SIDESLIP, FY_*, FZ_*     DEGRADED
@@ -246,6 +247,7 @@ def apply_quality(valid: bool, io, x, y, c, cfg, out_val, q) -> None:
             if i < QI_FZ:
                 _lower(q, i, Q_DEGRADED)
     sensor_fault = False
+    wheel_out = False
     for k in range(4):
         ws = WS_OK
         if cyc < c[C_SPIKE_UNTIL + k]:
@@ -254,6 +256,7 @@ def apply_quality(valid: bool, io, x, y, c, cfg, out_val, q) -> None:
             _lower(q, QI_FX + k, Q_DEGRADED)
         if c[C_INCONSISTENT + k] > 0 or c[C_AXLE_FLAG + k // 2] > 0:
             ws = WS_INCONSISTENT
+            wheel_out = True
             for base in (QI_T, QI_FX, QI_FY):
                 _lower(q, base + k, Q_INVALID)
             for i in (QI_VX, QI_VY, QI_BETA):
@@ -264,6 +267,11 @@ def apply_quality(valid: bool, io, x, y, c, cfg, out_val, q) -> None:
         if valid and y[ob.QUALITY + k] == ob.Q_PAST_PEAK:
             for base in (QI_T, QI_FX, QI_FY):
                 _lower(q, base + k, Q_DEGRADED)
+    if wheel_out:
+        # three wheels: the others' torques and Fx rest on the brake / drive pattern with one
+        # wheel less (measured: RR 3 % off and out, braking in a turn, vehicle 1, ekf: the
+        # other wheels' Fx 0.041 -> 0.091 relative, torque 14 -> 42 N m RMS): not VALID
+        _fx_and_torques(q, Q_DEGRADED)
     flags = c[C_OFFSET_FLAGS]
     if flags & OFS_GYRO:
         _gyro_wrong(q)

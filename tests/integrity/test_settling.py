@@ -4,8 +4,9 @@ multi-body plant (vehicle 2, realistic sensors, straight at 20 m/s).
 
 An input found wrong fed the estimates until it was found: for the settling period every
 estimate but the loads is sent no better than DEGRADED, also those the wheel's own rules leave
-VALID (the yaw rate and angle, the other wheels' torques and forces); after it, those are
-VALID again while the wheel itself stays out.
+VALID (the yaw rate and angle, the other wheels' lateral forces); after it, those are VALID
+again while the wheel itself stays out, and the other wheels' torques and Fx stay DEGRADED
+(three wheels: the brake and drive pattern with one wheel less, ``quality``).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import pytest
 
 from ecu.observer import MODE_EKF, MODE_PAPER
 from ecu.runtime.iomap import N_QUALITY, O_Q, O_WS_FAULT, QI_FX, QI_FY, QI_FZ, QI_R, QI_T, QI_YAW
-from ecu.runtime.quality import Q_VALID, WS_INCONSISTENT
+from ecu.runtime.quality import Q_DEGRADED, Q_VALID, WS_INCONSISTENT
 from ecu.runtime.slots import DEFAULTS, G_SETTLE_CYCLES
 from plant.sensors.config import PRESETS
 from plant.sensors.faults import SensorFault
@@ -57,6 +58,8 @@ def test_every_estimate_but_the_loads_settles_after_a_wheel_is_taken_out(mode: s
     assert (settling != Q_VALID).all(), "an estimate sent VALID while the others settle"
     late = q[i0 + SETTLE + 10 :]
     assert late.shape[0] > 50
-    others = [QI_R, QI_YAW, *(b + k for b in (QI_T, QI_FX, QI_FY) for k in range(3))]
+    others = [QI_R, QI_YAW, *(QI_FY + k for k in range(3))]
     assert (late[:, others] == Q_VALID).all(), "after settling they are VALID again"
+    three = [b + k for b in (QI_T, QI_FX) for k in range(3)]
+    assert (late[:, three] == Q_DEGRADED).all(), "the others' Fx and torques: three wheels"
     assert (late[:, [QI_T + RR, QI_FX + RR, QI_FY + RR]] != Q_VALID).all(), "RR stays out"
