@@ -35,3 +35,19 @@ def test_one_fault_one_scenario_gives_complete_rows(tmp_path):
     doc = json.loads(out.read_text())
     assert doc["rows"][1]["fault"] == "gyro_stuck"
     assert "| gyro_stuck | ekf | " in out.with_suffix(".md").read_text()
+
+
+@pytest.mark.slow
+def test_each_seed_is_scored_against_its_own_fault_free_run(tmp_path):
+    """Two sensor seeds: two references and two faulty rows; each faulty row's reference is
+    the fault-free run of its own seed (the noise differs, so the references differ)."""
+    res = ib.run(None, faults=("gyro_stuck",), scenarios=("paper_braking_in_turn",),
+                 vehicles=(2,), modes=("ekf",), seeds=(0, 1), duration=2.5,
+                 workers=1)  # fmt: skip
+    rows = {(r["fault"], r["seed"]): r for r in res["rows"]}
+    assert set(rows) == {("none", 0), ("none", 1), ("gyro_stuck", 0), ("gyro_stuck", 1)}
+    assert rows[("none", 0)]["valid"] != rows[("none", 1)]["valid"]
+    for seed in (0, 1):
+        assert rows[("gyro_stuck", seed)]["ref_valid"] == rows[("none", seed)]["valid"]
+    assert res["settings"]["seeds"] == [0, 1]
+    assert "seeds 0, 1" in ib.markdown(res)

@@ -2,9 +2,9 @@
 
 For each catalogue fault (``plant.sensors.faults.catalogue()``, onset 2 s) x scenario (the
 accuracy bench's test set) x CommonRoad vehicle (1, 2) x observer mode, one lockstep run on the
-multi-body plant with realistic sensors (seed 0), and the fault-free run of each (scenario,
-vehicle, mode) as its reference (fault ``"none"``). Runs are independent, one per worker task
-(at most 2 worker processes). Figures of a faulty row:
+multi-body plant with realistic sensors (seed 0, or ``--seeds N``: 0..N-1), and the fault-free
+run of each (scenario, vehicle, mode, seed) as its reference (fault ``"none"``). Runs are
+independent, one per worker task (at most 2 worker processes). Figures of a faulty row:
 
     detect_s       [s]  first cycle at or after the onset with SENSOR_FAULT = 1, minus the
                         onset; None: never flagged
@@ -27,7 +27,7 @@ Every row (the references too): ``false_alarm_share`` [-] share of cycles with S
 first VALID cycle (the start-up) on; on a fault-free run both are false alarms.
 
     python -m tools.bench.integrity OUT.json [--md docs/INTEGRITY.md] [--readme README.md]
-        [--quick] [--faults a,b] [--workers 2] [--duration S]
+        [--quick] [--faults a,b] [--workers 2] [--duration S] [--seeds N] [--modes a,b]
 
 ``--quick``: paper_braking_in_turn, vehicle 2, ekf and paper modes. Writes OUT.json (settings,
 git commit, one row per (fault, scenario, vehicle, mode)), a Markdown report (``--md``,
@@ -197,24 +197,25 @@ def run(
     scenarios: tuple[str, ...] = TEST,
     vehicles: tuple[int, ...] = VEHICLES,
     modes: tuple[str, ...] = MODES,
-    seed: int = 0,
+    seeds: tuple[int, ...] = (0,),
     duration: float | None = None,
     workers: int = MAX_WORKERS,
     md_path: str | Path | None = None,
     readme: str | Path | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
-    """Every (fault, scenario, vehicle, mode) and its reference; writes what paths are given."""
+    """Every (fault, scenario, vehicle, mode, seed) and its reference (the same but the fault);
+    writes what paths are given."""
     names = tuple(catalogue()) if faults is None else faults
-    tasks = [(f, s, v, m) for f in (NONE, *names) for s in scenarios for v in vehicles
-             for m in modes]  # fmt: skip
+    tasks = [(f, s, v, m, seed) for f in (NONE, *names) for s in scenarios for v in vehicles
+             for m in modes for seed in seeds]  # fmt: skip
     _warm(modes)
     rows: list[dict[str, Any]] = []
     with cf.ProcessPoolExecutor(max_workers=max(1, min(workers, MAX_WORKERS))) as ex:
-        futures = {ex.submit(measure, *t, seed, duration): t for t in tasks}
+        futures = {ex.submit(measure, *t, duration): t for t in tasks}
         try:
             for fut in cf.as_completed(futures):
-                f, s, v, m = futures[fut]
+                f, s, v, m, seed = futures[fut]
                 try:
                     row = fut.result()
                 except Exception as exc:  # one run that cannot run is recorded, the rest go on
@@ -227,13 +228,13 @@ def run(
             ex.shutdown(wait=True, cancel_futures=True)
             raise
     order = {t: i for i, t in enumerate(tasks)}
-    rows.sort(key=lambda r: order[(r["fault"], r["scenario"], r["vehicle"], r["mode"])])
-    refs = {(r["scenario"], r["vehicle"], r["mode"]): r for r in rows if r["fault"] == NONE}
+    rows.sort(key=lambda r: order[_key(r)])
+    refs = {_key(r)[1:]: r for r in rows if r["fault"] == NONE}
     for r in rows:
         if r["fault"] != NONE and not r.get("error"):
-            r |= compare(r, refs.get((r["scenario"], r["vehicle"], r["mode"])))
+            r |= compare(r, refs.get(_key(r)[1:]))
     result = {
-        "settings": {"model": "mb", "sensors": "realistic", "seed": seed, "bus": "lockstep",
+        "settings": {"model": "mb", "sensors": "realistic", "seeds": list(seeds), "bus": "lockstep",
                      "duration": duration, "faults": list(names), "scenarios": list(scenarios),
                      "vehicles": list(vehicles), "modes": list(modes), "tolerance": TOLERANCE,
                      "goals": GOALS, "blame_window_s": BLAME_WINDOW_S} | git_commit(),
@@ -314,12 +315,21 @@ def _fmt(v: float | None, fmt: str = "{:.2f}") -> str:
     return "-" if v is None else fmt.format(v)
 
 
+def _key(row: dict[str, Any]) -> tuple:
+    return row["fault"], row["scenario"], row["vehicle"], row["mode"], row.get("seed", 0)
+
+
+def _seeds_text(st: dict[str, Any]) -> str:
+    seeds = st.get("seeds", [st.get("seed", 0)])
+    return f"seed {seeds[0]}" if len(seeds) == 1 else f"seeds {', '.join(map(str, seeds))}"
+
+
 def _settings_text(result: dict[str, Any]) -> str:
     st = result["settings"]
     commit = (st.get("commit") or "?")[:10] + (" + local changes" if st.get("dirty") else "")
     vehicles = ", ".join(map(str, st["vehicles"]))
     return (f"Scenarios {', '.join(st['scenarios'])}; vehicles {vehicles}; multi-body plant, "
-            f"realistic sensors, seed {st['seed']}, faults from 2 s; commit {commit}. Ratio: a "
+            f"realistic sensors, {_seeds_text(st)}, faults from 2 s; commit {commit}. Ratio: a "
             "figure over what was sent VALID, faulty / fault-free run; bold: above "
             f"{TOLERANCE:g}x and the SPEC goal in some cell (MISS, cells counted).")  # fmt: skip
 
@@ -376,6 +386,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--faults", default=None, help="catalogue cases (default: all)")
     ap.add_argument("--workers", type=int, default=MAX_WORKERS, choices=range(1, 3))
     ap.add_argument("--duration", type=float, default=None, help="[s] cap on every scenario")
+    ap.add_argument("--seeds", type=int, default=1, help="sensor seeds 0..N-1 (default 1: seed 0)")
+    ap.add_argument("--modes", default=",".join(MODES), help=f"of {', '.join(MODES)}")
     args = ap.parse_args(sys.argv[1:] if argv is None else argv)
     try:
         faults = tuple(f for f in args.faults.split(",") if f) if args.faults else None
@@ -383,6 +395,11 @@ def main(argv: list[str] | None = None) -> int:
         if unknown:
             raise UserError(f"--faults: {', '.join(unknown)} not in the catalogue; its cases "
                             f"are {', '.join(catalogue())}")  # fmt: skip
+        modes = tuple(m for m in args.modes.split(",") if m)
+        if not modes or any(m not in MODES for m in modes):
+            raise UserError(f"--modes {args.modes!r}: give some of {', '.join(MODES)}")
+        if not 1 <= args.seeds <= 100:
+            raise UserError(f"--seeds must be a count from 1 to 100, got {args.seeds}")
         if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
             raise UserError(f"--duration must be a number of seconds > 0, got {args.duration}")
         check_output_file(args.out, "OUT")
@@ -392,9 +409,10 @@ def main(argv: list[str] | None = None) -> int:
     except (UserError, ValueError, OSError) as exc:
         sys.stderr.write(f"python -m tools.bench.integrity: {exc}\n")
         return 2
-    sel = QUICK if args.quick else {}
+    sel = QUICK if args.quick else {"modes": modes}
     res = run(args.out, faults, workers=args.workers, duration=args.duration, md_path=args.md,
               readme=args.readme, progress=lambda s: sys.stderr.write(s + "\n"),
+              seeds=tuple(range(args.seeds)),
               **sel)  # fmt: skip
     sys.stdout.write(summary_table(res) + "\n")
     return 0
