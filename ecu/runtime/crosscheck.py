@@ -95,6 +95,7 @@ from ecu.runtime.steering import (
 )
 from ecu.runtime.steps import (
     HELD_AX,
+    HELD_AY,
     I_AX_OPPOSITE,
     I_LAST,
     N_STEP_STATES,
@@ -181,15 +182,20 @@ I_AX_WHEELS = 94  # 1 while ax is out as named by the wheels' consistency (``int
 # The gyro outvoted (``_outvoted``): the gyro and the wheels' yaw rate r_w apart by more than a
 # limit, ay against r_g v as far, and ay agreeing with r_w v within this share of that gap: the
 # gyro is out, not ay. Judged in steady turning with its own limit VOTE_FLOOR + VOTE_REL |r_w|
-# (no slip allowance: two witnesses agree), and with G_GYRO_LIMIT when ay's own check trips
-# (measured: a gyro offset of 5 deg/s in a braking turn, vehicle 1, was named ACCEL_FAULT after
-# 1.2 s, the gyro after 3.1 s, its yaw angle 15 deg off sent VALID meanwhile). The limit: the
-# vote fired on no fault-free cycle of every shipped scenario x vehicles 1, 2 x realistic and
-# offsets presets down to 0.02 + 0.03 |r_w|, on 7 at 0.015 + 0.04 |r_w| (ramp steer, offsets,
-# vehicle 2); with it a 5 deg/s offset is out after 0.3-0.55 s, 2 deg/s after 0.5-2 s in a turn
+# (no slip allowance: two witnesses agree; not while ay is out or held), and with
+# G_GYRO_LIMIT when ay's own check trips (measured: a gyro offset of 5 deg/s in a braking turn,
+# vehicle 1, was named ACCEL_FAULT after 1.2 s, the gyro after 3.1 s, its yaw angle 15 deg off
+# sent VALID meanwhile). The limit: on every shipped scenario x vehicles 1, 2 x realistic and
+# offsets presets, the vote fired on no fault-free cycle down to 0.02 + 0.03 |r_w|, on 7 at
+# 0.015 + 0.04 |r_w|; but a calibration that does not fit the car (the two-track plant, whose
+# IMU reads no roll gravity and whose track differs, driven with the multi-body car's file)
+# makes ay and the wheels both off the gyro in proportion to r, and at 0.05 |r_w| the gyro
+# was named in a braking turn and a calibration drive: VOTE_REL leaves disagreements in
+# proportion to r below 15 % to the speed-scale check. A 5 deg/s offset is out after
+# 0.4-0.55 s in a steady turn
 VOTE_SHARE = 0.5  # [-]
 VOTE_FLOOR = 0.02  # [rad/s]
-VOTE_REL = 0.05  # [-]
+VOTE_REL = 0.15  # [-]
 LIMIT_HANDLING = 0.8  # [g] |r v| or |dv/dt| beyond: the accelerometers' checks hold (measured:
 # sine with dwell, vehicle 2, Monte Carlo cars: at |r v| 0.9 g the inside front wheel spun up
 # 11 % in 0.1 s, the wheels' dv/dt read +4.7 m/s^2 and ax, then ay, were flagged on 6 of 24 runs)
@@ -282,7 +288,9 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         wheels_agree = not judge(x, g + I_GFR, r_f - r_r, a, lim_g, False, True)
         same_way = x[g + I_GF] * x[g + I_GR] > 0.0
         gyro_bad = (bf and br and same_way and wheels_agree) if not was else (bf or br)
-        if not gyro_bad and wheels_agree and same_way and drdt < EVIDENCE_DRDT and v > 5.0:
+        ay_witness = not flags_prev & XF_AY and not c[C_HELD] & HELD_AY  # (ay out: no vote)
+        steady = drdt < EVIDENCE_DRDT and v > 5.0
+        if not gyro_bad and wheels_agree and same_way and steady and ay_witness:
             # outvoted: ay (last cycle's residual) agrees with the wheels, both against it
             lim_v = VOTE_FLOOR + VOTE_REL * abs(r_f + r_r) * 0.5
             gyro_bad = _outvoted(x, g, v, lim_v)
