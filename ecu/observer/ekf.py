@@ -63,7 +63,8 @@ from ecu.observer.ekf_model import (
 )
 from ecu.observer.ekf_params import (
     P_K_RRA,
-    P_K_TIRE,
+    P_KT_PEAK_X,
+    P_KT_PEAK_Y,
 )
 from ecu.observer.ekf_slots import (
     A_CONV_T,
@@ -260,7 +261,6 @@ def _publish(x, u, p, y, dtc: float) -> None:
     y[S.OFS_LEARNT] = 1.0 if aux[A_LEARN_T] >= p[L_AFTER] else 0.0
     # loads at the end of the cycle (the filters have advanced), for the estimates' instant
     ax_c, ay_c = body_accels(u, aux, xk, p)
-    t = P_K_TIRE
     observable = abs(xk[KVX]) >= p[P_V_LOW]
     roll, _ = body_tilt(aux, p)
     d_lead = _vec(x, 0)  # road-wheel angles at the estimate instant (work vector, free here)
@@ -286,8 +286,8 @@ def _publish(x, u, p, y, dtc: float) -> None:
         # and the tire pseudo-measurement carries little; flagged like the paper's Q_PAST_PEAK
         q = S.Q_OK
         if fz > 0.0:
-            ux = xk[KFX + k] / (p[t] * fz)
-            uy = xk[KFY + k] / (p[t + 4] * fz)
+            ux = xk[KFX + k] / (p[P_KT_PEAK_X] * fz)
+            uy = xk[KFY + k] / (p[P_KT_PEAK_Y] * fz)
             if ux * ux + uy * uy > USAGE_PEAK * USAGE_PEAK:
                 q = S.Q_PAST_PEAK
         if not observable:

@@ -55,9 +55,32 @@ from ecu.observer.ekf_params import (
     P_K_DSPLIT,
     P_K_GRAV,
     P_K_LOADS,
-    P_K_NOISE,
-    P_K_SUSP,
-    P_K_TIRE,
+    P_K_TAU_T,
+    P_KS_HEAVE_W,
+    P_KS_HEAVE_Z,
+    P_KS_PITCH_GRAD,
+    P_KS_PITCH_W,
+    P_KS_PITCH_Z,
+    P_KS_ROLL_GRAD,
+    P_KS_ROLL_W,
+    P_KS_ROLL_Z,
+    P_KT_CAMBER_ROLL,
+    P_KT_COMB_BX,
+    P_KT_COMB_BY,
+    P_KT_COMB_CX,
+    P_KT_COMB_CY,
+    P_KT_CURV_X,
+    P_KT_CURV_Y,
+    P_KT_LOAD_PEAK_X,
+    P_KT_LOAD_PEAK_Y,
+    P_KT_LOAD_STIFF_Y,
+    P_KT_NOMINAL_LOAD,
+    P_KT_PEAK_X,
+    P_KT_PEAK_Y,
+    P_KT_SHAPE_X,
+    P_KT_SHAPE_Y,
+    P_KT_STIFF_X,
+    P_KT_STIFF_Y,
 )
 from ecu.observer.ekf_slots import (
     A_AXF,
@@ -93,9 +116,6 @@ from ecu.observer.params import (
     P_V_MIN,
 )
 
-# slot of torque_rate_tau in the noise block (ekf_params.NOISE order)
-P_K_TAU_T = P_K_NOISE + 16
-
 
 @kernel
 def wheel_xy(p, k: int):
@@ -121,24 +141,24 @@ def torque_pattern(p, i: int, j: int) -> float:
 @kernel
 def tire_forces(p, kappa: float, alpha: float, fz: float, roll: float):
     """(Fx0, Fy0) [N] of the tire model (module docstring) at load ``fz`` and body ``roll``."""
-    t = P_K_TIRE
     fz = fz if fz > 0.0 else 0.0
-    fzn = p[t + 16]
+    fzn = p[P_KT_NOMINAL_LOAD]
     dfz = (fz - fzn) / fzn
-    dx = p[t] * (1.0 + p[t + 12] * dfz)
-    dy = p[t + 4] * (1.0 + p[t + 13] * dfz)
+    dx = p[P_KT_PEAK_X] * (1.0 + p[P_KT_LOAD_PEAK_X] * dfz)
+    dy = p[P_KT_PEAK_Y] * (1.0 + p[P_KT_LOAD_PEAK_Y] * dfz)
     dx = dx if dx > 0.05 else 0.05
     dy = dy if dy > 0.05 else 0.05
-    cx, ex, cy, ey = p[t + 1], p[t + 3], p[t + 5], p[t + 7]
-    bx = p[t + 2] / (cx * dx)
-    by = p[t + 6] * (1.0 + p[t + 14] * dfz) / (cy * dy)
+    cx, ex = p[P_KT_SHAPE_X], p[P_KT_CURV_X]
+    cy, ey = p[P_KT_SHAPE_Y], p[P_KT_CURV_Y]
+    bx = p[P_KT_STIFF_X] / (cx * dx)
+    by = p[P_KT_STIFF_Y] * (1.0 + p[P_KT_LOAD_STIFF_Y] * dfz) / (cy * dy)
     bk = bx * kappa
     fx0 = dx * math.sin(cx * math.atan(bk - ex * (bk - math.atan(bk))))
     ba = by * alpha
     fy0 = dy * math.sin(cy * math.atan(ba - ey * (ba - math.atan(ba))))
-    gx = math.cos(p[t + 9] * math.atan(p[t + 8] * alpha))
-    gy = math.cos(p[t + 11] * math.atan(p[t + 10] * kappa))
-    return fz * fx0 * gx, fz * (fy0 * gy + p[t + 15] * roll)
+    gx = math.cos(p[P_KT_COMB_CX] * math.atan(p[P_KT_COMB_BX] * alpha))
+    gy = math.cos(p[P_KT_COMB_CY] * math.atan(p[P_KT_COMB_BY] * kappa))
+    return fz * fx0 * gx, fz * (fy0 * gy + p[P_KT_CAMBER_ROLL] * roll)
 
 
 @kernel
@@ -194,8 +214,7 @@ def process_step(xk, xo, delta, p, dt: float) -> None:
 @kernel
 def body_tilt(aux, p):
     """(roll, nose-down pitch) [rad] of the body from the suspension filters."""
-    s = P_K_SUSP
-    return p[s + 2] * aux[A_AYF], -p[s + 5] * aux[A_AXF]
+    return p[P_KS_ROLL_GRAD] * aux[A_AYF], -p[P_KS_PITCH_GRAD] * aux[A_AXF]
 
 
 @kernel
@@ -219,8 +238,9 @@ def body_accels(u, aux, xk, p):
 @kernel
 def suspension_step(aux, ax: float, ay: float, p, dt: float, n: int) -> None:
     """n Euler steps of dt of the roll and pitch filters, driven by the kinematic ax, ay."""
-    s = P_K_SUSP
-    wr, zr, wp, zp, wh, zh = p[s], p[s + 1], p[s + 3], p[s + 4], p[s + 6], p[s + 7]
+    wr, zr = p[P_KS_ROLL_W], p[P_KS_ROLL_Z]
+    wp, zp = p[P_KS_PITCH_W], p[P_KS_PITCH_Z]
+    wh, zh = p[P_KS_HEAVE_W], p[P_KS_HEAVE_Z]
     ay2 = ay * ay
     for _ in range(n):
         aux[A_AYF_D] += dt * (wr * wr * (ay - aux[A_AYF]) - 2.0 * zr * wr * aux[A_AYF_D])
@@ -234,8 +254,7 @@ def suspension_step(aux, ax: float, ay: float, p, dt: float, n: int) -> None:
 @kernel
 def wheel_load_dynamic(p, aux, k: int, ax: float, ay: float) -> float:
     """Fz of wheel k [N] from the load model (module docstring), clamped >= 0."""
-    s = P_K_SUSP
-    c = P_K_LOADS + N_LOAD * k
+    c = P_K_LOADS + N_LOAD * k  # c0..c10 of wheel k
     axf, ayf = aux[A_AXF], aux[A_AYF]
     fz = (
         p[c]
@@ -243,11 +262,11 @@ def wheel_load_dynamic(p, aux, k: int, ax: float, ay: float) -> float:
         + p[c + 2] * axf
         + p[c + 3] * ay
         + p[c + 4] * ayf
-        + p[c + 5] * aux[A_AXF_D] / p[s + 3]
-        + p[c + 6] * aux[A_AYF_D] / p[s]
+        + p[c + 5] * aux[A_AXF_D] / p[P_KS_PITCH_W]
+        + p[c + 6] * aux[A_AYF_D] / p[P_KS_ROLL_W]
         + p[c + 7] * ayf * abs(ayf)
         + p[c + 8] * axf * ayf
         + p[c + 9] * aux[A_HF]
-        + p[c + 10] * aux[A_HF_D] / p[s + 6]
+        + p[c + 10] * aux[A_HF_D] / p[P_KS_HEAVE_W]
     )
     return fz if fz > 0.0 else 0.0

@@ -3,7 +3,10 @@
 The section is written by ``vecu identify`` (from runs with truth) and read here; it is optional
 (a file without it runs the paper and extended modes; the ekf mode then refuses to start with one
 sentence). Its values live in the same parameter array as the rest (``P_K_*`` slots, appended
-after ``ecu.observer.params.N_P``). Tables (units in brackets):
+after ``ecu.observer.params.N_P``): one ``ecu.blocks`` table, ``EKF_PARAM_BLOCK``, whose
+suspension, tire, noise and learning entries are nested tables made from the key tables below
+(``SUSP_BLOCK``, ``TIRE_BLOCK``, ...), so each coefficient's slot follows from its key
+(``P_KT_*``, ``P_KS_*``, ``noise_slot``). Tables (units in brackets):
 
     [estimator]              brake_balance_front [-], drive_share_front [-], abs_age [s],
                              imu_gravity (bool: the accelerometers read gravity of roll/pitch),
@@ -28,24 +31,38 @@ after ``ecu.observer.params.N_P``). Tables (units in brackets):
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import numpy as np
 
 from common.checks import number
 from common.errors import ConfigError
+from ecu.blocks import Block
 
-P_K0 = 71  # first slot of the block (= ecu.observer.params.N_P; checked there)
-P_K_PRESENT = P_K0  # 1.0 when the file has an [estimator] section
-P_K_BBAL = P_K0 + 1  # [-] front share of the brake torque
-P_K_DSPLIT = P_K0 + 2  # [-] front share of the drive torque
-P_K_AGE = P_K0 + 3  # [s] age of an ABS wheel speed at its frame's instant
-P_K_GRAV = P_K0 + 4  # [-] 1: accelerometers read gravity of body roll and pitch
-P_K_SUSP = P_K0 + 5  # 8: roll w, zeta, gradient; pitch w, zeta, gradient; heave w, zeta
 N_LOAD = 11  # load-model coefficients per wheel
 N_LOAD_OLD = 9  # the load model without the heave terms (files written before them)
-P_K_LOADS = P_K_SUSP + 8  # 4 x N_LOAD load-model coefficients
-P_K_TIRE = P_K_LOADS + 4 * N_LOAD  # N_TIRE tire coefficients
+# The [estimator] keys: (key, low, high, meaning [unit]) or (key, default, low, high, meaning)
+_TOP = (
+    ("brake_balance_front", 0.0, 1.0, "front share of the brake torque [-]"),
+    ("drive_share_front", 0.0, 1.0, "front share of the drive torque [-]"),
+    ("abs_age", 0.0, 0.1, "age of an ABS wheel speed at its frame's instant [s]"),
+)
+_SUSP = (
+    ("roll_frequency", 1.0, 100.0, "[rad/s]"),
+    ("roll_damping", 0.01, 3.0, "[-]"),
+    ("roll_gradient", 0.0, 0.2, "[rad per m/s^2]"),
+    ("pitch_frequency", 1.0, 100.0, "[rad/s]"),
+    ("pitch_damping", 0.01, 3.0, "[-]"),
+    ("pitch_gradient", 0.0, 0.2, "[rad per m/s^2]"),
+)
+# optional (files written before it have none: no rolling resistance in the torques)
+_RRA = ("rolling_resistance_arm", 0.0, 0.05, "[m] f_rr R: wheel torque per load", 0.0)
+# optional (the heave filter; without it the load model's heave terms are zero)
+_HEAVE = (
+    ("heave_frequency", 1.0, 100.0, "[rad/s]", 10.0),
+    ("heave_damping", 0.01, 3.0, "[-]", 0.3),
+)
 TIRE_KEYS = (
     # key, low, high, meaning
     ("peak_x", 0.2, 3.0, "longitudinal friction peak D_x [-]"),
@@ -66,8 +83,6 @@ TIRE_KEYS = (
     ("camber_roll", -10.0, 10.0, "lateral force per load per rad of body roll (camber) [1/rad]"),
     ("nominal_load", 100.0, 50000.0, "load of the nominal coefficients [N]"),
 )
-N_TIRE = len(TIRE_KEYS)
-P_K_NOISE = P_K_TIRE + N_TIRE
 NOISE = (
     # key, default, low, high, meaning
     ("abs_sigma", 0.2, 1e-3, 10.0, "ABS wheel-speed noise [rad/s]"),
@@ -100,7 +115,6 @@ NOISE = (
     ("gate", 5.0, 0.0, 100.0, "innovation gate of the wheel speeds [sigma] (0: off)"),
     ("q_fx_ramp", 2.0, 0.0, 100.0, "Fx random walk per (torque rate / R)^2 [s]"),
 )
-P_K_LEARN = P_K_NOISE + len(NOISE)
 LEARNING = (
     ("max_road_wheel_angle", 0.003, 0.0, 0.5, "straight: |road-wheel angle| below [rad]"),
     ("max_ay", 0.5, 0.0, 10.0, "straight: |ay - offset| below [m/s^2]"),
@@ -111,29 +125,69 @@ LEARNING = (
     ("initial_ax_offset_sigma", 0.2, 1e-6, 5.0, "prior of the ax offset [m/s^2]"),
     ("learnt_after", 0.5, 0.0, 60.0, "offsets count as learnt after this long straight [s]"),
 )
-P_K_RRA = P_K_LEARN + len(LEARNING)  # [m] rolling resistance arm f_rr R (optional key)
-P_K_END = P_K_RRA + 1
 
-_TOP = (
-    ("brake_balance_front", 0.0, 1.0, "front share of the brake torque [-]"),
-    ("drive_share_front", 0.0, 1.0, "front share of the drive torque [-]"),
-    ("abs_age", 0.0, 0.1, "age of an ABS wheel speed at its frame's instant [s]"),
-)
-_SUSP = (
-    ("roll_frequency", 1.0, 100.0, "[rad/s]"),
-    ("roll_damping", 0.01, 3.0, "[-]"),
-    ("roll_gradient", 0.0, 0.2, "[rad per m/s^2]"),
-    ("pitch_frequency", 1.0, 100.0, "[rad/s]"),
-    ("pitch_damping", 0.01, 3.0, "[-]"),
-    ("pitch_gradient", 0.0, 0.2, "[rad per m/s^2]"),
-)
-# optional (files written before it have none: no rolling resistance in the torques)
-_RRA = ("rolling_resistance_arm", 0.0, 0.05, "[m] f_rr R: wheel torque per load", 0.0)
-# optional (the heave filter; without it the load model's heave terms are zero)
-_HEAVE = (
-    ("heave_frequency", 1.0, 100.0, "[rad/s]", 10.0),
-    ("heave_damping", 0.01, 3.0, "[-]", 0.3),
-)
+
+def _entries(spec: tuple[tuple[Any, ...], ...]) -> list[tuple[str, int, str, str]]:
+    """Block entries (key, 1, unit, meaning) of a key table (its meanings end in [unit])."""
+    out = []
+    for key, *rest in spec:
+        what = [v for v in rest if isinstance(v, str)][-1]
+        m = re.search(r"\s*\[([^\]]*)\]\s*$", what)
+        unit = m.group(1) if m else "-"
+        out.append((key, 1, unit, what[: m.start()] if m else what))
+    return out
+
+
+# ---- slots of the block, from P_K0 on (offsets computed: ``ecu.blocks``) ----------------------
+P_K0 = 71  # first slot of the block (= ecu.observer.params.N_P; checked there)
+EKF_PARAM_BLOCK = _k = Block("p[P_K0:]: the ekf mode's parameters ([estimator])", start=P_K0)
+P_K_PRESENT = _k.add("P_K_PRESENT", 1, "-", "1.0 when the file has an [estimator] section")
+P_K_BBAL = _k.add("P_K_BBAL", 1, "-", "brake_balance_front: front share of the brake torque")
+P_K_DSPLIT = _k.add("P_K_DSPLIT", 1, "-", "drive_share_front: front share of the drive torque")
+P_K_AGE = _k.add("P_K_AGE", 1, "s", "abs_age: age of an ABS wheel speed at its frame's instant")
+P_K_GRAV = _k.add("P_K_GRAV", 1, "-", "imu_gravity: 1 when the accelerometers read tilt's gravity")
+SUSP_BLOCK = _k.table("P_K_SUSP", _entries(_SUSP + _HEAVE), "[estimator.suspension]")
+P_K_SUSP = SUSP_BLOCK.start
+P_K_LOADS = _k.add("P_K_LOADS", 4 * N_LOAD, "N, N/(m/s^2)..", "c0..c10 of FL, FR, RL, RR in turn")
+TIRE_BLOCK = _k.table("P_K_TIRE", _entries(TIRE_KEYS), "[estimator.tire]")
+P_K_TIRE = TIRE_BLOCK.start
+NOISE_BLOCK = _k.table("P_K_NOISE", _entries(NOISE), "[estimator.noise]")
+P_K_NOISE = NOISE_BLOCK.start
+LEARN_BLOCK = _k.table("P_K_LEARN", _entries(LEARNING), "[estimator.learning]")
+P_K_LEARN = LEARN_BLOCK.start
+P_K_RRA = _k.add("P_K_RRA", 1, "m", "rolling_resistance_arm f_rr R (optional key)")
+P_K_END = _k.close(globals())
+N_TIRE = TIRE_BLOCK.size
+_TOP_SLOT = {"brake_balance_front": P_K_BBAL, "drive_share_front": P_K_DSPLIT, "abs_age": P_K_AGE}
+
+# the single coefficients the kernels read, by their key (a key that is not in its table
+# fails here, at import)
+P_KS_ROLL_W = SUSP_BLOCK.offset("roll_frequency")  # [rad/s]
+P_KS_ROLL_Z = SUSP_BLOCK.offset("roll_damping")  # [-]
+P_KS_ROLL_GRAD = SUSP_BLOCK.offset("roll_gradient")  # [rad per m/s^2]
+P_KS_PITCH_W = SUSP_BLOCK.offset("pitch_frequency")  # [rad/s]
+P_KS_PITCH_Z = SUSP_BLOCK.offset("pitch_damping")  # [-]
+P_KS_PITCH_GRAD = SUSP_BLOCK.offset("pitch_gradient")  # [rad per m/s^2]
+P_KS_HEAVE_W = SUSP_BLOCK.offset("heave_frequency")  # [rad/s]
+P_KS_HEAVE_Z = SUSP_BLOCK.offset("heave_damping")  # [-]
+P_KT_PEAK_X = TIRE_BLOCK.offset("peak_x")
+P_KT_SHAPE_X = TIRE_BLOCK.offset("shape_x")
+P_KT_STIFF_X = TIRE_BLOCK.offset("stiffness_x")
+P_KT_CURV_X = TIRE_BLOCK.offset("curvature_x")
+P_KT_PEAK_Y = TIRE_BLOCK.offset("peak_y")
+P_KT_SHAPE_Y = TIRE_BLOCK.offset("shape_y")
+P_KT_STIFF_Y = TIRE_BLOCK.offset("stiffness_y")
+P_KT_CURV_Y = TIRE_BLOCK.offset("curvature_y")
+P_KT_COMB_BX = TIRE_BLOCK.offset("comb_bx")
+P_KT_COMB_CX = TIRE_BLOCK.offset("comb_cx")
+P_KT_COMB_BY = TIRE_BLOCK.offset("comb_by")
+P_KT_COMB_CY = TIRE_BLOCK.offset("comb_cy")
+P_KT_LOAD_PEAK_X = TIRE_BLOCK.offset("load_peak_x")
+P_KT_LOAD_PEAK_Y = TIRE_BLOCK.offset("load_peak_y")
+P_KT_LOAD_STIFF_Y = TIRE_BLOCK.offset("load_stiffness_y")
+P_KT_CAMBER_ROLL = TIRE_BLOCK.offset("camber_roll")
+P_KT_NOMINAL_LOAD = TIRE_BLOCK.offset("nominal_load")
+P_K_TAU_T = NOISE_BLOCK.offset("torque_rate_tau")  # [s] decay time of a torque rate
 WHEELS = ("FL", "FR", "RL", "RR")
 
 
@@ -163,10 +217,9 @@ def parse_estimator(doc: dict[str, Any] | None, fname: str) -> np.ndarray:
     def put(slot: int, v: float) -> None:
         out[slot - P_K0] = v
 
-    for i, spec in enumerate(NOISE):
-        put(P_K_NOISE + i, spec[1])
-    for i, spec in enumerate(LEARNING):
-        put(P_K_LEARN + i, spec[1])
+    for spec, block in ((NOISE, NOISE_BLOCK), (LEARNING, LEARN_BLOCK)):
+        for key, default, *_ in spec:
+            put(block.offset(key), default)
     if doc is None:
         return out
     if not isinstance(doc, dict):
@@ -175,10 +228,10 @@ def parse_estimator(doc: dict[str, Any] | None, fname: str) -> np.ndarray:
     top = {k for k, *_ in _TOP} | {"imu_gravity", "source", _RRA[0]} | tables
     _no_unknown(fname, "estimator", doc, top)
     put(P_K_PRESENT, 1.0)
-    for i, (key, lo, hi, what) in enumerate(_TOP):
+    for key, lo, hi, what in _TOP:
         if key not in doc:
             raise ConfigError(f"{fname}: missing key '{key}' in [estimator] ({what}).")
-        put(P_K_BBAL + i, number(fname, f"estimator.{key}", doc[key], lo, hi, what))
+        put(_TOP_SLOT[key], number(fname, f"estimator.{key}", doc[key], lo, hi, what))
     key, lo, hi, what, default = _RRA
     put(P_K_RRA, number(fname, f"estimator.{key}", doc.get(key, default), lo, hi, what))
     grav = doc.get("imu_gravity", True)
@@ -187,13 +240,14 @@ def parse_estimator(doc: dict[str, Any] | None, fname: str) -> np.ndarray:
     put(P_K_GRAV, 1.0 if grav else 0.0)
     susp = _table(fname, doc, "suspension", True)
     _no_unknown(fname, "estimator.suspension", susp, {k for k, *_ in _SUSP + _HEAVE})
-    for i, (key, lo, hi, what) in enumerate(_SUSP):
+    for key, lo, hi, what in _SUSP:
         if key not in susp:
             raise ConfigError(f"{fname}: missing key '{key}' in [estimator.suspension] ({what}).")
-        put(P_K_SUSP + i, number(fname, f"estimator.suspension.{key}", susp[key], lo, hi, what))
-    for i, (key, lo, hi, what, default) in enumerate(_HEAVE):
+        v = number(fname, f"estimator.suspension.{key}", susp[key], lo, hi, what)
+        put(SUSP_BLOCK.offset(key), v)
+    for key, lo, hi, what, default in _HEAVE:
         v = number(fname, f"estimator.suspension.{key}", susp.get(key, default), lo, hi, what)
-        put(P_K_SUSP + len(_SUSP) + i, v)
+        put(SUSP_BLOCK.offset(key), v)
     loads = _table(fname, doc, "loads", True)
     _no_unknown(fname, "estimator.loads", loads, set(WHEELS))
     for k, w in enumerate(WHEELS):
@@ -211,24 +265,25 @@ def parse_estimator(doc: dict[str, Any] | None, fname: str) -> np.ndarray:
         raise ConfigError(f"{fname}: the static loads (estimator.loads c0) must be positive.")
     tire = _table(fname, doc, "tire", True)
     _no_unknown(fname, "estimator.tire", tire, {k for k, *_ in TIRE_KEYS})
-    for i, (key, lo, hi, what) in enumerate(TIRE_KEYS):
+    for key, lo, hi, what in TIRE_KEYS:
         if key not in tire:
             raise ConfigError(f"{fname}: missing key '{key}' in [estimator.tire] ({what}).")
-        put(P_K_TIRE + i, number(fname, f"estimator.tire.{key}", tire[key], lo, hi, what))
-    for name, spec, base in (("noise", NOISE, P_K_NOISE), ("learning", LEARNING, P_K_LEARN)):
+        put(TIRE_BLOCK.offset(key), number(fname, f"estimator.tire.{key}", tire[key], lo, hi, what))
+    for name, spec, block in (("noise", NOISE, NOISE_BLOCK), ("learning", LEARNING, LEARN_BLOCK)):
         sec = _table(fname, doc, name, False)
         _no_unknown(fname, f"estimator.{name}", sec, {k for k, *_ in spec})
-        for i, (key, _default, lo, hi, what) in enumerate(spec):
+        for key, _default, lo, hi, what in spec:
             if key in sec:
-                put(base + i, number(fname, f"estimator.{name}.{key}", sec[key], lo, hi, what))
+                v = number(fname, f"estimator.{name}.{key}", sec[key], lo, hi, what)
+                put(block.offset(key), v)
     return out
 
 
 def noise_slot(key: str) -> int:
     """Parameter slot of a ``[estimator.noise]`` key (for overrides in tools and tests)."""
-    return P_K_NOISE + [k for k, *_ in NOISE].index(key)
+    return NOISE_BLOCK.offset(key)
 
 
 def learning_slot(key: str) -> int:
     """Parameter slot of a ``[estimator.learning]`` key."""
-    return P_K_LEARN + [k for k, *_ in LEARNING].index(key)
+    return LEARN_BLOCK.offset(key)

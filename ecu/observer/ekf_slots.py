@@ -1,8 +1,10 @@
 """Named slots of the ekf mode: its state vector, covariance, scratch and auxiliaries inside ``x``.
 
 The ekf mode keeps everything in the observer's flat state array ``x`` (``slots.new_state``),
-after the UIO's slots, starting at ``slots.X_EKF``. Offsets below are absolute indices into
-``x``; ``view_*`` helpers in ``ecu.observer.ekf`` take reshaped views (no allocation).
+after the UIO's slots, starting at ``slots.X_EKF``. The blocks below are ``ecu.blocks`` tables
+(offsets computed; ``AUX_BLOCK.layout()`` lists one); XK..XAUX are absolute indices into
+``x``, K* relative to XK and A_* relative to XAUX; ``view_*`` helpers in ``ecu.observer.ekf``
+take reshaped views (no allocation).
 
 EKF state vector k (``NK`` = 26 slots, relative to ``XK``), ISO 8855, SI:
     KW    4  [rad/s]  wheel speeds (FL, FR, RL, RR)
@@ -48,56 +50,61 @@ Auxiliaries (relative to ``XAUX``):
 
 from __future__ import annotations
 
-from ecu.observer.slots import N_AUX, NK, X_EKF
+from ecu.blocks import Block
+from ecu.observer.slots import N_AUX, NK, X_EKF, X_INTEG
 
-# EKF state vector (relative)
-KW = 0
-KVX = 4
-KVY = 5
-KR = 6
-KFX = 7
-KFY = 11
-KT = 15
-KBR = 19
-KBAY = 20
-KBAX = 21
-KDT = 22
-assert KDT + 4 == NK
+# EKF state vector (relative to XK): exactly NK slots (the covariance is NK x NK)
+EKF_STATE_BLOCK = _k = Block("k: the ekf's state vector (relative to XK)", capacity=NK)
+KW = _k.add("KW", 4, "rad/s", "wheel speeds FL, FR, RL, RR")
+KVX = _k.add("KVX", 1, "m/s", "longitudinal speed of the CG, body frame")
+KVY = _k.add("KVY", 1, "m/s", "lateral speed of the CG, left positive")
+KR = _k.add("KR", 1, "rad/s", "yaw rate")
+KFX = _k.add("KFX", 4, "N", "longitudinal tire forces, wheel frame")
+KFY = _k.add("KFY", 4, "N", "lateral tire forces, wheel frame")
+KT = _k.add("KT", 4, "N m", "resultant wheel torques")
+KBR = _k.add("KBR", 1, "rad/s", "gyro offset")
+KBAY = _k.add("KBAY", 1, "m/s^2", "lateral accelerometer offset")
+KBAX = _k.add("KBAX", 1, "m/s^2", "longitudinal accelerometer offset (and road grade)")
+KDT = _k.add("KDT", 4, "N m/s", "torque rates")
+_k.close(globals(), exact=True)
 
-# Blocks inside x (absolute)
-XK = X_EKF  # state vector
-XP = XK + NK  # covariance, NK x NK, row-major
-XPHI = XP + NK * NK  # transition matrix of one cycle
-XW = XPHI + NK * NK  # work matrix
-XV = XW + NK * NK  # six work vectors of NK: base, perturbed, stepped, H, P H^T, gain
-XAUX = XV + 6 * NK
+# Blocks inside x (absolute): the ekf's part of x, from slots.X_EKF on
+EKF_X_BLOCK = _x = Block("x[X_EKF:]: the ekf mode", start=X_EKF, capacity=X_INTEG - X_EKF)
+XK = _x.add("XK", NK, "SI", "state vector (EKF_STATE_BLOCK)")
+XP = _x.add("XP", NK * NK, "SI", "covariance, NK x NK, row-major")
+XPHI = _x.add("XPHI", NK * NK, "-", "transition matrix of one cycle")
+XW = _x.add("XW", NK * NK, "-", "work matrix")
+XV = _x.add("XV", 6 * NK, "-", "six work vectors of NK: base, perturbed, stepped, H, P H^T, gain")
+XAUX = _x.add("XAUX", N_AUX, "SI", "auxiliaries (AUX_BLOCK)")
+_x.close(globals(), exact=True)
 
-# Auxiliaries (relative to XAUX)
-A_AYF = 0
-A_AYF_D = 1
-A_AXF = 2
-A_AXF_D = 3
-A_PSI = 4
-A_STARTED = 5
-A_LEARN_T = 6
-A_NIS = 7  # 7
-A_FZ = 14  # 4
-A_ROLL = 18
-A_PITCH = 19
-A_REJ = 20  # 4: consecutive cycles wheel k's speed failed the innovation gate
-A_CONV_T = 24  # [s] time the filter has been consistent (CONVERGED)
-A_RESETS = 25  # [-] re-initialisations after a divergence
-A_NIS_TIRE = 26  # [-] low-passed NIS of the tire pseudo-measurements (worst wheel and axis)
-A_F0 = 27  # 4: Fy FL..RR of the tire model at the updated state
-A_F0_SET = 31
-A_DP = 32  # 4
-A_HF = 36
-A_HF_D = 37
-A_FZ_T = 38  # 4
-A_OUT = 42  # bits: inputs out of the filter this cycle (ecu.runtime.integrity / crosscheck)
-A_OUT_PREV = 43  # the bits of the previous cycle (a new one opens the covariance)
-A_NIS_NOW = 44  # 3: this cycle's NIS of the gyro, ax and ay updates (before any gate)
-assert A_NIS_NOW + 2 < N_AUX
+# Auxiliaries (relative to XAUX): at most N_AUX slots (ecu.observer.slots; raise it there)
+AUX_BLOCK = _a = Block("x[XAUX:]: the ekf's auxiliaries (relative to XAUX)", capacity=N_AUX)
+A_AYF = _a.add("A_AYF", 1, "m/s^2", "lateral acceleration through the roll filter")
+A_AYF_D = _a.add("A_AYF_D", 1, "m/s^3", "its rate")
+A_AXF = _a.add("A_AXF", 1, "m/s^2", "longitudinal acceleration through the pitch filter")
+A_AXF_D = _a.add("A_AXF_D", 1, "m/s^3", "its rate")
+A_PSI = _a.add("A_PSI", 1, "rad", "yaw angle, the gyro integrated (offset and tilt removed)")
+A_STARTED = _a.add("A_STARTED", 1, "-", "1 once the filter was initialised from measurements")
+A_LEARN_T = _a.add("A_LEARN_T", 1, "s", "time spent in straight, steady driving")
+A_NIS = _a.add("A_NIS", 7, "-", "low-passed NIS: 4 wheels, gyro, ax, ay (M_* order)")
+A_FZ = _a.add("A_FZ", 4, "N", "the loads of the current cycle")
+A_ROLL = _a.add("A_ROLL", 1, "rad", "body roll of the current cycle")
+A_PITCH = _a.add("A_PITCH", 1, "rad", "body pitch of the current cycle")
+A_REJ = _a.add("A_REJ", 4, "cycles", "consecutive cycles wheel k failed the innovation gate")
+A_CONV_T = _a.add("A_CONV_T", 1, "s", "time the filter has been consistent (CONVERGED)")
+A_RESETS = _a.add("A_RESETS", 1, "-", "re-initialisations after a divergence")
+A_NIS_TIRE = _a.add("A_NIS_TIRE", 1, "-", "low-passed NIS of the tire pseudo-measurements")
+A_F0 = _a.add("A_F0", 4, "N", "Fy FL..RR of the tire model at the updated state")
+A_F0_SET = _a.add("A_F0_SET", 1, "-", "1 once a cycle of this filter was sent")
+A_DP = _a.add("A_DP", 4, "rad", "the previous cycle's road-wheel angles")
+A_HF = _a.add("A_HF", 1, "m^2/s^4", "ay^2 through the heave filter")
+A_HF_D = _a.add("A_HF_D", 1, "m^2/s^5", "its rate")
+A_FZ_T = _a.add("A_FZ_T", 4, "N", "the loads whose rolling resistance the torques T_ij hold")
+A_OUT = _a.add("A_OUT", 1, "bits", "inputs out of the filter this cycle (integrity, crosscheck)")
+A_OUT_PREV = _a.add("A_OUT_PREV", 1, "bits", "A_OUT of the previous cycle")
+A_NIS_NOW = _a.add("A_NIS_NOW", 3, "-", "this cycle's NIS of the gyro, ax and ay updates")
+N_AUX_USED = _a.close(globals())
 
 # Measurements in A_NIS order
 M_WHEEL = 0  # 4

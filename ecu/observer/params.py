@@ -24,57 +24,83 @@ import numpy as np
 from common.checks import number, per_wheel
 from common.errors import ConfigError
 from common.tomlread import read_toml_file
+from ecu.blocks import Block
 from ecu.observer.ekf_params import P_K0, P_K_END, parse_estimator
 
 PARAMS_DIR = Path(__file__).with_name("params")
 
-# ---- slots of the parameter array (scalars, then 4-slot per-wheel blocks) --------------------
-P_M = 0  # [kg] total mass M_V
-P_IZZ = 1  # [kg m^2] yaw inertia
-P_LF = 2  # [m] CG to front axle
-P_LR = 3  # [m] CG to rear axle
-P_EF = 4  # [m] front half-track
-P_ER = 5  # [m] rear half-track
-P_H = 6  # [m] CG height
-P_G = 7  # [m/s^2] gravity
-P_STEER_RATIO = 8  # [-] steering-wheel angle / road-wheel angle
-P_REAR_TOE = 9  # [rad] rear toe-in per wheel (RL steered right, RR left)
-P_DRAG = 10  # [kg/m] 0.5 rho Cd A: F_drag = P_DRAG Vx |Vx| (erratum 9)
-P_F_RR = 11  # [-] rolling-resistance coefficient (part of T, used by plants to form T)
-P_THETA = 12  # [1/s] high-gain tuning theta
-P_INTEGRATOR = 13  # 0 explicit Euler, 1 RK4
-P_V_LOW = 14  # [m/s] below it T^ is frozen and flagged not observable
-P_V_MIN = 15  # [m/s] guard of slip denominators and relaxation speed
-P_G_MAX = 16  # [-] resultant slip at which mu(g) is evaluated at most (locked wheel = 1)
-P_CONV_TOL = 17  # [rad/s] innovation below which the observer counts as converging
-P_CONV_TIME = 18  # [s] how long the innovation must stay small for CONVERGED
-P_EXT_K_R = 19  # [1/s] extended mode: yaw-rate error injection into r^
-P_EXT_K_VY = 20  # [-] extended mode: blend of the measured ay into dVy^ (0 model .. <1)
-P_EXT_K_FY = 21  # [1/s] extended mode: ay error correction of Fy^
-P_EXT_K_RVY = 22  # [m] extended mode: yaw-rate error injection into Vy^
-P_LOAD_TAU = 23  # [s] extended mode: lag of the load transfer (suspension dynamics)
-P_ROLL_SHARE_F = 24  # [-] extended mode: front share of the lateral load transfer
-P_IW = 25  # [kg m^2] 4 wheel inertias
-P_RR = 29  # [m] 4 rolling radii (slip, eq. 4)
-P_RL = 33  # [m] 4 loaded radii (moment of Fx, eq. 2)
-P_SIGX = 37  # [m] 4 longitudinal relaxation lengths
-P_SIGY = 41  # [m] 4 lateral relaxation lengths
-P_C1 = 45  # [-] 4 Burckhardt c1
-P_C2 = 49  # [-] 4 Burckhardt c2
-P_C3 = 53  # [-] 4 Burckhardt c3
-P_GPEAK = 57  # [-] 4 resultant slip of the friction peak, derived: ln(c1 c2 / c3) / c2
-P_EXT_H = 61  # [m] extended mode: effective height of the lateral load transfer
-P_ROLL_GRAD = 62  # [rad/(m/s^2)] extended mode: body roll per lateral acceleration
-P_PITCH_GRAD = 63  # [rad/(m/s^2)] extended mode: nose-down pitch per deceleration
-P_EXT_K_FX = 64  # [1/s] extended mode: ax error correction of Fx^ (force balance)
-P_EXT_SIGX = 65  # [m] 4 extended mode: longitudinal relaxation lengths (noise low-pass)
-P_EXT_AX_TAU = 69  # [s] extended mode: time constant of the accelerometer-offset estimate
-P_EXT_K_VX = 70  # [-] extended mode: blend of the measured ax into dVx^ (0 model .. <1)
-N_P = 71
-assert N_P == P_K0  # the ekf mode's block (ecu.observer.ekf_params) follows
+# ---- slots of the parameter array (scalars, then 4-slot per-wheel blocks; ``ecu.blocks``) ------
+PARAM_BLOCK = _p = Block("p: vehicle, tire and observer parameters", capacity=P_K0)
+P_M = _p.add("P_M", 1, "kg", "total mass M_V")
+P_IZZ = _p.add("P_IZZ", 1, "kg m^2", "yaw inertia")
+P_LF = _p.add("P_LF", 1, "m", "CG to front axle")
+P_LR = _p.add("P_LR", 1, "m", "CG to rear axle")
+P_EF = _p.add("P_EF", 1, "m", "front half-track")
+P_ER = _p.add("P_ER", 1, "m", "rear half-track")
+P_H = _p.add("P_H", 1, "m", "CG height")
+P_G = _p.add("P_G", 1, "m/s^2", "gravity")
+P_STEER_RATIO = _p.add("P_STEER_RATIO", 1, "-", "steering-wheel angle / road-wheel angle")
+P_REAR_TOE = _p.add("P_REAR_TOE", 1, "rad", "rear toe-in per wheel (RL steered right, RR left)")
+P_DRAG = _p.add("P_DRAG", 1, "kg/m", "0.5 rho Cd A: F_drag = P_DRAG Vx |Vx| (erratum 9)")
+P_F_RR = _p.add(
+    "P_F_RR", 1, "-", "rolling-resistance coefficient (part of T, used by plants to form T)"
+)
+P_THETA = _p.add("P_THETA", 1, "1/s", "high-gain tuning theta")
+P_INTEGRATOR = _p.add("P_INTEGRATOR", 1, "-", "0 explicit Euler, 1 RK4")
+P_V_LOW = _p.add("P_V_LOW", 1, "m/s", "below it T^ is frozen and flagged not observable")
+P_V_MIN = _p.add("P_V_MIN", 1, "m/s", "guard of slip denominators and relaxation speed")
+P_G_MAX = _p.add(
+    "P_G_MAX", 1, "-", "resultant slip at which mu(g) is evaluated at most (locked wheel = 1)"
+)
+P_CONV_TOL = _p.add(
+    "P_CONV_TOL", 1, "rad/s", "innovation below which the observer counts as converging"
+)
+P_CONV_TIME = _p.add("P_CONV_TIME", 1, "s", "how long the innovation must stay small for CONVERGED")
+P_EXT_K_R = _p.add("P_EXT_K_R", 1, "1/s", "extended mode: yaw-rate error injection into r^")
+P_EXT_K_VY = _p.add(
+    "P_EXT_K_VY", 1, "-", "extended mode: blend of the measured ay into dVy^ (0 model .. <1)"
+)
+P_EXT_K_FY = _p.add("P_EXT_K_FY", 1, "1/s", "extended mode: ay error correction of Fy^")
+P_EXT_K_RVY = _p.add("P_EXT_K_RVY", 1, "m", "extended mode: yaw-rate error injection into Vy^")
+P_LOAD_TAU = _p.add(
+    "P_LOAD_TAU", 1, "s", "extended mode: lag of the load transfer (suspension dynamics)"
+)
+P_ROLL_SHARE_F = _p.add(
+    "P_ROLL_SHARE_F", 1, "-", "extended mode: front share of the lateral load transfer"
+)
+P_IW = _p.add("P_IW", 4, "kg m^2", "wheel inertias")
+P_RR = _p.add("P_RR", 4, "m", "rolling radii (slip, eq. 4)")
+P_RL = _p.add("P_RL", 4, "m", "loaded radii (moment of Fx, eq. 2)")
+P_SIGX = _p.add("P_SIGX", 4, "m", "longitudinal relaxation lengths")
+P_SIGY = _p.add("P_SIGY", 4, "m", "lateral relaxation lengths")
+P_C1 = _p.add("P_C1", 4, "-", "Burckhardt c1")
+P_C2 = _p.add("P_C2", 4, "-", "Burckhardt c2")
+P_C3 = _p.add("P_C3", 4, "-", "Burckhardt c3")
+P_GPEAK = _p.add(
+    "P_GPEAK", 4, "-", "resultant slip of the friction peak, derived: ln(c1 c2 / c3) / c2"
+)
+P_EXT_H = _p.add("P_EXT_H", 1, "m", "extended mode: effective height of the lateral load transfer")
+P_ROLL_GRAD = _p.add(
+    "P_ROLL_GRAD", 1, "rad/(m/s^2)", "extended mode: body roll per lateral acceleration"
+)
+P_PITCH_GRAD = _p.add(
+    "P_PITCH_GRAD", 1, "rad/(m/s^2)", "extended mode: nose-down pitch per deceleration"
+)
+P_EXT_K_FX = _p.add(
+    "P_EXT_K_FX", 1, "1/s", "extended mode: ax error correction of Fx^ (force balance)"
+)
+P_EXT_SIGX = _p.add(
+    "P_EXT_SIGX", 4, "m", "extended mode: longitudinal relaxation lengths (noise low-pass)"
+)
+P_EXT_AX_TAU = _p.add(
+    "P_EXT_AX_TAU", 1, "s", "extended mode: time constant of the accelerometer-offset estimate"
+)
+P_EXT_K_VX = _p.add(
+    "P_EXT_K_VX", 1, "-", "extended mode: blend of the measured ax into dVx^ (0 model .. <1)"
+)
+# the ekf mode's block (ecu.observer.ekf_params.EKF_PARAM_BLOCK) follows, from P_K0 on
+N_P = _p.close(globals(), exact=True)
 N_P_ALL = P_K_END  # length of the parameter array the kernels get
-# Slot numbers only ever get appended: numba's cache keys a kernel on its own file, so a
-# kernel in another module that captured an old slot number would silently read the wrong one.
 
 INTEGRATORS = {"euler": 0, "rk4": 1}
 

@@ -55,79 +55,92 @@ from __future__ import annotations
 
 import numpy as np
 
+from ecu.blocks import Block
+
 WHEELS = ("FL", "FR", "RL", "RR")
 N_WHEELS = 4
 
-# ---- state x -------------------------------------------------------------------------------
-W = 0  # [rad/s] 4 wheel-speed estimates
-VX = 4  # [m/s]
-VY = 5  # [m/s]
-R = 6  # [rad/s] yaw rate
-PSI = 7  # [rad] yaw angle (integral of r)
-FX = 8  # [N] 4 longitudinal forces, wheel frame
-FY = 12  # [N] 4 lateral forces, wheel frame
-T = 16  # [N m] 4 torque estimates (unknown input)
-AXF = 20  # [m/s^2] low-passed measured ax (extended mode)
-AYF = 21  # [m/s^2] low-passed measured ay (extended mode)
-BAX = 22  # [m/s^2] offset of the compensated ax against the tire model (extended mode)
-N_ODE = 23  # slots 0..N_ODE-1 are integrated by the ODE solver
-CONV_T = 23  # [s] time the innovation has been small
-INNOV_F = 24  # [rad/s] low-passed innovation
-N_STATE = 25  # the persistent state ends here
+# ---- state x (``ecu.blocks`` tables: offsets computed) --------------------------------------
+STATE_BLOCK = _x = Block("x: observer state")
+_x.section("integrated by the ODE solver (paper and extended modes)")
+W = _x.add("W", 4, "rad/s", "wheel-speed estimates")
+VX = _x.add("VX", 1, "m/s", "longitudinal speed of the CG, body frame")
+VY = _x.add("VY", 1, "m/s", "lateral speed of the CG, body frame, left positive")
+R = _x.add("R", 1, "rad/s", "yaw rate")
+PSI = _x.add("PSI", 1, "rad", "yaw angle (integral of r)")
+FX = _x.add("FX", 4, "N", "longitudinal forces, wheel frame")
+FY = _x.add("FY", 4, "N", "lateral forces, wheel frame")
+T = _x.add("T", 4, "N m", "torque estimates (unknown input)")
+AXF = _x.add("AXF", 1, "m/s^2", "low-passed measured ax (extended mode)")
+AYF = _x.add("AYF", 1, "m/s^2", "low-passed measured ay (extended mode)")
+BAX = _x.add("BAX", 1, "m/s^2", "offset of the compensated ax against the tire model (extended)")
+N_ODE = _x.end  # slots 0..N_ODE-1 are integrated by the ODE solver
+_x.section("persistent, not integrated")
+CONV_T = _x.add("CONV_T", 1, "s", "time the innovation has been small")
+INNOV_F = _x.add("INNOV_F", 1, "rad/s", "low-passed innovation")
+N_STATE = _x.end  # the persistent state ends here
 # Integrator scratch (RK4 needs x0, an accumulator, a stage state and one derivative).
-WORK_X0 = N_STATE
-WORK_ACC = WORK_X0 + N_ODE
-WORK_STAGE = WORK_ACC + N_ODE
-WORK_DX = WORK_STAGE + N_ODE
-N_X_UIO = WORK_DX + N_ODE  # paper and extended modes use x[0:N_X_UIO]
+_x.section("integrator scratch")
+WORK_X0 = _x.add("WORK_X0", N_ODE, "SI", "RK4: the step's start")
+WORK_ACC = _x.add("WORK_ACC", N_ODE, "SI", "RK4: accumulator")
+WORK_STAGE = _x.add("WORK_STAGE", N_ODE, "SI", "RK4: stage state")
+WORK_DX = _x.add("WORK_DX", N_ODE, "SI", "RK4: one derivative")
+N_X_UIO = _x.end  # paper and extended modes use x[0:N_X_UIO]
 # The ekf mode's block (its own state vector, covariance and scratch; ``ekf_slots``): after
 # the UIO's slots, so that the paper mode's layout is unchanged. Sizes: NK states, NK x NK
-# covariance, two NK x NK work matrices, six NK vectors, N_AUX auxiliaries.
+# covariance, two NK x NK work matrices, six NK vectors, N_AUX auxiliaries (``ekf_slots``'
+# tables must fit them: NK exactly, the auxiliaries at most N_AUX).
 NK = 26
 N_AUX = 47
-X_EKF = N_X_UIO
+_x.section("the ekf mode (ecu.observer.ekf_slots)")
+X_EKF = _x.add("X_EKF", NK + 3 * NK * NK + 6 * NK + N_AUX, "SI", "EKF_X_BLOCK")
 # The ECU's integrity monitor (``ecu.runtime.integrity``) keeps its filters after the ekf block:
-# they are per-sensor states of the ECU, saved and reset with the observer's.
-X_INTEG = X_EKF + NK + 3 * NK * NK + 6 * NK + N_AUX
+# they are per-sensor states of the ECU, saved and reset with the observer's (the table:
+# ``ecu.runtime.integrity_slots``, at most N_INTEG).
 N_INTEG = 132
-N_X = X_INTEG + N_INTEG
+_x.section("the integrity monitor (ecu.runtime.integrity_slots)")
+X_INTEG = _x.add("X_INTEG", N_INTEG, "SI", "INTEG_BLOCK")
+N_X = _x.close(globals())
 
 # ---- measured input u ----------------------------------------------------------------------
-OMEGA = 0  # [rad/s] 4 measured wheel speeds
-DELTA = 4  # [rad] 4 road-wheel angles
-AX = 8  # [m/s^2] measured longitudinal acceleration
-AY = 9  # [m/s^2] measured lateral acceleration
-YAW_RATE = 10  # [rad/s] measured yaw rate
-N_U = 11
+INPUT_BLOCK = _u = Block("u: measured input")
+OMEGA = _u.add("OMEGA", 4, "rad/s", "measured wheel speeds")
+DELTA = _u.add("DELTA", 4, "rad", "road-wheel angles (rear: toe)")
+AX = _u.add("AX", 1, "m/s^2", "measured longitudinal acceleration")
+AY = _u.add("AY", 1, "m/s^2", "measured lateral acceleration")
+YAW_RATE = _u.add("YAW_RATE", 1, "rad/s", "measured yaw rate")
+N_U = _u.close(globals())
 
 # ---- outputs y -----------------------------------------------------------------------------
-FZ = 0  # [N] 4 vertical loads
-SIDESLIP = 4  # [rad]
-AX_MODEL = 5  # [m/s^2] kinematic, from the force balance
-AY_MODEL = 6  # [m/s^2]
-YAW_ACC = 7  # [rad/s^2]
-SLIP_L = 8  # [-] 4 longitudinal slips
-SLIP_ANGLE = 12  # [rad] 4 wheel slip angles
-SLIP = 16  # [-] 4 resultant slips
-MU = 20  # [-] 4 friction coefficients
-QUALITY = 24  # [-] 4 quality codes
-CONVERGED = 28  # [-] 0/1
-INNOV = 29  # [rad/s]
-V_LON = 30  # [m/s] 4 wheel-frame longitudinal speeds
+OUTPUT_BLOCK = _y = Block("y: outputs")
+FZ = _y.add("FZ", 4, "N", "vertical loads")
+SIDESLIP = _y.add("SIDESLIP", 1, "rad", "beta = atan2(Vy, Vx)")
+AX_MODEL = _y.add("AX_MODEL", 1, "m/s^2", "kinematic, from the force balance")
+AY_MODEL = _y.add("AY_MODEL", 1, "m/s^2", "kinematic, from the force balance")
+YAW_ACC = _y.add("YAW_ACC", 1, "rad/s^2", "r dot from eq. 1")
+SLIP_L = _y.add("SLIP_L", 4, "-", "longitudinal slips")
+SLIP_ANGLE = _y.add("SLIP_ANGLE", 4, "rad", "wheel slip angles")
+SLIP = _y.add("SLIP", 4, "-", "resultant slips")
+MU = _y.add("MU", 4, "-", "friction coefficients")
+QUALITY = _y.add("QUALITY", 4, "-", "quality codes Q_*")
+CONVERGED = _y.add("CONVERGED", 1, "-", "0/1")
+INNOV = _y.add("INNOV", 1, "rad/s", "max_ij |w_ij - w^_ij| of this step")
+V_LON = _y.add("V_LON", 4, "m/s", "wheel-frame longitudinal speeds")
 # ekf mode only (NaN in the other modes): standard deviations from the covariance, the
 # learnt sensor offsets and the measurements its innovation gate rejected this cycle
-SD_VX = 34  # [m/s]
-SD_VY = 35  # [m/s]
-SD_R = 36  # [rad/s]
-SD_FX = 37  # [N] 4
-SD_FY = 41  # [N] 4
-SD_T = 45  # [N m] 4
-OFS_YAW_RATE = 49  # [rad/s] gyro offset
-OFS_AY = 50  # [m/s^2] lateral accelerometer offset
-OFS_AX = 51  # [m/s^2] longitudinal accelerometer offset (and road grade)
-OFS_LEARNT = 52  # [-] 1 once the offsets were learnt in a straight, steady stretch
-GATED = 53  # [-] 4: 1 when wheel k's speed failed the innovation gate this cycle
-N_Y = 57
+_y.section("ekf mode only (NaN in the other modes)")
+SD_VX = _y.add("SD_VX", 1, "m/s", "standard deviation of VX")
+SD_VY = _y.add("SD_VY", 1, "m/s", "of VY")
+SD_R = _y.add("SD_R", 1, "rad/s", "of R")
+SD_FX = _y.add("SD_FX", 4, "N", "of FX")
+SD_FY = _y.add("SD_FY", 4, "N", "of FY")
+SD_T = _y.add("SD_T", 4, "N m", "of T")
+OFS_YAW_RATE = _y.add("OFS_YAW_RATE", 1, "rad/s", "gyro offset")
+OFS_AY = _y.add("OFS_AY", 1, "m/s^2", "lateral accelerometer offset")
+OFS_AX = _y.add("OFS_AX", 1, "m/s^2", "longitudinal accelerometer offset (and road grade)")
+OFS_LEARNT = _y.add("OFS_LEARNT", 1, "-", "1 once the offsets were learnt straight and steady")
+GATED = _y.add("GATED", 4, "-", "1 when wheel k's speed failed the innovation gate this cycle")
+N_Y = _y.close(globals())
 
 # Quality codes (y[QUALITY + k])
 Q_OK = 0

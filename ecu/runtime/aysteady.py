@@ -20,17 +20,14 @@ road's bank puts in ay (g sin of a superelevation up to ~6 %: the accelerometer 
 tires' specific force, which is what the forces need, but r v does not): an ay offset smaller
 than ~0.6 + 0.05 |ay| m/s^2 in a turn is not told from a banked curve here.
 Judged only for a calibrated vehicle (an [estimator] section: its roll gradient), as the
-speed-scale check. Float states in ``x[X_INTEG + I_AYS:]`` (crosscheck's block).
+speed-scale check. Float states in ``x[X_INTEG + I_AYS*]`` (``integrity_slots``).
 """
 
 from __future__ import annotations
 
 from common.jit import kernel
+from ecu.runtime.integrity_slots import I_AYS, I_AYS_BAD, I_AYS_T
 
-I_AYS = 82  # [m/s^2] the low-passed steady-turn residual (relative to ob.X_INTEG)
-I_AYS_T = 83  # [s] steady turning seen in a row
-I_AYS_BAD = 84  # 1 while the steady-turn residual says ay is off
-N_AYS_STATES = 3
 DT = 0.01  # [s] ECU cycle
 AYS_TAU = 0.15  # [s]
 AYS_TIME = 0.3  # [s] of steady turning before it judges

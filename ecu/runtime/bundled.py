@@ -1,15 +1,15 @@
 """The ECU cycle's arrays as one bundle (``ecu.runtime.bundle``).
 
-``ecu_cycle`` (``ecu.runtime.cycle``) takes 26 arrays; called from Python, numba would
-wrap each of them at the call (52 NRT allocator calls per cycle). ``ObserverEcu`` builds
-a ``CycleArrays`` bundle once and calls ``cycle.run_cycle`` with it: the call from Python
-wraps nothing, and ``run_cycle``'s call of ``ecu_cycle`` passes the arrays inside compiled
-code, where nothing is wrapped either. (``run_cycle`` lives in ``cycle.py`` because
-numba's cache is invalidated by an edit of the cached function's own file only.)
+``ecu_cycle`` (``ecu.runtime.cycle``) runs on 26 arrays; were they its arguments, numba would
+wrap each of them at a call from Python (52 NRT allocator calls per cycle), and their list
+would be written out again in every kernel that passes them on. ``ObserverEcu`` builds a
+``CycleArrays`` bundle once and calls ``cycle.run_cycle`` (= ``ecu_cycle``) with it: the
+call wraps nothing, and the kernels read the arrays from the bundle (``b.x``, ``b.c``).
 
-Fields (``CYCLE_FIELDS``) are ``ecu_cycle``'s array parameters, in its order: the
-receive stage (``st_*``), the input codec (``in_*``), the output codec and TX rows
-(``out_*``), the CRC table, the I/O map and the observer's and runtime's arrays.
+Fields (``CYCLE_FIELDS``, the one list of them): the receive stage (``st_*``), the input
+codec (``in_*``), the output codec and TX rows (``out_*``), the CRC table, the I/O map and
+the observer's and runtime's arrays. An array added here is passed by ``ObserverEcu`` (by
+keyword) and read by the kernel that needs it; nothing else changes.
 """
 
 from __future__ import annotations
@@ -40,12 +40,9 @@ structref.define_proxy(CycleArrays, CycleArraysType, CYCLE_FIELDS)
 
 
 @kernel
-def _new_cycle_arrays(st_ids, st_len, st_data, st_res, in_id2msg, in_msg, in_sig, in_sigf,
-                      in_val, in_rx, out_id2msg, out_msg, out_sig, out_sigf, out_val, out_bytes,
-                      out_ctr, out_sat, crc, io, x, u, p, y, c, cfg):  # fmt: skip
-    return CycleArrays(st_ids, st_len, st_data, st_res, in_id2msg, in_msg, in_sig, in_sigf,
-                       in_val, in_rx, out_id2msg, out_msg, out_sig, out_sigf, out_val, out_bytes,
-                       out_ctr, out_sat, crc, io, x, u, p, y, c, cfg)  # fmt: skip
+def _new_cycle_arrays(*arrays):
+    """The bundle of ``arrays`` (``CYCLE_FIELDS`` order; numba's cache: no compile at start)."""
+    return CycleArrays(*arrays)
 
 
 def cycle_arrays(**arrays) -> CycleArrays:

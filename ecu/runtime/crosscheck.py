@@ -52,7 +52,8 @@ low-passed residuals, ~5 cycles calibrated); a steering-scale error under ~30 %;
 error under ~20 % (the speed-scale check, after 0.5 s of steady turning); an ay offset under
 ~0.6 + 0.05 |ay| m/s^2 in a turn (``aysteady``: a road's bank reads the same).
 The ekf mode takes an input that is out out of its filter (``ekf_slots.A_OUT``), the other
-modes run on the substitutes. Float states in ``x[X_INTEG + I_X:]``, flags in C_XFLAGS.
+modes run on the substitutes. Float states in ``x[X_INTEG + I_*]`` (``integrity_slots``),
+flags in C_XFLAGS.
 """
 
 from __future__ import annotations
@@ -61,9 +62,30 @@ import math
 
 from common.jit import kernel
 from ecu.observer import slots as ob
-from ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_K_SUSP
+from ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_KS_ROLL_GRAD
 from ecu.observer.params import P_EF, P_ER, P_G, P_RR
-from ecu.runtime.aysteady import I_AYS, N_AYS_STATES, ay_steady
+from ecu.runtime.aysteady import ay_steady
+from ecu.runtime.integrity_slots import (
+    I_AX_OPPOSITE,
+    I_AX_SUB,
+    I_AX_WHEELS,
+    I_AXR,
+    I_AY_SUB,
+    I_AYR,
+    I_D_PREV,
+    I_DDT,
+    I_DRDT,
+    I_DVDT,
+    I_GF,
+    I_GFR,
+    I_GR,
+    I_GYRO_OFS,
+    I_R_LAST,
+    I_R_PREV,
+    I_RAW,
+    I_X_PRIMED,
+    I_X_V_PREV,
+)
 from ecu.runtime.residual import DT, judge, rate
 from ecu.runtime.slots import (
     C_CYCLES,
@@ -83,22 +105,14 @@ from ecu.runtime.slots import (
     G_SPIKE_MAX,
     G_X_TAU,
 )
-from ecu.runtime.speedscale import I_GYRO_OFS, XF_SCALE, lowpass, speed_scale
+from ecu.runtime.speedscale import XF_SCALE, lowpass, speed_scale
 from ecu.runtime.steering import (
     EVIDENCE_DRDT,
-    I_D_PREV,
-    I_DDT,
-    I_DOFS,
-    I_DOFS_T,
-    I_DRES,
     check_steering,
 )
 from ecu.runtime.steps import (
     HELD_AX,
     HELD_AY,
-    I_AX_OPPOSITE,
-    I_LAST,
-    N_STEP_STATES,
     SEED_AX,
     SEED_AY,
     frozen_gyro,
@@ -107,30 +121,6 @@ from ecu.runtime.steps import (
     seed_residual,
 )
 from ecu.runtime.validate import median4
-
-# float states (relative to ob.X_INTEG): after integrity's (0..11) and the quality scratch
-I_X = 40
-I_R_LAST = I_X + 0  # [rad/s] the last yaw rate taken from the gyro
-I_GF = I_X + 1  # [rad/s] 2: r_g - r_f low-passed slow, fast (``residual.judge``)
-I_GR = I_X + 3  # [rad/s] 2: r_g - r_r
-I_GFR = I_X + 5  # [rad/s] 2: r_f - r_r
-I_AYR = I_X + 7  # [m/s^2] 2: ay - r v
-I_AXR = I_X + 9  # [m/s^2] 2: ax - dv/dt
-# I_X + 11 .. 13, 19 .. 21: ecu.runtime.steering's (I_DRES, I_DOFS, I_DOFS_T, I_D_PREV, I_DDT)
-I_DRDT = I_X + 14  # [rad/s^2] dr/dt of the yaw rate taken, smoothed (``residual.rate``)
-I_R_PREV = I_X + 15  # [rad/s] the yaw rate taken, low-passed (RATE_SMOOTH)
-I_V_PREV = I_X + 16  # [m/s] the wheels' median speed of the previous cycle
-I_DVDT = I_X + 17  # [m/s^2] low-passed dv/dt of the wheels' median speed
-I_PRIMED = I_X + 18  # 1 once the previous-cycle states hold values
-I_RAW = I_X + 22  # 3: this cycle's gyro, ay, ax as measured (spikes removed), before any
-# substitute: what ``integrity.check_offsets`` judges
-# I_X + 25 .. 27: ecu.runtime.speedscale's (I_RHO, I_RGW, I_RHO_T)
-# I_X + 28 .. 39: ecu.runtime.steps's (I_LAST, I_RUN, ...)
-I_AY_SUB = I_X + 28 + N_STEP_STATES  # [m/s^2] ay's substitute of the last cycle it was out
-I_AX_SUB = I_AY_SUB + 1  # [m/s^2] ax's
-N_X_STATES = 30 + N_STEP_STATES + N_AYS_STATES  # aysteady's at the end
-assert I_LAST == I_X + 28 and I_AYS == I_AX_SUB + 1 and I_X + N_X_STATES <= ob.N_INTEG
-assert (I_DRES, I_DOFS, I_DOFS_T, I_D_PREV) == (I_X + 11, I_X + 13, I_X + 19, I_X + 20)
 
 # bits of C_XFLAGS (this cycle); C_XFLAG_CYCLES counts the cycles of each
 XF_GYRO_SPIKE = 1
@@ -178,7 +168,6 @@ AX_OPPOSITE_CYCLES = 10  # [cycles]
 EVIDENCE_AX = 1.0  # [m/s^2] |dv/dt| that shows the same for ax: a speed change
 AX_WHEELS_CLEAR = 0.3  # [m/s^2] ax - dv/dt less the learnt offset that clears an ax the
 # wheels' consistency named (its own limit's half, 0.75-1 m/s^2, let a 1 m/s^2 offset back in)
-I_AX_WHEELS = 94  # 1 while ax is out as named by the wheels' consistency (``integrity``)
 # The gyro outvoted (``_outvoted``): the gyro and the wheels' yaw rate r_w apart by more than a
 # limit, ay against r_g v as far, and ay agreeing with r_w v within this share of that gap: the
 # gyro is out, not ay. Judged in steady turning with its own limit VOTE_FLOOR + VOTE_REL |r_w|
@@ -241,16 +230,16 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         u[ob.OMEGA + 0] * p[P_RR + 0], u[ob.OMEGA + 1] * p[P_RR + 1],
         u[ob.OMEGA + 2] * p[P_RR + 2], u[ob.OMEGA + 3] * p[P_RR + 3],
     )  # fmt: skip
-    if x[g + I_PRIMED] == 0.0:
+    if x[g + I_X_PRIMED] == 0.0:
         x[g + I_R_LAST] = u[ob.YAW_RATE]
         x[g + I_R_PREV] = u[ob.YAW_RATE]
         x[g + I_D_PREV] = u[ob.DELTA]
         x[g + I_DRDT] = 0.0
         x[g + I_DDT] = 0.0
-        x[g + I_V_PREV] = v_med
+        x[g + I_X_V_PREV] = v_med
         x[g + I_DVDT] = u[ob.AX]
         prime_steps(u, x)
-        x[g + I_PRIMED] = 1.0
+        x[g + I_X_PRIMED] = 1.0
     # a step no car makes in one cycle: held, then judged at once (``steps``)
     seed = hold_steps(u, x, p, c)
     a = DT / cfg[G_X_TAU]
@@ -312,8 +301,8 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     # wheel's 27 % step had ax blamed and replaced by the step's dv/dt). Of the wheels' own
     # speeds, not the slip-corrected ones: their slips come from ax, which this checks
     # (measured: ax ramped 3 m/s^2 off in 50 ms moved the corrected median's dv/dt +2 m/s^2)
-    dv_raw = (v_med - x[g + I_V_PREV]) / DT
-    x[g + I_V_PREV] = v_med
+    dv_raw = (v_med - x[g + I_X_V_PREV]) / DT
+    x[g + I_X_V_PREV] = v_med
     if abs(dv_raw) <= DVDT_MAX:
         lowpass(x, g + I_DVDT, dv_raw, DT / DVDT_TAU)
     dvdt = x[g + I_DVDT]
@@ -325,7 +314,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     tilt = 1.0
     known = p[P_K_PRESENT] == 1.0
     if known:
-        tilt = 1.0 + p[P_G] * p[P_K_SUSP + 2] * p[P_K_GRAV]
+        tilt = 1.0 + p[P_G] * p[P_KS_ROLL_GRAD] * p[P_K_GRAV]
     # at the friction limit the kinematics these checks rest on do not hold (dVy/dt is large;
     # a spinning or locking wheel moves the wheels' dv/dt): judged only below LIMIT_HANDLING,
     # taken from the kinematics (a stuck ay cannot suspend its own check); flags held meanwhile

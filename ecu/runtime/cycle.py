@@ -108,27 +108,11 @@ TWO_PI = 2.0 * math.pi
 
 
 @kernel
-def _receive(
-    n,
-    st_ids,
-    st_len,
-    st_data,
-    st_res,
-    in_id2msg,
-    in_msg,
-    in_sig,
-    in_sigf,
-    in_val,
-    in_rx,
-    out_id2msg,
-    out_msg,
-    out_bytes,
-    crc,
-    io,
-    c,
-    cfg,
-    now_ns,
-) -> None:
+def _receive(n, b, now_ns) -> None:
+    """Step 2 (module docstring) over the ``n`` staged frames of the bundle ``b``."""
+    st_ids, st_len, st_data, st_res = b.st_ids, b.st_len, b.st_data, b.st_res
+    in_id2msg, out_id2msg, out_msg, out_bytes = b.in_id2msg, b.out_id2msg, b.out_msg, b.out_bytes
+    io, c, cfg = b.io, b.c, b.cfg
     for j in range(n):
         fid = st_ids[j]
         c[C_FRAMES_RX] += 1
@@ -137,8 +121,8 @@ def _receive(
             length = out_msg[omi, M_LENGTH]  # the DBC's; the row of out_bytes may be longer
             same = st_len[j] == length
             if same:
-                for b in range(length):
-                    if st_data[8 * j + b] != out_bytes[omi, b]:
+                for q in range(length):
+                    if st_data[8 * j + q] != out_bytes[omi, q]:
                         same = False
                         break
             if same:
@@ -165,8 +149,9 @@ def _receive(
                 st_res[j] = kernels.REJECT_BABBLING
                 continue
         r = kernels.decode_frame(
-            mi, st_data, 8 * j, st_len[j], now_ns, in_msg, in_sig, in_sigf, in_val, in_rx, crc
-        )
+            mi, st_data, 8 * j, st_len[j], now_ns,
+            b.in_msg, b.in_sig, b.in_sigf, b.in_val, b.in_rx, b.crc,
+        )  # fmt: skip
         st_res[j] = r
         if r == e2e.OK or r == e2e.OKSOMELOST:
             c[C_FRAMES_TAKEN] += 1
@@ -290,37 +275,15 @@ def _guard(x, u, p, c, cfg) -> None:
 
 
 @kernel
-def ecu_cycle(
-    now_ns,
-    n,
-    st_ids,
-    st_len,
-    st_data,
-    st_res,
-    in_id2msg,
-    in_msg,
-    in_sig,
-    in_sigf,
-    in_val,
-    in_rx,
-    out_id2msg,
-    out_msg,
-    out_sig,
-    out_sigf,
-    out_val,
-    out_bytes,
-    out_ctr,
-    out_sat,
-    crc,
-    io,
-    x,
-    u,
-    p,
-    y,
-    c,
-    cfg,
-) -> int:
-    """One ECU cycle (module docstring); returns the number of output frames encoded."""
+def ecu_cycle(now_ns, n, b) -> int:
+    """One ECU cycle (module docstring) at ``now_ns`` [ns] over ``n`` staged frames, on the
+    arrays of the bundle ``b`` (an ``ecu.runtime.bundled.CycleArrays``: one argument, so that
+    the call from Python wraps no array, and an array added to the bundle touches
+    ``CYCLE_FIELDS`` and the kernel that reads it only); returns the number of output frames
+    encoded."""
+    in_val, in_rx, io, x, u, p, y, c, cfg = b.in_val, b.in_rx, b.io, b.x, b.u, b.p, b.y, b.c, b.cfg
+    out_msg, out_sig, out_sigf, out_val = b.out_msg, b.out_sig, b.out_sigf, b.out_val
+    out_bytes, out_ctr, out_sat, crc = b.out_bytes, b.out_ctr, b.out_sat, b.crc
     cyc = c[C_CYCLES]
     if cyc > 0:
         step = now_ns - c[C_LAST_NOW_NS]
@@ -337,27 +300,7 @@ def ecu_cycle(
         if c[C_AGE + m] < 1_000_000_000:
             c[C_AGE + m] += 1
         c[C_RX_THIS_CYCLE + m] = 0
-    _receive(
-        n,
-        st_ids,
-        st_len,
-        st_data,
-        st_res,
-        in_id2msg,
-        in_msg,
-        in_sig,
-        in_sigf,
-        in_val,
-        in_rx,
-        out_id2msg,
-        out_msg,
-        out_bytes,
-        crc,
-        io,
-        c,
-        cfg,
-        now_ns,
-    )
+    _receive(n, b, now_ns)
     mask = validate_inputs(in_val, in_rx, io, c, cfg)
     if mask == ALL_VALID:
         if c[C_FROZEN] > 0:
@@ -399,14 +342,5 @@ def ecu_cycle(
     return out_msg.shape[0]
 
 
-@kernel
-def run_cycle(now_ns: int, n: int, b) -> int:
-    """``ecu_cycle`` at ``now_ns`` [ns] over ``n`` staged frames, on the bundle ``b``'s arrays.
-
-    ``b`` is an ``ecu.runtime.bundled.CycleArrays``: one argument instead of 26 arrays, so
-    the call from Python wraps no array (and allocates nothing).
-    """
-    return ecu_cycle(now_ns, n, b.st_ids, b.st_len, b.st_data, b.st_res,
-                     b.in_id2msg, b.in_msg, b.in_sig, b.in_sigf, b.in_val, b.in_rx,
-                     b.out_id2msg, b.out_msg, b.out_sig, b.out_sigf, b.out_val, b.out_bytes,
-                     b.out_ctr, b.out_sat, b.crc, b.io, b.x, b.u, b.p, b.y, b.c, b.cfg)  # fmt: skip
+# the entry point ``ObserverEcu.compute`` calls (the name it has always had)
+run_cycle = ecu_cycle

@@ -12,8 +12,9 @@ is the one, when it moved at least twice as far as the other. A fast stage besid
 against FR_FAST_FACTOR x the limit, after FR_FAST_AFTER of mild driving, while no axle's own
 wheels disagree: one stepped wheel is the left/right check's) names a step of an axle's scale
 within a few cycles, and in its own cycle when that cycle's disagreement alone is beyond
-FR_RAW_FACTOR x the limit, before the filter takes it. Float states in ``x[X_INTEG + I_FR:]``
-and I_FR_FAST.. I_MILD_T; the axle flags in C_AXLE_FLAG, XF_AXLES where it cannot tell.
+FR_RAW_FACTOR x the limit, before the filter takes it. Float states in ``x[X_INTEG + I_*]``
+(``integrity_slots``: I_FR.. I_VREF_SET, I_FR_FAST.. I_MILD_T); the axle flags in C_AXLE_FLAG,
+XF_AXLES where it cannot tell.
 """
 
 from __future__ import annotations
@@ -24,6 +25,15 @@ from common.jit import kernel
 from ecu.observer import slots as ob
 from ecu.observer.params import P_EF, P_ER, P_LF, P_RR
 from ecu.runtime.crosscheck import XF_AXLES
+from ecu.runtime.integrity_slots import (
+    I_AXDEV,
+    I_AXDEV_FAST,
+    I_FR,
+    I_FR_FAST,
+    I_MILD_T,
+    I_VREF,
+    I_VREF_SET,
+)
 from ecu.runtime.slots import (
     C_AXLE_FLAG,
     C_INCONSISTENT,
@@ -35,14 +45,6 @@ from ecu.runtime.slots import (
     G_FR_TAU,
 )
 
-# float states (relative to ob.X_INTEG), between integrity's and crosscheck's
-I_FR = 35  # [-] low-passed front/rear disagreement of the axles' speeds at the CG (mild)
-I_VREF = 36  # [m/s] speed reference: ax integrated, pulled slowly to the wheels
-I_AXDEV = 37  # 2: low-passed deviation of each axle's speed from the reference [-]
-I_VREF_SET = 39  # 1 once I_VREF holds a value
-I_FR_FAST = 96  # [-] the same disagreement low-passed over FR_FAST_TAU (a step of an axle)
-I_AXDEV_FAST = 97  # 2: the axles' deviations from the reference over FR_FAST_TAU [-]
-I_MILD_T = 99  # [s] mild driving seen in a row
 DT = 0.01  # [s] ECU cycle
 FR_FAST_TAU = 0.03  # [s] the fast stage: a step of an axle's scale is out within a few cycles
 FR_FAST_FACTOR = 2.5  # [-] ... judged against this many times G_FR_LIMIT (measured fault-free,

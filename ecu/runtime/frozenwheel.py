@@ -25,7 +25,7 @@ A frozen wheel that moved is named INCONSISTENT by ``integrity`` (taken out; its
 INVALID) until its reading changes and the consistency check clears it. A working sensor
 cannot repeat a reading while the speed changes: its LSB is 0.01 rad/s (3 mm/s at the rim),
 FROZEN_W_DRIFT is 5 of them. At a constant speed a frozen wheel reads right and is not named.
-Float states in ``x[X_INTEG + I_WF_*:]``.
+Float states in ``x[X_INTEG + I_WF_*]`` (``integrity_slots``).
 """
 
 from __future__ import annotations
@@ -33,16 +33,17 @@ from __future__ import annotations
 from common.jit import kernel
 from ecu.observer import slots as ob
 from ecu.observer.params import P_RR
+from ecu.runtime.integrity_slots import (
+    I_WF_LAST,
+    I_WF_RATE,
+    I_WF_RATE0,
+    I_WF_RUN,
+    I_WF_V0,
+)
 from ecu.runtime.slots import C_AGE, IN_WSF, IN_WSR
 
 FROZEN_W_SAMPLES = 5  # [samples] the same raw value in a row (50 ms at the ABS's 100 Hz)
 FROZEN_W_DRIFT = 0.015  # [m/s] each other wheel moved since (at 1 m/s^2: 15 ms)
-I_WF_LAST = 100  # 4: [rad/s] each wheel's last fresh reading
-I_WF_RUN = 104  # 4: [samples] fresh samples in a row that repeated it
-I_WF_V0 = 108  # 16: [m/s] wheel j's speed when wheel k's run began, at 4 k + j
-I_WF_RATE = 124  # 4: [-] share of wheel k's fresh samples that repeated, low-passed
-I_WF_RATE0 = 128  # 4: [-] that share when its run began
-N_WF_STATES = 32
 FROZEN_W_RATE_TAU = 2.0  # [s]
 FROZEN_W_NOISY = 0.05  # [-] (realistic sensors, fault-free: ~0; noise-free ones 0.3-1)
 DT = 0.01  # [s] ECU cycle

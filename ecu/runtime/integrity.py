@@ -51,7 +51,8 @@ Runs inside the compiled cycle (``ecu.runtime.cycle``), on the held inputs u of 
     The IMU values judged are the measured ones, before any cross-check's substitute.
 The inputs taken out are told to the ekf mode in ``ekf_slots.A_OUT`` (bits 0..3 wheels, 4 gyro,
 5 ax, 6 ay; 8..11 a wheel's spike replaced this cycle, which its gate counts as refused).
-Float states in ``x[X_INTEG:]`` (``I_*``), flags and counts in the counters c (``C_*``).
+Float states in ``x[X_INTEG:]`` (``I_*``, ``integrity_slots``), flags and counts in the counters
+c (``C_*``).
 """
 
 from __future__ import annotations
@@ -65,10 +66,6 @@ from ecu.observer import slots as ob
 from ecu.observer.ekf_slots import A_OUT, XAUX
 from ecu.observer.params import P_EF, P_ER, P_RR
 from ecu.runtime.crosscheck import (
-    I_AX_SUB,
-    I_AY_SUB,
-    I_GYRO_OFS,
-    I_RAW,
     N_XF,
     OUT_AX,
     OUT_AY,
@@ -80,11 +77,28 @@ from ecu.runtime.crosscheck import (
     XF_STEER,
     check_sensors,
 )
-from ecu.runtime.crosscheck import I_AX_WHEELS as I_X_AX_WHEELS
-from ecu.runtime.crosscheck import I_DVDT as I_X_DVDT
-from ecu.runtime.crosscheck import I_PRIMED as I_X_PRIMED
-from ecu.runtime.frontrear import I_VREF_SET, front_rear, ground_speed
+from ecu.runtime.frontrear import front_rear, ground_speed
 from ecu.runtime.frozenwheel import frozen_wheels
+from ecu.runtime.integrity_slots import (
+    I_AX_EXPLAINS,
+    I_AX_SUB,
+    I_AX_WHEELS,
+    I_AY_SUB,
+    I_CONS,
+    I_CONS_ALT,
+    I_CONS_M,
+    I_CONS_M_ALT,
+    I_DVDT,
+    I_OFS,
+    I_PRIMED,
+    I_RAW,
+    I_SLIPS,
+    I_SLIPS_ALT,
+    I_STRAIGHT_T,
+    I_V_PREV,
+    I_VREF_SET,
+    I_X_PRIMED,
+)
 from ecu.runtime.slips import expected_slips
 from ecu.runtime.slots import (
     C_AXLE_FLAG,
@@ -117,26 +131,6 @@ from ecu.runtime.slots import (
     G_SPIKE_MAX,
     G_SPIKE_REL,
 )
-from ecu.runtime.speedscale import I_STRAIGHT_T as X_STRAIGHT_T
-
-# float states (relative to ob.X_INTEG)
-I_CONS = 0  # 2: low-passed disagreement of the front and rear axle [-]
-I_OFS = 2  # 3: low-passed gyro, ay, ax offsets seen in straight driving
-assert I_OFS == I_GYRO_OFS  # (crosscheck reads the gyro's and ay's)
-I_STRAIGHT_T = 5  # [s] straight driving seen by the offset monitor
-assert I_STRAIGHT_T == X_STRAIGHT_T  # (crosscheck reads it)
-I_V_PREV = 6  # [m/s] mean wheel speed of the previous cycle
-I_PRIMED = 7  # 1 once I_V_PREV holds a value
-I_SLIPS = 8  # 4: scratch, the expected slips of this cycle
-assert I_SLIPS + 4 <= 12  # 12.. is ecu.runtime.publish's scratch (Q_SCRATCH, 21 slots)
-I_CONS_M = 33  # 2: low-passed disagreement of the axles in mild driving [-]
-# 85..: after crosscheck's block: the consistency's second hypothesis (ax := the wheels' dv/dt)
-I_SLIPS_ALT = 85  # 4: scratch, the expected slips with that ax
-I_CONS_ALT = 89  # 2: low-passed disagreement of the axles with them [-]
-I_CONS_M_ALT = 91  # 2: the same in mild driving [-]
-I_AX_EXPLAINS = 93  # [s] time in a row only the IMU's ax made an axle disagree
-assert I_AX_EXPLAINS < I_X_AX_WHEELS < ob.N_INTEG
-# 35..39: ecu.runtime.frontrear's; I_X.. ecu.runtime.crosscheck's
 
 OFS_GYRO, OFS_AY, OFS_AX = 1, 2, 4  # bits of C_OFFSET_FLAGS
 DT = 0.01  # [s] ECU cycle
@@ -225,7 +219,7 @@ def check_wheels(u, x, p, c, cfg) -> None:
     # turn, the inner rear wheel's expected slip 0.75 % off its partner's; RL was blamed)
     slips_alt = x[g + I_SLIPS_ALT : g + I_SLIPS_ALT + 4]
     ax_taken = u[ob.AX]
-    ax_alt = x[g + I_X_DVDT] + x[g + I_OFS + 2]
+    ax_alt = x[g + I_DVDT] + x[g + I_OFS + 2]
     if abs(ax_alt - ax_taken) < AX_ALT_SAME:  # the same slips (most cycles): not recomputed
         for k in range(4):
             slips_alt[k] = slips[k]
@@ -316,7 +310,7 @@ def check_wheels(u, x, p, c, cfg) -> None:
     x[g + I_AX_EXPLAINS] = x[g + I_AX_EXPLAINS] + DT if ax_explains else 0.0
     if x[g + I_AX_EXPLAINS] >= AX_EXPLAINS_TIME:
         flags |= XF_AX  # out from the next cycle, until crosscheck's evidence clears it
-        x[g + I_X_AX_WHEELS] = 1.0
+        x[g + I_AX_WHEELS] = 1.0
     # a new input out (or the steering): the estimates it fed until it was found are settling
     if (out & ~int(x[XAUX + A_OUT]) & OUT_INPUTS) != 0 or (
         flags & ~c[C_XFLAGS_PREV] & SETTLE_FLAGS

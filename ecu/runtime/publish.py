@@ -23,6 +23,7 @@ from ecu.com.layout import F_OFFSET, F_SCALE, KIND_DATA, M_FIRST_SIG, M_LENGTH, 
 from ecu.observer import slots as ob
 from ecu.observer.model import wheel_load
 from ecu.observer.params import P_H, P_LF, P_LR
+from ecu.runtime.integrity_slots import Q_SCRATCH
 from ecu.runtime.iomap import (
     I_AX,
     I_AY,
@@ -68,7 +69,6 @@ from ecu.runtime.slots import (
 )
 
 ALL_VALID = (1 << N_IN) - 1
-Q_SCRATCH = 12  # scratch of the quality codes in x[X_INTEG:] (after the integrity monitor's)
 TWO_PI = 2.0 * math.pi
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from common.jit import kernel
 from ecu.observer import slots as ob
-from ecu.observer.ekf_params import P_K_BBAL, P_K_DSPLIT, P_K_PRESENT, P_K_TIRE
+from ecu.observer.ekf_params import P_K_BBAL, P_K_DSPLIT, P_K_PRESENT, P_KT_STIFF_X
 from ecu.observer.model import wheel_load
 from ecu.observer.params import P_C1, P_C2, P_C3, P_H, P_LF, P_LR, P_M
 
@@ -19,7 +19,7 @@ from ecu.observer.params import P_C1, P_C2, P_C3, P_H, P_LF, P_LR, P_M
 def slip_stiffness(p, k: int) -> float:
     """Longitudinal slip stiffness per unit load [1/unit slip] of the vehicle's tire model."""
     if p[P_K_PRESENT] == 1.0:
-        return p[P_K_TIRE + 2]
+        return p[P_KT_STIFF_X]
     return p[P_C1 + k] * p[P_C2 + k] - p[P_C3 + k]
 
 

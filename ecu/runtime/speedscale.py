@@ -28,18 +28,19 @@ from __future__ import annotations
 
 from common.jit import kernel
 from ecu.observer import slots as ob
-from ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_K_SUSP
+from ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_KS_ROLL_GRAD
 from ecu.observer.ekf_slots import A_LEARN_T, KBAY, KBR, XAUX, XK
 from ecu.observer.ekf_update import L_AFTER
 from ecu.observer.params import P_G
+from ecu.runtime.integrity_slots import (
+    I_GYRO_OFS,
+    I_RGW,
+    I_RHO,
+    I_RHO_T,
+    I_STRAIGHT_T,
+)
 from ecu.runtime.slots import C_GYRO_SCALE, C_SCALE_UNSURE, C_XFLAGS, G_MODE, G_OFS_MIN_TIME
 
-# float states (relative to ob.X_INTEG), in crosscheck's block (I_X = 40)
-I_RHO = 65  # [-] low-passed ay / (r v) - 1 in steady turns (roll's gravity removed)
-I_RGW = 66  # [-] low-passed r_gyro / r_wheels - 1 in the same turns
-I_RHO_T = 67  # [s] steady turning seen by the check
-I_GYRO_OFS = 2  # integrity's I_OFS: its straight-driving monitor's gyro and ay offsets
-I_STRAIGHT_T = 5  # integrity's: the straight driving that monitor has seen [s]
 XF_SCALE = 256  # crosscheck's bit of C_XFLAGS for the wheels' scale
 DT = 0.01  # [s] ECU cycle
 STEADY_DRDT = 0.05  # [rad/s^2] |dr/dt| below which the yaw rate is steady (crosscheck too)
@@ -106,7 +107,7 @@ def speed_scale(u, x, p, c, cfg, rg, r_f, r_r, v, drdt, held, imu_out, moving) -
     else:
         rg = rg - x[g + I_GYRO_OFS]
         ay = u[ob.AY] - x[g + I_GYRO_OFS + 1]
-    tilt = 1.0 + p[P_G] * p[P_K_SUSP + 2] * p[P_K_GRAV]
+    tilt = 1.0 + p[P_G] * p[P_KS_ROLL_GRAD] * p[P_K_GRAV]
     a = DT / SCALE_TAU
     if x[g + I_RHO_T] == 0.0:
         x[g + I_RHO] = ay / (tilt * rg * v) - 1.0

@@ -17,8 +17,8 @@ gyro is out) and with d_kin = L r / v, the road-wheel angle the yaw rate implies
               steering is out, u's angles := L r / v.
 Measured fault-free (shipped scenarios x vehicles 1 and 2, realistic sensors): the slow
 residual at most 0.56 of lim_d, the fast 0.20 of its limit. Not seen: a sign flip below ~8 deg
-of steering wheel, a scale error under ~30 %. Float states in ``x[X_INTEG + ...]``
-(crosscheck's block, I_X = 40).
+of steering wheel, a scale error under ~30 %. Float states in ``x[X_INTEG + I_*]``
+(``integrity_slots``).
 """
 
 from __future__ import annotations
@@ -26,17 +26,18 @@ from __future__ import annotations
 from common.jit import kernel
 from ecu.observer import slots as ob
 from ecu.observer.params import P_LF, P_LR, P_STEER_RATIO
+from ecu.runtime.integrity_slots import (
+    I_D_PREV,
+    I_DDT,
+    I_DOFS,
+    I_DOFS_T,
+    I_DRES,
+    I_GYRO_OFS,
+)
 from ecu.runtime.residual import DT, judge, rate
 from ecu.runtime.slots import G_OFS_STEER, G_STEER_LIMIT
-from ecu.runtime.speedscale import I_GYRO_OFS, STEADY_DRDT, lowpass
+from ecu.runtime.speedscale import STEADY_DRDT, lowpass
 from ecu.runtime.steps import SEED_STEER, seed_residual
-
-# float states (relative to ob.X_INTEG), in crosscheck's block
-I_DRES = 51  # [rad] 2: d - L r / v low-passed slow, fast (``residual.judge``)
-I_DOFS = 53  # [rad] learnt zero offset of the road-wheel angle
-I_DOFS_T = 59  # [s] straight driving seen by the offset learning
-I_D_PREV = 60  # [rad] the front road-wheel angle as measured, low-passed (RATE_SMOOTH)
-I_DDT = 61  # [rad/s] its rate of change, smoothed (``residual.rate``)
 
 STRAIGHT_R = 0.005  # [rad/s] |yaw rate| below which the steering offset is learnt
 STRAIGHT_AY = 0.3  # [m/s^2]

@@ -19,8 +19,8 @@ For ay, ax and the front road-wheel angles (the gyro has its own spike stage):
 JUMP: about 3x the largest change per cycle measured fault-free (every shipped scenario,
 vehicles 1 and 2, realistic sensors: ay 0.65 m/s^2, ax 0.78 m/s^2, steering wheel 2.3 deg),
 and beyond what a driver or a road does to these signals in 10 ms (a steering wheel at
-1500 deg/s; a jerk of 200 m/s^3). Float states in ``x[X_INTEG + I_LAST:]`` (crosscheck's
-block), counts in C_INPUT_STEPS.
+1500 deg/s; a jerk of 200 m/s^3). Float states in ``x[X_INTEG + I_*]``
+(``integrity_slots``), counts in C_INPUT_STEPS.
 """
 
 from __future__ import annotations
@@ -28,6 +28,15 @@ from __future__ import annotations
 from common.jit import kernel
 from ecu.observer import slots as ob
 from ecu.observer.params import P_STEER_RATIO
+from ecu.runtime.integrity_slots import (
+    I_AX_OPPOSITE,
+    I_FROZEN_RUN,
+    I_LAST,
+    I_RG_RAW,
+    I_RUN,
+    I_RW_FROZEN,
+    I_RW_LP,
+)
 from ecu.runtime.slots import C_HELD, C_INPUT_STEPS
 
 AY_JUMP = 2.0  # [m/s^2] per cycle
@@ -35,15 +44,6 @@ AX_JUMP = 2.5  # [m/s^2] per cycle (a brake onset: 0.78 fault-free)
 SWA_JUMP = 0.26  # [rad] of steering-wheel angle per cycle (15 deg: 1500 deg/s)
 DT = 0.01  # [s] ECU cycle
 HOLD_CYCLES = 3  # [cycles] a step held at most this long before it is judged
-# float states (relative to ob.X_INTEG), in crosscheck's block after speedscale's (65..67)
-I_LAST = 68  # 4: the last ay, ax, front-left and front-right road-wheel angle taken
-I_RUN = 72  # 3: cycles ay, ax, the steering have been held in a row
-I_AX_OPPOSITE = 75  # cycles in a row ax and dv/dt had opposite signs (crosscheck's)
-I_RG_RAW = 76  # [rad/s] the gyro's previous sample as measured
-I_FROZEN_RUN = 77  # samples in a row the gyro read exactly the same
-I_RW_LP = 78  # [rad/s] the wheels' yaw rate, low-passed (FROZEN_TAU)
-I_RW_FROZEN = 79  # [rad/s] that low-passed yaw rate when the gyro's reading froze
-N_STEP_STATES = 12
 # A gyro frozen (its reading exactly repeated: a sensor that stopped updating, its frames'
 # counter still running) while the wheels' yaw rate moves: out at once, not after the
 # cross-check's residual grew beyond its limit (measured, stuck in a braking turn: named

@@ -37,7 +37,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ecu.observer import VehicleParams
-from ecu.observer.ekf_params import P_K_GRAV, P_K_SUSP
+from ecu.observer.ekf_params import P_K_GRAV, P_KS_PITCH_GRAD, P_KS_ROLL_GRAD
 
 AX_SIGN = 1.0  # [m/s^2] |ax| beyond which the torques' sign is judged
 V_MIN = 3.0  # [m/s] the wheels' yaw rate below is too coarse
@@ -72,8 +72,8 @@ class Consistency:
         p = params.to_array()
         # the tilt's gravity in the accelerometers, where the vehicle file says they read it
         grav = p[P_K_GRAV] if params.has_estimator else 0.0
-        self.k_roll = p[P_K_SUSP + 2] * grav
-        self.k_pitch = p[P_K_SUSP + 5] * grav
+        self.k_roll = p[P_KS_ROLL_GRAD] * grav
+        self.k_pitch = p[P_KS_PITCH_GRAD] * grav
         self.col = {k: i for i, k in enumerate(est_keys)}
         self._sq = dict.fromkeys(("fx", "fy", "r"), 0.0)
         self._n = dict.fromkeys(("fx", "fy", "fz", "r", "sign"), 0)
