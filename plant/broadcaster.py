@@ -13,6 +13,15 @@ sent in a burst, and the schedule stays on its grid. The schedule is integer ari
 compiled call per instant (``due_entries``), and an instant before the next due time
 (``next_due_ns``, kept) returns at once.
 
+Senders' phases (the sensor file's ``[schedule.*]``, ``plant.broadcast_schedule``): a message
+with a send phase is sampled and encoded at its slot as every other one, and its frame is held
+(its preallocated ``can.Message``) until ``slot + phase + jitter_k`` [ns], integer draws seeded
+from the suite's seed; ``next_due_ns`` includes the held frames, so a caller that calls
+``send_due`` at every ``next_due_ns()`` puts each frame on the bus at its own instant (the
+frame's ``timestamp``). A held frame due at or before ``t_ns`` leaves before the slots of
+``t_ns`` are encoded (``send_held``). Without a schedule no frame is held: the same frames,
+bytes and order as before.
+
 Data path per instant: ``suite.sample(t_ns)`` -> measurement vector -> ``inputs.values``
 (through an index table built once) -> ``inputs.encode_many`` of the due input messages, one
 compiled call (``plant.contract.encoder``: DBC rounding and saturation, the bit placement
@@ -43,6 +52,7 @@ import numpy as np
 from common.errors import ConfigError
 from common.jit import kernel
 from plant import truth as T
+from plant.broadcast_schedule import NO_DUE, HeldFrames, Schedule
 from plant.contract.encoder import Encoder, as_encoder
 from plant.sensors import slots as S
 from plant.sensors.suite import SensorSuite
@@ -88,7 +98,6 @@ TRUTH_YAW = ("TRUTH_VEHICLE_ANGLES", "YAW_ANGLE", "YAW_TURNS")
 
 # slots of the schedule's state ``state``
 ST_N_IN, ST_N_TRUTH, ST_SKIPPED, ST_NEXT = range(4)
-NO_DUE = np.iinfo(np.int64).max
 
 
 @kernel
@@ -190,6 +199,7 @@ class Broadcaster:
         inputs,
         truth=None,
         phase_ns: Mapping[str, int] | None = None,
+        schedule: Schedule | None = None,
     ) -> None:
         self.bus = bus
         self.suite = suite
@@ -238,6 +248,19 @@ class Broadcaster:
             )
         if phase_ns:
             raise ConfigError(f"phase given for unknown message(s): {', '.join(phase_ns)}")
+        if schedule is None:  # the sensor file's, else every frame at its slot
+            schedule = getattr(getattr(suite, "cfg", None), "schedule", None) or Schedule()
+        seed = int(getattr(suite, "seed", 0))
+        self.hold = HeldFrames(schedule, seed, self.names, self._is_input, self.cycle_ns)
+        self.holds = self.hold.active  # False: no frame is ever held (the old path)
+        # a held frame leaves as a copy, from a ring of two messages of its own: its slot's
+        # next encoding refills the encoder's bytes (the message sent at once) while a
+        # receiver that drains once per cycle, possibly after that (``tools.lockstep_bus``
+        # hands frames by reference), may still hold the held one
+        self._ring = [[self._copy_of(e) for _ in range(2)] if d else [] for e, d in
+                      enumerate(self.hold.delay_ns)]  # fmt: skip
+        self._ring_k = [0] * len(self.names)
+        self._out = list(self._msg)  # what ``send_held`` sends per entry
         n = len(self.names)
         self._n = n
         self._next_k = np.zeros(n, dtype=np.int64)  # index of the next frame of each message
@@ -254,7 +277,10 @@ class Broadcaster:
         self.sent = np.zeros(n, dtype=np.int64)  # frames sent per message
         self.send_errors = 0  # can.CanOperationError on send
         self.listeners: list = []  # callables(msg) called with each frame sent (logging)
-        self.tick_ns = math.gcd(*self.cycle_ns, *self.phase_ns)  # [ns] finest grid
+        # [ns] finest grid of the send instants; with a jitter (``jittered``) frames leave off
+        # any grid: a real-time sender waits for each ``next_due_ns()`` instead
+        self.tick_ns = math.gcd(*self.cycle_ns, *self.phase_ns, *self.hold.delay_ns)
+        self.jittered = any(self.hold.jitter_ns)
 
     @property
     def skipped(self) -> int:
@@ -272,6 +298,7 @@ class Broadcaster:
         if truth_vec is None and self.truth is not None and self._truth_due(t_ns):
             raise ValueError("send_due needs the truth vector when truth frames are on")
         st = self._state
+        sent = self.send_held(t_ns) if self.holds else 0
         nd = due_entries(t_ns, self._next_k, self._cycle, self._phase, self._is_input_a,
                          self._mi_a, self._due, self._in_mis, self._tr_mis, self.sent,
                          st)  # fmt: skip
@@ -286,17 +313,45 @@ class Broadcaster:
             truth_values(enc.values, self._tr_dst, truth_vec, self._tr_src, self._yaw_slot,
                          self._turns_slot)  # fmt: skip
             enc.encode_many(self._tr_mis, n_tr)
-        return self._send(self._all if nd == self._n else self._due[:nd].tolist(), t_ns)
+        if not self.holds:
+            return self._send(self._all if nd == self._n else self._due[:nd].tolist(), t_ns)
+        nn = self.hold.hold(t_ns, self._due, nd, self._cycle, self._phase, self.sent)
+        self._next_due = min(self._next_due, self.hold.next_ns)
+        return sent + self._send(self.hold.now[:nn].tolist(), t_ns)
+
+    def send_held(self, t_ns: int) -> int:
+        """Send the held frames due at or before ``t_ns`` (their bytes as encoded at their
+        slot); returns the frames sent."""
+        n = self.hold.release(t_ns, self.sent)
+        if n == 0:
+            return 0
+        self._next_due = min(self.hold.next_ns, self._next_slot())
+        entries = self.hold.now[:n].tolist()
+        for e in entries:
+            k = self._ring_k[e] = 1 - self._ring_k[e]
+            msg = self._out[e] = self._ring[e][k]
+            msg.data[:] = self._msg[e].data
+        return self._send(entries, t_ns, self._out)
+
+    def _copy_of(self, e: int) -> can.Message:
+        m = self._msg[e]
+        return can.Message(arbitration_id=m.arbitration_id, is_extended_id=m.is_extended_id,
+                           dlc=m.dlc, data=bytearray(m.data))  # fmt: skip
+
+    def _next_slot(self) -> int:
+        return int((self._next_k * self._cycle + self._phase).min())
 
     def _truth_due(self, t_ns: int) -> bool:
         due = zip(self._next_k.tolist(), self.cycle_ns, self.phase_ns, self._is_input, strict=True)
         return any(k * c + p <= t_ns and not inp for k, c, p, inp in due)
 
-    def _send(self, entries: list[int], t_ns: int) -> int:
+    def _send(self, entries: list[int], t_ns: int, msgs: list | None = None) -> int:
         """Put the encoded frames of ``entries`` on the bus (``due_entries`` counted them in
-        ``sent``: a frame not sent is taken off again)."""
+        ``sent``: a frame not sent is taken off again); ``msgs``: per entry (the encoders'
+        own by default)."""
         ts = t_ns * 1e-9
-        send, msgs, listeners = self.bus.send, self._msg, self.listeners
+        send, listeners = self.bus.send, self.listeners
+        msgs = self._msg if msgs is None else msgs
         sent = 0
         handed = 0  # entries whose frame the bus took or refused
         try:

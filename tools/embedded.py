@@ -3,10 +3,17 @@
 One cycle of simulated time t (10 ms apart), in this order:
     plant.advance_to(t)        plant steps (1 ms) up to t; sensors see every step
     broadcaster.send_due(t)    input (and truth) frames due at t go on the bus
-    ecu.step(t)                the ECU drains them, validates, observes, sends its frames
-    recorder                   truth and sent estimates of this cycle are kept; the log
-                               writer gets every frame of the cycle stamped with
-                               LOG_EPOCH_S + t
+    (frames of senders with a phase: each at its own instant te up to the ECU's deadline
+    t + o, the plant advanced to te; the ECU receives them then while it learns)
+    ecu.step(t + o)            the ECU drains them, validates, observes, sends its frames
+    recorder                   truth (of t) and sent estimates of this cycle are kept; the
+                               log writer gets every frame stamped with LOG_EPOCH_S + the
+                               instant it was sent
+o: the ECU's deadline after the senders' bursts (``ObserverEcu.cycle_phase_ns``, learnt over
+the first frames; 0 while learning, and 0 when every frame comes at t, the default: then
+the cycle is exactly the one above). With the IMU 2 ms and the steering 7 ms after the wheel
+speeds o is about 7.7 ms, and cycle k takes the three of instant t_k; a cycle at t would
+take the IMU and the steering of t_(k-1).
 Lockstep (default) runs as fast as possible and is deterministic: the same seed gives
 the same frames bit for bit and the same candump log. ``realtime=True`` paces the
 cycles with ``ecu.runtime.clock.RateKeeper``.
@@ -47,9 +54,14 @@ from plant.simulator import Simulation
 from plant.variation import Variation
 from tools import rtsetup
 from tools.lockstep_bus import lockstep_pair
-from tools.metrics import paper_metrics
+from tools.run_recorder import (
+    ALIGN_CYCLES,
+    DIAG_NAMES,
+    ESTIMATES,
+    SCORED_TRUTH,
+    EstimateRecorder,
+)
 
-ALIGN_CYCLES = 1
 BUSES = ("virtual", "lockstep")  # python-can's virtual bus (vecu run), tools.lockstep_bus
 LOG_CHANNEL = "vcan0"
 # [s] the log's time of t = 0: fixed (the log stays deterministic) and not 0, which
@@ -57,131 +69,10 @@ LOG_CHANNEL = "vcan0"
 LOG_EPOCH_S = 1_000_000_000.0
 _channels = itertools.count()
 
-# estimate name (plant.truth.NAMES style) -> (output message, signal)
-ESTIMATES: dict[str, tuple[str, str]] = {
-    "vx": ("EST_VEHICLE_SPEED", "VX"),
-    "vy": ("EST_VEHICLE_SPEED", "VY"),
-    "yaw_rate": ("EST_VEHICLE_SPEED", "YAW_RATE"),
-    "sideslip": ("EST_VEHICLE_ANGLES", "SIDESLIP"),
-    **{
-        f"{q}_{w}": (msg, f"{sig}_{w}")
-        for q, msg, sig in (
-            ("torque", "EST_WHEEL_TORQUE", "T"),
-            ("fx", "EST_TIRE_FX", "FX"),
-            ("fy", "EST_TIRE_FY", "FY"),
-            ("fz", "EST_TIRE_FZ", "FZ"),
-        )
-        for w in T.WHEELS
-    },
-}
-SCORED_TRUTH = (
-    "vx",
-    "vy",
-    "yaw_rate",
-    "yaw",
-    "sideslip",
-    *[f"{q}_{w}" for q in ("torque", "fx", "fy", "fz") for w in T.WHEELS],
-)
-
-
-# ECU_DIAG's sensor reasons, the columns of ``RunResult.diag`` (codes as sent: WS_FAULT_* and
-# GYRO_FAULT 0 OK, 1 SPIKE, 2 INCONSISTENT, 3 FRONT_REAR / YAW_LOST; the others 0/1)
-DIAG_NAMES: tuple[str, ...] = (
-    *[f"WS_FAULT_{w}" for w in io.WHEELS],
-    "GYRO_OFFSET_RANGE",
-    "AY_OFFSET_RANGE",
-    "AX_OFFSET_RANGE",
-    "GYRO_FAULT",
-    "ACCEL_FAULT",
-    "STEER_FAULT",
-)
-_DIAG_IOMAP = (
-    *[io.O_WS_FAULT + k for k in range(4)],
-    *[io.O_OFS_FLAG + k for k in range(3)],
-    io.O_GYRO_FAULT,
-    io.O_ACCEL_FAULT,
-    io.O_STEER_FAULT,
-)
-# the codes recorded per cycle: the 21 qualities (iomap.QUALITY_ORDER), SENSOR_FAULT, DIAG_NAMES
-_N_CODES = io.N_QUALITY + 1 + len(DIAG_NAMES)
-
 
 def observer_params_for(vehicle: int) -> str:
     """The shipped observer parameter set that matches a CommonRoad vehicle number."""
     return f"cr_vehicle{vehicle}"
-
-
-class EstimateRecorder:
-    """What one ECU sent in each cycle, and the plant's truth, scored the one way (SPEC 5).
-
-    ``record(k, t_ns, truth)`` after the ECU's cycle k; ``result(n)`` aligns the estimates with
-    the truth ``ALIGN_CYCLES`` later, keeps the cycles whose dependent estimates were sent
-    valid, scores the yaw angle from the first of them (an open-loop integral, erratum 8, as
-    the paper's figure does) and returns ``(t, truth, est, valid, metrics)``. ``codes(n)``:
-    the per-estimate quality codes, SENSOR_FAULT and the ECU_DIAG reasons sent in each cycle,
-    aligned like the estimates (``RunResult.quality``, ``sensor_fault``, ``diag``).
-    """
-
-    def __init__(self, ecu: ObserverEcu, n: int) -> None:
-        self.ecu = ecu
-        self.t = np.zeros(n)
-        self.truth = np.zeros((n, T.N_TRUTH))
-        self.slots = np.array([ecu.outputs.signal_slot(*ESTIMATES[k]) for k in ESTIMATES])
-        self.est = np.zeros((n, len(ESTIMATES)))
-        self.yaw = np.zeros(n)
-        self.valid = np.zeros(n, dtype=np.int8)
-        self.yaw_slots = (
-            ecu.outputs.signal_slot("EST_VEHICLE_ANGLES", "YAW_ANGLE"),
-            ecu.outputs.signal_slot("EST_VEHICLE_ANGLES", "YAW_TURNS"),
-        )
-        # value slots of the codes, gathered into one preallocated buffer each cycle
-        io_map = ecu.io
-        self.code_slots = np.array(
-            [*io_map[io.O_Q : io.O_Q + io.N_QUALITY], io_map[io.O_SENSOR_FAULT]]
-            + [io_map[i] for i in _DIAG_IOMAP],
-            dtype=np.intp,
-        )
-        self._code_buf = np.zeros(_N_CODES)
-        self.codes_sent = np.zeros((n, _N_CODES), dtype=np.int8)
-        # the inputs as the ECU decoded them (tools.replay.consistency.INPUTS)
-        self.input_slots = np.array([*io_map[io.I_WS : io.I_WS + 4], io_map[io.I_AX],
-                                     io_map[io.I_AY], io_map[io.I_YAW]], np.intp)  # fmt: skip
-        self.inputs = np.full((n, self.input_slots.size), np.nan)
-
-    def record(self, k: int, t_ns: int, truth: np.ndarray) -> None:
-        vals = self.ecu.outputs.values
-        self.t[k] = t_ns * 1e-9
-        self.truth[k] = truth
-        self.est[k] = vals[self.slots]
-        self.yaw[k] = vals[self.yaw_slots[0]] + 2 * np.pi * vals[self.yaw_slots[1]]
-        self.valid[k] = self.ecu.c[rs.C_OUTPUTS_VALID]
-        np.take(vals, self.code_slots, out=self._code_buf, mode="clip")  # no buffer
-        self.codes_sent[k] = self._code_buf  # small integers: exact in int8
-        np.take(self.ecu.inputs.values, self.input_slots, out=self.inputs[k])
-
-    def codes(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(quality (m x 21), sensor_fault (m), diag (m x len(DIAG_NAMES)))``, int8, of the
-        cycles whose estimates ``result(n)`` returns (m = n - ALIGN_CYCLES)."""
-        m = max(n - ALIGN_CYCLES, 0)
-        c = self.codes_sent[:m]
-        q = io.N_QUALITY
-        return c[:, :q], c[:, q], c[:, q + 1 :]
-
-    def result(self, n: int):
-        a = ALIGN_CYCLES
-        m = max(n - a, 0)
-        truth = {name: self.truth[a:n, i] for i, name in enumerate(T.NAMES)}
-        est = {name: self.est[:m, i] for i, name in enumerate(ESTIMATES)}
-        est["yaw"] = self.yaw[:m]
-        valid = self.valid[:m]
-        scored_truth = {k: truth[k][valid == 1] for k in SCORED_TRUTH}
-        scored_est = {k: est[k][valid == 1] for k in SCORED_TRUTH}
-        if scored_truth["yaw"].size:
-            scored_truth["yaw"] = scored_truth["yaw"] - scored_truth["yaw"][0]
-            scored_est["yaw"] = scored_est["yaw"] - scored_est["yaw"][0]
-        metrics = paper_metrics(scored_truth, scored_est) if valid.any() else {}
-        metrics["valid_fraction"] = float(valid.mean()) if m else 0.0
-        return self.t[:m], truth, est, valid, metrics
 
 
 @dataclass
@@ -219,7 +110,8 @@ class EmbeddedRun:
     ``bus``: ``"virtual"`` (python-can's, the default of ``vecu run``) or ``"lockstep"``
     (``tools.lockstep_bus``, no copies; the same frames, so the same estimates bit for bit).
     ``variation``: the plant's car of a Monte Carlo draw (``plant.variation``); the ECU keeps
-    its calibration.
+    its calibration. ``align`` False: the ECU's deadline stays at t (it does not learn the
+    senders' phases; frames after t wait for the next cycle), to show what alignment gives.
     """
 
     def __init__(
@@ -237,6 +129,7 @@ class EmbeddedRun:
         vehicle: int | None = None,
         bus: str = "virtual",
         variation: Variation | None = None,
+        align: bool = True,
     ) -> None:
         if vehicle is not None:
             if vehicle not in scenarios.VEHICLES:
@@ -255,7 +148,8 @@ class EmbeddedRun:
         if bus == "lockstep":  # copy-free (tools.lockstep_bus); what campaigns use
             self.plant_bus, ecu_bus = lockstep_pair(channel)
         elif bus == "virtual":
-            self.plant_bus = can.Bus(interface="virtual", channel=channel)
+            # the frames keep the plant's send time (simulated) as their timestamp
+            self.plant_bus = can.Bus(interface="virtual", channel=channel, preserve_timestamps=True)
             ecu_bus = can.Bus(interface="virtual", channel=channel)
         else:
             raise ConfigError(f"unknown embedded bus {bus!r}; use one of {', '.join(BUSES)}")
@@ -274,6 +168,7 @@ class EmbeddedRun:
             params=params or observer_params_for(self.sim.scenario.vehicle),
             mode=mode,
             imu_gravity=bool(cfg.imu.enabled and cfg.imu.gravity),
+            rx_align=align,
         )
         # The log sees every frame put on the bus, from the senders' side: the plant's
         # frames before any fault injection between the bus and the ECU, the ECU's frames
@@ -288,19 +183,41 @@ class EmbeddedRun:
         self._n = n
         self.recorder = EstimateRecorder(self.ecu, n)
         self._step = np.zeros(n, dtype=np.int64)
+        self._truth_t = np.zeros(T.N_TRUTH)  # the truth at the cycle's instant t
+        self.cycle_truth = self.sim.truth  # what the last cycle was scored on (truth of its t)
         self.frames = 0
         self.cycles_done = 0
 
     # --- one cycle ------------------------------------------------------------------------
     def cycle(self, k: int, t_ns: int) -> None:
-        self._t_now = t_ns * 1e-9
-        self.sim.advance_to(t_ns)
-        self.broadcaster.send_due(t_ns, self.sim.truth)
-        self.ecu.step(t_ns)
+        ecu = self.ecu
+        deadline = t_ns + (ecu.cycle_phase_ns or 0)  # the ECU's, after the senders' bursts
+        self._deliver(t_ns, deadline)
+        truth = self.sim.truth
+        if deadline > t_ns:
+            np.copyto(self._truth_t, truth)
+            truth = self._truth_t
+            self._deliver(deadline, deadline)
+        self._t_now = deadline * 1e-9
+        ecu.step(deadline)
         self._log_traffic(t_ns)
-        self.recorder.record(k, t_ns, self.sim.truth)
-        self._step[k] = self.ecu.last_step_ns
+        self.cycle_truth = truth  # the truth of t (the plant may be past t: the deadline)
+        self.recorder.record(k, t_ns, truth)
+        self._step[k] = ecu.last_step_ns
         self.cycles_done = k + 1
+
+    def _deliver(self, until_ns: int, deadline_ns: int) -> None:
+        """The plant advanced to ``until_ns`` and every frame due up to it sent at its own
+        instant; while the ECU learns the senders' phases it receives each instant's frames
+        then (their arrival stamps), except at its deadline, where its step drains them."""
+        sim, bc, ecu = self.sim, self.broadcaster, self.ecu
+        while (te := bc.next_due_ns()) <= until_ns:
+            sim.advance_to(te)
+            self._t_now = te * 1e-9
+            bc.send_due(te, sim.truth)
+            if te < deadline_ns and ecu.rx_phase.learning:
+                ecu.receive(te)
+        sim.advance_to(until_ns)
 
     def _on_frame(self, msg: can.Message) -> None:
         """Every frame put on the bus (plant and ECU), stamped with the cycle's sim time."""
@@ -388,4 +305,13 @@ class EmbeddedRun:
         )
 
 
-__all__ = ["DIAG_NAMES", "ESTIMATES", "NS_PER_MS", "EmbeddedRun", "EstimateRecorder", "RunResult"]
+__all__ = [
+    "ALIGN_CYCLES",
+    "DIAG_NAMES",
+    "ESTIMATES",
+    "NS_PER_MS",
+    "SCORED_TRUTH",
+    "EmbeddedRun",
+    "EstimateRecorder",
+    "RunResult",
+]

@@ -11,8 +11,12 @@ objects in a later cycle, so the frame itself can be handed over:
     ecu_end.recv(0.0)            # -> msg (never blocks: lockstep has no one to wait for)
 
 What a receiver keeps beyond its cycle it must copy (``tools.faults.FaultBus`` does for the
-frames it holds). Frames are delivered in the order sent; no timestamps are changed (the ECU
-stamps with its own cycle time); filters are not supported (the ECU has none). ``vecu run``
+frames it holds). A sender that holds a frame and sends it later in the cycle (the plant's
+senders with a phase, ``plant.broadcast_schedule``) sends a copy of its own (a ring of two
+per message in ``plant.broadcaster``): a receiver that drains after the sender's next
+encoding (an ECU whose deadline is not after the burst) still reads the bytes that were
+sent. Frames are delivered in the order sent; no timestamps are changed (the ECU stamps
+with its own receive time); filters are not supported (the ECU has none). ``vecu run``
 keeps python-can's ``virtual`` bus by default; ``EmbeddedRun(bus="lockstep")`` (what
 ``vecu campaign`` uses) takes this one.
 """

@@ -4,10 +4,22 @@
     ecu.step(now_ns)          # one 10 ms cycle: drain RX -> validate -> observe -> encode -> TX
 
 ``step`` is the fixed sequence of CONVENTIONS 7. The bus is injected (any
-``can.BusABC``); the ECU never builds one. Everything ``step`` touches is
-preallocated in ``__init__``: the receive stage, the codecs' value arrays, one
-``can.Message`` per output message whose ``data`` bytearray is refilled in place (each
-frame has its message's length in the output DBC, at most 8 bytes).
+``can.BusABC``); the ECU never builds one.
+
+Receive stamps and the cycle's deadline: ``receive(now_ns)`` stages what is waiting on the
+bus with the time of the call as each frame's arrival [ns on the caller's clock] (an RX
+interrupt would stamp it so; a caller that wants the senders' phases calls it as frames
+come, ``tools.embedded`` at each of the plant's send instants, ``loop.run_realtime`` every
+``POLL_NS`` while learning); ``step(now_ns)`` receives the rest and runs the cycle on every
+frame staged since the last step (the next receive empties the stage). Over the first
+frames ``rx_phase`` (``clock.BurstPhase``) learns each input stream's arrival phase, and
+``cycle_phase_ns`` says where the cycle's deadline goes (modulo 10 ms on that clock) so
+that the IMU and steering frames that come after the wheel speeds of an instant meet them
+in one cycle; the caller places its deadlines there (the ECU never waits itself).
+
+Everything ``step`` touches is preallocated in ``__init__``: the receive stage, the codecs'
+value arrays, one ``can.Message`` per output message whose ``data`` bytearray is refilled
+in place (each frame has its message's length in the output DBC, at most 8 bytes).
 Bus errors on receive or send are counted and survived; the loop keeps its period.
 Timing of the cycle is measured with ``time.perf_counter_ns`` (never wall clock).
 """
@@ -32,9 +44,10 @@ from ecu.observer.ekf_params import P_K_GRAV
 from ecu.observer.slots import MODE_EKF, MODE_NAMES
 from ecu.runtime import slots as s
 from ecu.runtime.bundled import cycle_arrays
+from ecu.runtime.clock import BurstPhase
 from ecu.runtime.crosscheck import XF_NAMES
 from ecu.runtime.cycle import run_cycle
-from ecu.runtime.iomap import REQUIRED_INPUTS, REQUIRED_OUTPUTS, build_iomap
+from ecu.runtime.iomap import I_MSG, REQUIRED_INPUTS, REQUIRED_OUTPUTS, build_iomap
 
 log = logging.getLogger(__name__)
 WHEELS = ("FL", "FR", "RL", "RR")
@@ -63,6 +76,8 @@ class ObserverEcu:
         send_timeout: float = 0.0,
         publish_timing: bool = True,
         imu_gravity: bool | None = None,
+        rx_guard_ns: int = 0,
+        rx_align: bool = True,
         **config: float,
     ) -> None:
         self.bus = bus
@@ -112,6 +127,15 @@ class ObserverEcu:
         self.last_step_ns = 0
         self.frame_listeners: list = []  # callables(msg) called with each frame sent (logging)
         self._out_ids = frozenset(int(f) for f in self.outputs.frame_id)
+        # input stream (slots.INPUT_MESSAGES order) of each 11-bit ID; the wheel speeds anchor
+        id2stream = np.full(2048, -1, dtype=np.int64)
+        for m in range(s.N_IN):
+            fid = int(self.inputs.frame_id[self.io[I_MSG + m]])
+            if 0 <= fid < id2stream.size:
+                id2stream[fid] = m
+        self._cycle_ran = False  # the stage holds a cycle's frames: the next receive clears
+        self.rx_phase = BurstPhase(id2stream, s.N_IN, (s.IN_WSF, s.IN_WSR),
+                                   guard_ns=rx_guard_ns, enabled=rx_align)  # fmt: skip
         st, i, o = self.stage, self.inputs, self.outputs
         il, ol = i.layout, o.layout
         # every array of the compiled cycle, bundled once: ``compute`` passes one argument
@@ -138,6 +162,9 @@ class ObserverEcu:
         self.x[:] = 0.0
         self.u[:] = 0.0
         self.y[:] = 0.0
+        self.stage.clear()
+        self._cycle_ran = False
+        self.rx_phase.reset()
 
     def warm_up(self) -> None:
         """Compile (or load from numba's cache) the cycle kernel, then reset.
@@ -146,15 +173,32 @@ class ObserverEcu:
         """
         self.stage.clear()
         self.compute(0)
+        self.rx_phase.warm_up(self.stage.ids, self.stage.t_ns)
         self.reset()
 
     # --- the cycle ----------------------------------------------------------------------
+    @property
+    def cycle_phase_ns(self) -> int | None:
+        """[ns] modulo 10 ms on the receive stamps' clock: where the cycle's deadline goes
+        after the senders' bursts (None: still learning, or not placed)."""
+        return self.rx_phase.deadline_ns
+
     def drain(self, now_ns: int) -> int:
-        """Stage every frame waiting on the bus (bounded by the stage's capacity)."""
+        """Stage every frame waiting on the bus, on an empty stage (``receive``)."""
+        self.stage.clear()
+        return self.receive(now_ns)
+
+    def receive(self, now_ns: int) -> int:
+        """Stage every frame waiting on the bus, stamped ``now_ns`` (their arrival), after
+        those staged since the last cycle (bounded by the stage's capacity); the first
+        receive after a cycle empties the stage (it keeps the cycle's frames and verdicts
+        until then)."""
         stage, bus = self.stage, self.bus
-        stage.clear()
+        if self._cycle_ran:
+            stage.clear()
+            self._cycle_ran = False
         if bus is None:
-            return 0
+            return stage.n
         for _ in range(stage.capacity + 1):
             try:
                 msg = bus.recv(0.0)
@@ -199,10 +243,15 @@ class ObserverEcu:
         return sent
 
     def step(self, now_ns: int) -> None:
-        """One ECU cycle at time ``now_ns`` (monotonic or simulated, integer ns)."""
+        """One ECU cycle at time ``now_ns`` (monotonic or simulated, integer ns) on every
+        frame received since the last one."""
         t0 = time.perf_counter_ns()
-        self.drain(now_ns)
+        stage = self.stage
+        self.receive(now_ns)
+        if self.rx_phase.learning:
+            self.rx_phase.note(stage.ids, stage.t_ns, stage.n)
         self.compute(now_ns)
+        self._cycle_ran = True
         if self.bus is not None:
             self.transmit()
         self.last_step_ns = time.perf_counter_ns() - t0

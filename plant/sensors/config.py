@@ -12,7 +12,9 @@ The realistic preset is a mid-range ESC-class sensor set (48-tooth active ABS se
 bias). The numbers are plausible, not a data sheet; change them in a TOML file (``load_toml``).
 
 ``faults`` (``plant.sensors.faults``: kinds, units) are applied after the sensor models, in
-the order given; a TOML file gives them as ``[[fault]]`` tables.
+the order given; a TOML file gives them as ``[[fault]]`` tables. ``schedule``
+(``plant.broadcast_schedule``): each sender's phase and jitter on the bus, ``[schedule.imu]``
+etc.; the default sends every frame at its sample instant.
 """
 
 from __future__ import annotations
@@ -25,7 +27,8 @@ from pathlib import Path
 from typing import Any
 
 from common.errors import ConfigError
-from common.tomlread import read_toml
+from common.tomlread import read_toml_file
+from plant.broadcast_schedule import Schedule, parse_schedule
 from plant.sensors.faults import KINDS, WHEEL_GROUPS, SensorFault, check
 
 
@@ -79,6 +82,8 @@ class SensorConfig:
     imu: ImuConfig = field(default_factory=ImuConfig)
     sas: SasConfig = field(default_factory=SasConfig)
     faults: tuple[SensorFault, ...] = ()  # applied in this order after the sensor models
+    # when each sender's frame leaves after its sample instant (plant.broadcast_schedule)
+    schedule: Schedule = field(default_factory=Schedule)
 
     @classmethod
     def ideal(cls) -> SensorConfig:
@@ -144,15 +149,21 @@ def load_toml(path: str | Path, base: str = "realistic") -> SensorConfig:
         size = 0.015
         onset = 2.0            # [s] (default 0); end = 5.0 [s] optional, exclusive
 
+    and ``[schedule.abs|imu|sas]`` tables (``phase_ms``, ``jitter_ms``, ``jitter``:
+    ``plant.broadcast_schedule``).
+
     Raises ``ConfigError`` (one sentence) for a missing file, bad TOML or an unknown key.
     """
     p = Path(path)
     try:
-        data = read_toml(p.read_text(encoding="utf-8"))
+        data = read_toml_file(p)  # binary, not UTF-8, too large: a TOMLDecodeError too
     except FileNotFoundError:
         raise ConfigError(f"sensor configuration file {str(p)!r} does not exist.") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read sensor configuration {str(p)!r}: {exc}.") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{str(p)!r} is a folder, not a sensor configuration file.") from None
+    except OSError as exc:
+        why = exc.strerror or type(exc).__name__
+        raise ConfigError(f"cannot read sensor configuration {str(p)!r} ({why}).") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"sensor configuration {str(p)!r} is not valid TOML: {exc}.") from None
     base = data.pop("base", base)
@@ -165,9 +176,13 @@ def load_toml(path: str | Path, base: str = "realistic") -> SensorConfig:
         if key == "fault":
             kwargs["faults"] = _faults(val, p)
             continue
+        if key == "schedule":
+            kwargs["schedule"] = parse_schedule(val, str(p))
+            continue
         if key not in parts:
             raise ConfigError(
-                f"{p}: unknown section {key!r}; expected base, [abs], [imu], [sas] or [[fault]]."
+                f"{p}: unknown section {key!r}; expected base, [abs], [imu], [sas], "
+                "[schedule.*] or [[fault]]."
             )
         merged = {**dataclasses.asdict(getattr(cfg, key)), **val} if isinstance(val, dict) else val
         kwargs[key] = _section(parts[key], merged, f"{p}:{key}")

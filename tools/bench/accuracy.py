@@ -7,8 +7,16 @@ run (lockstep, seed 0 unless told) seen by one ECU per mode on the same frames
 (``tools.bench.multimode``), scored with ``tools.metrics.paper_metrics`` over the valid cycles
 (the same figures ``vecu run`` prints). Not a test: figures, no pass/fail.
 
-    python -m tools.bench.accuracy OUT.json [--vehicles 1,2,3] [--sensors realistic,ideal,offsets]
-        [--modes paper,extended,ekf] [--scenarios a,b] [--seeds 0] [--md OUT.md]
+Sensor presets: ``realistic``, ``ideal``, ``offsets`` (``plant.sensors.config``) and
+``shifted``: realistic, with the IMU's frame 2 ms (+-0.5, uniform) and the steering's 7 ms
+(+-0.5, Gaussian) after the wheel speeds (``plant.broadcast_schedule``), as on a real bus
+where each sender has its own phase; in the training and the test set alike. A ``shifted``
+cell runs the plant once per mode (``EmbeddedRun``; ``multimode``'s shadow ECUs would be
+scored on the truth at the main ECU's deadline, which the phases move after t).
+
+    python -m tools.bench.accuracy OUT.json [--vehicles 1,2,3]
+        [--sensors realistic,ideal,offsets,shifted] [--modes paper,extended,ekf]
+        [--scenarios a,b] [--seeds 0] [--md OUT.md]
         [--readme README.md]
 
 Writes OUT.json ({"cells": [...], "sets": ..., "figures": ...}), a Markdown report (OUT.md,
@@ -21,6 +29,7 @@ JSON; a test checks the README against the committed JSON.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import math
@@ -28,7 +37,11 @@ import sys
 import time
 from pathlib import Path
 
-from tools.bench.multimode import run_modes
+from ecu.observer import MODE_NAMES
+from plant.broadcast_schedule import Schedule, SendTiming
+from plant.sensors.config import PRESETS, SensorConfig
+from tools.bench.multimode import run_modes, scenario_for
+from tools.embedded import EmbeddedRun, observer_params_for
 from tools.identify.sets import TEST, TRAINING, VEHICLES
 from tools.metrics import GOALS, PAPER_FIGURES, STUDY_FIGURES
 
@@ -36,7 +49,9 @@ log = logging.getLogger(__name__)
 
 # The declared sets, one declaration for identification and this bench (tools.identify.sets)
 MODES = ("paper", "extended", "ekf")
-SENSORS = ("realistic", "ideal", "offsets")
+SENSORS = ("realistic", "ideal", "offsets", "shifted")
+# [ms] the senders' phases of the ``shifted`` preset (module docstring)
+SHIFTED = Schedule(imu=SendTiming(2.0, 0.5, "uniform"), sas=SendTiming(7.0, 0.5, "gaussian"))
 # (metric key, column title, format)
 COLUMNS = (
     ("vx_max_abs_err", "eVx m/s", "{:.3f}"),
@@ -72,7 +87,7 @@ def run(
                 for seed in seeds:
                     t0 = time.perf_counter()
                     try:
-                        res = run_modes(name, vehicle, preset, seed, modes)
+                        res = _run_cell(name, vehicle, preset, seed, modes)
                     except Exception as exc:  # a scenario the model cannot run: recorded
                         log.warning("%s v%d %s: %s", name, vehicle, preset, exc)
                         res = {m: {"metrics": {}, "counters": {}, "error": str(exc)} for m in modes}
@@ -111,6 +126,27 @@ def run(
     if readme is not None:
         update_readme(readme, result)
     return result
+
+
+def sensor_config(preset: str) -> SensorConfig:
+    """The sensor set of a preset name (``SENSORS``)."""
+    if preset == "shifted":
+        return dataclasses.replace(SensorConfig.realistic(), schedule=SHIFTED)
+    return PRESETS[preset]()
+
+
+def _run_cell(name: str, vehicle: int, preset: str, seed: int, modes: tuple[str, ...]) -> dict:
+    cfg = sensor_config(preset)
+    if cfg.schedule.is_default:
+        return run_modes(name, vehicle, cfg, seed, modes)
+    out = {}
+    for mode in modes:  # one plant run per mode (module docstring)
+        sc = scenario_for(name, vehicle)
+        run = EmbeddedRun(sc, seed=seed, sensors=cfg, params=observer_params_for(sc.vehicle),
+                          mode=MODE_NAMES.index(mode), truth=False, bus="lockstep")  # fmt: skip
+        res = run.run()
+        out[mode] = {"metrics": res.metrics, "counters": res.counters}
+    return out
 
 
 def _finite(obj):
