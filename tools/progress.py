@@ -8,7 +8,9 @@ last line at the end; nothing at all with ``enabled=False`` (the commands' ``--n
 the last line says ``interrupted at`` instead of ``done,`` (a job cut short is not done).
 
 ``compile_notice(prefix, kernels)``: the numba kernels are cached per source tree
-(``common.jit``); the first start after an install or an edit compiles them for 15-30 s.
+(``common.jit``); the first start after an install or an edit compiles them (45 s on a quiet
+2-core box, 140 s under load): the notice says how long it took here last time, and a watch
+prints a line every 10 s until the cache is written, then the duration (``compilewatch``).
 Whether that is about to happen is known cheaply: a kernel is cached when its index file
 (``<numba_cache_dir()>/<package path>/<module>.<function>-<line>.py<ver>.nbi``) exists.
 """
@@ -175,16 +177,27 @@ def kernels_cold(kernels: Iterable[str]) -> bool:
     return False
 
 
-def compile_notice(prefix: str, kernels: Iterable[str], stream: IO[str] | None = None) -> bool:
-    """Print one line when the numba kernels are about to be compiled; True if printed."""
+def compile_notice(
+    prefix: str, kernels: Iterable[str], stream: IO[str] | None = None, every_s: float = 10.0
+) -> bool:
+    """When the numba kernels are about to be compiled: one line with the duration measured
+    here last time, a line every ``every_s`` s while it lasts and one at its end
+    (``tools.compilewatch``); True if so."""
+    kernels = tuple(kernels)
     if not kernels_cold(kernels):
         return False
     from common.jit import numba_cache_dir
+    from tools import compilewatch
 
+    global last_watch
     out = stream if stream is not None else sys.stderr
     out.write(
-        f"{prefix}: compiling the numerical kernels (first start after an install or an edit, "
-        f"about 15-30 s; cached for later starts in {numba_cache_dir()})\n"
+        f"{prefix}: compiling the numerical kernels (first start after an install or an edit: "
+        f"{compilewatch.estimate_text(prefix)}; cached for later starts in {numba_cache_dir()})\n"
     )
     out.flush()
+    last_watch = compilewatch.CompileWatch(prefix, kernels, out, kernels_cold, every_s)
     return True
+
+
+last_watch: Any = None  # the last compile_notice's watch (``tools.compilewatch.CompileWatch``)

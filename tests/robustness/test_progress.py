@@ -11,6 +11,7 @@ from argparse import Namespace
 import pytest
 
 from common.jit import numba_cache_dir
+from tools import progress
 from tools.busopts import describe_bus
 from tools.progress import KERNELS_ECU, Progress, compile_notice, kernels_cold
 
@@ -57,6 +58,7 @@ def test_the_compile_notice_follows_the_cache(tmp_path, monkeypatch):
     assert kernels_cold(KERNELS_ECU)
     out = io.StringIO()
     assert compile_notice("vecu ecu", KERNELS_ECU, out)
+    progress.last_watch.stop()  # (its watch: tests/cli/test_compile_watch.py)
     assert out.getvalue().count("\n") == 1 and "compiling the numerical kernels" in out.getvalue()
     index = numba_cache_dir() / "ecu" / "runtime" / "cycle.ecu_cycle-230.py311.nbi"
     index.parent.mkdir(parents=True)

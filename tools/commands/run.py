@@ -22,7 +22,7 @@ from tools.fileio import json_text, refuse_inputs, spec_file
 from tools.modes import add_mode_argument, resolve_mode
 from tools.outdir import OutputDir
 from tools.plantopts import add_plant_arguments, load_scenario, sensor_config
-from tools.progress import KERNELS_ECU, KERNELS_PLANT, KERNELS_TWOTRACK, Progress, compile_notice
+from tools.progress import KERNELS_ECU, Progress, compile_notice, plant_kernels
 from tools.replay.consistency import line as consistency_line
 from tools.replay.consistency import of_run as consistency_of_run
 from tools.shutdown import StopFlag
@@ -261,10 +261,7 @@ def _run(
     out = outdir.path
     wrap = bus_wrapper(faults) if faults else None
     if not args.no_progress:  # the kernels compile on the first cycle of a cold cache
-        kernels = (
-            KERNELS_ECU + KERNELS_PLANT + (KERNELS_TWOTRACK if args.model == "twotrack" else ())
-        )
-        compile_notice("vecu run", kernels)
+        compile_notice("vecu run", KERNELS_ECU + plant_kernels(args.model))
     run_ = EmbeddedRun(
         scenario,
         model=args.model,
