@@ -32,12 +32,10 @@ from bisect import insort
 from collections import deque
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+
+import can
 
 from tools.errors import UserError
-
-if TYPE_CHECKING:
-    import can
 
 DEFAULT_MAX_GAP_S = 3.0  # [s] a longer silence splits the log
 DEFAULT_REORDER_S = 0.005  # [s] frames late by up to this are sorted back into place
