@@ -13,6 +13,7 @@ and ``plant/`` do not import ``tools/``).
 
 from __future__ import annotations
 
+import os
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -33,7 +34,11 @@ def read_toml_file(path: str | Path) -> dict[str, Any]:
     """``read_toml`` of the UTF-8 text of ``path`` (a leading BOM dropped); OSError as
     ``open`` raises it."""
     with open(path, "rb") as fh:
-        data = fh.read(MAX_TOML_BYTES + 1)
+        # read(n) allocates n bytes first: ask for the file's size (+1: it grew), not the limit
+        size = os.fstat(fh.fileno()).st_size
+        data = fh.read(min(size, MAX_TOML_BYTES) + 1 if size else MAX_TOML_BYTES + 1)
+        if size and len(data) > size:  # it grew meanwhile: up to the limit
+            data += fh.read(max(MAX_TOML_BYTES + 1 - len(data), 0))
     if len(data) > MAX_TOML_BYTES:
         raise tomllib.TOMLDecodeError(f"larger than {MAX_TOML_BYTES // 2**20} MiB; is it the file?")
     if b"\0" in data:

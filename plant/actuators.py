@@ -40,7 +40,7 @@ import numpy as np
 
 from common.errors import ConfigError
 from common.jit import kernel
-from common.tomlread import read_toml
+from common.tomlread import read_toml_file
 from plant.models.base import Command
 
 PARAMS_DIR = Path(__file__).parent / "params"
@@ -86,7 +86,9 @@ def load_plant_params(vehicle: int) -> PlantParams:
             f"available: {', '.join(have)}"
         )
     try:
-        data = read_toml(path.read_text(encoding="utf-8"))
+        data = read_toml_file(path)  # binary, not UTF-8, too large: a TOMLDecodeError too
+    except OSError as exc:
+        raise ConfigError(f"cannot read {path} ({exc.strerror})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML ({exc})") from None
     values = {}

@@ -27,15 +27,15 @@ import errno
 import os
 import socket
 from pathlib import Path
-from typing import Any
-
-import can
-from can.util import cast_from_string, load_config, load_environment_config, load_file_config
+from typing import TYPE_CHECKING, Any
 
 from common.errors import excerpt
 from tools.argtypes import int_range
 from tools.errors import UserError
 from tools.fileio import check_input
+
+if TYPE_CHECKING:  # python-can is imported where a bus is configured or opened: --help is light
+    import can
 
 CHANNEL_EXAMPLES = {
     "virtual": "vecu",
@@ -117,6 +117,8 @@ def bus_opt(text: str) -> tuple[str, Any]:
     """``--bus-opt KEY=VALUE`` as (key, typed value): a keyword name, a flag python-can's
     buses know (``BOOL_KEYS``) True or False, a bitrate (``BITRATE_KEYS``) an integer in
     range; ``UserError`` otherwise."""
+    from can.util import cast_from_string
+
     key, sep, raw = text.partition("=")
     key, raw = key.strip(), raw.strip()
     if not sep or not key:
@@ -151,6 +153,9 @@ def _split_config(spec: str | None) -> tuple[str | None, str]:
 
 def _configured_interface(path: str | None, section: str) -> str | None:
     """The interface python-can's own sources name, in load_config's order (None: none)."""
+    import can
+    from can.util import load_environment_config, load_file_config
+
     sources = (
         can.rc,
         load_environment_config(section),
@@ -167,6 +172,9 @@ def _configured_interface(path: str | None, section: str) -> str | None:
 
 def resolve_bus_config(args: argparse.Namespace) -> dict[str, Any]:
     """The keyword arguments for ``can.Bus`` from the options and python-can's config."""
+    import can
+    from can.util import load_config
+
     default_interface, default_channel = getattr(args, "_bus_default", ("virtual", "vecu"))
     given: dict[str, Any] = {}
     for opt in args.bus_opt or []:
@@ -228,12 +236,16 @@ def _describe(bus: can.BusABC, args: argparse.Namespace) -> str:
 
 
 def _unknown_interface(name: Any) -> str:
+    import can
+
     known = ", ".join(sorted(can.VALID_INTERFACES))
     return f"unknown CAN interface {name!r}; use --interface with one of: {known}"
 
 
 def _explain(exc: BaseException, cfg: dict[str, Any]) -> str:
     """One sentence for a failure of ``can.Bus(**cfg)``."""
+    import can
+
     iface = cfg.get("interface")
     ch = cfg.get("channel")
     where = f"CAN interface {iface!r}" + (f" channel {ch!r}" if ch is not None else "")
@@ -297,6 +309,8 @@ def _netdev_missing(name: str) -> bool:
 
 def open_bus(args: argparse.Namespace) -> can.BusABC:
     """Open the bus the options name; every failure is a ``UserError`` of one sentence."""
+    import can
+
     cfg = resolve_bus_config(args)
     iface = cfg.get("interface")
     ch = cfg.get("channel")

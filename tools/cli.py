@@ -2,7 +2,10 @@
 
 The parser is built from the light table ``tools.commands.COMMANDS``: ``vecu --help``
 imports no subcommand module (so no numba, plant or ECU), and ``vecu NAME ...`` imports
-NAME's module alone, which adds its full options and description.
+NAME's module alone, which adds its full options and description; a subcommand's module
+imports at its top only what its options need (its work's modules inside ``run``), so
+``vecu NAME --help`` loads no numba, python-can or plant either. python-can is loaded
+without asammdf (``tools.inspect.mf4gate``) until an MF4 file needs it.
 
 A user's mistake (a wrong option or number, ``UserError``, ``ConfigError``, a missing
 or unreadable file, a bus that cannot be opened, a scenario the plant cannot simulate) is
@@ -29,6 +32,7 @@ from typing import NoReturn
 from common.errors import ConfigError, excerpt, printable
 from tools.commands import COMMANDS
 from tools.errors import UserError
+from tools.inspect.mf4gate import defer_asammdf
 from tools.shutdown import EXIT_SIGINT, EXIT_SIGTERM, Terminated, raise_on_sigterm
 
 DESCRIPTION = """\
@@ -139,6 +143,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     name = command_in(argv)
     prefix = f"vecu {name}" if name in COMMANDS else "vecu"
     restore = raise_on_sigterm()
+    # python-can without asammdf (1 s of imports) unless an MF4 file needs it (mf4gate)
+    lift = defer_asammdf()
     try:
         # logging is set up before the subcommand's imports: their warnings (e.g. an
         # unwritable numba cache) are formatted like every other
@@ -175,6 +181,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _error(f"{prefix}: error: {exc}; make the scenario milder (it must end "
                       "above ~3 m/s without a spin)")  # fmt: skip
     finally:
+        lift()
         restore()
 
 

@@ -9,6 +9,8 @@ Inputs
                                     (default) also requires UTF-8 text without NUL bytes
     ``read_text(path, option)``     the same checks, then the text (at most ``MAX_TEXT_BYTES``)
     ``spec_file(spec, option)``     for NAME|FILE options: the checked file when it is a path
+    ``check_dbc(path, option)``     a DBC before it is parsed (``check_input``: UTF-8 text);
+    ``require_messages(db, path, option)``  after: a database without messages is refused
     ``same_file(a, b)``             one file under two names (links included)?
 
 Outputs (checked before the work starts, written only when it succeeded)
@@ -149,6 +151,22 @@ def spec_file(
     if by_path:
         looks = looks or "/" in text or os.sep in text
     return check_input(text, option) if looks else None
+
+
+def check_dbc(path: PathLike, option: str | None = "--dbc") -> Path:
+    """A DBC file a user names, before cantools parses it: ``check_input`` (every DBC vecu
+    reads is UTF-8 text, as ``vecu dump --dbc`` and ``vecu dbc-doc`` require)."""
+    return check_input(path, option, text=True)
+
+
+def require_messages(db: Any, path: PathLike, option: str | None = "--dbc") -> None:
+    """``UserError`` when the parsed DBC ``db`` defines no message: a text file that parses
+    as an empty database (a version line alone, another file format's comments)."""
+    if not getattr(db, "messages", None):
+        raise UserError(
+            f"{label_of(option)}{str(path)!r} defines no messages (no BO_ line); is it the "
+            "car's DBC file?"
+        )
 
 
 def same_file(a: PathLike, b: PathLike) -> bool:

@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import argparse
 
-from ecu.observer import MODE_EKF, MODE_NAMES, load_params
-
+# ecu.observer.MODE_NAMES, written out: the ECU's package loads numba, and ``--help`` must not
+# (tests/cli/test_light_imports.py checks that the two agree)
+MODE_NAMES = ("paper", "extended", "ekf")
 CHOICES = ("auto", *MODE_NAMES)
 HELP = (
     "observer mode: ekf (the extended Kalman filter beyond the paper: sensor offsets, torque "
@@ -25,6 +26,8 @@ def add_mode_argument(p: argparse.ArgumentParser) -> None:
 
 def resolve_mode(name: str, params: str) -> int:
     """The mode number for ``--mode NAME`` with the vehicle parameters ``params``."""
+    from ecu.observer import MODE_EKF, MODE_NAMES, load_params
+
     if name == "auto":
         return MODE_EKF if load_params(params).has_estimator else MODE_NAMES.index("paper")
     return MODE_NAMES.index(name)

@@ -16,14 +16,15 @@ import argparse
 import dataclasses
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from plant import scenarios
-from plant.sensors import SensorConfig, load_toml
-from plant.sensors.config import PRESETS, validate
-from plant.sensors.faults import catalogue
 from tools import argtypes
 from tools.errors import UserError
 from tools.fileio import check_input
+
+if TYPE_CHECKING:  # the sensor models (numba) are imported when a spec is read: --help is light
+    from plant.sensors import SensorConfig
 
 MODELS = ("mb", "twotrack", "mb_cr")
 CATALOGUE = "catalogue:"  # prefix of a sensor spec naming a case of the fault catalogue
@@ -64,6 +65,10 @@ def add_plant_arguments(p: argparse.ArgumentParser, repeat_scenario: bool = Fals
 def catalogue_config(spec: str, option: str = "--sensors") -> SensorConfig:
     """``catalogue:NAME[@ONSET]``: the realistic preset plus that case's faults (``UserError``,
     one sentence, for an unknown NAME or a bad ONSET)."""
+    from plant.sensors import SensorConfig
+    from plant.sensors.config import validate
+    from plant.sensors.faults import catalogue
+
     name, at, onset_text = spec.removeprefix(CATALOGUE).partition("@")
     cases = catalogue()
     if name not in cases:
@@ -96,6 +101,9 @@ def catalogue_config(spec: str, option: str = "--sensors") -> SensorConfig:
 def sensor_config(spec: str, option: str = "--sensors") -> SensorConfig:
     """A preset name, a TOML file or ``catalogue:NAME[@ONSET]`` (``ConfigError`` for a bad
     file, ``UserError`` for a bad name)."""
+    from plant.sensors import load_toml
+    from plant.sensors.config import PRESETS
+
     if spec in PRESETS:
         return PRESETS[spec]()
     if spec.startswith(CATALOGUE):

@@ -28,7 +28,7 @@ import numpy as np
 
 from common.checks import number, per_wheel
 from common.errors import ConfigError
-from common.tomlread import read_toml
+from common.tomlread import read_toml_file
 from plant.models import twotrack_eqs as E
 
 PARAMS_DIR = Path(__file__).parents[1] / "params"
@@ -186,7 +186,9 @@ def load_twotrack_params(vehicle: int) -> TwoTrackParams:
             f"available: {', '.join(have)}"
         )
     try:
-        doc = read_toml(path.read_text(encoding="utf-8"))
+        doc = read_toml_file(path)  # binary, not UTF-8, too large: a TOMLDecodeError too
+    except OSError as exc:
+        raise ConfigError(f"cannot read {path} ({exc.strerror})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML ({exc})") from None
     return twotrack_params_from_dict(doc, str(path))

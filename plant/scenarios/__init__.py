@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from common.errors import ConfigError
-from common.tomlread import read_toml
+from common.tomlread import read_toml_file
 
 SCENARIO_DIR = Path(__file__).parent
 DEFAULT = "paper_braking_in_turn"
@@ -102,10 +102,14 @@ def load_file(path: str | Path) -> Scenario:
     """Read and validate a scenario file (any path)."""
     path = Path(path)
     try:
-        data = read_toml(path.read_text(encoding="utf-8"))
+        data = read_toml_file(path)  # binary, not UTF-8, too large: a TOMLDecodeError too
     except FileNotFoundError:
         raise ConfigError(f"scenario file {path} does not exist") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+    except IsADirectoryError:
+        raise ConfigError(f"{path} is a folder, not a scenario file") from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read the scenario file {path} ({exc.strerror})") from None
+    except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not a valid TOML file ({exc})") from None
     return _parse(data, path)
 

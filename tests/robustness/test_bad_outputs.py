@@ -33,7 +33,7 @@ COMMANDS = {
     "run --out": (["run", "--model", "twotrack", "--duration", "0.5", "--no-report", "--out",
                    "OUT"], "--out", "dir", "tools.commands.run.EmbeddedRun"),
     "report --out": (["report", "RUN", "--out", "OUT"], "--out", "dir",
-                     "tools.report.build.load_run"),
+                     "tools.report.build.stream_run"),
 }  # fmt: skip
 
 
@@ -123,7 +123,7 @@ def test_output_that_is_an_input_is_refused(vecu, tmp_path, no_work, case):
         src.mkdir()
         (src / "estimates.csv").write_text("t,valid\n")
         argv = ["report", src, "--out", out]
-        option, needle, work = "--out", "RUN", "tools.report.build.load_run"
+        option, needle, work = "--out", "RUN", "tools.report.build.stream_run"
     no_work(work)
     files = [src / "estimates.csv"] if src.is_dir() else [src]
     before = [digest(f) for f in files]

@@ -229,12 +229,15 @@ def test_identify_stops_writing_nothing(long_log, tmp_path, sig):
     assert not out.exists() and _leftovers(tmp_path) == []
 
 
+# runs of the multi-body plant of 6 s (about 1.5 s each on a quiet box): when the results file
+# first appears (after the first run and pyarrow's import), most runs are still to do, so the
+# signal has some to cancel; with runs of 0.2 s all had ended before the first write
 CAMPAIGN = """
 name = "stop"
-duration = 1.0
+duration = 6.0
 [sweep]
 scenarios = ["paper_braking_in_turn"]
-models = ["twotrack"]
+models = ["mb"]
 modes = ["paper"]
 seeds = {{ start = 0, count = {n} }}
 """
@@ -244,7 +247,7 @@ seeds = {{ start = 0, count = {n} }}
 def test_campaign_interrupted_then_resumed_has_every_run_once(tmp_path):
     pq = pytest.importorskip("pyarrow.parquet")
     pytest.importorskip("dask.distributed")
-    n = 16
+    n = 8
     spec = tmp_path / "stop.toml"
     spec.write_text(CAMPAIGN.format(n=n))
     out = tmp_path / "c"

@@ -141,6 +141,12 @@ def _campaign(args: argparse.Namespace) -> int:
         print(f"vecu campaign: interrupted by {stop.signal_name}: {res.ran} of {todo} runs "
               "kept; start it again to run what is missing")  # fmt: skip
         return stop.exit_status or 130
+    if stop():
+        # the signal came while the cluster closed, after the last run: every row is kept,
+        # but the exit status still says the command was stopped (as any signalled command)
+        print(f"vecu campaign: interrupted by {stop.signal_name} after the last run: all "
+              f"{res.ran} runs kept")  # fmt: skip
+        return stop.exit_status or 130
     if res.failed or res.errors:
         print(f"vecu campaign: {len(res.failed) + res.errors} runs without a result (see the "
               "error column; failed runs run again on resume)", file=sys.stderr)  # fmt: skip

@@ -10,9 +10,8 @@ from collections.abc import Iterable
 from pathlib import Path
 
 import dbc
-from ecu.com.codec import load_database
 from tools.errors import UserError
-from tools.fileio import check_input, check_output_file, print_or_write
+from tools.fileio import check_dbc, check_output_file, print_or_write, require_messages
 
 NAME = "dbc-doc"
 HELP = "print or write the bit-layout and quantization table of the DBC files"
@@ -34,6 +33,8 @@ def _fmt(v) -> str:
 
 def render_layout(paths: Iterable[Path]) -> str:
     """The Markdown layout table of the DBC files ``paths``."""
+    from ecu.com.codec import load_database  # cantools and the codec's kernels: not for --help
+
     out = [
         "# Bus contract: bit layout and quantization",
         "",
@@ -45,6 +46,7 @@ def render_layout(paths: Iterable[Path]) -> str:
     ]
     for p in paths:
         db = load_database([p])
+        require_messages(db, p, "DBC")
         out += [f"## {Path(p).name}", ""]
         for m in db.messages:
             attrs = m.dbc.attributes if m.dbc else {}
@@ -87,7 +89,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     for p in args.dbc:
-        check_input(p, "DBC")
+        check_dbc(p, "DBC")
     paths = args.dbc or dbc.all_paths()
     target = None
     if not (args.stdout or args.dbc):

@@ -8,15 +8,12 @@ import sys
 import time
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
-
-import can
+from typing import TYPE_CHECKING
 
 from tools.argtypes import positive_int, positive_seconds
 from tools.busopts import HELP_EPILOG, add_bus_arguments, open_bus
 from tools.errors import UserError
 from tools.fileio import PendingFile, check_input, check_output_file
-from tools.inspect.decoder import FrameDecoder
-from tools.inspect.lines import format_line
 from tools.inspect.logio import (
     check_readable,
     check_writable_format,
@@ -24,9 +21,14 @@ from tools.inspect.logio import (
     open_writer,
     read_log,
 )
-from tools.inspect.table import CLEAR, MonitorTable
 from tools.progress import KERNELS_CODEC, Progress, compile_notice
 from tools.shutdown import StopFlag
+
+if TYPE_CHECKING:  # python-can and the decoder (numba, cantools) are imported by ``run``
+    import can
+
+    from tools.inspect.decoder import FrameDecoder
+    from tools.inspect.table import MonitorTable
 
 NAME = "dump"
 HELP = "show CAN traffic (live or from a log) decoded, with E2E verdicts; log it to a file"
@@ -83,6 +85,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-q", "--quiet", action="store_true", help="print nothing (with --log)")
     p.add_argument("--no-progress", action="store_true", help="no progress on stderr")
     add_bus_arguments(p)
+
+
+def format_line(msg: can.Message, dec, channel: str | None = None) -> str:
+    """``tools.inspect.lines.format_line``, imported when a frame is shown (not for --help)."""
+    from tools.inspect.lines import format_line as line
+
+    return line(msg, dec, channel)
 
 
 def _filter_keys(decoder: FrameDecoder, names: list[str] | None) -> set[tuple[int, bool]] | None:
@@ -174,6 +183,8 @@ def dump(
     quiet: bool = False,
 ) -> int:
     """Decode, show and log frames; returns the number of frames shown."""
+    from tools.inspect.table import CLEAR
+
     shown = 0
     next_draw = time.monotonic()
     for msg in frames:
@@ -216,6 +227,9 @@ def _show_progress(args: argparse.Namespace) -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
+    from tools.inspect.decoder import FrameDecoder
+    from tools.inspect.table import MonitorTable
+
     for p in args.dbc or []:
         check_input(p, "--dbc")
     decoder = FrameDecoder(args.dbc)

@@ -7,14 +7,9 @@ import logging
 import sys
 from pathlib import Path
 
-from ecu.observer import load_params
-from ecu.runtime.ecu import ObserverEcu
-from ecu.runtime.loop import run_realtime
-from tools import rtsetup, summary
+from tools import rtsetup
 from tools.argtypes import run_seconds
 from tools.busopts import add_bus_arguments, describe_bus, open_bus
-from tools.faults import FaultBus, load_faults
-from tools.faults.report import reaction_lines
 from tools.fileio import check_output_file, spec_file, write_json
 from tools.modes import add_mode_argument, resolve_mode
 from tools.progress import KERNELS_ECU, compile_notice
@@ -70,6 +65,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    # the ECU (numba), the fault injector and python-can are imported here: --help is light
+    from ecu.observer import load_params
+    from ecu.runtime.ecu import ObserverEcu
+    from ecu.runtime.loop import run_realtime
+    from tools import summary
+    from tools.faults import FaultBus, load_faults
+    from tools.faults.report import reaction_lines
+
     # cheap checks first: a bad file or output path fails with one sentence before the bus
     # is opened (and not after the ECU ran for hours)
     inputs = [(spec_file(args.faults, "--faults", by_path=False), "--faults")]

@@ -258,6 +258,6 @@ def _tables(args: argparse.Namespace, base_file: Path, sets) -> tuple[list, list
         return tables[:n], tables[n:]
     from tools.identify.logsource import read_log_table
 
-    train = [read_log_table(p).cut(args.duration) for p in args.log]
-    test = [read_log_table(p).cut(args.duration) for p in args.test_log]
+    train = [read_log_table(p, args.duration).cut(args.duration) for p in args.log]
+    test = [read_log_table(p, args.duration).cut(args.duration) for p in args.test_log]
     return train, test

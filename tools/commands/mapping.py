@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import numpy as np
-
 from tools.errors import UserError
 from tools.fileio import check_output_file, read_text, write_text
 
@@ -98,6 +96,8 @@ def _suggest(args) -> int:
 
 
 def _check(args) -> int:
+    import numpy as np
+
     import dbc as ours
     from ecu.com.codec import Codec
     from ecu.runtime.iomap import REQUIRED_INPUTS

@@ -14,18 +14,19 @@ import argparse
 import logging
 import sys
 import time
+from typing import TYPE_CHECKING
 
 import dbc
 from plant import scenarios
-from plant.broadcaster import Broadcaster
-from plant.contract.encoder import Encoder
-from plant.sensors import SensorSuite
 from tools import rtsetup
 from tools.argtypes import run_seconds
 from tools.busopts import HELP_EPILOG, add_bus_arguments, describe_bus, open_bus
 from tools.plantopts import add_plant_arguments, load_scenario, make_simulation, sensor_config
 from tools.progress import compile_notice, plant_kernels
 from tools.shutdown import StopFlag
+
+if TYPE_CHECKING:  # the plant's models, sensors and encoders (numba, cantools) load in ``run``
+    from plant.broadcaster import Broadcaster
 
 log = logging.getLogger(__name__)
 
@@ -90,6 +91,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from plant.broadcaster import Broadcaster
+    from plant.contract.encoder import Encoder
+    from plant.sensors import SensorSuite
+
     # cheap checks first, so a typo fails before the vehicle model compiles
     scen = load_scenario(args.scenario)
     cfg = sensor_config(args.sensors)
@@ -136,6 +141,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _warm_up(scen, model: str, cfg, seed: int) -> None:
+    from plant.contract.encoder import Encoder
+    from plant.sensors import SensorSuite
+
     """Compile (or load from numba's cache) every kernel of the loop before its first
     deadline: a throw-away plant, sensors and codecs run 20 ms. Without it a cold start
     spends seconds compiling inside the real-time loop, which then skips its slots."""

@@ -6,33 +6,22 @@ import argparse
 import math
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import can
-
-from ecu.observer import MODE_NAMES
-from ecu.runtime.ecu import ObserverEcu
-from tools import summary
 from tools.argtypes import SECONDS_MAX
-from tools.busopts import HELP_EPILOG, add_bus_arguments, open_bus
+from tools.busopts import HELP_EPILOG, add_bus_arguments
 from tools.errors import UserError
-from tools.fileio import PendingFile, check_output_file, json_text, spec_file
-from tools.inspect.logio import check_readable, check_writable_format, open_writer, read_log
-from tools.modes import CHOICES, resolve_mode
+from tools.modes import CHOICES
 from tools.modes import HELP as MODE_HELP
-from tools.outdir import OutputDir
-from tools.replay import counters as cnt
-from tools.replay.candump import CandumpWriter
-from tools.replay.columns import UNITS_NAME, units_doc
-from tools.replay.consistency import line as consistency_line
-from tools.replay.convert import OUR_MESSAGES, ForeignConverter
-from tools.replay.coverage import judge
-from tools.replay.phase import describe as describe_phase
-from tools.replay.runner import EST_KEYS, Replayer, ReplayResult
-from tools.replay.setup import load_foreign
-from tools.replay.sinks import CsvSink
 from tools.replay.timeline import DEFAULT_MAX_GAP_S
-from tools.replay.truth import TruthScore
-from tools.shutdown import StopFlag
+
+if TYPE_CHECKING:  # the work's modules (numba, python-can, the ECU) are imported by ``run``
+    import can
+
+    from ecu.runtime.ecu import ObserverEcu
+    from tools.outdir import OutputDir
+    from tools.replay import runner
+    from tools.replay.runner import ReplayResult
 
 NAME = "replay"
 HELP = "run the observer ECU on a recorded log (ours, or another car's with a mapping)"
@@ -121,6 +110,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_bus_arguments(p)
 
 
+def Replayer(*args, **kwargs) -> runner.Replayer:  # stands for the class (a test patches it)
+    """``tools.replay.runner.Replayer``, imported when a replay starts (not for ``--help``)."""
+    from tools.replay.runner import Replayer as replayer
+
+    return replayer(*args, **kwargs)
+
+
 def _warn(text: str) -> None:
     print(f"vecu replay: warning: {text}", file=sys.stderr)
 
@@ -138,6 +134,11 @@ def _inputs(args: argparse.Namespace, mapping, params_file) -> list:
 
 
 def run(args: argparse.Namespace) -> int:
+    from tools.fileio import check_output_file, spec_file
+    from tools.inspect.logio import check_readable, check_writable_format
+    from tools.outdir import OutputDir
+    from tools.replay.setup import load_foreign
+
     check_readable(args.log)
     given = [o for o in BUS_OPTIONS if getattr(args, o.lstrip("-").replace("-", "_"), None)]
     if given and not args.realtime:  # offline, no bus is opened: the option would be ignored
@@ -169,6 +170,17 @@ def default_out(log: Path) -> Path:
 
 
 def _replay(args: argparse.Namespace, foreign, od: OutputDir, warnings: list[str]) -> int:
+    from tools.busopts import open_bus
+    from tools.fileio import PendingFile, json_text
+    from tools.inspect.logio import open_writer, read_log
+    from tools.replay.candump import CandumpWriter
+    from tools.replay.columns import UNITS_NAME, units_doc
+    from tools.replay.convert import ForeignConverter
+    from tools.replay.runner import EST_KEYS
+    from tools.replay.sinks import CsvSink
+    from tools.replay.truth import TruthScore
+    from tools.shutdown import StopFlag
+
     mapping = foreign.mapping if foreign else None
     out = od.path
     log_path = args.out_log or out / "ecu.log"
@@ -187,7 +199,7 @@ def _replay(args: argparse.Namespace, foreign, od: OutputDir, warnings: list[str
                        label=f"the log {args.log}",
                        align=not args.cycles_from_first_frame)  # fmt: skip
         ecu.warm_up()
-        frames = read_log(args.log)
+        frames = read_log(args.log, fast=True)  # light frames of a candump log
         try:
             with StopFlag() as stop:
                 res = rep.run(frames, realtime=args.realtime, should_stop=stop)
@@ -229,6 +241,9 @@ SCAN_FRAMES = 5000  # frames of an own log looked at for the recorded ECU's mode
 
 def _recorded_mode(log) -> str:
     """An own log replays with the mode its ECU ran in (ECU_STATUS), else ``auto``."""
+    from ecu.observer import MODE_NAMES
+    from tools.inspect.logio import read_log
+
     for i, msg in enumerate(read_log(log)):
         if i >= SCAN_FRAMES:
             break
@@ -239,6 +254,9 @@ def _recorded_mode(log) -> str:
 
 
 def _ecu(args, mapping, bus: can.BusABC | None) -> ObserverEcu:
+    from ecu.runtime.ecu import ObserverEcu
+    from tools.modes import resolve_mode
+
     mode_name = args.mode or (mapping.mode if mapping else _recorded_mode(args.log))
     config = {}
     if mapping is not None and mapping.timeout_cycles is not None:
@@ -248,7 +266,13 @@ def _ecu(args, mapping, bus: can.BusABC | None) -> ObserverEcu:
     return ObserverEcu(bus, params=params, mode=mode, publish_timing=False, **config)
 
 
-def _check_and_summarise(args, rep: Replayer, res: ReplayResult, warnings, stopped_by, ecu):
+def _check_and_summarise(args, rep: runner.Replayer, res: ReplayResult, warnings, stopped_by, ecu):
+    from ecu.observer import MODE_NAMES
+    from tools.replay import counters as cnt
+    from tools.replay.convert import OUR_MESSAGES
+    from tools.replay.coverage import judge
+    from tools.replay.phase import describe as describe_phase
+
     tl, conv = res.timeline, rep.converter
     if res.frames_in == 0:
         raise UserError(f"the log {args.log} holds no CAN frames")
@@ -321,6 +345,9 @@ def _check_and_summarise(args, rep: Replayer, res: ReplayResult, warnings, stopp
 
 
 def _print(args, doc: dict, res: ReplayResult) -> None:
+    from tools import summary
+    from tools.replay.consistency import line as consistency_line
+
     c = res.counters
     segs = doc["segments"]["count"]
     print(

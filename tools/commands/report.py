@@ -16,6 +16,9 @@ the true torques and the measured steering) and the observer UIO, with the error
 and write report.md / report.html with the metrics table beside the paper's figures
 (SPEC section 5). `vecu run` calls it at the end unless given --no-report. The old report
 in the folder is replaced only once the new one is complete; the folder is locked meanwhile.
+The run is read once, in blocks of 41 s: memory does not grow with its length. A run of up
+to 4096 cycles (41 s) is drawn sample by sample; a longer one as the minimum and maximum of
+each of at most 4096 equal stretches (the page says so); the metrics use every cycle.
 
 From a `vecu replay` folder (estimates.csv, summary.json, ecu.log): figures of the
 estimates, the mapping's references, the input frames (if replayed with --with-inputs) and

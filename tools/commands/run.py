@@ -9,25 +9,20 @@ import hashlib
 import re
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from ecu.observer import MODE_NAMES, load_params
 from plant import scenarios
-from plant.sensors.config import PRESETS
-from tools import summary
 from tools.argtypes import run_seconds
-from tools.embedded import ESTIMATES, EmbeddedRun, observer_params_for
-from tools.faults import bus_wrapper, load_faults
-from tools.faults.report import reaction_lines
 from tools.fileio import json_text, refuse_inputs, spec_file
 from tools.modes import add_mode_argument, resolve_mode
-from tools.outdir import OutputDir
 from tools.plantopts import add_plant_arguments, load_scenario, sensor_config
 from tools.progress import KERNELS_ECU, Progress, compile_notice, plant_kernels
-from tools.replay.consistency import line as consistency_line
-from tools.replay.consistency import of_run as consistency_of_run
 from tools.shutdown import StopFlag
-from tools.vary import parse_vary
 from tools.verdict import run_verdict
+
+if TYPE_CHECKING:  # the plant, the ECU (numba) and python-can are imported by ``run``
+    from tools import embedded
+    from tools.outdir import OutputDir
 
 NAME = "run"
 HELP = "run a scenario: plant + observer ECU on the embedded virtual bus, then score it"
@@ -150,9 +145,19 @@ OUTPUTS = ("traffic.log", "estimates.csv", "summary.json", "report")
 LEGACY_KEYS = ("scenario", "model", "seed", "sensors", "mode", "vary")
 
 
+def EmbeddedRun(*args, **kwargs) -> embedded.EmbeddedRun:  # stands for the class
+    """``tools.embedded.EmbeddedRun``, imported when a run starts (not for ``--help``)."""
+    from tools.embedded import EmbeddedRun as embedded_run
+
+    return embedded_run(*args, **kwargs)
+
+
 def run_identity(args: argparse.Namespace, scenario, mode: int) -> dict:
     """What makes the results of this command line what they are (summary.json's "run"):
     the same again replaces them, another one is refused (``OutputDir.refuse_other_results``)."""
+    from ecu.observer import MODE_NAMES
+    from tools.embedded import observer_params_for
+
     short = args.duration is not None and args.duration < scenario.duration
     own_file = spec_file(args.scenario, "--scenario")
     return {
@@ -187,6 +192,8 @@ def _stem(spec: str) -> str:
 
 def default_out(args: argparse.Namespace, scenario, mode: int, auto_mode: int) -> Path:
     """runs/<scenario>-<model>-seed<N>, then what else differs from the defaults (the help)."""
+    from ecu.observer import MODE_NAMES
+
     parts = [scenario.name, args.model, f"seed{args.seed}"]
     if mode != auto_mode:
         parts.append(MODE_NAMES[mode])
@@ -209,6 +216,8 @@ def default_out(args: argparse.Namespace, scenario, mode: int, auto_mode: int) -
 
 
 def write_estimates_csv(path: Path, result) -> None:
+    from tools.embedded import ESTIMATES
+
     keys = [*ESTIMATES, "yaw"]
     with path.open("w", newline="") as f:
         w = csv.writer(f)
@@ -225,6 +234,13 @@ def write_estimates_csv(path: Path, result) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ecu.observer import load_params
+    from plant.sensors.config import PRESETS
+    from tools.embedded import observer_params_for
+    from tools.faults import load_faults
+    from tools.outdir import OutputDir
+    from tools.vary import parse_vary
+
     # cheap checks first: a bad file fails with one sentence before any bus is opened
     inputs = [
         (spec_file(args.faults, "--faults", by_path=False), "--faults"),
@@ -258,6 +274,13 @@ def run(args: argparse.Namespace) -> int:
 def _run(
     args: argparse.Namespace, scenario, sensors, faults, outdir: OutputDir, mode, vary, identity
 ) -> int:
+    from ecu.observer import MODE_NAMES
+    from tools import summary
+    from tools.faults import bus_wrapper
+    from tools.faults.report import reaction_lines
+    from tools.replay.consistency import line as consistency_line
+    from tools.replay.consistency import of_run as consistency_of_run
+
     out = outdir.path
     wrap = bus_wrapper(faults) if faults else None
     if not args.no_progress:  # the kernels compile on the first cycle of a cold cache

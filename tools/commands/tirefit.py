@@ -17,18 +17,16 @@ import csv
 import io
 import math
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from tools.argtypes import float_range, int_range
 from tools.errors import UserError
 from tools.fileio import read_text
-from tools.tirefit import (
-    BurckhardtFit,
-    fit_burckhardt,
-    fit_burckhardt_combined,
-    require_scipy,
-)
+
+if TYPE_CHECKING:  # numpy and the fit are imported by the functions that use them
+    import numpy as np
+
+    from tools.tirefit import BurckhardtFit
 
 NAME = "tirefit"
 HELP = "fit Burckhardt c1 c2 c3 to a tire curve (CSV or CommonRoad Magic Formula)"
@@ -75,6 +73,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def read_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """(slip, mu) from a CSV file with a header naming the columns slip and mu."""
+    import numpy as np
+
     try:
         rows = list(csv.DictReader(io.StringIO(read_text(path, "--csv"), newline="")))
     except csv.Error as exc:
@@ -101,6 +101,7 @@ def commonroad_samples(
     vehicle: int, direction: str, slip_max: float, points: int, fz: float | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """(slip, mu) samples of a CommonRoad vehicle's pure-slip Magic Formula."""
+    import numpy as np
     from vehiclemodels.utils import tire_model
     from vehiclemodels.vehicle_parameters import setup_vehicle_parameters
 
@@ -127,6 +128,7 @@ def commonroad_combined(
     vehicle: int, slip_max: float, points: int, fz: float | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(g_l, g_t, mu_x, mu_y) on a grid of the Magic Formula with combined slip (braking side)."""
+    import numpy as np
     from vehiclemodels.utils import tire_model
     from vehiclemodels.vehicle_parameters import setup_vehicle_parameters
 
@@ -160,6 +162,8 @@ def report_lines(fit: BurckhardtFit, source: str) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from tools.tirefit import fit_burckhardt, fit_burckhardt_combined, require_scipy
+
     require_scipy()  # before any sampling: one sentence naming the extra
     source = str(args.csv) if args.csv is not None else "the Magic Formula samples"
     try:

@@ -12,6 +12,12 @@ over time, so a gap longer than ``tools.replay.timeline.DEFAULT_MAX_GAP_S``, a j
 or a timestamp that is not a time is one sentence naming the frame: split the log there
 and give both parts to ``--log``. A truncated log is read up to its cut, with a warning
 (logged: ``vecu`` shows it on stderr).
+
+Memory is bounded by design: at most ``MAX_LOG_S`` of a log (or ``--duration``, when
+shorter) is read, the reading stops there (a warning names the cut); the fits hold every
+row they use (filters over time, least squares), so their memory follows the rows read,
+never the log's length. ``MAX_LOG_S`` is 10 minutes, twice the longest calibration drive
+the README asks for and 5x the longest ``vecu run``.
 """
 
 from __future__ import annotations
@@ -23,27 +29,40 @@ import numpy as np
 
 from plant import truth as T
 from tools.errors import UserError
-from tools.identify.table import N_MEAS, CycleDecoder, RunTable
+from tools.identify.table import CYCLE_S, N_MEAS, CycleDecoder, RunTable
 from tools.inspect.logio import read_log
 from tools.replay.cycles import RowBlocks, continuous_cycles
 
 log = logging.getLogger(__name__)
+MAX_LOG_S = 600.0  # [s] of a log read for identification (the rest is left, with a warning)
 NEEDS_CONTINUOUS = (
     "identification needs continuous recordings: split the log there and give both parts to --log"
 )
 
 
-def read_log_table(path: str | Path) -> RunTable:
-    """The table of one log (``UserError`` for a log without our inputs or the truth)."""
+def read_log_table(path: str | Path, duration: float | None = None) -> RunTable:
+    """The table of the first ``duration`` seconds of one log (at most ``MAX_LOG_S``; the
+    log is not read further); ``UserError`` for a log without our inputs or the truth."""
     path = Path(path)
+    limit_s = MAX_LOG_S if duration is None else min(float(duration), MAX_LOG_S)
+    last = max(round(limit_s / CYCLE_S), 0)  # the last cycle read (as RunTable.cut keeps)
     frames = read_log(path)
     dec = CycleDecoder()
     rows = RowBlocks(1 + N_MEAS + T.N_TRUTH)
-    for _k, t_ns, group in continuous_cycles(frames, f"the log {path}", NEEDS_CONTINUOUS):
+    cycles = continuous_cycles(frames, f"the log {path}", NEEDS_CONTINUOUS)
+    for k, t_ns, group in cycles:
+        if k > last:
+            if duration is None or duration > MAX_LOG_S:
+                log.warning("the log %s is longer than %g s: identification reads its first "
+                            "%g s (cycles 0 to %d); cut it or give --duration", path,
+                            MAX_LOG_S, MAX_LOG_S, last)  # fmt: skip
+            break
         for msg in group:
             dec.take(msg)
         m, tr = dec.row()
         rows.append(t_ns * 1e-9, m, tr)
+    cycles.close()
+    frames.close()
     if not len(rows):
         raise UserError(f"the log {path} holds no CAN frames")
     cut = frames.truncated()

@@ -19,16 +19,18 @@ import struct
 import zlib
 from collections.abc import Iterator
 from pathlib import Path
-
-import can
-from can.io.blf import BLFParseError
+from typing import TYPE_CHECKING
 
 from tools.errors import UserError
 from tools.fileio import check_input
 from tools.inspect.logcheck import truncation
+from tools.inspect.mf4gate import lift, mf4_ready
 
-# what python-can's readers raise on a file that breaks mid-way
-BROKEN = (ValueError, OSError, EOFError, zlib.error, struct.error, BLFParseError)
+if TYPE_CHECKING:
+    import can
+
+# what python-can's readers raise on a file that breaks mid-way (and BLFParseError, ``broken``)
+BROKEN_BASE = (ValueError, OSError, EOFError, zlib.error, struct.error)
 
 READ_SUFFIXES = (".log", ".asc", ".blf", ".csv", ".mf4", ".trc")
 TEXT_SUFFIXES = (".log", ".asc", ".csv", ".trc")
@@ -41,8 +43,17 @@ def _suffix(path: Path) -> str:
 
 
 def _need_asammdf() -> None:
+    lift()  # a deferred asammdf (``mf4gate``) is found again
     if importlib.util.find_spec("asammdf") is None:
         raise UserError(MF4_HINT)
+    mf4_ready()  # python-can's MF4 module may have been loaded without it (``mf4gate``)
+
+
+def broken() -> tuple[type[BaseException], ...]:
+    """What python-can's readers raise on a file that breaks mid-way (imports python-can)."""
+    from can.io.blf import BLFParseError
+
+    return (*BROKEN_BASE, BLFParseError)
 
 
 def check_readable(path: str | Path, option: str | None = None) -> Path:
@@ -75,10 +86,15 @@ def line_count(path: str | Path) -> int | None:
 
 class LogFrames:
     """The frames of a log file in file order, read lazily (the file is opened on the first
-    ``next`` and closed when the iteration ends or on ``close()``); ``count``: frames read."""
+    ``next`` and closed when the iteration ends or on ``close()``); ``count``: frames read.
 
-    def __init__(self, path: Path) -> None:
+    ``fast``: a candump ``.log`` is read by ``candumpread`` (light ``Frame`` objects with
+    python-can's values, for readers that only look at them: the replay), any other format
+    by python-can."""
+
+    def __init__(self, path: Path, fast: bool = False) -> None:
         self.path = path
+        self.fast = fast and _suffix(path) == ".log"
         self.count = 0
         self.ended = False  # read to its end
         self._gen = self._frames()
@@ -97,9 +113,11 @@ class LogFrames:
         return truncation(self.path)
 
     def _frames(self) -> Iterator[can.Message]:
+        import can
+
         path = self.path
         try:
-            reader = can.LogReader(str(path))
+            reader = _FastReader(path) if self.fast else can.LogReader(str(path))
         except Exception as exc:  # python-can's readers raise several types on a broken file
             raise UserError(f"cannot read the log {path} ({_first_line(exc)})") from None
         try:
@@ -107,7 +125,7 @@ class LogFrames:
                 self.count += 1
                 yield msg
             self.ended = True
-        except BROKEN as exc:
+        except broken() as exc:
             raise UserError(
                 f"the log {path} is broken after {self.count} frames ({_first_line(exc)})"
             ) from None
@@ -117,9 +135,25 @@ class LogFrames:
                 stop()
 
 
-def read_log(path: str | Path) -> LogFrames:
-    """The frames of a log file, in file order (``LogFrames``, a lazy iterator)."""
-    return LogFrames(check_readable(path))
+class _FastReader:
+    """``candumpread.read_candump`` with the reader interface ``LogFrames`` uses."""
+
+    def __init__(self, path: Path) -> None:
+        from tools.inspect.candumpread import read_candump
+
+        self._frames = read_candump(path)
+
+    def __iter__(self) -> Iterator:
+        return self._frames
+
+    def stop(self) -> None:
+        self._frames.close()
+
+
+def read_log(path: str | Path, fast: bool = False) -> LogFrames:
+    """The frames of a log file, in file order (``LogFrames``, a lazy iterator; ``fast``: see
+    ``LogFrames``)."""
+    return LogFrames(check_readable(path), fast=fast)
 
 
 def check_writable_format(path: str | Path, option: str = "--log") -> None:
@@ -145,6 +179,8 @@ def open_writer(path: str | Path) -> can.Listener:
         raise UserError(f"cannot write a log as {suffix or 'no suffix'!r}; use one of {kinds}")
     if suffix == ".mf4":
         _need_asammdf()
+    import can
+
     path.parent.mkdir(parents=True, exist_ok=True)
     try:
         return can.Logger(str(path))

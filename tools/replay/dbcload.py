@@ -16,15 +16,18 @@ import cantools
 
 from common.dbcfiles import add_files
 from common.errors import ConfigError, excerpt
+from tools.fileio import check_dbc, require_messages
 
 
-def load_foreign_dbc(path: str | Path) -> cantools.database.can.Database:
-    """Parse a DBC file without the strict layout checks; a broken file is a ``ConfigError``."""
-    p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"DBC file {p} does not exist; give the path of a .dbc file")
+def load_foreign_dbc(path: str | Path, option: str = "--dbc") -> cantools.database.can.Database:
+    """Parse a DBC file without the strict layout checks. The file goes through the input
+    boundary first (``tools.fileio.check_dbc``: missing, a folder, binary, not UTF-8 are one
+    sentence naming ``option``); a broken file is a ``ConfigError`` quoting an excerpt of it,
+    a file that defines no message (not a DBC, or an empty one) a ``UserError``."""
+    p = check_dbc(path, option)
     db = cantools.database.can.Database(strict=False)
     add_files(db, [p])  # a broken file: one sentence quoting an excerpt of it
+    require_messages(db, p, option)
     return db
 
 

@@ -32,10 +32,12 @@ from bisect import insort
 from collections import deque
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
-
-import can
+from typing import TYPE_CHECKING
 
 from tools.errors import UserError
+
+if TYPE_CHECKING:
+    import can
 
 DEFAULT_MAX_GAP_S = 3.0  # [s] a longer silence splits the log
 DEFAULT_REORDER_S = 0.005  # [s] frames late by up to this are sorted back into place

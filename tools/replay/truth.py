@@ -11,8 +11,9 @@ estimates were sent valid and whose truth is complete, the yaw angle from the fi
 them. A pair of cycles across a segment boundary (the ECU was re-initialised) is not scored.
 
 The truth is the log's, quantised by the truth DBC, so the figures agree with the run that
-wrote the log to the truth's resolution, not bit for bit. Memory: the scored columns of
-every cycle (about 300 bytes a cycle; an hour of log is ~100 MB).
+wrote the log to the truth's resolution, not bit for bit. Memory: the rows not scored yet
+(a block of the replay's estimates, ``Replayer.block_cycles``), whatever the log's length:
+each block is scored when it comes (``tools.report.score.Scorer``: sums and extremes).
 """
 
 from __future__ import annotations
@@ -33,9 +34,11 @@ YAW = (("TRUTH_VEHICLE_ANGLES", "YAW_ANGLE"), ("TRUTH_VEHICLE_ANGLES", "YAW_TURN
 
 
 class TruthScore:
-    """Held truth and replayed estimates of every cycle; ``metrics()`` at the end."""
+    """Held truth and replayed estimates, scored as they come; ``metrics()`` at the end."""
 
     def __init__(self, est_keys: tuple[str, ...]) -> None:
+        from tools.report.score import Scorer
+
         self.codec = Codec.from_dbc([dbc.path(dbc.TRUTH)], require_cycle_time=False)
         c = self.codec
         c.values[:] = np.nan
@@ -43,8 +46,10 @@ class TruthScore:
         self._slots = np.array([c.signal_slot(*TRUTH_SIGNALS[k]) for k in self.keys])
         self._yaw = (c.signal_slot(*YAW[0]), c.signal_slot(*YAW[1]))
         self._est_cols = [est_keys.index(k) for k in SCORED_TRUTH]
+        # rows not scored yet: the truth of each cycle, the estimates in blocks
         self._truth: list[np.ndarray] = []
         self._est: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self._scorer = Scorer()
         self.frames = 0  # truth frames seen
 
     def cycle(self, frames) -> None:
@@ -62,19 +67,23 @@ class TruthScore:
         self._truth.append(np.append(v[self._slots], yaw))
 
     def estimates(self, segment: np.ndarray, valid: np.ndarray, est: np.ndarray) -> None:
-        """A block of the replay's rows: segment, valid, estimates (columns ``est_keys``)."""
+        """A block of the replay's rows: segment, valid, estimates (columns ``est_keys``);
+        the rows whose truth has come are scored and dropped (memory: about a block)."""
         self._est.append((segment.copy(), valid.copy(), est[:, self._est_cols].copy()))
+        self._score_ready()
 
-    def metrics(self) -> dict[str, float] | None:
-        """The paper metrics of the replay (None: the log has no truth frames)."""
-        from tools.report.score import score
-
-        if not self.frames or not self._est:
-            return None
+    def _score_ready(self) -> None:
+        """Score every row i whose pair (truth and segment of row i + a) is here; keep the
+        last ``ALIGN_CYCLES`` rows of each side for the next pairs."""
+        if not self._est or not self._truth:
+            return
         seg, valid, est = (np.concatenate(x) for x in zip(*self._est, strict=True))
         truth = np.array(self._truth)
         n, a = min(len(truth), len(seg)), ALIGN_CYCLES
-        m = max(n - a, 0)
+        m = n - a
+        if m <= 0:
+            self._est = [(seg, valid, est)]
+            return
         same = seg[:m] == seg[a : a + m]
         t_rows = truth[a : a + m]
         complete = np.isfinite(t_rows).all(axis=1)
@@ -82,6 +91,15 @@ class TruthScore:
         names = [*self.keys, "yaw"]
         t = {k: t_rows[:, i] for i, k in enumerate(names)}
         e = {k: est[:m, i] for i, k in enumerate(SCORED_TRUTH)}
-        out = score(t, e, ok)
+        self._scorer.add(t, e, ok)
+        self._est = [(seg[m:], valid[m:], est[m:])]
+        self._truth = [r.copy() for r in truth[m:]]  # not views of the whole block
+
+    def metrics(self) -> dict[str, float] | None:
+        """The paper metrics of the replay (None: the log has no truth frames)."""
+        if not self.frames or (not self._scorer.rows and not self._est):
+            return None
+        self._score_ready()
+        out = self._scorer.result()
         out.pop("valid_fraction", None)  # the replay's own (valid cycles / cycles) stands
         return out or None

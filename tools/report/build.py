@@ -27,17 +27,18 @@ from pathlib import Path
 
 from plant import scenarios
 from tools.embedded import observer_params_for
+from tools.errors import UserError
 from tools.outdir import OutputDir
 from tools.progress import KERNELS_CODEC, KERNELS_OPEN_LOOP, Progress, compile_notice
 from tools.report import replaypage
-from tools.report.figures import make_figures
-from tools.report.openloop import open_loop
+from tools.report.figures import Traces, make_figures
+from tools.report.openloop import OpenLoop
 from tools.report.page import observer_name, table_rows, write_html, write_markdown
 from tools.report.replaydata import is_replay_folder, load_replay
 from tools.report.replayfigs import make_figures as replay_figures
 from tools.report.replayfigs import quality_shares
-from tools.report.rundata import check_run_folder, load_run
-from tools.report.score import score
+from tools.report.rundata import check_run_folder, stream_run
+from tools.report.score import Scorer
 
 
 @dataclass
@@ -88,15 +89,24 @@ def build_report(
 
 
 def _build(run: Path, od: OutputDir, params: str | None, bar: Progress):
+    """One pass over the run's blocks (``rundata.stream_run``): BO, both scores and the
+    figures' curves taken block by block, nothing kept of a block after it."""
     out = od.path
-    data = load_run(run)
-    bar.update_to(1)
-    params = params or params_of(data.meta)
-    bo = open_loop(data, params)
+    stream = stream_run(run)
+    meta = stream.meta
+    params = params or params_of(meta)
+    model, traces = OpenLoop(params), Traces()
+    uio, bo = Scorer(), Scorer()
+    for block in stream:
+        b = model.run(block)
+        uio.add(block.truth, block.est, block.valid)
+        bo.add(block.truth, b, block.valid)
+        traces.add(block, b)
+        bar.update_to(2.0 * stream.fraction())
+    if not stream.rows:
+        raise UserError(f"RUN: {run} holds no ECU cycles to report")
     bar.update_to(2)
-    uio_m = score(data.truth, data.est, data.valid)
-    bo_m = score(data.truth, bo, data.valid)
-    meta = data.meta
+    uio_m, bo_m = uio.result(), bo.result()
     what = (
         f"{meta['scenario']} on the {meta.get('model', '?')} plant, {meta.get('sensors', '?')} "
         f"sensors, seed {meta.get('seed', '?')}, {meta.get('mode', '?')} observer"
@@ -107,10 +117,10 @@ def _build(run: Path, od: OutputDir, params: str | None, bar: Progress):
     observer = observer_name(meta.get("mode"))
     staging = _staging(out)
     try:
-        drawn = make_figures(data, bo, staging, what, observer)
+        drawn = make_figures(traces, staging, what, observer)
         bar.update_to(3)
         figures = {stem: out / "figures" / p.name for stem, p in drawn.items()}
-        meta_lines = _meta_lines(run, data, params, observer)
+        meta_lines = _meta_lines(run, stream.rows, traces, params, observer)
         rows = table_rows(uio_m, bo_m)
         md, page = out / "report.md", out / "report.html"
         write_markdown(od.pending(md.name), title, meta_lines, rows, figures, observer)
@@ -158,13 +168,19 @@ def _staging(out: Path) -> Path:
     return staging
 
 
-def _meta_lines(run: Path, data, params: str, observer: str) -> list[str]:
-    return [
+def _meta_lines(run: Path, rows: int, traces: Traces, params: str, observer: str) -> list[str]:
+    lines = [
         f"source: {run}",
-        f"{data.t.size} ECU cycles ({data.t.size * 0.01:.2f} s), observer parameters {params}",
+        f"{rows} ECU cycles ({rows * 0.01:.2f} s), observer parameters {params}",
         f"reference = the plant's ground truth; {observer} = the ECU's estimates as sent on the "
         "bus; rows scored where the estimates were valid",
     ]
+    if traces.env.width > 1:
+        lines.append(
+            f"figures: each stretch of {traces.env.width} cycles ({traces.env.width * 0.01:g} s) "
+            "drawn as its minimum and maximum (the metrics use every cycle)"
+        )
+    return lines
 
 
 def _swap_in(new: Path, target: Path) -> None:

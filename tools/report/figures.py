@@ -8,6 +8,12 @@ the bottom axes their errors against the reference. Times are the
 instants the values refer to: t_i + 10 ms for the row of cycle i (``rundata``). The yaw
 angles start at 0 at the first valid row (as scored). T has no BO curve: BO is driven by the
 true torques, so its T is the reference itself. Matplotlib's Agg backend: no display needed.
+
+``Traces`` takes the run block by block (``add``) and keeps each drawn curve as an
+``envelope.Envelope``: a run of up to 4096 cycles (41 s) is drawn sample by sample, a
+longer one as the minimum and maximum of each of at most 4096 stretches of equal length
+(the line covers every value, spikes included), so a report's memory does not grow with
+the run's length.
 """
 
 from __future__ import annotations
@@ -22,6 +28,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from tools.embedded import ALIGN_CYCLES
+from tools.report import envelope
+from tools.report.envelope import Envelope
 from tools.report.rundata import RunData
 
 DEG = 180.0 / math.pi
@@ -51,25 +59,62 @@ STYLE = {
 }
 
 
-def _series(data: RunData, bo: dict, key: str, scale: float):
-    ref, est, model = data.truth[key], data.est[key], bo[key]
-    if key == "yaw":  # open-loop integral: from 0 at the first valid row, as scored
+# per figure key: the curves kept (reference, observer, BO, and the two errors)
+CURVES = ("ref", "est", "model", "est_err", "model_err")
+
+
+def _keys() -> list[str]:
+    out = []
+    for _name, key, _unit, _scale, per_wheel in FIGURES.values():
+        out += [f"{key}_{w}" for w in SHOWN_WHEELS] if per_wheel else [key]
+    return out
+
+
+class Traces:
+    """The drawn curves of a run given in blocks (module docstring)."""
+
+    def __init__(self, bins: int | None = None) -> None:
+        self.keys = _keys()
+        self.env = Envelope(len(self.keys) * len(CURVES), bins or envelope.DEFAULT_BINS)
+        self.yaw0: np.ndarray | None = None  # ref, est, model at the first valid row
+        self.yaw_row0: np.ndarray | None = None  # the same at row 0 (no valid row at all)
+
+    def add(self, data: RunData, bo: dict) -> None:
+        m = data.t.size
+        if m == 0:
+            return
+        rows = []
+        for k in self.keys:
+            ref, est, model = data.truth[k], data.est[k], bo[k]
+            rows += [ref, est, model, est - ref, model - ref]
+        yaw = np.array([data.truth["yaw"], data.est["yaw"], bo["yaw"]])
+        if self.yaw_row0 is None:
+            self.yaw_row0 = yaw[:, 0].copy()
         v = np.flatnonzero(data.valid == 1)
-        i0 = int(v[0]) if v.size else 0
-        ref, est, model = ref - ref[i0], est - est[i0], model - model[i0]
-    return ref * scale, est * scale, model * scale
+        if self.yaw0 is None and v.size:
+            self.yaw0 = yaw[:, int(v[0])].copy()
+        self.env.add(data.t + ALIGN_CYCLES * 0.01, np.array(rows))
+
+    def curve(self, key: str, which: str, scale: float) -> tuple[np.ndarray, np.ndarray]:
+        t, y = self.env.points(self.keys.index(key) * len(CURVES) + CURVES.index(which))
+        if key == "yaw":  # open-loop integral: from 0 at the first valid row, as scored
+            r, e, b = self.yaw0 if self.yaw0 is not None else self.yaw_row0
+            y = y - {"ref": r, "est": e, "model": b, "est_err": e - r, "model_err": b - r}[which]
+        return t, y * scale
 
 
-def _panel(ax_top, ax_err, t, ref, est, model, unit, with_bo=True, observer="UIO") -> None:
-    ax_top.plot(t, ref, **STYLE["ref"])
+def _panel(ax_top, ax_err, tr: Traces, key, scale, unit, with_bo=True, observer="UIO") -> None:
+    ax_top.plot(*tr.curve(key, "ref", scale), **STYLE["ref"])
     if with_bo:
-        ax_top.plot(t, model, **STYLE["bo"])
-    ax_top.plot(t, est, **{**STYLE["uio"], "label": f"observer ({observer})"})
+        ax_top.plot(*tr.curve(key, "model", scale), **STYLE["bo"])
+    ax_top.plot(*tr.curve(key, "est", scale), **{**STYLE["uio"], "label": f"observer ({observer})"})
     ax_top.set_ylabel(unit)
     ax_top.grid(alpha=0.3)
     if with_bo:
-        ax_err.plot(t, model - ref, **{**STYLE["bo"], "label": "BO - reference"})
-    ax_err.plot(t, est - ref, **{**STYLE["uio"], "label": f"{observer} - reference"})
+        bo_err = {**STYLE["bo"], "label": "BO - reference"}
+        ax_err.plot(*tr.curve(key, "model_err", scale), **bo_err)
+    ax_err.plot(*tr.curve(key, "est_err", scale),
+                **{**STYLE["uio"], "label": f"{observer} - reference"})  # fmt: skip
     ax_err.axhline(0.0, color="black", lw=0.6)
     ax_err.set_ylabel(f"error [{unit}]")
     ax_err.set_xlabel("time [s]")
@@ -77,11 +122,10 @@ def _panel(ax_top, ax_err, t, ref, est, model, unit, with_bo=True, observer="UIO
 
 
 def make_figures(
-    data: RunData, bo: dict, out_dir: Path, title: str = "", observer: str = "UIO"
+    traces: Traces, out_dir: Path, title: str = "", observer: str = "UIO"
 ) -> dict[str, Path]:
     """Write every figure of ``FIGURES`` into ``out_dir``; returns stem -> path."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    t = data.t + ALIGN_CYCLES * 0.01
     paths = {}
     for stem, (name, key, unit, scale, per_wheel) in FIGURES.items():
         with_bo = stem != "torque"
@@ -96,14 +140,16 @@ def make_figures(
         )
         for j, w in enumerate(cols):
             k = f"{key}_{w}" if w else key
-            ref, est, model = _series(data, bo, k, scale)
-            _panel(axes[0, j], axes[1, j], t, ref, est, model, unit, with_bo, observer)
+            _panel(axes[0, j], axes[1, j], traces, k, scale, unit, with_bo, observer)
             if w:
                 axes[0, j].set_title(f"{w} wheel")
         axes[0, 0].legend(loc="best", fontsize=8)
         axes[1, 0].legend(loc="best", fontsize=8)
         fig.suptitle(f"{name}\n{title}" if title else name, fontsize=10)
         fig.tight_layout()
+        if traces.env.width > 1:
+            fig.text(0.005, 0.005, f"each stretch of {traces.env.width} cycles drawn as its "
+                     "minimum and maximum", fontsize=7, color="0.4")  # fmt: skip
         path = out_dir / f"{stem}.png"
         fig.savefig(path, dpi=90)
         plt.close(fig)

@@ -25,7 +25,7 @@ from ecu.com.codec import load_database
 from tools.fileio import read_text
 from tools.inspect.logio import read_log
 from tools.replay.columns import UNITS_NAME
-from tools.report.rundata import csv_rows, read_table, whole_column
+from tools.report.table import csv_rows, read_table, whole_column
 
 # input signals shown, by message of our input DBC (the frames the replay fed to the ECU)
 INPUT_SIGNALS: dict[str, tuple[str, ...]] = {

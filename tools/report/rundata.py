@@ -13,18 +13,21 @@ Sources:
     log      a candump log of our bus with truth frames: estimates from the ECU's frames,
              truth from the TRUTH_* frames, valid where VX was sent valid
 
-The log is read as a stream (``tools.replay.cycles``): one row per cycle in fixed blocks,
-never the frames themselves; a gap, a jump back or a timestamp that is not a time is one
-sentence naming the frame (the report draws one continuous run; ``vecu replay`` splits a
-log into segments, and its folder has a report of its own).
+Memory is bounded by design: ``stream_run`` gives the run as ``RunData`` blocks of at most
+``table.BLOCK_ROWS`` rows (41 s), read as they are needed. The log is read as a stream of
+cycles (``tools.replay.cycles``, never the frames kept), the CSV in blocks of rows
+(``table.csv_blocks``), the two joined by time with a window of one block; the report keeps
+no whole-run array (its figures: ``figures.Traces``, its metrics: ``score.Scorer``). A gap,
+a jump back or a timestamp that is not a time is one sentence naming the frame (the report
+draws one continuous run; ``vecu replay`` splits a log into segments, and its folder has a
+report of its own). ``load_run`` joins the blocks (a short run, for tests).
 """
 
 from __future__ import annotations
 
-import csv
-import itertools
 import json
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,8 +37,13 @@ import dbc
 from ecu.com.codec import Codec
 from tools.embedded import ALIGN_CYCLES, ESTIMATES
 from tools.errors import UserError
-from tools.inspect.logio import read_log
-from tools.replay.cycles import RowBlocks, continuous_cycles
+from tools.fileio import read_text
+from tools.inspect.logio import line_count, read_log
+from tools.replay.cycles import continuous_cycles
+from tools.report import table
+from tools.report.table import MAX_CELL, csv_blocks, csv_rows, read_table, whole_column
+
+__all__ = ["MAX_CELL", "RunData", "csv_rows", "read_table", "stream_run", "whole_column"]
 
 KEYS = (*ESTIMATES, "yaw")
 NEEDS_CONTINUOUS = (
@@ -61,17 +69,78 @@ class RunData:
     source: str = ""
 
 
-def _log_series(path: Path) -> dict[str, np.ndarray]:
-    """Per-cycle held values of inputs, outputs and truth decoded from a log of our bus."""
-    codec = Codec.from_dbc(dbc.all_paths(), require_cycle_time=False)
-    cols: dict[str, tuple[int, str]] = {"swa": (codec.signal_slot("STEERING_ANGLE", "SWA"), "in")}
+LogColumns = dict[str, np.ndarray]
+
+
+class _LogRows:
+    """A log of our bus decoded into one row of held values per cycle, in blocks (dicts of
+    columns: ``t`` [s] and the columns of ``_columns``); after the last block ``check()``
+    says whether it was a log of our bus at all."""
+
+    def __init__(self, path: Path, rows: int | None = None) -> None:
+        self.path, self.rows = path, rows or table.BLOCK_ROWS
+        self.codec = codec = Codec.from_dbc(dbc.all_paths(), require_cycle_time=False)
+        self.cols = _columns(codec)
+        self.slots = np.array(list(self.cols.values()))
+        self.frames = read_log(path)
+        self.cycles = 0
+        self.truth_seen = False
+        self._seen = np.zeros(len(codec.message_names), dtype=bool)
+
+    def __iter__(self) -> Iterator[LogColumns]:
+        codec, slots = self.codec, self.slots
+        codec.values[:] = np.nan
+        buf = np.empty((self.rows, 1 + slots.size))
+        n = 0
+        cycles = continuous_cycles(self.frames, f"the log {self.path}", NEEDS_CONTINUOUS)
+        for _k, t_ns, group in cycles:
+            for msg in group:
+                mi = codec.index_of_id(msg.arbitration_id) if not msg.is_extended_id else -1
+                if mi >= 0:
+                    codec.decode(mi, np.frombuffer(bytearray(msg.data), dtype=np.uint8), t_ns)
+                    self._seen[mi] = True
+            buf[n, 0] = t_ns * 1e-9
+            buf[n, 1:] = codec.values[slots]
+            n += 1
+            if n == self.rows:
+                yield self._block(buf, n)
+                n = 0
+        if n:
+            yield self._block(buf, n)
+        self.check()
+
+    def _block(self, buf: np.ndarray, n: int) -> LogColumns:
+        self.cycles += n
+        out = {"t": buf[:n, 0].copy()}
+        for j, key in enumerate(self.cols):
+            out[key] = buf[:n, j + 1].copy()
+        for side in ("est", "true"):
+            out[f"{side}_yaw"] = out[f"{side}_yaw_angle"] + 2.0 * math.pi * out[f"{side}_yaw_turns"]
+        self.truth_seen = self.truth_seen or bool(np.isfinite(out["true_vx"]).any())
+        return out
+
+    def check(self) -> None:
+        if not self.cycles:
+            raise UserError(f"the log {self.path} holds no CAN frames")
+        if not self._seen[self.codec.message_index("STEERING_ANGLE")]:
+            raise UserError(
+                f"the log {self.path} has no STEERING_ANGLE frames; it is not a log of our bus"
+            )
+
+    def done_fraction(self, total: int | None) -> float:
+        return min(self.frames.count / total, 1.0) if total else 0.0
+
+
+def _columns(codec: Codec) -> dict[str, int]:
+    """Column name -> codec slot of every value the report reads from a log of our bus."""
+    cols: dict[str, int] = {"swa": codec.signal_slot("STEERING_ANGLE", "SWA")}
     for k, w in enumerate(WHEELS):
         msg = "WHEEL_SPEED_FRONT" if k < 2 else "WHEEL_SPEED_REAR"
-        cols[f"ws_{w}"] = (codec.signal_slot(msg, f"WS_{w}"), "in")
+        cols[f"ws_{w}"] = codec.signal_slot(msg, f"WS_{w}")
     for key, (msg, sig) in ESTIMATES.items():
-        cols[f"est_{key}"] = (codec.signal_slot(msg, sig), "est")
+        cols[f"est_{key}"] = codec.signal_slot(msg, sig)
     for key, (msg, sig) in TRUTH_SIGNALS.items():
-        cols[f"true_{key}"] = (codec.signal_slot(msg, sig), "truth")
+        cols[f"true_{key}"] = codec.signal_slot(msg, sig)
     extra = {
         "est_yaw_angle": ("EST_VEHICLE_ANGLES", "YAW_ANGLE"),
         "est_yaw_turns": ("EST_VEHICLE_ANGLES", "YAW_TURNS"),
@@ -79,90 +148,17 @@ def _log_series(path: Path) -> dict[str, np.ndarray]:
         "true_yaw_turns": ("TRUTH_VEHICLE_ANGLES", "YAW_TURNS"),
     }
     for key, (msg, sig) in extra.items():
-        cols[key] = (codec.signal_slot(msg, sig), "x")
-    codec.values[:] = np.nan
-    slots = np.array([s for s, _ in cols.values()])
-    rows = RowBlocks(1 + slots.size)
-    seen = np.zeros(len(codec.message_names), dtype=bool)
-    cycles = continuous_cycles(read_log(path), f"the log {path}", NEEDS_CONTINUOUS)
-    for _k, t_ns, group in cycles:
-        for msg in group:
-            mi = codec.index_of_id(msg.arbitration_id) if not msg.is_extended_id else -1
-            if mi >= 0:
-                codec.decode(mi, np.frombuffer(bytearray(msg.data), dtype=np.uint8), t_ns)
-                seen[mi] = True
-        rows.append(t_ns * 1e-9, codec.values[slots])
-    if not len(rows):
-        raise UserError(f"the log {path} holds no CAN frames")
-    if not seen[codec.message_index("STEERING_ANGLE")]:
-        raise UserError(f"the log {path} has no STEERING_ANGLE frames; it is not a log of our bus")
-    table = rows.array()
-    out = {"t": table[:, 0]}
-    for j, key in enumerate(cols):
-        out[key] = table[:, j + 1]
-    for side in ("est", "true"):
-        out[f"{side}_yaw"] = out[f"{side}_yaw_angle"] + 2.0 * math.pi * out[f"{side}_yaw_turns"]
-    return out
+        cols[key] = codec.signal_slot(msg, sig)
+    return cols
 
 
-MAX_CELL = 1e12  # largest magnitude of a run table's value (times from 1e9 s, forces in N)
-
-
-def csv_rows(path: Path, limit: int | None = None) -> list[list[str]]:
-    """The rows of a CSV file of a run folder (the first ``limit``); ``UserError`` (one
-    sentence) for text that is not UTF-8 (past the start ``check_input`` looked at) or not
-    CSV (a field beyond the csv module's limit: a line of megabytes)."""
-    try:
-        with path.open(newline="", encoding="utf-8") as f:
-            return list(itertools.islice(csv.reader(f), limit))
-    except UnicodeDecodeError as exc:
-        raise UserError(f"RUN: {str(path)!r} is not UTF-8 text (byte {exc.start} of a "
-                        "line); save it as UTF-8") from None  # fmt: skip
-    except csv.Error as exc:
-        raise UserError(f"RUN: {str(path)!r} is not a CSV table ({exc})") from None
-
-
-def read_table(path: Path) -> tuple[list[str], np.ndarray]:
-    """A CSV of numbers with a header row (estimates.csv of a run or a replay): the header
-    and the rows; ``UserError`` (one sentence) for no rows, a cell that is not a number or
-    is beyond ``MAX_CELL`` (infinite), a row of another length."""
-    rows = csv_rows(path)
-    if len(rows) < 2:
-        raise UserError(f"RUN: {str(path)!r} holds no rows")
-    try:
-        data = np.array([[float(x) for x in r] for r in rows[1:] if r], dtype=np.float64)
-    except ValueError:
-        raise UserError(f"RUN: {str(path)!r} has a cell that is not a number") from None
-    if data.ndim != 2 or data.shape[1] != len(rows[0]):
-        raise UserError(f"RUN: {str(path)!r} has rows of another length than its header")
-    big = np.abs(data) > MAX_CELL  # NaN (an invalid estimate) is kept; no vecu value is this
-    if big.any():  # large (squares in the metrics would overflow)
-        i, j = (int(k[0]) for k in np.nonzero(big))
-        raise UserError(f"RUN: {str(path)!r}: {rows[0][j]} is {data[i, j]:g} in data row "
-                        f"{i + 1}, beyond +-{MAX_CELL:g}; is it a vecu run's table?")  # fmt: skip
-    return rows[0], data
-
-
-def whole_column(
-    path: Path, name: str, values: np.ndarray, lo: int, hi: int, dtype=np.int8
-) -> np.ndarray:
-    """The column ``name`` of a run's CSV as integers ``lo`` .. ``hi`` (a flag, a code, a
-    segment); ``UserError`` naming the first row that holds anything else (NaN, 1e308, 0.5)."""
-    ok = np.isfinite(values) & (values >= lo) & (values <= hi) & (values == np.floor(values))
-    if not ok.all():
-        i = int(np.flatnonzero(~ok)[0])
-        raise UserError(f"RUN: {str(path)!r}: {name} is {values[i]:g} in data row {i + 1}; "
-                        f"it must be an integer {lo} .. {hi}")  # fmt: skip
-    return values.astype(dtype)
-
-
-def _read_csv(path: Path) -> dict[str, np.ndarray]:
-    head, data = read_table(path)
+def _read_csv(path: Path) -> tuple[list[str], Iterator[tuple[int, np.ndarray]]]:
+    head, blocks = csv_blocks(path)
     need = ["t", "valid", *[f"{p}_{k}" for p in ("est", "true") for k in KEYS]]
     missing = [c for c in need if c not in head]
     if missing:
         raise UserError(f"{path} lacks the column {missing[0]!r}; is it a vecu run estimates.csv?")
-    return {name: data[:, j] for j, name in enumerate(head)}
+    return head, blocks
 
 
 def check_run_folder(path: Path) -> None:
@@ -176,44 +172,123 @@ def check_run_folder(path: Path) -> None:
             )
 
 
+class RunStream:
+    """The report's data of a run folder or a log (module docstring) as ``RunData`` blocks:
+    iterate once; ``meta`` (summary.json), ``rows`` (given so far), ``fraction()`` (of the
+    log read, for a progress bar)."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = path = Path(path)
+        self.meta: dict = {}
+        self.rows = 0
+        if path.is_dir():
+            check_run_folder(path)
+            self._csv = path / "estimates.csv"
+            self._head, self._csv_blocks = _read_csv(self._csv)
+            self._log = _LogRows(path / "traffic.log")
+            if (path / "summary.json").is_file():
+                doc = json.loads(read_text(path / "summary.json", "RUN"))
+                self.meta = doc if isinstance(doc, dict) else {}
+        elif not path.exists():
+            raise UserError(
+                f"{path} does not exist; give a vecu run folder or a log with truth frames"
+            )
+        else:
+            self._csv = None
+            self._log = _LogRows(path)
+        self._total = line_count(self._log.path)
+
+    def fraction(self) -> float:
+        return self._log.done_fraction(self._total)
+
+    def __iter__(self) -> Iterator[RunData]:
+        blocks = self._folder() if self._csv is not None else self._logged()
+        for b in blocks:
+            self.rows += b.t.size
+            yield b
+
+    def _logged(self) -> Iterator[RunData]:
+        """Rows of a log: the estimates of cycle i beside the truth of cycle i + a."""
+        a = ALIGN_CYCLES
+        carry: LogColumns | None = None
+        for block in self._log:
+            s = block
+            if carry is not None:
+                s = {k: np.concatenate([carry[k], v]) for k, v in block.items()}
+            m = s["t"].size - a
+            carry = {k: v[max(m, 0) :] for k, v in s.items()}
+            if m <= 0:
+                continue
+            est = {k: s[f"est_{k}"][:m] for k in KEYS}
+            yield RunData(
+                t=s["t"][:m],
+                valid=np.isfinite(est["vx"]).astype(np.int8),
+                est=est,
+                truth={k: s[f"true_{k}"][a : a + m] for k in KEYS},
+                swa=s["swa"][:m],
+                ws=np.stack([s[f"ws_{w}"][:m] for w in WHEELS], axis=1),
+                source=str(self.path),
+            )
+        if not self._log.truth_seen:
+            raise UserError(f"the log {self.path} has no truth frames (TRUTH_*); run with truth on")
+
+    def _folder(self) -> Iterator[RunData]:
+        """Rows of estimates.csv, each with the input frames of the log's cycle at its time."""
+        col = {name: j for j, name in enumerate(self._head)}
+        log = iter(self._log)
+        bt, bswa, bws = np.empty(0), np.empty(0), np.empty((0, 4))
+        ended = False
+        for first, data in self._csv_blocks:
+            ct = data[:, col["t"]]
+            want = ct - 1e-6
+            while not ended and (bt.size == 0 or bt[-1] < want.max()):
+                nxt = next(log, None)
+                if nxt is None:
+                    ended = True
+                    break
+                bt = np.concatenate([bt, nxt["t"]])
+                bswa = np.concatenate([bswa, nxt["swa"]])
+                bws = np.concatenate([bws, np.stack([nxt[f"ws_{w}"] for w in WHEELS], 1)])
+                drop = min(int(np.searchsorted(bt, want.min())), bt.size - 1)
+                bt, bswa, bws = bt[drop:], bswa[drop:], bws[drop:]
+            if bt.size == 0:
+                raise UserError(f"the log {self._log.path} holds no CAN frames")
+            idx = np.clip(np.searchsorted(bt, want), 0, bt.size - 1)
+            yield RunData(
+                t=ct,
+                valid=whole_column(self._csv, "valid", data[:, col["valid"]], 0, 1, first=first),
+                est={k: data[:, col[f"est_{k}"]] for k in KEYS},
+                truth={k: data[:, col[f"true_{k}"]] for k in KEYS},
+                swa=bswa[idx],
+                ws=bws[idx],
+                meta=self.meta,
+                source=str(self.path),
+            )
+            keep = min(int(idx.max()), bt.size - 1)
+            bt, bswa, bws = bt[keep:], bswa[keep:], bws[keep:]
+        for _ in log:  # the rest of the log: its frames checked as a report of the log would
+            pass
+
+
+def stream_run(path: str | Path) -> RunStream:
+    """The report's data of ``path`` as blocks (``RunStream``)."""
+    return RunStream(path)
+
+
 def load_run(path: str | Path) -> RunData:
-    """The report's data from a run folder or a log file (see the module docstring)."""
-    path = Path(path)
-    if path.is_dir():
-        csv_path, log_path = path / "estimates.csv", path / "traffic.log"
-        check_run_folder(path)
-        c = _read_csv(csv_path)
-        series = _log_series(log_path)
-        meta = {}
-        if (path / "summary.json").is_file():
-            meta = json.loads((path / "summary.json").read_text())
-        n = c["t"].size
-        idx = np.clip(np.searchsorted(series["t"], c["t"] - 1e-6), 0, series["t"].size - 1)
-        return RunData(
-            t=c["t"],
-            valid=whole_column(csv_path, "valid", c["valid"], 0, 1),
-            est={k: c[f"est_{k}"] for k in KEYS},
-            truth={k: c[f"true_{k}"] for k in KEYS},
-            swa=series["swa"][idx][:n],
-            ws=np.stack([series[f"ws_{w}"][idx] for w in WHEELS], axis=1)[:n],
-            meta=meta,
-            source=str(path),
-        )
-    if not path.exists():
-        raise UserError(f"{path} does not exist; give a vecu run folder or a log with truth frames")
-    s = _log_series(path)
-    if np.isnan(s["true_vx"]).all():
-        raise UserError(f"the log {path} has no truth frames (TRUTH_*); run with truth on")
-    a = ALIGN_CYCLES
-    m = s["t"].size - a
-    est = {k: s[f"est_{k}"][:m] for k in KEYS}
+    """The report's data of a run folder or a log file, whole (a short run; the report
+    itself streams it: ``stream_run``)."""
+    stream = stream_run(path)
+    blocks = list(stream)
+    if not blocks:
+        raise UserError(f"{path} holds no rows to report")
     return RunData(
-        t=s["t"][:m],
-        valid=np.isfinite(est["vx"]).astype(np.int8),
-        est=est,
-        truth={k: s[f"true_{k}"][a : a + m] for k in KEYS},
-        swa=s["swa"][:m],
-        ws=np.stack([s[f"ws_{w}"][:m] for w in WHEELS], axis=1),
-        meta={},
+        t=np.concatenate([b.t for b in blocks]),
+        valid=np.concatenate([b.valid for b in blocks]),
+        est={k: np.concatenate([b.est[k] for b in blocks]) for k in KEYS},
+        truth={k: np.concatenate([b.truth[k] for b in blocks]) for k in KEYS},
+        swa=np.concatenate([b.swa for b in blocks]),
+        ws=np.concatenate([b.ws for b in blocks]),
+        meta=stream.meta,
         source=str(path),
     )
