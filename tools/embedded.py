@@ -99,6 +99,9 @@ class RunResult:
     )
     # aligned like ``est``: the ECU's decoded inputs (tools.replay.consistency.INPUTS)
     inputs: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))
+    # aligned like ``est``: the ekf's stated 1-sigma per estimate (run_recorder.SIGMAS; NaN in
+    # the other modes)
+    sigma: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 class EmbeddedRun:
@@ -302,6 +305,7 @@ class EmbeddedRun:
             sensor_fault=sensor_fault,
             diag=diag,
             inputs=self.recorder.inputs[: tt.size],
+            sigma=self.recorder.sigmas(n),
         )
 
 

@@ -1,14 +1,17 @@
 """What one ECU sent in each cycle of an embedded run and the plant's truth, scored one way.
 
 ``EstimateRecorder`` (used by ``tools.embedded.EmbeddedRun``): the estimates read from the
-ECU's output values after each cycle, the truth of the cycle's instant, the quality codes
-and the decoded inputs, all into arrays preallocated for the run.
+ECU's output values after each cycle, the truth of the cycle's instant, the quality codes,
+the decoded inputs and the ekf's stated 1-sigma (``ecu.observer.sigma``; NaN in the other
+modes), all into arrays preallocated for the run.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ecu.observer import MODE_NAMES
+from ecu.observer import slots as ob
 from ecu.runtime import iomap as io
 from ecu.runtime import slots as rs
 from ecu.runtime.ecu import ObserverEcu
@@ -42,6 +45,19 @@ SCORED_TRUTH = (
     "sideslip",
     *[f"{q}_{w}" for q in ("torque", "fx", "fy", "fz") for w in T.WHEELS],
 )
+
+
+# estimate name -> the y slot of its stated 1-sigma (ekf mode)
+SIGMAS: dict[str, int] = {
+    "vx": ob.SIGMA_VX,
+    "vy": ob.SIGMA_VY,
+    "yaw_rate": ob.SIGMA_R,
+    **{
+        f"{q}_{w}": slot + k
+        for q, slot in (("fx", ob.SIGMA_FX), ("fy", ob.SIGMA_FY), ("torque", ob.SIGMA_T))
+        for k, w in enumerate(T.WHEELS)
+    },
+}
 
 
 # ECU_DIAG's sensor reasons, the columns of ``RunResult.diag`` (codes as sent: WS_FAULT_* and
@@ -102,6 +118,9 @@ class EstimateRecorder:
         self.input_slots = np.array([*io_map[io.I_WS : io.I_WS + 4], io_map[io.I_AX],
                                      io_map[io.I_AY], io_map[io.I_YAW]], np.intp)  # fmt: skip
         self.inputs = np.full((n, self.input_slots.size), np.nan)
+        self.sigma_slots = np.array(list(SIGMAS.values()), dtype=np.intp)
+        self.sigma = np.full((n, len(SIGMAS)), np.nan)
+        self._has_sigma = MODE_NAMES[ecu.mode] == "ekf"
 
     def record(self, k: int, t_ns: int, truth: np.ndarray) -> None:
         vals = self.ecu.outputs.values
@@ -113,6 +132,13 @@ class EstimateRecorder:
         np.take(vals, self.code_slots, out=self._code_buf, mode="clip")  # no buffer
         self.codes_sent[k] = self._code_buf  # small integers: exact in int8
         np.take(self.ecu.inputs.values, self.input_slots, out=self.inputs[k])
+        if self._has_sigma:
+            np.take(self.ecu.y, self.sigma_slots, out=self.sigma[k])
+
+    def sigmas(self, n: int) -> dict[str, np.ndarray]:
+        """The stated 1-sigma of each estimate in ``SIGMAS``, aligned like ``result(n)``'s."""
+        m = max(n - ALIGN_CYCLES, 0)
+        return {name: self.sigma[:m, i] for i, name in enumerate(SIGMAS)}
 
     def codes(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(quality (m x 21), sensor_fault (m), diag (m x len(DIAG_NAMES)))``, int8, of the

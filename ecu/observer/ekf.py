@@ -126,6 +126,7 @@ from ecu.observer.ekf_update import (
     measure,
 )
 from ecu.observer.params import P_CONV_TIME, P_RL, P_V_LOW
+from ecu.observer.sigma import stated_sigma
 
 NK = S.NK
 NIS_CONVERGED = 4.0  # [-] low-passed NIS of every measurement below: the filter is consistent
@@ -307,6 +308,7 @@ def _publish(x, u, p, y, dtc: float) -> None:
         e = abs(u[S.OMEGA + k] - xk[KW + k])
         e_max = e if e > e_max else e_max
     y[S.INNOV] = e_max
+    stated_sigma(x, y)
 
 
 @kernel

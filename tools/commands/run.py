@@ -34,7 +34,8 @@ At the end it prints the estimation errors against the plant's ground truth (the
 paper's metrics, SPEC section 5) and the ECU's counters, and writes into --out:
 
   traffic.log     every frame on the bus, candump -L format (cantools decode, canplayer)
-  estimates.csv   time, the sent estimates and the aligned truth
+  estimates.csv   time, the sent estimates, the aligned truth and (ekf mode) each
+                  estimate's stated 1-sigma (sigma_*: about 68 % of errors within it)
   summary.json    metrics, counters, timing
   report/         the paper's figures and a metrics page (vecu report; --no-report skips it)
 
@@ -219,9 +220,11 @@ def write_estimates_csv(path: Path, result) -> None:
     from tools.embedded import ESTIMATES
 
     keys = [*ESTIMATES, "yaw"]
+    sigma = result.sigma  # the ekf's stated 1-sigma ("nan" in the other modes)
     with path.open("w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["t", "valid", *[f"est_{k}" for k in keys], *[f"true_{k}" for k in keys]])
+        w.writerow(["t", "valid", *[f"est_{k}" for k in keys], *[f"true_{k}" for k in keys],
+                    *[f"sigma_{k}" for k in sigma]])  # fmt: skip
         for i in range(result.t.size):
             w.writerow(
                 [
@@ -229,6 +232,7 @@ def write_estimates_csv(path: Path, result) -> None:
                     int(result.valid[i]),
                     *[f"{result.est[k][i]:.6g}" for k in keys],
                     *[f"{result.truth[k][i]:.6g}" for k in keys],
+                    *[f"{v[i]:.4g}" for v in sigma.values()],
                 ]
             )
 

@@ -1,0 +1,74 @@
+"""The ekf's stated 1-sigma covers about 68 % of its errors on runs no fit has seen (issue 21
+part 3, issue 24 part 5): multi-body plant, realistic sensors, the TEST scenarios on vehicles
+1 and 2, the cycles sent valid, each class of estimate pooled over the runs.
+
+The constants of ``ecu.observer.sigma`` were fitted on TRAINING (``tools.bench.
+sigma_calibration --fit``); the band here is that bench's test-set figures (0.59-0.75 per
+class) with room for the box's arithmetic, and it excludes the raw covariance: sqrt(P) covers
+0.82-1.00 of the same errors, so a calibration dropped (A = 1) or a slot read from the wrong
+estimate fails. What ``vecu run`` writes (estimates.csv's sigma_* columns) is the same sigma.
+"""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+
+from ecu.observer import sigma as sg
+from tools.bench import sigma_calibration as bench
+from tools.cli import main
+from tools.identify.sets import TEST
+
+LOW, HIGH = 0.55, 0.80  # [-] share of |error| <= sigma per class, TEST set
+
+
+@pytest.fixture(scope="module")
+def test_set():
+    return bench.collect(TEST, (1, 2))
+
+
+def test_stated_sigma_covers_about_68_percent_on_the_test_set(test_set):
+    got = bench.score(bench.by_class(test_set))
+    out = {c: round(r["within_1_sigma"], 3) for c, r in got.items()}
+    print(out)
+    assert set(out) == set(sg.CONSTANTS)
+    bad = {c: v for c, v in out.items() if not LOW <= v <= HIGH}
+    assert not bad, f"stated 1-sigma coverage outside [{LOW}, {HIGH}]: {bad}"
+    # within 2 sigma: the tails are not much heavier than a normal's (95 %)
+    two = {c: round(r["within_2_sigma"], 3) for c, r in got.items()}
+    assert min(two.values()) >= 0.8, two
+
+
+def test_the_raw_covariance_would_not_pass(test_set):
+    """The guard above can fail: sqrt(P) alone is outside the band for most classes."""
+    raw = {c: np.mean(d["e"] <= d["sd"]) for c, d in bench.by_class(test_set).items()}
+    assert sum(not LOW <= v <= HIGH for v in raw.values()) >= len(raw) - 1, raw
+
+
+def test_the_ecu_states_the_calibrated_form(test_set):
+    """y[SIGMA_*] is sqrt((A sqrt(P))^2 + (B |Fx|)^2) with the shipped constants."""
+    by_name = {name: cls for cls, name, *_ in bench._columns()}
+    for name, d in test_set.items():
+        a, b = sg.CONSTANTS[by_name[name]]
+        want = np.sqrt((a * d["sd"]) ** 2 + (b * d["feat"]) ** 2)
+        np.testing.assert_allclose(d["sigma"], want, rtol=1e-9, err_msg=name)
+        assert (d["sigma"] > 0).all(), name
+
+
+@pytest.mark.parametrize("mode", ["ekf", "paper"])
+def test_vecu_run_writes_the_stated_sigma(tmp_path, mode):
+    out = tmp_path / "run"
+    rc = main(["run", "--scenario", "step_steer", "--model", "twotrack", "--duration", "1",
+               "--mode", mode, "--out", str(out), "--no-report"])  # fmt: skip
+    assert rc == 0
+    with (out / "estimates.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    cols = [c for c in rows[0] if c.startswith("sigma_")]
+    assert {"sigma_vx", "sigma_vy", "sigma_yaw_rate", "sigma_fy_FL", "sigma_torque_RR"} <= set(cols)
+    vals = np.array([[float(r[c]) for c in cols] for r in rows[10:]])
+    if mode == "ekf":
+        assert np.isfinite(vals).all() and (vals > 0).all()
+    else:  # the paper's observer has no covariance: nothing is stated
+        assert np.isnan(vals).all()
