@@ -204,6 +204,15 @@ def _outvoted(x, g: int, v: float, lim: float) -> bool:
 
 
 @kernel
+def _take_gyro_out(u, r_f: float, r_r: float, flags: int, out: int) -> tuple[float, int, int]:
+    """The gyro out: u's yaw rate := the wheels' (r_f + r_r) / 2, returned as the yaw rate
+    taken, with ``flags`` | XF_GYRO | XF_YAW_LOST and ``out`` | the ekf's OUT_GYRO bit."""
+    r_w = 0.5 * (r_f + r_r)
+    u[ob.YAW_RATE] = r_w
+    return r_w, flags | XF_GYRO | XF_YAW_LOST, out | 1 << OUT_GYRO
+
+
+@kernel
 def _axle_ok(c, kl: int) -> bool:
     return c[C_INCONSISTENT + kl] == 0 and c[C_INCONSISTENT + kl + 1] == 0
 
@@ -289,10 +298,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         gyro_bad = True  # found by ``_scale`` (a gyro scale error); for good (YAW_LOST too)
     r_ref = rg
     if gyro_bad:
-        flags |= XF_GYRO | XF_YAW_LOST
-        r_ref = 0.5 * (r_f + r_r)
-        u[ob.YAW_RATE] = r_ref
-        out |= 1 << OUT_GYRO
+        r_ref, flags, out = _take_gyro_out(u, r_f, r_r, flags, out)
     # the yaw rate taken, its rate of change (the limits' transient allowance)
     rate(x, g + I_R_PREV, g + I_DRDT, r_ref)
     # --- accelerometers against the kinematics (cleared only with evidence: a manoeuvre)
@@ -335,10 +341,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         voted = newly_ay and judged and not gyro_bad and v > 1.0
         if voted and _outvoted(x, g, v, cfg[G_GYRO_LIMIT]):
             gyro_bad = True  # the gyro it is: ay agrees with the wheels
-            flags |= XF_GYRO | XF_YAW_LOST
-            r_ref = 0.5 * (r_f + r_r)
-            u[ob.YAW_RATE] = r_ref
-            out |= 1 << OUT_GYRO
+            r_ref, flags, out = _take_gyro_out(u, r_f, r_r, flags, out)
             rv = r_ref * v
             seed_residual(x, g + I_AYR, u[ob.AY] / tilt - rv)
             ay_bad = False

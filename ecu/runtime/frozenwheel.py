@@ -40,13 +40,32 @@ from ecu.runtime.integrity_slots import (
     I_WF_RUN,
     I_WF_V0,
 )
+from ecu.runtime.residual import DT
 from ecu.runtime.slots import C_AGE, IN_WSF, IN_WSR
+from ecu.runtime.speedscale import lowpass
 
 FROZEN_W_SAMPLES = 5  # [samples] the same raw value in a row (50 ms at the ABS's 100 Hz)
 FROZEN_W_DRIFT = 0.015  # [m/s] each other wheel moved since (at 1 m/s^2: 15 ms)
 FROZEN_W_RATE_TAU = 2.0  # [s]
 FROZEN_W_NOISY = 0.05  # [-] (realistic sensors, fault-free: ~0; noise-free ones 0.3-1)
-DT = 0.01  # [s] ECU cycle
+
+
+@kernel
+def _take_sample(u, x, p, k: int) -> None:
+    """Wheel k's new sample: a repeat lengthens the run; a change ends it and starts the next
+    (the share of repeats then, and the four wheels' speeds then, are the run's start)."""
+    g = ob.X_INTEG
+    repeated = u[ob.OMEGA + k] == x[g + I_WF_LAST + k]
+    lowpass(x, g + I_WF_RATE + k, 1.0 if repeated else 0.0, DT / FROZEN_W_RATE_TAU)
+    if repeated:
+        x[g + I_WF_RUN + k] += 1.0
+        return
+    x[g + I_WF_RUN + k] = 0.0
+    x[g + I_WF_LAST + k] = u[ob.OMEGA + k]
+    x[g + I_WF_RATE0 + k] = x[g + I_WF_RATE + k]
+    v0 = g + I_WF_V0 + 4 * k
+    for j in range(4):
+        x[v0 + j] = u[ob.OMEGA + j] * p[P_RR + j]
 
 
 @kernel
@@ -55,22 +74,11 @@ def frozen_wheels(u, x, p, c) -> int:
     g = ob.X_INTEG
     bits = 0
     for k in range(4):
-        fresh = c[C_AGE + (IN_WSF if k < 2 else IN_WSR)] == 0
-        v0 = g + I_WF_V0 + 4 * k
-        if not fresh:
-            pass
-        elif u[ob.OMEGA + k] == x[g + I_WF_LAST + k]:
-            x[g + I_WF_RUN + k] += 1.0
-            x[g + I_WF_RATE + k] += DT / FROZEN_W_RATE_TAU * (1.0 - x[g + I_WF_RATE + k])
-        else:
-            x[g + I_WF_RUN + k] = 0.0
-            x[g + I_WF_LAST + k] = u[ob.OMEGA + k]
-            x[g + I_WF_RATE + k] -= DT / FROZEN_W_RATE_TAU * x[g + I_WF_RATE + k]
-            x[g + I_WF_RATE0 + k] = x[g + I_WF_RATE + k]
-            for j in range(4):
-                x[v0 + j] = u[ob.OMEGA + j] * p[P_RR + j]
+        if c[C_AGE + (IN_WSF if k < 2 else IN_WSR)] == 0:  # a new frame (else u held: no sample)
+            _take_sample(u, x, p, k)
         if x[g + I_WF_RUN + k] < FROZEN_W_SAMPLES - 1 or x[g + I_WF_RATE0 + k] > FROZEN_W_NOISY:
             continue
+        v0 = g + I_WF_V0 + 4 * k
         up = 0
         down = 0
         for j in range(4):
