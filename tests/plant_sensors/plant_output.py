@@ -64,8 +64,13 @@ CASES = {
     "accel_brake_v3_ideal": ("accel_then_brake", 3, "mb", "ideal", 1, False, False),
     "double_lane_mb_cr": ("double_lane_change", 2, "mb_cr", "realistic", 5, False, True),
 }
-# truth at every plant step: every shipped scenario on its own vehicle, both compiled models
-TRUTH_CASES = {f"{s}-{m}": (s, m) for s in scenarios.names() for m in ("mb", "twotrack")}
+# truth at every plant step: every scenario the former plant ran (the fixture's; a scenario
+# added since has no former run to compare with) on its own vehicle, both compiled models
+FORMER_SCENARIOS = (
+    "accel_in_turn", "accel_then_brake", "calibration_drive", "double_lane_change",
+    "paper_braking_in_turn", "ramp_steer", "sine_with_dwell", "step_steer",
+)  # fmt: skip
+TRUTH_CASES = {f"{s}-{m}": (s, m) for s in FORMER_SCENARIOS for m in ("mb", "twotrack")}
 MB_CR_SECONDS = 1.0  # [s] the package's path is slow: the double lane change's first second
 # a run that ends in the multi-body model's range error (standstill), truth every 10 ms
 STOP_CASES = ("mb", "mb_cr")

@@ -14,6 +14,9 @@ TEST: tuple[str, ...] = (
     "sine_with_dwell",
     "double_lane_change",
     "accel_in_turn",
+    # a hard straight braking with release at ~0.75 g (issue 24: the pitch bounce and the
+    # brake ramps; no such run in the training set)
+    "hard_braking_release",
 )
 VEHICLES: tuple[int, ...] = (1, 2, 3)
 
