@@ -27,8 +27,8 @@ from __future__ import annotations
 
 from common.jit import kernel
 from ecu.runtime.integrity_slots import I_AYS, I_AYS_BAD, I_AYS_T
+from ecu.runtime.residual import DT, lowpass
 
-DT = 0.01  # [s] ECU cycle
 AYS_TAU = 0.15  # [s]
 AYS_TIME = 0.3  # [s] of steady turning before it judges
 AYS_FLOOR = 0.6  # [m/s^2]
@@ -47,7 +47,7 @@ def ay_steady(x, g: int, residual: float, rv: float, steady: bool, g_acc: float)
     if x[g + I_AYS_T] == 0.0:
         x[g + I_AYS] = residual  # the turn's first steady sample: no low-pass lag
     else:
-        x[g + I_AYS] += DT / AYS_TAU * (residual - x[g + I_AYS])
+        lowpass(x, g + I_AYS, residual, DT / AYS_TAU)
     x[g + I_AYS_T] += DT
     if x[g + I_AYS_T] < AYS_TIME:
         return was

@@ -34,6 +34,7 @@ from ecu.runtime.integrity_slots import (
     I_VREF,
     I_VREF_SET,
 )
+from ecu.runtime.residual import DT, lowpass
 from ecu.runtime.slots import (
     C_AXLE_FLAG,
     C_INCONSISTENT,
@@ -45,7 +46,6 @@ from ecu.runtime.slots import (
     G_FR_TAU,
 )
 
-DT = 0.01  # [s] ECU cycle
 FR_FAST_TAU = 0.03  # [s] the fast stage: a step of an axle's scale is out within a few cycles
 FR_FAST_FACTOR = 2.5  # [-] ... judged against this many times G_FR_LIMIT (measured fault-free,
 # every shipped scenario x vehicles 1 and 2, realistic sensors: |fast| at most 0.85 of it). The
@@ -128,17 +128,17 @@ def front_rear(u, x, p, c, cfg, slips, v: float, mild: bool) -> int:
     judged = x[g + I_MILD_T] >= FR_FAST_AFTER and _left_right_quiet(u, p, c, slips, r, v)
     if mild:
         d_fr, dev_f, dev_r = (a_f - a_r) / v, (a_f - x[g + I_VREF]) / v, (a_r - x[g + I_VREF]) / v
-        x[g + I_FR] += a * (d_fr - x[g + I_FR])
-        x[g + I_AXDEV] += a * (dev_f - x[g + I_AXDEV])
-        x[g + I_AXDEV + 1] += a * (dev_r - x[g + I_AXDEV + 1])
+        lowpass(x, g + I_FR, d_fr, a)
+        lowpass(x, g + I_AXDEV, dev_f, a)
+        lowpass(x, g + I_AXDEV + 1, dev_r, a)
         if not judged:  # from zero when judged again: what one wheel's step (the left/right
             # check's to name) put in it must not stay
             af, d_fr, dev_f, dev_r = 1.0, 0.0, 0.0, 0.0
         elif abs(d_fr) > FR_RAW_FACTOR * cfg[G_FR_LIMIT]:
             af = 1.0  # a step of an axle: judged on this cycle's own disagreement
-        x[g + I_FR_FAST] += af * (d_fr - x[g + I_FR_FAST])
-        x[g + I_AXDEV_FAST] += af * (dev_f - x[g + I_AXDEV_FAST])
-        x[g + I_AXDEV_FAST + 1] += af * (dev_r - x[g + I_AXDEV_FAST + 1])
+        lowpass(x, g + I_FR_FAST, d_fr, af)
+        lowpass(x, g + I_AXDEV_FAST, dev_f, af)
+        lowpass(x, g + I_AXDEV_FAST + 1, dev_r, af)
     lim = cfg[G_FR_LIMIT]
     d = abs(x[g + I_FR])
     fast = judged and abs(x[g + I_FR_FAST]) > FR_FAST_FACTOR * lim

@@ -99,6 +99,7 @@ from ecu.runtime.integrity_slots import (
     I_VREF_SET,
     I_X_PRIMED,
 )
+from ecu.runtime.residual import DT, lowpass
 from ecu.runtime.slips import expected_slips
 from ecu.runtime.slots import (
     C_AXLE_FLAG,
@@ -133,7 +134,6 @@ from ecu.runtime.slots import (
 )
 
 OFS_GYRO, OFS_AY, OFS_AX = 1, 2, 4  # bits of C_OFFSET_FLAGS
-DT = 0.01  # [s] ECU cycle
 STRAIGHT_DELTA = 0.01  # [rad] road-wheel angle below which the car can be going straight
 STRAIGHT_YAW = 0.02  # [rad/s] |wheels' yaw rate| below which it is
 STEADY_AX = 1.5  # [m/s^2] |ax| below which wheel slip changes little
@@ -244,13 +244,13 @@ def check_wheels(u, x, p, c, cfg) -> None:
         vr = ground_speed(u, p, slips, kr)
         if not held:
             d = (vl - vr + 2.0 * e * r * cd) / v
-            x[g + I_CONS + axle] += a * (d - x[g + I_CONS + axle])
+            lowpass(x, g + I_CONS + axle, d, a)
             va = ground_speed(u, p, slips_alt, kl) - ground_speed(u, p, slips_alt, kr)
             d_alt = (va + 2.0 * e * r * cd) / v
-            x[g + I_CONS_ALT + axle] += a * (d_alt - x[g + I_CONS_ALT + axle])
+            lowpass(x, g + I_CONS_ALT + axle, d_alt, a)
             if mild:
-                x[g + I_CONS_M + axle] += am * (d - x[g + I_CONS_M + axle])
-                x[g + I_CONS_M_ALT + axle] += am * (d_alt - x[g + I_CONS_M_ALT + axle])
+                lowpass(x, g + I_CONS_M + axle, d, am)
+                lowpass(x, g + I_CONS_M_ALT + axle, d_alt, am)
         dl = x[g + I_CONS + axle]
         dm = x[g + I_CONS_M + axle]
         flagged = c[C_INCONSISTENT + kl] + c[C_INCONSISTENT + kr] > 0
@@ -350,9 +350,9 @@ def check_offsets(u, x, p, y, c, cfg, mode: int) -> None:
     if straight:
         a = DT / cfg[G_OFS_TAU]
         x[g + I_STRAIGHT_T] += DT
-        x[g + I_OFS] += a * (rg - r_w - x[g + I_OFS])
-        x[g + I_OFS + 1] += a * (ay - r_w * v - x[g + I_OFS + 1])
-        x[g + I_OFS + 2] += a * (ax - dvdt - x[g + I_OFS + 2])
+        lowpass(x, g + I_OFS, rg - r_w, a)
+        lowpass(x, g + I_OFS + 1, ay - r_w * v, a)
+        lowpass(x, g + I_OFS + 2, ax - dvdt, a)
     flags = 0
     limits = (cfg[G_OFS_GYRO], cfg[G_OFS_AY], cfg[G_OFS_AX])
     if x[g + I_STRAIGHT_T] >= cfg[G_OFS_MIN_TIME]:

@@ -1,6 +1,8 @@
-"""How the sensors' cross-checks judge a residual and take a noisy signal's rate of change.
+"""The ECU cycle and the first-order low-pass of every runtime monitor; how the sensors'
+cross-checks judge a residual and take a noisy signal's rate of change.
 
-Shared by ``ecu.runtime.crosscheck`` (gyro, ay, ax) and ``ecu.runtime.steering``. A residual
+DT and ``lowpass`` serve every monitor of ``ecu.runtime`` (integrity and its checks); ``judge``
+and ``rate`` the cross-checks (``crosscheck``: gyro, ay, ax; ``steering``). A residual
 is judged twice (``judge``): low-passed over the check's G_X_TAU against its limit, and over
 FAST_TAU against FAST_FACTOR times it, so that a gross fault is out within a cycle or two;
 once beyond, it stays so until evidence (a manoeuvre that excites the sensor) shows it below
@@ -10,7 +12,6 @@ half of both limits.
 from __future__ import annotations
 
 from common.jit import kernel
-from ecu.runtime.speedscale import lowpass
 
 DT = 0.01  # [s] ECU cycle
 FAST_TAU = 0.03  # [s] the fast stage of each residual (a gross fault within a cycle or two) ...
@@ -19,6 +20,13 @@ FAST_FACTOR = 2.0  # [-] ... judged against this many times the limit (measured 
 # by the wheels' own dv/dt, see crosscheck.check_sensors)
 RATE_SMOOTH = 0.1  # [s] low-pass of a signal before its rate of change is taken (``rate``)
 DRDT_TAU = 0.05  # [s] low-pass of the rate (the limits' transient allowance)
+
+
+@kernel
+def lowpass(x, i: int, value: float, a: float) -> float:
+    """x[i] one step of a first-order low-pass (a = dt / tau) towards value; returns it."""
+    x[i] += a * (value - x[i])
+    return x[i]
 
 
 @kernel

@@ -39,10 +39,10 @@ from ecu.runtime.integrity_slots import (
     I_RHO_T,
     I_STRAIGHT_T,
 )
+from ecu.runtime.residual import DT, lowpass
 from ecu.runtime.slots import C_GYRO_SCALE, C_SCALE_UNSURE, C_XFLAGS, G_MODE, G_OFS_MIN_TIME
 
 XF_SCALE = 256  # crosscheck's bit of C_XFLAGS for the wheels' scale
-DT = 0.01  # [s] ECU cycle
 STEADY_DRDT = 0.05  # [rad/s^2] |dr/dt| below which the yaw rate is steady (crosscheck too)
 # a 3 % wrong tire size is found after ~0.5 s of steady turning
 SCALE_R = 0.08  # [rad/s] |yaw rate| of a turn
@@ -66,13 +66,6 @@ GYRO_AGREE_REL = 0.1  # [-] ... this share of e (measured, gyro scale -30..+30 %
 # they differed by 0.015-0.053; the two-track false alarm above, by 0.09)
 SCALE_MAX = 0.08  # [-] a tire's scale error is within it; beyond, the IMU's gravity or the roll
 # gradient does not fit the car (measured: the two-track plant, which has no roll, gave -13.5 %)
-
-
-@kernel
-def lowpass(x, i: int, value: float, a: float) -> float:
-    """x[i] one step of a first-order low-pass (a = dt / tau) towards value; returns it."""
-    x[i] += a * (value - x[i])
-    return x[i]
 
 
 @kernel

@@ -37,12 +37,12 @@ from ecu.runtime.integrity_slots import (
     I_RW_FROZEN,
     I_RW_LP,
 )
+from ecu.runtime.residual import DT, lowpass
 from ecu.runtime.slots import C_HELD, C_INPUT_STEPS
 
 AY_JUMP = 2.0  # [m/s^2] per cycle
 AX_JUMP = 2.5  # [m/s^2] per cycle (a brake onset: 0.78 fault-free)
 SWA_JUMP = 0.26  # [rad] of steering-wheel angle per cycle (15 deg: 1500 deg/s)
-DT = 0.01  # [s] ECU cycle
 HOLD_CYCLES = 3  # [cycles] a step held at most this long before it is judged
 # A gyro frozen (its reading exactly repeated: a sensor that stopped updating, its frames'
 # counter still running) while the wheels' yaw rate moves: out at once, not after the
@@ -79,8 +79,7 @@ def frozen_gyro(x, raw: float, r_w: float, judged: bool) -> bool:
     """True when the gyro's reading froze while the wheels' yaw rate ``r_w`` [rad/s] moved
     (``judged``: moving, the axles consistent; else only the states follow)."""
     g = ob.X_INTEG
-    rw = x[g + I_RW_LP] + DT / FROZEN_TAU * (r_w - x[g + I_RW_LP])
-    x[g + I_RW_LP] = rw
+    rw = lowpass(x, g + I_RW_LP, r_w, DT / FROZEN_TAU)
     if raw == x[g + I_RG_RAW]:
         x[g + I_FROZEN_RUN] += 1.0
     else:
