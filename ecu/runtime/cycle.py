@@ -14,7 +14,8 @@
                        replace spikes and inconsistent wheels (``integrity.check_wheels``),
                        run the mode's cycle (paper / extended: G_SUBSTEPS observer steps of
                        G_DT; ekf: ``ekf.ekf_cycle``), then judge the sensor offsets
-                       (``integrity.check_offsets``); any input invalid: the observer
+                       (``integrity.check_offsets``) and the forces' sums against M ax,
+                       M ay and M g (``consistency``); any input invalid: the observer
                        coasts for G_COAST_CYCLES cycles on the last valid wheel speeds
                        and on whichever of IMU and steering is still valid, then is
                        frozen (the yaw angle goes on with the gyro while the IMU is
@@ -51,6 +52,7 @@ from ecu.observer.ekf_slots import A_STARTED, XAUX
 from ecu.observer.ekf_start import ekf_freeze
 from ecu.observer.params import P_RR
 from ecu.observer.uio import observer_init, observer_substeps, steering_to_road_wheel
+from ecu.runtime.consistency import check_consistency
 from ecu.runtime.integrity import check_offsets, check_wheels, reprime
 from ecu.runtime.iomap import (
     I_AX,
@@ -185,6 +187,7 @@ def _observe(in_val, io, x, u, p, y, c, cfg) -> None:
     c[C_OBSERVER_RUN] += 1
     _guard(x, u, p, c, cfg)
     check_offsets(u, x, p, y, c, cfg, np.int64(cfg[G_MODE]))
+    check_consistency(u, x, p, y, c)
 
 
 @kernel

@@ -96,6 +96,10 @@ I_WF_RATE = _i.add(
     "I_WF_RATE", 4, "-", "share of wheel k's fresh samples that repeated, low-passed"
 )
 I_WF_RATE0 = _i.add("I_WF_RATE0", 4, "-", "that share when its run began")
+_i.section("ecu.runtime.consistency")
+I_SUM_MS = _i.add(
+    "I_SUM_MS", 3, "-", "running mean squares of r_x, r_y [g^2] and mean of r_z [-] (the sums)"
+)
 N_INTEG_USED = _i.close(globals())
 
 I_GYRO_OFS = I_OFS  # speedscale's and crosscheck's name: the monitor's gyro and ay offsets

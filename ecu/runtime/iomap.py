@@ -40,7 +40,8 @@ O_OFS = 87  # 3: gyro, ay, ax offsets
 O_QVAL = 90  # 21: the value slots of the estimates, in QUALITY_ORDER
 O_GYRO_FAULT, O_ACCEL_FAULT, O_STEER_FAULT, O_SCALE_FAULT = 111, 112, 113, 114
 O_SCALE_UNSURE = 115
-N_IOMAP = 116
+O_SUM_FAULT = 116  # 3: the sums of Fx, Fy, Fz (``consistency``)
+N_IOMAP = 119
 # estimates in the order of the quality signals Q_<name> (EST_QUALITY)
 QUALITY_ORDER = (
     "VX",
@@ -84,6 +85,9 @@ REQUIRED_OUTPUTS = {
         "SENSOR_FAULT",
         "SPEED_SCALE_FAULT",
         "SCALE_UNSURE",
+        "SUM_FX_FAULT",
+        "SUM_FY_FAULT",
+        "SUM_FZ_FAULT",
     ],
     "ECU_DIAG": [
         *[f"WS_FAULT_{w}" for w in WHEELS],
@@ -143,6 +147,8 @@ def build_iomap(inputs: Codec, outputs: Codec) -> np.ndarray:
     m[O_SENSOR_FAULT] = s_out("EST_QUALITY", "SENSOR_FAULT")
     m[O_SCALE_FAULT] = s_out("EST_QUALITY", "SPEED_SCALE_FAULT")
     m[O_SCALE_UNSURE] = s_out("EST_QUALITY", "SCALE_UNSURE")
+    for i, q in enumerate("XYZ"):
+        m[O_SUM_FAULT + i] = s_out("EST_QUALITY", f"SUM_F{q}_FAULT")
     for k, w in enumerate(WHEELS):
         m[O_WS_FAULT + k] = s_out("ECU_DIAG", f"WS_FAULT_{w}")
     for i, sig in enumerate(("GYRO", "AY", "AX")):

@@ -40,6 +40,10 @@ start VALID and are lowered by these rules (the worst wins):
     EST_QUALITY.SCALE_UNSURE)
     settling (G_SETTLE_CYCLES after an input was     every estimate but FZ        DEGRADED
     taken out, or the steering found wrong)
+  the laws the estimates obey (``consistency``; EST_QUALITY.SUM_F*_FAULT):
+    sum Fx off M ax (RMS over 1 s beyond 0.08 g)     FX_*, T_*                    DEGRADED
+    sum Fy off M ay                                  FY_*, VY, SIDESLIP           DEGRADED
+    sum Fz off M g (beyond 5 %)                      FZ_*                         DEGRADED
 The worst code of the cycle is counted (C_QUALITY_CYCLES), so a run's summary says how much
 of it was VALID, DEGRADED and INVALID: a mis-scaled wheel cannot make a run "valid 99.8 %".
 """
@@ -52,6 +56,7 @@ import numpy as np
 
 from common.jit import kernel
 from ecu.observer import slots as ob
+from ecu.runtime.consistency import SUM_FX, SUM_FY, SUM_FZ
 from ecu.runtime.crosscheck import (
     XF_AX,
     XF_AXLES,
@@ -77,6 +82,7 @@ from ecu.runtime.iomap import (
     O_SCALE_UNSURE,
     O_SENSOR_FAULT,
     O_STEER_FAULT,
+    O_SUM_FAULT,
     O_TURNS,
     O_WS_FAULT,
     QI_BETA,
@@ -100,6 +106,7 @@ from ecu.runtime.slots import (
     C_SCALE_UNSURE,
     C_SETTLE_UNTIL,
     C_SPIKE_UNTIL,
+    C_SUM_FAULT,
     C_XFLAGS,
     G_MODE,
 )
@@ -297,6 +304,16 @@ def apply_quality(valid: bool, io, x, y, c, cfg, out_val, q) -> None:
                 _lower(q, QI_FY + k, Q_DEGRADED)
             if y[ob.SD_T + k] > SD_T:
                 _lower(q, QI_T + k, Q_DEGRADED)
+    sums = c[C_SUM_FAULT]  # the forces against the laws they obey (``consistency``)
+    if sums & SUM_FX:
+        _fx_and_torques(q, Q_DEGRADED)
+    if sums & SUM_FY:
+        _lateral_degraded(q, False)
+    for k in range(4):
+        if sums & SUM_FZ:
+            _lower(q, QI_FZ + k, Q_DEGRADED)
+    for i in range(3):
+        out_val[io[O_SUM_FAULT + i]] = 1.0 if (sums >> i) & 1 else 0.0
     for i in range(3):
         out_val[io[O_OFS_FLAG + i]] = 1.0 if (flags >> i) & 1 else 0.0
     out_val[io[O_OFS_LEARNT]] = 1.0 if (mode == ob.MODE_EKF and y[ob.OFS_LEARNT] > 0.5) else 0.0

@@ -172,6 +172,12 @@ C_INPUT_STEPS = _c.add(
     "-",
     "steps of ay, ax or the steering held (a run of held cycles counts once)",
 )
+C_SUM_FAULT = _c.add(
+    "C_SUM_FAULT",
+    1,
+    "-",
+    "bits (consistency.SUM_*): the forces' sums off M ax, M ay, the loads' off M g",
+)
 N_COUNTERS = _c.close(globals())
 
 # --- configuration (float64) ------------------------------------------------------------

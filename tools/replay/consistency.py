@@ -25,8 +25,9 @@ cannot show: the mass itself. Every estimator here builds its loads from the fil
 30 % off is not observable from wheel speeds and an IMU (``vecu identify --drive`` says so).
 
 ``Consistency`` accumulates block by block (the replay's output blocks), so memory does not
-grow with the log. Not done here: the ECU itself sending the estimates DEGRADED when these fail
-(the figures are the replay's and ``vecu run``'s, after the fact: ``of_run``).
+grow with the log: these are the whole log's figures, after the fact (a replay's and ``vecu
+run``'s, ``of_run``). The ECU judges the same sums live, over 1 s, and sends the estimates
+DEGRADED beyond the same limits (``ecu.runtime.consistency``, EST_QUALITY.SUM_F*_FAULT).
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ import numpy as np
 
 from ecu.observer import VehicleParams
 from ecu.observer.ekf_params import P_K_GRAV, P_KS_PITCH_GRAD, P_KS_ROLL_GRAD
+from ecu.runtime.consistency import LIMIT_XY, LIMIT_Z
 
 AX_SIGN = 1.0  # [m/s^2] |ax| beyond which the torques' sign is judged
 V_MIN = 3.0  # [m/s] the wheels' yaw rate below is too coarse
@@ -45,9 +47,9 @@ YAW_TAU = 0.3  # [s] low-pass of the yaw-rate difference
 CYCLE_S = 0.01  # [s] the ECU's cycle
 # figure -> (limit, comparison, what a failure suggests)
 LIMITS: dict[str, tuple[float, str, str]] = {
-    "sum_fx_rms_g": (0.08, "<=", "the tire or brake model does not fit (or the mass)"),
-    "sum_fy_rms_g": (0.08, "<=", "the cornering model or the roll's gravity does not fit"),
-    "sum_fz_mean": (0.05, "abs<=", "the mass of the vehicle file is not the car's"),
+    "sum_fx_rms_g": (LIMIT_XY, "<=", "the tire or brake model does not fit (or the mass)"),
+    "sum_fy_rms_g": (LIMIT_XY, "<=", "the cornering model or the roll's gravity does not fit"),
+    "sum_fz_mean": (LIMIT_Z, "abs<=", "the mass of the vehicle file is not the car's"),
     "torque_sign_share": (0.9, ">=", "torques against the motion: a sign or the brake split"),
     "yaw_rate_rms": (0.02, "<=", "the gyro or the rear track does not fit the wheels"),
     "radius_ratio": (0.03, "abs<=", "the rolling radii do not fit the car's speed (tire size)"),
