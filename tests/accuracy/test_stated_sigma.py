@@ -72,3 +72,24 @@ def test_vecu_run_writes_the_stated_sigma(tmp_path, mode):
         assert np.isfinite(vals).all() and (vals > 0).all()
     else:  # the paper's observer has no covariance: nothing is stated
         assert np.isnan(vals).all()
+
+
+def test_vecu_replay_writes_the_same_sigma(tmp_path):
+    """A replay of a run's log states the same 1-sigma, with its unit in the sidecar."""
+    import json
+
+    run, rep = tmp_path / "run", tmp_path / "rep"
+    assert main(["run", "--scenario", "step_steer", "--model", "twotrack", "--duration", "1",
+                 "--out", str(run), "--no-report"]) == 0  # fmt: skip
+    assert main(["replay", str(run / "traffic.log"), "--out", str(rep)]) == 0
+    with (run / "estimates.csv").open() as f:
+        ran = list(csv.DictReader(f))
+    with (rep / "estimates.csv").open() as f:
+        replayed = list(csv.DictReader(f))
+    units = json.loads((rep / "estimates.units.json").read_text())["columns"]
+    assert units["sigma_vx"]["unit"] == "m/s" and units["sigma_fy_FL"]["unit"] == "N"
+    for key in ("sigma_vx", "sigma_fy_FL", "sigma_torque_RR"):
+        a = np.array([float(r[key]) for r in ran[20:80]])
+        b = np.array([float(r[key]) for r in replayed[20:80]])
+        assert np.isfinite(b).all() and (b > 0).all(), key
+        np.testing.assert_allclose(b, a, rtol=0.05, err_msg=key)

@@ -9,6 +9,8 @@ Columns, in this order (every cell a number, so any CSV reader takes the file as
     segment    index of the log segment (the ECU is re-initialised at each)
     q_<key>    the ECU's quality of est_<key> that cycle (EST_QUALITY Q_*): 0 VALID,
                1 DEGRADED, 2 INVALID
+    sigma_<k>  the ekf's stated 1-sigma of est_<k> (``ecu.observer.sigma``; about 68 % of
+               the errors within it), NaN in the other modes; <k> over ``SIGMAS``
 
 ``<key>`` runs over ``runner.EST_KEYS``; ``q_yaw`` is Q_YAW_ANGLE. The units are stated in
 the sidecar ``estimates.units.json`` (``units_doc``), not in the CSV: a units row or a
@@ -23,6 +25,7 @@ import numpy as np
 
 from ecu.runtime import iomap as io
 from tools.embedded import ESTIMATES
+from tools.run_recorder import SIGMAS
 
 UNITS_NAME = "estimates.units.json"
 QUALITY_CODES = {0: "VALID", 1: "DEGRADED", 2: "INVALID"}
@@ -54,7 +57,8 @@ def quality_slots(est_keys: Sequence[str], io_map: np.ndarray) -> np.ndarray:
 def header(est_keys: Sequence[str], ref_names: Sequence[str]) -> list[str]:
     est = [f"est_{k}" for k in est_keys]
     refs = [f"ref_{k}" for k in ref_names]
-    return ["t", "valid", *est, *refs, "segment", *[f"q_{k}" for k in est_keys]]
+    sigma = [f"sigma_{k}" for k in SIGMAS]
+    return ["t", "valid", *est, *refs, "segment", *[f"q_{k}" for k in est_keys], *sigma]
 
 
 def _describe(key: str) -> str:
@@ -82,5 +86,9 @@ def units_doc(est_keys: Sequence[str], ref_units: Mapping[str, str], db) -> dict
     for k in est_keys:
         what = f"quality of est_{k} (Q_{QUALITY_OF[k]}): {codes}"
         cols[f"q_{k}"] = {"unit": "code", "description": what}
+    for k in SIGMAS:  # the ekf's stated 1-sigma (ecu.observer.sigma): NaN in the other modes
+        unit = cols[f"est_{k}"]["unit"] if f"est_{k}" in cols else "1"
+        what = f"stated 1-sigma of est_{k} (ekf mode; about 68 % of errors within it)"
+        cols[f"sigma_{k}"] = {"unit": unit, "description": what}
     names = {str(c): n for c, n in QUALITY_CODES.items()}
     return {"file": "estimates.csv", "quality_codes": names, "columns": cols}

@@ -16,6 +16,7 @@ from typing import TextIO
 import numpy as np
 
 from tools.replay.columns import header
+from tools.run_recorder import SIGMAS
 
 
 class MemorySink:
@@ -23,7 +24,8 @@ class MemorySink:
         self.ref_names = list(ref_names)
         self._parts: list[tuple] = []
 
-    def write(self, t, seg, valid, est, refs, quality=None) -> None:
+    def write(self, t, seg, valid, est, refs, quality=None, sigma=None) -> None:
+        # (the stated 1-sigma is written to the CSV only)
         if quality is None:
             quality = np.full(est.shape, -1, np.int8)
         self._parts.append(
@@ -61,13 +63,19 @@ class CsvSink:
         self._f: TextIO = path.open("w", newline="")
         self._f.write(",".join(header(EST_KEYS, self.ref_names)) + "\n")
         n, q = len(EST_KEYS) + len(self.ref_names), len(EST_KEYS)
-        self._fmt = "%.3f,%d," + ",".join(["%.6g"] * n) + ",%d" + ",%d" * q + "\n"
+        self._n_sigma = len(SIGMAS)
+        self._fmt = (
+            "%.3f,%d," + ",".join(["%.6g"] * n) + ",%d" + ",%d" * q + ",%.4g" * self._n_sigma
+        ) + "\n"
 
-    def write(self, t, seg, valid, est, refs, quality=None) -> None:
+    def write(self, t, seg, valid, est, refs, quality=None, sigma=None) -> None:
+        """One block of rows; ``sigma`` (rows x len(SIGMAS)): the stated 1-sigma (NaN: none)."""
         if quality is None:
             quality = np.full(est.shape, -1, np.int8)
+        if sigma is None:
+            sigma = np.full((len(t), self._n_sigma), np.nan)
         fmt = self._fmt
-        rows = np.column_stack([t, valid, est, refs, seg, quality]).tolist()
+        rows = np.column_stack([t, valid, est, refs, seg, quality, sigma]).tolist()
         self._f.write("".join(fmt % tuple(r) for r in rows))
 
     def close(self) -> None:
