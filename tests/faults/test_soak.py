@@ -29,7 +29,10 @@ from tools.faults.soak import run_soak
 FRAMES = int(float(os.environ.get("VECU_SOAK_FRAMES", "1e6")))
 RATE = 0.01
 TOLERANCES = {
-    "vx_max_abs_err": 0.15,  # [m/s]
+    # [m/s]: 0.15 until the hard straight braking (0.78 g, two-track plant here) joined the
+    # shipped scenarios; measured 0.199 in its soak with 1 % loss and 1 % corruption (0.074
+    # with none): a lost wheel-speed frame at 0.78 g is 0.08 m/s of speed change unseen
+    "vx_max_abs_err": 0.25,
     "vy_max_abs_err": 0.2,  # [m/s]
     "yaw_rate_max_abs_err": 0.03,  # [rad/s]
     "sideslip_max_abs_err_deg": 0.5,  # [deg]
