@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
+import sys
+
 import pytest
 
 
@@ -23,3 +26,16 @@ def client():
 def write_spec(path, body: str):
     path.write_text(body, encoding="utf-8")
     return path
+
+
+@contextlib.contextmanager
+def by_value(module_name: str):
+    """The functions of test module ``module_name`` travel to the workers whole (cloudpickle):
+    a worker cannot import a test module by the name pytest gave it."""
+    import cloudpickle
+
+    cloudpickle.register_pickle_by_value(sys.modules[module_name])
+    try:
+        yield
+    finally:
+        cloudpickle.unregister_pickle_by_value(sys.modules[module_name])

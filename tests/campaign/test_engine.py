@@ -17,12 +17,11 @@ import math
 import os
 import shlex
 import signal
-import sys
 import threading
 import time
 from pathlib import Path
 
-from tests.campaign.conftest import write_spec
+from tests.campaign.conftest import by_value, write_spec
 from tools.campaign.cell import run_cell
 from tools.campaign.engine import execute
 from tools.campaign.spec import load_spec
@@ -43,17 +42,8 @@ TIMING = ("ecu_cycle_median_us", "ecu_cycle_p99_us", "wall_s", "cpu_s", "worker"
 GATE_S = 300.0  # [s] a gated run waits at most this long (a failed test does not hang them)
 
 
-@contextlib.contextmanager
 def _by_value():
-    """Functions of this module travel to the workers whole (cloudpickle): a worker cannot
-    import a test module by the name pytest gave it."""
-    import cloudpickle
-
-    cloudpickle.register_pickle_by_value(sys.modules[__name__])
-    try:
-        yield
-    finally:
-        cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+    return by_value(__name__)
 
 
 def _gate(gate: str) -> None:

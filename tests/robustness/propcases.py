@@ -28,6 +28,7 @@ DATA = ROOT / "tests" / "data"
 # sample file (``SAMPLES``) copied into the example's folder, {out} that folder, {chan} a bus
 # channel of the example's own
 BASES: dict[str, list[str]] = {
+    "warmup": ["warmup", "--check"],
     "run": ["run", "--duration", "0.02", "--no-report", "--no-progress", "--out", "{out}/run"],
     "plant": ["plant", "--lockstep", "--duration", "0.02"],
     "ecu": ["ecu", "--duration", "0.05", "--interface", "virtual", "--channel", "{chan}"],

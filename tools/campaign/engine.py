@@ -12,8 +12,15 @@ the finished ones kept; a resumed campaign runs the rest).
 Failures: a worker that dies takes its running tasks with it; the scheduler runs them again
 elsewhere (its nanny restarts the worker) and the row arrives once. A task that fails for
 another reason (a bug, or the same worker death more than the scheduler allows) leaves no
-row: it is counted in ``Outcome.failed`` and runs again when the campaign is resumed. Each
-worker compiles the numba kernels once (or loads them from the cache) and then runs many cells.
+row: it is counted in ``Outcome.failed`` and runs again when the campaign is resumed.
+
+Kernels: ``warm_workers(client, parts)``, before ``execute``, has every worker connected
+then run ``tools.commands.warmup.warm(parts)`` once, as a task pinned to it (a task, not
+``client.run``: a compile of minutes would block the worker's event loop and its
+heartbeats): each compiles the numba kernels or loads them from the cache before the
+campaign's clock (``Outcome.wall_s``) starts, so that clock counts runs only; ``Warm``
+says how long that took and how many workers compiled. A worker that joins later (or the
+nanny's restart of one that died) compiles or loads on its first run.
 """
 
 from __future__ import annotations
@@ -33,6 +40,7 @@ from tools.campaign.store import ResultStore
 log = logging.getLogger(__name__)
 POLL_S = 0.1  # [s] how often the loop looks at finished runs and at a stop request
 KILL_S = 0.5  # [s] a stopped campaign's workers get this long to end their run
+ALIVE_S = 2.0  # [s] how often the warm-up looks for workers that left
 
 
 @dataclass
@@ -44,6 +52,80 @@ class Outcome:
     failed: list[str] = field(default_factory=list)  # tasks lost: no row, rerun on resume
     stopped: bool = False
     wall_s: float = 0.0
+
+
+@dataclass
+class Warm:
+    workers: int = 0  # workers that warmed (connected at the start, still there at the end)
+    compiled: int = 0  # of them, those that compiled kernels (the others loaded the cache)
+    seconds: float = 0.0  # [s] wall time until every worker had its kernels
+    stopped: bool = False
+
+
+def _warm_worker(parts: tuple[str, ...]) -> int:
+    """On a worker: load or compile the kernels of ``parts``; the kernels compiled."""
+    from tools.commands.warmup import warm
+
+    return sum(r.compiled for r in warm(parts))
+
+
+def _worker_cold(parts: tuple[str, ...]) -> bool:
+    """On a worker: whether some of ``parts`` has no cached kernels there."""
+    from tools.commands.warmup import parts_cold
+
+    return parts_cold(parts)
+
+
+def workers_cold(client, parts: Iterable[str]) -> int:
+    """How many of the connected workers have some of ``parts`` not cached (a look at
+    each one's cache folder: milliseconds, once numba is imported there)."""
+    got = client.run(_worker_cold, tuple(parts), on_error="return")
+    return sum(v is not False for v in got.values())  # an error: assume it compiles
+
+
+def warm_workers(
+    client, parts: Iterable[str], should_stop: Callable[[], bool] | None = None
+) -> Warm:
+    """Every worker connected now loads (or compiles) the kernels of ``parts``, one pinned
+    task each; returns when all have, or when ``should_stop`` says so (the tasks cancelled)."""
+    parts = tuple(parts)
+    stop = should_stop or (lambda: False)
+    t0 = time.monotonic()
+    pending = {}
+    for addr in client.scheduler_info()["workers"]:
+        fut = client.submit(_warm_worker, parts, workers=[addr], allow_other_workers=False,
+                            pure=False)  # fmt: skip
+        pending[fut] = addr
+    out = Warm()
+    next_look = t0 + ALIVE_S
+    try:
+        while pending:
+            if stop():
+                out.stopped = True
+                break
+            for fut in [f for f in pending if f.done()]:
+                addr = pending.pop(fut)
+                try:
+                    compiled = fut.result()
+                except Exception as exc:  # that worker compiles on its first run instead
+                    log.warning("warming worker %s failed: %s: %s", addr,
+                                type(exc).__name__, exc)  # fmt: skip
+                    continue
+                out.workers += 1
+                out.compiled += compiled > 0
+            if pending and time.monotonic() >= next_look:
+                next_look += ALIVE_S
+                alive = set(client.scheduler_info()["workers"])
+                for fut in [f for f, a in pending.items() if a not in alive]:
+                    del pending[fut]  # gone: a task pinned to it would wait for ever
+                    fut.cancel()
+            if pending:
+                time.sleep(POLL_S)
+    finally:
+        if pending:
+            client.cancel(list(pending))
+        out.seconds = time.monotonic() - t0
+    return out
 
 
 def open_client(scheduler: str | None = None, workers: int | None = None):

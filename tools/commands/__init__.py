@@ -68,4 +68,8 @@ COMMANDS: dict[str, Command] = {
     "dbc-doc": Command(
         "dbc_doc", "print or write the bit-layout and quantization table of the DBC files"
     ),
+    "warmup": Command(
+        "warmup",
+        "compile the numba kernels now: after an install, before a campaign, in an image build",
+    ),
 }

@@ -42,6 +42,11 @@ Examples:
   vecu campaign report campaigns/demo                           # campaigns/demo/report/
 
 Needs the extra {EXTRA} (dask[distributed], pyarrow).
+Before the first run every worker loads the numba kernels the runs need (or compiles them,
+with a line every 10 s), so that the time the summary gives counts runs only; it gives the
+kernels' time apart, e.g. "16 runs done in 3.6 s (+ 41 s compiling the kernels on 2
+workers)" or "(kernels warm, loaded on 2 workers in 1.9 s)". `vecu warmup` on each host
+compiles them ahead (a local cluster's are compiled once here and loaded by its workers).
 A spec may describe at most {MAX_RUNS:,} runs (counted before any is built: more is refused
 with the count; split it). SIGINT or SIGTERM stops it within a second or so: the finished
 runs are kept (results.parquet is only ever replaced whole, never written empty), the others
@@ -98,12 +103,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _campaign(args: argparse.Namespace) -> int:
-    from tools.campaign.engine import close_client, execute, open_client
+    from tools.campaign.engine import Warm, close_client, execute, open_client
     from tools.campaign.spec import load_spec
     from tools.campaign.store import ResultStore
+    from tools.commands.warmup import warm_here
     from tools.fileio import check_input
     from tools.outdir import OutputDir
-    from tools.progress import KERNELS_ECU, KERNELS_PLANT, Progress, kernels_cold
+    from tools.progress import Progress
     from tools.shutdown import StopFlag
 
     check_input(args.spec, "SPEC")
@@ -114,9 +120,10 @@ def _campaign(args: argparse.Namespace) -> int:
         todo = sum(c.run_id not in store.done for c in spec.cells)
         print(f"vecu campaign: {spec.name}: {len(spec.cells)} runs, {len(spec.cells) - todo} "
               f"already done, {todo} to run -> {outdir.path / 'results.parquet'}")  # fmt: skip
-        if todo and not args.scheduler and kernels_cold(KERNELS_ECU + KERNELS_PLANT):
-            print("vecu campaign: compiling the numba kernels once (15-30 s)", file=sys.stderr)
-            _warm()
+        parts = kernel_parts(spec.cells)
+        here_s = 0.0  # [s] compiling in this process, for a local cluster to load
+        if todo and not args.scheduler:
+            here_s = warm_here("vecu campaign", parts)
         if not todo:
             store.flush()
             print("vecu campaign: nothing to run; `vecu campaign report` shows the results")
@@ -128,15 +135,19 @@ def _campaign(args: argparse.Namespace) -> int:
                 raise UserError(f"--scheduler {args.scheduler}: cannot connect ({exc})") from None
             bar = Progress("vecu campaign", todo, "runs", enabled=not args.no_progress,
                            stopped=stop)  # fmt: skip
+            warm = Warm()
             try:
+                # every worker loads (or compiles) the kernels before the clock starts
+                warm = _warm_workers(client, parts, stop)
                 with bar:
                     res = execute(client, spec.cells, store,
                                   progress=lambda n, _t, note: bar.update_to(n, note),
                                   should_stop=stop)  # fmt: skip
             finally:
                 close_client(client, fast=stop())
-    print(f"vecu campaign: {res.ran} runs done in {res.wall_s:.1f} s, {res.skipped} skipped "
-          f"(already done), {res.errors} could not run, {len(res.failed)} failed")  # fmt: skip
+    print(f"vecu campaign: {res.ran} runs done in {res.wall_s:.1f} s "
+          f"({compile_note(here_s, warm)}), {res.skipped} skipped (already done), "
+          f"{res.errors} could not run, {len(res.failed)} failed")  # fmt: skip
     if res.stopped:
         print(f"vecu campaign: interrupted by {stop.signal_name}: {res.ran} of {todo} runs "
               "kept; start it again to run what is missing")  # fmt: skip
@@ -154,12 +165,55 @@ def _campaign(args: argparse.Namespace) -> int:
     return 0
 
 
-def _warm() -> None:
-    """Fill the numba cache once here, so that the local workers load instead of compiling."""
-    from tools.embedded import EmbeddedRun
+def kernel_parts(cells) -> tuple[str, ...]:
+    """The ``vecu warmup`` parts the campaign's runs use: a sweep's plant models (mb_cr, the
+    CommonRoad package's own, needs only the ECU and sensors, which the two-track part
+    has), a fleet's ECU and log decoder."""
+    from tools.commands.warmup import PARTS
 
-    for model in ("twotrack", "mb"):
-        EmbeddedRun(model=model, duration=0.05, bus="lockstep").run()
+    kinds = {c.kind for c in cells}
+    need = {("mb" if c.model == "mb" else "twotrack") for c in cells if c.kind != "replay"}
+    if "replay" in kinds:
+        need |= {"twotrack", "decoder"}
+    return tuple(p for p in PARTS if p in need)
+
+
+def _warm_workers(client, parts, stop):
+    """The workers' warm-up (``engine.warm_workers``), with the compile notice and a line
+    every 10 s when some worker has no cached kernels (asked first: a look at its cache)."""
+    from tools.campaign.engine import warm_workers, workers_cold
+    from tools.commands.warmup import compile_watch
+
+    cold = workers_cold(client, parts)
+    if not cold:
+        return warm_workers(client, parts, should_stop=stop)
+    with compile_watch("vecu campaign", f"on {_workers(cold)} before the first run") as watch:
+        warm = warm_workers(client, parts, should_stop=stop)
+        if warm.stopped:
+            watch.stop()
+    return warm
+
+
+def _workers(n: int) -> str:
+    return f"{n} worker{'s' if n != 1 else ''}"
+
+
+def compile_note(here_s: float, warm) -> str:
+    """What the summary says of the kernels, apart from the runs' time: compiled here (for
+    a local cluster's workers to load), compiled or loaded on the workers before the clock."""
+    if warm.stopped:
+        return "stopped while the workers loaded their kernels"
+    here = f"{here_s:.0f} s compiling the kernels here" if here_s else ""
+    if not warm.workers:
+        return f"+ {here}" if here else "no worker was there to warm before the first run"
+    on = _workers(warm.workers)
+    if warm.compiled:
+        of = f"{warm.compiled} of {on}" if warm.compiled < warm.workers else on
+        there = f"{warm.seconds:.0f} s compiling {'them' if here else 'the kernels'} on {of}"
+        return f"+ {here}, {there}" if here else f"+ {there}"
+    if here:
+        return f"+ {here}, {warm.seconds:.1f} s loading them on {on}"
+    return f"kernels warm, loaded on {on} in {warm.seconds:.1f} s"
 
 
 def _report(args: argparse.Namespace) -> int:

@@ -1,0 +1,75 @@
+"""``vecu warmup``: on an empty cache it compiles and the index files appear; a second call
+says the cache is warm and writes nothing; ``--check`` tells warm from cold, a cache with a
+kernel removed included.
+
+Each call runs in a fresh interpreter with its own ``VECU_CACHE_DIR`` (this one's kernels are
+bound to the suite's cache). A full warmup compiles for minutes: the calls name one part
+(``--only``, the same code path), the decoder, the smallest.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from tools import progress
+from tools.commands import warmup
+
+ROOT = Path(__file__).resolve().parents[2]
+PART = "decoder"
+
+
+def _warmup(cache: Path, *args: str, only: str | None = PART) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_DISABLE_JIT"}
+    env["VECU_CACHE_DIR"] = str(cache)
+    argv = [sys.executable, "-m", "tools.cli", "warmup", *(["--only", only] if only else []), *args]
+    return subprocess.run(argv, cwd=ROOT, env=env, capture_output=True, text=True, timeout=900)
+
+
+def _index_files(cache: Path) -> dict[str, int]:
+    return {p.relative_to(cache).as_posix(): p.stat().st_mtime_ns for p in cache.rglob("*.nbi")}
+
+
+def test_an_empty_cache_is_filled_then_said_warm(tmp_path):
+    cache = tmp_path / "cache"
+    cold = _warmup(cache)
+    assert cold.returncode == 0, cold.stderr
+    files = _index_files(cache)
+    assert any(f.endswith(".nbi") and "/ecu/com/kernels.decode_frame-" in f for f in files)
+    assert "compiling the numerical kernels" in cold.stderr  # the notice, then the watch
+    assert "kernels compiled in" in cold.stdout and "done in" in cold.stdout
+    assert "Traceback" not in cold.stderr
+
+    again = _warmup(cache)
+    assert again.returncode == 0, again.stderr
+    assert "kernels warm" in again.stdout and "compiling" not in again.stderr
+    assert _index_files(cache) == files  # nothing compiled, no index rewritten
+    assert _warmup(cache, "--check").returncode == 0
+    others = _warmup(cache, "--check", only=None)  # every part: the others are not cached
+    assert others.returncode == 1 and "not warm" in others.stdout, others.stderr
+
+    # a kernel gone from the cache (a partial clean): not warm any more
+    victim = next(cache.rglob("kernels.decode_frame-*.nbi"))
+    victim.unlink()
+    check = _warmup(cache, "--check")
+    assert check.returncode == 1 and "not warm" in check.stdout
+
+
+def test_check_on_an_empty_cache_compiles_nothing(tmp_path):
+    cache = tmp_path / "empty"
+    res = _warmup(cache, "--check")
+    assert res.returncode == 1 and "not warm" in res.stdout
+    assert not cache.exists() or _index_files(cache) == {}
+
+
+def test_every_commands_kernels_have_a_part():
+    """Each kernel list the commands' compile notices look at (``tools.progress.KERNELS_*``,
+    the plant models' own) is an entry of some warmup part that is run."""
+    lists = {k: v for k, v in vars(progress).items() if k.startswith("KERNELS_")}
+    lists |= {f"plant {m}": progress.plant_kernels(m) for m in ("mb", "twotrack")}
+    covered = {k for part in warmup.PARTS for k in warmup.ENTRIES[part]}
+    assert set(warmup.PARTS) == set(warmup.ENTRIES) == set(warmup._WORK)
+    missing = {name: sorted(set(v) - covered) for name, v in lists.items() if set(v) - covered}
+    assert missing == {}
