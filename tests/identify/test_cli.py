@@ -22,7 +22,7 @@ import pytest
 from ecu.observer import MODE_EKF, load_params
 from tools.cli import main
 from tools.embedded import EmbeddedRun
-from tools.identify.sets import TRAINING
+from tools.identify.sets import TEST, TRAINING
 from tools.identify.write import base_path
 
 
@@ -55,7 +55,7 @@ def test_vehicle_2_on_short_runs_writes_a_file_that_runs_the_ekf(tmp_path, capsy
     assert "Fz RMS [N]" in text and "Fy rel. RMS [-]" in text and "training" in text
     doc = json.loads((tmp_path / "v2.identify.json").read_text())
     assert doc["training"] == list(TRAINING)
-    assert len(doc["test"]) == 4 and doc["scores"]["test"]["fz_rms"] > 0
+    assert doc["test"] == list(TEST) and doc["scores"]["test"]["fz_rms"] > 0
     assert doc["fits"]["split"]["drive"]["share"] < 0.05  # vehicle 2 drives the rear
     train = doc["scores"]["train"]  # the fits fit (short runs: loose bounds)
     assert train["fz_rms"] < 30 and train["fx_rel"] < 0.1 and train["fy_rel"] < 0.1, train
