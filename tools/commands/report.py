@@ -25,6 +25,10 @@ estimates, the mapping's references, the input frames (if replayed with --with-i
 the quality of each estimate over time, a page with the inputs seen and the share of cycles
 each estimate was VALID / DEGRADED / INVALID, and report.json; no truth comparison (a replay
 folder has no ground truth; an own log's truth score from summary.json is shown as it is).
+Read the same way, once, in blocks (memory does not grow with the replay's length): up to
+4096 cycles drawn sample by sample, a longer replay as the minimum and maximum of each of
+at most 4096 equal stretches, its quality as each stretch's worst code; the shares count
+every cycle.
 
 Examples:
   vecu report runs/paper_braking_in_turn-mb-seed0

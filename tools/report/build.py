@@ -135,9 +135,10 @@ def _build(run: Path, od: OutputDir, params: str | None, bar: Progress):
 
 
 def _build_replay(run: Path, od: OutputDir, bar: Progress) -> Report:
+    """One pass over estimates.csv in blocks and one over ecu.log (``load_replay``): the
+    figures' bounded curves and the quality's counts kept, nothing of a block after it."""
     out = od.path
-    data = load_replay(run)
-    bar.update_to(1)
+    data = load_replay(run, lambda f: bar.update_to(2.0 * f))
     shares = quality_shares(data)
     what = f"replay of {Path(str(data.meta.get('log', run.name))).name}"
     title = f"vecu report: {what}"

@@ -4,10 +4,12 @@
 ``v`` of shape (n, m)), and keeps for each at most ``2 bins`` bins of ``width`` consecutive
 samples: their minimum and maximum (NaN ignored; a bin of NaN only is NaN, a gap in the
 line) and the time of the bin's first sample. The width starts at one sample, so a run of up
-to ``2 bins`` samples is kept exactly; when the bins are full, neighbours are merged in
-pairs and the width doubles. Drawn as min, max, min, max, ... (``points``), the line
-covers every sample's value at the figure's resolution (a spike stays visible), with at
-most ``4 bins`` points. Memory: ``n`` x ``2 bins`` x 3 numbers, plus one partial bin.
+to ``2 bins`` samples is kept exactly; when the bins are full and a sample needs a new one,
+neighbours are merged in pairs and the width doubles. Drawn as min, max, min, max, ...
+(``points``), the line covers every sample's value at the figure's resolution (a spike
+stays visible), with at most ``4 bins`` points; ``bins`` gives each bin's minimum and
+maximum apart (the worst of a code per bin: its maximum). Memory: ``n`` x ``2 bins`` x 3
+numbers, plus one partial bin.
 """
 
 from __future__ import annotations
@@ -37,6 +39,8 @@ class Envelope:
         self.samples += t.size
         i, m = 0, t.size
         while i < m:
+            if not self._pn and self.count == self.cap:  # full: merged before a new bin only
+                self._merge()
             if self._pn or m - i < self.width:  # fill the partial bin
                 take = min(self.width - self._pn, m - i)
                 self._fill(t[i], v[:, i : i + take])
@@ -54,7 +58,6 @@ class Envelope:
             self.t[c : c + nb] = t[i : i + nb * w : w]
             self.count += nb
             i += nb * w
-            self._merge_if_full()
 
     def _fill(self, t0: float, v: np.ndarray) -> None:
         lo, hi = np.fmin.reduce(v, axis=1), np.fmax.reduce(v, axis=1)
@@ -70,11 +73,8 @@ class Envelope:
         c = self.count
         self.lo[:, c], self.hi[:, c], self.t[c] = lo, hi, t0
         self.count += 1
-        self._merge_if_full()
 
-    def _merge_if_full(self) -> None:
-        if self.count < self.cap:
-            return
+    def _merge(self) -> None:
         half = self.cap // 2
         self.lo[:, :half] = np.fmin(self.lo[:, 0::2], self.lo[:, 1::2])
         self.hi[:, :half] = np.fmax(self.hi[:, 0::2], self.hi[:, 1::2])
@@ -82,14 +82,20 @@ class Envelope:
         self.count = half
         self.width *= 2
 
-    def points(self, j: int) -> tuple[np.ndarray, np.ndarray]:
-        """(times, values) of series ``j`` to draw: the samples themselves while the width
-        is one, else each bin's minimum and maximum at its time."""
+    def bins(self, j: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(times, minima, maxima) of series ``j``'s bins, the partial one included (copies;
+        while the width is one, minima and maxima are the samples themselves)."""
         c = self.count
         t, lo, hi = self.t[:c], self.lo[j, :c], self.hi[j, :c]
         if self._pn:
-            t = np.append(t, self._pt)
-            lo, hi = np.append(lo, self._plo[j]), np.append(hi, self._phi[j])
+            return (np.append(t, self._pt), np.append(lo, self._plo[j]),
+                    np.append(hi, self._phi[j]))  # fmt: skip
+        return t.copy(), lo.copy(), hi.copy()
+
+    def points(self, j: int) -> tuple[np.ndarray, np.ndarray]:
+        """(times, values) of series ``j`` to draw: the samples themselves while the width
+        is one, else each bin's minimum and maximum at its time."""
+        t, lo, hi = self.bins(j)
         if self.width == 1:
-            return t.copy(), lo.copy()
+            return t, lo
         return np.repeat(t, 2), np.column_stack([lo, hi]).ravel()

@@ -25,7 +25,7 @@ NO_TRUTH = (
 
 def meta_lines(data: ReplayData) -> list[str]:
     m = data.meta
-    n = data.t.size
+    n = data.rows
     lines = [f"source: {data.source}"]
     if m:
         lines.append(
@@ -46,6 +46,13 @@ def meta_lines(data: ReplayData) -> list[str]:
         lines.append(
             "the input frames fed to the ECU are not in the folder (vecu replay --with-inputs "
             "writes them into ecu.log); the inputs table is from summary.json"
+        )
+    w = data.curves.width
+    if w > 1:
+        lines.append(
+            f"figures: each stretch of {w} cycles ({w * 0.01:g} s) drawn as its minimum and "
+            "maximum, the quality image as the worst code of each column (the shares use "
+            "every cycle)"
         )
     return lines
 

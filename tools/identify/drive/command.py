@@ -47,6 +47,10 @@ The calibration drive (the plant's `calibration_drive` scenario, 14 s, is the mi
      ways (cornering stiffness, roll); one throttle and one brake pulse in the bend.
   A longer drive (2-5 minutes of the same) narrows every uncertainty. Drive on a dry, flat
   road (a grade reads as an ax offset).
+At most 10 minutes of each log are read (or --duration): a longer log is cut with a
+warning saying where. A log of our bus must be one continuous recording (a gap over 3 s,
+time going back or a timestamp that is not a time is one sentence naming the frame);
+another car's log is split at such breaks as vecu replay splits it.
 """
 
 
@@ -123,14 +127,13 @@ def _read_drives(args: argparse.Namespace, sheet) -> tuple[list, list[str]]:
                 "the sheet's speed_reference names a mapping's [reference]; our "
                 "bus has none: remove it, or give --dbc and --mapping"
             )
-        return [read_own_log(p).cut(args.duration) for p in args.drive], []
+        return [read_own_log(p, args.duration).cut(args.duration) for p in args.drive], []
     from tools.replay.setup import load_foreign
 
     with tempfile.TemporaryDirectory() as tmp:
         foreign = load_foreign(args.mapping, args.dbc, str(_base_file(sheet, Path(tmp))))
-    return [
-        read_foreign_log(p, foreign, sheet.speed_reference).cut(args.duration) for p in args.drive
-    ], list(foreign.warnings)
+    ref, n = sheet.speed_reference, args.duration
+    return [read_foreign_log(p, foreign, ref, n).cut(n) for p in args.drive], list(foreign.warnings)
 
 
 def run_drive(args: argparse.Namespace) -> int:
