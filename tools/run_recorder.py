@@ -60,6 +60,13 @@ SIGMAS: dict[str, int] = {
 }
 
 
+def sigma_slots(ecu: ObserverEcu) -> np.ndarray | None:
+    """The y slots of ``SIGMAS`` where the ECU states a 1-sigma (ekf mode), else None."""
+    if MODE_NAMES[ecu.mode] != "ekf":
+        return None
+    return np.array(list(SIGMAS.values()), dtype=np.intp)
+
+
 # ECU_DIAG's sensor reasons, the columns of ``RunResult.diag`` (codes as sent: WS_FAULT_* and
 # GYRO_FAULT 0 OK, 1 SPIKE, 2 INCONSISTENT, 3 FRONT_REAR / YAW_LOST; the others 0/1)
 DIAG_NAMES: tuple[str, ...] = (
@@ -118,9 +125,8 @@ class EstimateRecorder:
         self.input_slots = np.array([*io_map[io.I_WS : io.I_WS + 4], io_map[io.I_AX],
                                      io_map[io.I_AY], io_map[io.I_YAW]], np.intp)  # fmt: skip
         self.inputs = np.full((n, self.input_slots.size), np.nan)
-        self.sigma_slots = np.array(list(SIGMAS.values()), dtype=np.intp)
+        self.sigma_slots = sigma_slots(ecu)
         self.sigma = np.full((n, len(SIGMAS)), np.nan)
-        self._has_sigma = MODE_NAMES[ecu.mode] == "ekf"
 
     def record(self, k: int, t_ns: int, truth: np.ndarray) -> None:
         vals = self.ecu.outputs.values
@@ -132,7 +138,7 @@ class EstimateRecorder:
         np.take(vals, self.code_slots, out=self._code_buf, mode="clip")  # no buffer
         self.codes_sent[k] = self._code_buf  # small integers: exact in int8
         np.take(self.ecu.inputs.values, self.input_slots, out=self.inputs[k])
-        if self._has_sigma:
+        if self.sigma_slots is not None:
             np.take(self.ecu.y, self.sigma_slots, out=self.sigma[k])
 
     def sigmas(self, n: int) -> dict[str, np.ndarray]:

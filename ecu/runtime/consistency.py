@@ -33,9 +33,9 @@ import math
 from common.jit import kernel
 from ecu.observer import slots as ob
 from ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_KS_PITCH_GRAD, P_KS_ROLL_GRAD
-from ecu.observer.params import P_G, P_M, P_RR
+from ecu.observer.params import P_G, P_M
 from ecu.runtime.integrity_slots import I_SUM_MS
-from ecu.runtime.residual import DT
+from ecu.runtime.residual import DT, mean_wheel_speed
 from ecu.runtime.slots import C_SUM_FAULT
 
 TAU = 1.0  # [s] the running mean square's window
@@ -59,10 +59,7 @@ def _judge(bits: int, bit: int, value: float, limit: float) -> int:
 def check_consistency(u, x, p, y, c) -> None:
     """The three sums of the module docstring; flags in c[C_SUM_FAULT]."""
     g = ob.X_INTEG
-    v = 0.0
-    for k in range(4):
-        v += 0.25 * u[ob.OMEGA + k] * p[P_RR + k]
-    if abs(v) < V_MIN:
+    if abs(mean_wheel_speed(u, p)) < V_MIN:
         return
     mg = p[P_M] * p[P_G]
     grav = p[P_K_GRAV] if p[P_K_PRESENT] == 1.0 else 0.0

@@ -65,6 +65,7 @@ from ecu.runtime.iomap import (
     O_STATUS_MSG,
 )
 from ecu.runtime.publish import check_round_trip, publish
+from ecu.runtime.residual import mean_wheel_speed
 from ecu.runtime.slots import (
     C_AGE,
     C_BABBLING,
@@ -176,10 +177,7 @@ def _observe(in_val, io, x, u, p, y, c, cfg) -> None:
     u[ob.YAW_RATE] = in_val[io[I_YAW]]
     steering_to_road_wheel(in_val[io[I_SWA]], p, u)
     if c[C_OBSERVER_RUN] == 0:
-        vx0 = 0.0
-        for k in range(4):
-            vx0 += 0.25 * u[ob.OMEGA + k] * p[P_RR + k]
-        observer_init(x, p, vx0)
+        observer_init(x, p, mean_wheel_speed(u, p))
     else:
         # spikes and inconsistent wheels: replaced in u before any mode sees them
         check_wheels(u, x, p, c, cfg)
@@ -270,10 +268,7 @@ def _guard(x, u, p, c, cfg) -> None:
             finite = False
     if not finite:  # cannot happen with the guarded model; never let it reach the bus
         c[C_NONFINITE] += 1
-        vx0 = 0.0
-        for k in range(4):
-            vx0 += 0.25 * u[ob.OMEGA + k] * p[P_RR + k]
-        observer_init(x, p, vx0)
+        observer_init(x, p, mean_wheel_speed(u, p))
         c[C_RECOVERY_LEFT] = np.int64(cfg[G_RECOVERY_CYCLES])
 
 

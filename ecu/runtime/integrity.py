@@ -99,7 +99,7 @@ from ecu.runtime.integrity_slots import (
     I_VREF_SET,
     I_X_PRIMED,
 )
-from ecu.runtime.residual import DT, lowpass
+from ecu.runtime.residual import DT, lowpass, mean_wheel_speed
 from ecu.runtime.slips import expected_slips
 from ecu.runtime.slots import (
     C_AXLE_FLAG,
@@ -200,9 +200,7 @@ def check_wheels(u, x, p, c, cfg) -> None:
         u[ob.AX] = x[g + I_AX_SUB]
     least = expected_slips(u, p, slips)
     u[ob.AY], u[ob.AX] = ay_raw, ax_raw
-    v = 0.0
-    for k in range(4):
-        v += 0.25 * u[ob.OMEGA + k] * p[P_RR + k]
+    v = mean_wheel_speed(u, p)
     # held at low speed, and near a wheel lift: an almost unloaded wheel slips as it likes
     # (measured: the inner wheels at 9 m/s^2, sine with dwell, disagreed by 2-3 %)
     held = abs(v) < cfg[G_CONS_VMIN] or least < LIFT_SHARE
@@ -328,9 +326,7 @@ def check_wheels(u, x, p, c, cfg) -> None:
 def check_offsets(u, x, p, y, c, cfg, mode: int) -> None:
     """Offsets beyond their plausible range (module docstring) into C_OFFSET_FLAGS."""
     g = ob.X_INTEG
-    v = 0.0
-    for k in range(4):
-        v += 0.25 * u[ob.OMEGA + k] * p[P_RR + k]
+    v = mean_wheel_speed(u, p)
     if x[g + I_PRIMED] == 0.0:
         x[g + I_V_PREV] = v
         x[g + I_PRIMED] = 1.0

@@ -309,8 +309,8 @@ def apply_quality(valid: bool, io, x, y, c, cfg, out_val, q) -> None:
         _fx_and_torques(q, Q_DEGRADED)
     if sums & SUM_FY:
         _lateral_degraded(q, False)
-    for k in range(4):
-        if sums & SUM_FZ:
+    if sums & SUM_FZ:
+        for k in range(4):
             _lower(q, QI_FZ + k, Q_DEGRADED)
     for i in range(3):
         out_val[io[O_SUM_FAULT + i]] = 1.0 if (sums >> i) & 1 else 0.0

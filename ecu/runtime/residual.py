@@ -1,17 +1,19 @@
 """The ECU cycle and the first-order low-pass of every runtime monitor; how the sensors'
 cross-checks judge a residual and take a noisy signal's rate of change.
 
-DT and ``lowpass`` serve every monitor of ``ecu.runtime`` (integrity and its checks); ``judge``
-and ``rate`` the cross-checks (``crosscheck``: gyro, ay, ax; ``steering``). A residual
-is judged twice (``judge``): low-passed over the check's G_X_TAU against its limit, and over
-FAST_TAU against FAST_FACTOR times it, so that a gross fault is out within a cycle or two;
-once beyond, it stays so until evidence (a manoeuvre that excites the sensor) shows it below
-half of both limits.
+DT, ``lowpass`` and ``mean_wheel_speed`` serve every monitor of ``ecu.runtime`` (integrity
+and its checks); ``judge`` and ``rate`` the cross-checks (``crosscheck``: gyro, ay, ax;
+``steering``). A residual is judged twice (``judge``): low-passed over the check's G_X_TAU
+against its limit, and over FAST_TAU against FAST_FACTOR times it, so that a gross fault is
+out within a cycle or two; once beyond, it stays so until evidence (a manoeuvre that excites
+the sensor) shows it below half of both limits.
 """
 
 from __future__ import annotations
 
 from common.jit import kernel
+from ecu.observer import slots as ob
+from ecu.observer.params import P_RR
 
 DT = 0.01  # [s] ECU cycle
 FAST_TAU = 0.03  # [s] the fast stage of each residual (a gross fault within a cycle or two) ...
@@ -27,6 +29,15 @@ def lowpass(x, i: int, value: float, a: float) -> float:
     """x[i] one step of a first-order low-pass (a = dt / tau) towards value; returns it."""
     x[i] += a * (value - x[i])
     return x[i]
+
+
+@kernel
+def mean_wheel_speed(u, p) -> float:
+    """[m/s] the mean of the four wheel speeds of u times their rolling radii (no slips)."""
+    v = 0.0
+    for k in range(4):
+        v += 0.25 * u[ob.OMEGA + k] * p[P_RR + k]
+    return v
 
 
 @kernel

@@ -34,7 +34,6 @@ from dataclasses import dataclass, field
 import can
 import numpy as np
 
-from ecu.observer import MODE_NAMES
 from ecu.runtime import slots as rs
 from ecu.runtime.clock import ECU_CYCLE_NS, RateKeeper
 from ecu.runtime.ecu import ObserverEcu
@@ -47,7 +46,7 @@ from tools.replay.convert import ForeignConverter, Stream
 from tools.replay.phase import LOOKAHEAD, CyclePhase, phase_of
 from tools.replay.sinks import MemorySink
 from tools.replay.timeline import DEFAULT_MAX_GAP_S, DEFAULT_REORDER_S, Timeline
-from tools.run_recorder import SIGMAS
+from tools.run_recorder import SIGMAS, sigma_slots
 
 EST_KEYS = (*ESTIMATES, "yaw")
 P = ECU_CYCLE_NS
@@ -130,8 +129,7 @@ class Replayer:
         self.ref_names = list(converter.mapping.reference) if converter else []
         self.consistency = Consistency(ecu.params, EST_KEYS, self.ref_names)
         # the ekf's stated 1-sigma of each estimate (``ecu.observer.sigma``), per cycle
-        self._sig_slots = np.array(list(SIGMAS.values()), np.intp)
-        self._has_sigma = MODE_NAMES[ecu.mode] == "ekf"
+        self._sig_slots = sigma_slots(ecu)
 
     # --- the loop ---------------------------------------------------------------------------
     def run(
@@ -314,7 +312,7 @@ class Replayer:
                          self._seg_t0 + k * P * 1e-9)  # fmt: skip
         self._vals[i] = ecu.outputs.values
         np.take(ecu.inputs.values, self._in_slots, out=self._in[i])
-        if self._has_sigma:
+        if self._sig_slots is not None:
             np.take(ecu.y, self._sig_slots, out=self._sig[i])
         self._tx[i] = ecu.tx_bytes
         if refs:
@@ -334,7 +332,7 @@ class Replayer:
         self._tx = np.zeros((b, *self.ecu.tx_bytes.shape), dtype=np.uint8)
         self._refs = np.full((b, len(self.ref_names)), np.nan)
         self._in = np.full((b, self._in_slots.size), np.nan)
-        self._sig = np.full((b, self._sig_slots.size), np.nan)
+        self._sig = np.full((b, len(SIGMAS)), np.nan)
         self._fed_log: list[can.Message] = []
         self._n = 0
 
