@@ -28,13 +28,13 @@ YAW_RATE. One call of ``ekf_cycle`` per 10 ms ECU cycle, in this order:
      (A_OUT): elsewhere they are Schmidt "consider" states (their gain is zero,
      their covariance stays consistent), because a tire model that is off in a turn would
      otherwise leak into them (measured: the gyro offset drifted by 2.5e-3 rad/s in a turn)
-  4. suspension filters advance; predict: Phi from the 10 ms step by differences,
+  4. suspension filters advance; predict: the mean with ten 1 ms Euler steps, Phi by
+     differences of that same ten-step map (consistent with the mean's integration),
      P = Phi P Phi' + Q dt, Q with the brake and drive patterns of the torques (the two
      wheels of an axle share brake pressure and an open differential, and the brake balance
      and drive split are fixed: their torques move together; ``q_torque_wheel`` is what one
      wheel can do alone); Fx's random walk q_fx + q_fx_ramp (Tdot / R)^2: small while the
-     torque is steady (wheel-speed noise is what moves Fx^ then), large while it ramps;
-     the mean with ten 1 ms Euler steps
+     torque is steady (wheel-speed noise is what moves Fx^ then), large while it ramps
   5. yaw angle: the gyro integrated (offset and tilt removed), not r^: a model error in r^
      would otherwise integrate into psi (0.6 deg over 4 s in an accelerating turn)
   6. outputs into the shared slots (W, VX, ..., T of ``slots``) and y (FZ, SIDESLIP, SD_*,
@@ -43,7 +43,8 @@ YAW_RATE. One call of ``ekf_cycle`` per 10 ms ECU cycle, in this order:
      load model is fitted one cycle ahead (``tools.identify.loads.LEAD``)
 Everything runs on views of ``x`` (no allocation); a non-finite or runaway state re-initialises
 the filter from the measurements (counted in A_RESETS; the offsets it learnt, the yaw angle and
-the body filters are kept: ``ekf_start``).
+the body filters are kept: ``ekf_start``). The fixed constants here and in ``ekf_update``,
+``ekf_start`` and the quality's SD limits: their derivations in docs/EKF_CONSTANTS.md.
 """
 
 from __future__ import annotations
@@ -60,6 +61,7 @@ from ecu.observer.ekf_model import (
     tire_of_state,
     torque_pattern,
     wheel_load_dynamic,
+    wheel_trig,
 )
 from ecu.observer.ekf_params import (
     P_K_RRA,
@@ -134,6 +136,7 @@ V_MAX = 150.0  # [m/s] beyond: a runaway state, re-initialise
 F_MAX = 1.0e5  # [N]
 T_MAX = 5.0e4  # [N m]
 USAGE_PEAK = 0.9  # [-] a tire using this share of its friction peak is flagged Q_PAST_PEAK
+STEPS, STEP_S = 10, 0.001  # the mean's integration over a cycle: Euler steps of 1 ms
 # [cycles] the lateral forces are sent for the estimate instant (t + 10 ms, step 6): the tire
 # model at the predicted slips and at the road-wheel angle extrapolated by its last change
 # over STEER_LEAD cycles (the filter's own lag is in it too). Chosen on the training set
@@ -143,24 +146,41 @@ STEER_LEAD = 2.0
 
 
 @kernel
+def _integrate(x0, out, tmp, cs, p) -> None:
+    """The mean's integration over one cycle: STEPS explicit Euler steps of STEP_S from x0
+    into out (tmp: work; cs: ``wheel_trig``)."""
+    for i in range(NK):
+        out[i] = x0[i]
+    for _ in range(STEPS):
+        process_step(out, tmp, cs, p, STEP_S)
+        for i in range(NK):
+            out[i] = tmp[i]
+
+
+@kernel
 def _predict(x, u, p) -> None:
-    """Step 4: covariance over the 10 ms cycle (Phi by differences) and the mean (10 x 1 ms)."""
+    """Step 4: the mean over the 10 ms cycle (10 x 1 ms) and the covariance with the
+    transition matrix of that same integration (Phi by differences of it)."""
     xk = x[XK : XK + NK]
     P = _mat(x, XP)
     Phi = _mat(x, XPHI)
     Wm = _mat(x, XW)
-    base, xp, tmp = _vec(x, 0), _vec(x, 1), _vec(x, 2)
-    delta = u[S.DELTA :]
+    base, xp, tmp, stepped = _vec(x, 0), _vec(x, 1), _vec(x, 2), _vec(x, 3)
+    cs = _vec(x, 4)  # (work vector 4, P H', is free here: the updates are done)
+    wheel_trig(u[S.DELTA :], cs)
     dtc = 0.01
-    process_step(xk, base, delta, p, dtc)
+    # Phi is the Jacobian of the map the mean takes (ten 1 ms steps), not of one 10 ms step:
+    # the two differ in second order (a torque rate reaches the wheel speed within the cycle
+    # only through the ten steps; issue 24, "a sound filter")
+    _integrate(xk, base, tmp, cs, p)
     for j in range(NK):
         for i in range(NK):
             xp[i] = xk[i]
         h = 1e-6 * max(1.0, abs(xk[j]))
         xp[j] += h
-        process_step(xp, tmp, delta, p, dtc)
+        _integrate(xp, stepped, tmp, cs, p)
         for i in range(NK):
-            Phi[i, j] = (tmp[i] - base[i]) / h
+            Phi[i, j] = (stepped[i] - base[i]) / h
     for i in range(NK):  # Wm = Phi P
         for j in range(NK):
             s = 0.0
@@ -200,10 +220,8 @@ def _predict(x, u, p) -> None:
             a = 0.5 * (P[i, j] + P[j, i])
             P[i, j] = a
             P[j, i] = a
-    for _ in range(10):
-        process_step(xk, tmp, delta, p, 0.001)
-        for i in range(NK):
-            xk[i] = tmp[i]
+    for i in range(NK):
+        xk[i] = base[i]
 
 
 # [N, N m, m/s, rad/s] standard deviations added to the covariance when an input is taken out

@@ -180,8 +180,17 @@ def tire_of_state(xk, p, k: int, delta, fz: float, roll: float):
 
 
 @kernel
-def process_step(xk, xo, delta, p, dt: float) -> None:
-    """One explicit Euler step of the process model (module docstring) from xk into xo."""
+def wheel_trig(delta, cs) -> None:
+    """cs[2 k], cs[2 k + 1] := cos, sin of road-wheel angle k [rad] (``process_step``'s)."""
+    for k in range(4):
+        cs[2 * k] = math.cos(delta[k])
+        cs[2 * k + 1] = math.sin(delta[k])
+
+
+@kernel
+def process_step(xk, xo, cs, p, dt: float) -> None:
+    """One explicit Euler step of the process model (module docstring) from xk into xo; cs:
+    the road-wheel angles' cosines and sines (``wheel_trig``), constant over the cycle."""
     vx, vy, r = xk[KVX], xk[KVY], xk[KR]
     sfx = 0.0
     sfy = 0.0
@@ -189,8 +198,8 @@ def process_step(xk, xo, delta, p, dt: float) -> None:
     decay = 1.0 - dt / p[P_K_TAU_T]
     for k in range(4):
         xw, yw = wheel_xy(p, k)
-        cd = math.cos(delta[k])
-        sd = math.sin(delta[k])
+        cd = cs[2 * k]
+        sd = cs[2 * k + 1]
         fx = xk[KFX + k]
         fy = xk[KFY + k]
         fxb = fx * cd - fy * sd

@@ -34,15 +34,15 @@ from ecu.observer import slots as S
 
 # class: (A [-], B [-]) from `python -m tools.bench.sigma_calibration X.json --fit`
 CONSTANTS: dict[str, tuple[float, float]] = {
-    "VX": (0.408, 0.0),
-    "VY": (0.562, 0.0),
-    "R": (0.405, 0.0),
-    "FX_F": (0.178, 0.0),
-    "FX_R": (0.178, 0.0),
-    "FY_F": (0.086, 0.30),
-    "FY_R": (0.091, 0.08),
-    "T_F": (0.099, 0.0),
-    "T_R": (0.160, 0.0),
+    "VX": (0.402, 0.0),
+    "VY": (0.607, 0.0),
+    "R": (0.428, 0.0),
+    "FX_F": (0.190, 0.0),
+    "FX_R": (0.193, 0.0),
+    "FY_F": (0.094, 0.27),
+    "FY_R": (0.051, 0.26),
+    "T_F": (0.114, 0.0),
+    "T_R": (0.186, 0.0),
 }
 # classes with a coupling term B |Fx_k| (the others have B = 0)
 COUPLED = frozenset({"FY_F", "FY_R"})

@@ -2,15 +2,35 @@
 
 Used by ``integrity.check_wheels`` (the axles' consistency and the front/rear check) and the
 sensors' cross-checks. Each axle takes its share of M ax (the vehicle file's brake balance or
-drive split, else 0.6 front braking and 0.5 driving), split equally left and right; a wheel's
-slip is its Fx over its longitudinal slip stiffness times its quasi-static load (eq. 16).
+drive split, else 0.6 front braking and 0.5 driving), split equally left and right, at the
+wheel's quasi-static load Fz (eq. 16). A wheel's slip is where the vehicle file's tire curve
+(``[estimator.tire]``, pure longitudinal slip: ``ekf_model.tire_forces``) gives that Fx,
+    Fx / Fz = D sin(C atan(B s - E (B s - atan(B s)))),  D = peak_x (1 + load_peak_x dFz),
+    B = stiffness_x / (C D),
+inverted on its rising branch (Newton on B s); without an ``[estimator]`` section it is
+Fx / (stiffness Fz), the small-slip limit, with the paper's tire coefficients. The curve
+matters where a wheel works hard: measured, accelerating in a turn (vehicle 1, front drive,
+fault-free), the inner front wheel's slip grew faster than the linear law says and its
+left/right residual reached 104 % of the limit (a false WS_FAULT_FL).
 """
 
 from __future__ import annotations
 
+import math
+
 from common.jit import kernel
 from ecu.observer import slots as ob
-from ecu.observer.ekf_params import P_K_BBAL, P_K_DSPLIT, P_K_PRESENT, P_KT_STIFF_X
+from ecu.observer.ekf_params import (
+    P_K_BBAL,
+    P_K_DSPLIT,
+    P_K_PRESENT,
+    P_KT_CURV_X,
+    P_KT_LOAD_PEAK_X,
+    P_KT_NOMINAL_LOAD,
+    P_KT_PEAK_X,
+    P_KT_SHAPE_X,
+    P_KT_STIFF_X,
+)
 from ecu.observer.model import wheel_load
 from ecu.observer.params import P_C1, P_C2, P_C3, P_H, P_LF, P_LR, P_M
 
@@ -21,6 +41,32 @@ def slip_stiffness(p, k: int) -> float:
     if p[P_K_PRESENT] == 1.0:
         return p[P_KT_STIFF_X]
     return p[P_C1 + k] * p[P_C2 + k] - p[P_C3 + k]
+
+
+USE_MAX = 0.95  # [-] share of the curve's peak beyond which the slip is taken at it (near the
+# peak the curve is flat: any slip from there to the peak gives about the same force)
+NEWTON_STEPS = 6  # on B s (the curvature's term is monotone for E <= 1: converged to 1e-12)
+CURV_MAX = 0.99  # [-] E above: taken as this (a curve with E > 1 is not monotone)
+
+
+@kernel
+def slip_of_force(p, fx: float, fz: float) -> float:
+    """Longitudinal slip [-] at which the vehicle file's tire curve gives ``fx`` [N] at load
+    ``fz`` [N] > 0 (module docstring)."""
+    fzn = p[P_KT_NOMINAL_LOAD]
+    d = p[P_KT_PEAK_X] * (1.0 + p[P_KT_LOAD_PEAK_X] * (fz - fzn) / fzn)
+    d = d if d > 0.05 else 0.05  # as ``tire_forces``
+    c = p[P_KT_SHAPE_X]
+    e = min(p[P_KT_CURV_X], CURV_MAX)
+    b = p[P_KT_STIFF_X] / (c * d)
+    f = max(-USE_MAX, min(USE_MAX, fx / (fz * d)))
+    phi = math.asin(f) / c  # C atan(...) on the rising branch
+    phi = max(-1.5, min(1.5, phi))  # (a shape C < 1 would reach pi / 2 before the peak)
+    y = math.tan(phi)
+    z = y  # B s: (1 - E) z + E atan(z) = y
+    for _ in range(NEWTON_STEPS):
+        z -= ((1.0 - e) * z + e * math.atan(z) - y) / ((1.0 - e) + e / (1.0 + z * z))
+    return z / b
 
 
 @kernel
@@ -42,6 +88,9 @@ def expected_slips(u, p, out) -> float:
         fz = wheel_load(p, k, ax, u[ob.AY], share_f, p[P_H])
         fz0 = wheel_load(p, k, 0.0, 0.0, share_f, p[P_H])
         least = min(least, fz / fz0)
-        stiff = slip_stiffness(p, k) * fz
-        out[k] = fx / stiff if stiff > 1.0 else 0.0
+        if p[P_K_PRESENT] == 1.0:
+            out[k] = slip_of_force(p, fx, fz) if fz > 1.0 else 0.0
+        else:
+            stiff = slip_stiffness(p, k) * fz
+            out[k] = fx / stiff if stiff > 1.0 else 0.0
     return least

@@ -3,10 +3,11 @@ part 3, issue 24 part 5): multi-body plant, realistic sensors, the TEST scenario
 1 and 2, the cycles sent valid, each class of estimate pooled over the runs.
 
 The constants of ``ecu.observer.sigma`` were fitted on TRAINING (``tools.bench.
-sigma_calibration --fit``); the band here is that bench's test-set figures (0.58-0.73 per
-class) with room for the box's arithmetic, and it excludes the raw covariance: sqrt(P) covers
-0.82-1.00 of the same errors, so a calibration dropped (A = 1) or a slot read from the wrong
-estimate fails. What ``vecu run`` writes (estimates.csv's sigma_* columns) is the same sigma.
+sigma_calibration --fit``); the band here is issue 24's, 60-80 % (that bench's test-set figures:
+0.63-0.74 per class, 0.60-0.74 per estimate; each estimate is held at 0.58 at least, room for a
+change of the filter's arithmetic), and it excludes the raw covariance: sqrt(P) covers 0.80-1.00
+of the same errors, so a calibration dropped (A = 1) or a slot read from the wrong estimate
+fails. What ``vecu run`` writes (estimates.csv's sigma_* columns) is the same sigma.
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ from tools.bench import sigma_calibration as bench
 from tools.cli import main
 from tools.identify.sets import TEST
 
-LOW, HIGH = 0.55, 0.80  # [-] share of |error| <= sigma per class, TEST set
+LOW, HIGH = 0.60, 0.80  # [-] share of |error| <= sigma per class, TEST set
+LOW_ESTIMATE = 0.58  # [-] the same, each estimate on its own
 
 
 @pytest.fixture(scope="module")
@@ -39,6 +41,9 @@ def test_stated_sigma_covers_about_68_percent_on_the_test_set(test_set):
     # within 2 sigma (a normal's 95 %): measured 0.80-0.93, the tails heavier than a normal's
     two = {c: round(r["within_2_sigma"], 3) for c, r in got.items()}
     assert min(two.values()) >= 0.75, two
+    each = {k: round(r["within_1_sigma"], 3) for k, r in bench.score(test_set).items()}
+    bad = {k: v for k, v in each.items() if not LOW_ESTIMATE <= v <= HIGH}
+    assert not bad, f"an estimate's 1-sigma coverage outside [{LOW_ESTIMATE}, {HIGH}]: {bad}"
 
 
 def test_the_raw_covariance_would_not_pass(test_set):

@@ -7,28 +7,37 @@ test, killed past its timeout) that loads the FMU, co-simulates, frees it and ex
 a time. Before the fix such processes died at exit (SIGABRT, ``corrupted double-linked
 list``) in about half the runs: pythonfmu 0.7's FMI layer resets its interpreter guard after
 the C++ runtime freed it (``tools.fmu.hostsafety``, fault 1); a bad value reference ended in
-SIGSEGV at freeInstance (fault 2).
+SIGSEGV at freeInstance (fault 2), and, while the references the layer releases were kept
+in a list, at the process's exit under the debug allocator (the list released them once
+more). Every failing call type also runs in a fresh process under that allocator
+(``failing_calls.py``).
 """
 
 from __future__ import annotations
 
 import math
+import os
 import re
+import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Any
 
 import pytest
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import fmi2Discard, fmi2Error
+from fmpy.fmi2 import fmi2Discard, fmi2Error, fmi2Fatal, fmi2OK
 
 from tools.fmu.cosim import FmuInstance
-from tools.fmu.soak import run_host
+from tools.fmu.soak import last_json, run_child, run_host
 
 pytestmark = pytest.mark.filterwarnings("ignore::ResourceWarning")
 
 RUNS = 5  # fresh processes per host style
 HOSTS = ("simulate_fmu", "slave", "cosim")
 TIMEOUT_S = 120.0  # per process; a hang is a failure too
+ROOT = Path(__file__).resolve().parents[2]  # the source tree the child imports, as this one
+FAILING_CALLS = Path(__file__).with_name("failing_calls.py")  # the child's script
+DEBUG_TIMEOUT_S = 600.0  # the child under the debug allocator; a hang is a failure too
 
 
 @pytest.fixture(scope="module")
@@ -159,3 +168,48 @@ def test_exit_guard_takes_the_loaded_layer_only(fmu_path: Path, tmp_path: Path) 
     hostsafety.guard_library_exit(str(unloaded / "resources"))
     hostsafety.guard_library_exit(None)
     assert before == hostsafety._LIBS
+
+
+def _run_debug_host(fmu_path: Path) -> tuple[int | str, dict[str, Any] | None, str]:
+    """``failing_calls.py`` in a fresh process under the debug allocator (freed memory
+    filled, so a reference released too often cannot pass unseen) and faulthandler (a
+    crash's traceback on stderr): its exit code (a signal negative, or "timeout"), its JSON
+    and its stderr. The child is always waited for and killed if it outlives the call."""
+    env = dict(os.environ, PYTHONMALLOC="debug")
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH")) if p)
+    cmd = [sys.executable, "-X", "faulthandler", str(FAILING_CALLS), str(fmu_path)]
+    code, out, err = run_child(cmd, DEBUG_TIMEOUT_S, env)
+    return code, last_json(out), err
+
+
+@pytest.mark.slow
+def test_failing_calls_never_crash_the_host_under_the_debug_allocator(fmu_path: Path) -> None:
+    """Every failing call type, each on an instance of its own, then freeInstance and the
+    process's exit: exit 0, each call refused with its status and sentence, and every
+    instance freed (the layer's references given back exactly: none released twice, none
+    kept for ever)."""
+    code, seen, err = _run_debug_host(fmu_path)
+    tail = err.splitlines()[-30:]
+    assert code == 0, (code, tail)  # -11: SIGSEGV (a use after free), -6: SIGABRT
+    assert seen is not None, tail
+    calls = {name: [(c["status"], c["text"]) for c in run["calls"]] for name, run in seen.items()}
+    ((s1, t1), (s2, t2), (s3, t3)) = calls["bad_references"]
+    assert (s1, s2, s3) == (fmi2Fatal,) * 3, calls  # an exception, from Python
+    assert re.fullmatch(r"value reference \d+ is not a variable of this FMU .*", t1), t1
+    assert "is IMU_ACCEL_YAW.AX, of type Real, not Integer" in t2, t2
+    assert t3.endswith("an output; it cannot be set"), t3
+    ((status, text),) = calls["out_of_range"]
+    assert status == fmi2Fatal, calls
+    assert text.startswith("input IMU_ACCEL_YAW.YAW_RATE = 7 is outside its DBC range"), text
+    ((status, text),) = calls["bad_step"]
+    assert status == fmi2Fatal, calls
+    assert text.startswith("the communication step is 20 ms but the ECU runs a 10 ms"), text
+    ((status, text),) = calls["bad_parameter"]
+    assert (status, text) == (fmi2Fatal, "parameter theta is 0.5 1/s; give 1 .. 1000 1/s"), calls
+    # the control: a refused step raises nothing, and the instance steps on
+    assert calls["discarded_step"] == [
+        (fmi2Discard, "the communication step size is nan s; give 0.01 s"),
+        (fmi2OK, ""),
+    ], calls
+    assert {name: run["freed"] for name, run in seen.items()} == dict.fromkeys(seen, True)
+    assert "not properly shut down" not in err, tail  # a failed instance's bus, at its free

@@ -28,9 +28,9 @@ Identify the [estimator] section of a vehicle parameter file (what the ekf obser
 needs beyond the vehicle's geometry) from runs that carry the plant's ground truth:
 
   --vehicle N    simulate the declared training scenarios (tools/identify/sets.py:
-                 calibration_drive, step_steer, accel_then_brake, ramp_steer) on the
-                 multi-body plant with CommonRoad vehicle N, and the test scenarios for
-                 the test scores
+                 calibration_drive, step_steer, accel_then_brake, ramp_steer,
+                 hard_braking_stop) on the multi-body plant with CommonRoad vehicle N,
+                 and the test scenarios for the test scores
   --log LOG ...  or read candump logs of our bus with the truth frames (vecu run writes
                  them in traffic.log); --test-log LOG ... for the test scores
 

@@ -24,13 +24,48 @@ from the Python side, without touching the binary.
    no interpreter of its own where one runs); where the layer itself started Python (the main
    Python thread is not the process's first thread) the reset would finalize the interpreter,
    so nothing is done there.
-2. When a Python call raises, the layer releases its references to the instance, its log
-   queue and its class, and releases them again in ``fmi2FreeInstance`` (a use after free: the
-   SIGSEGV of a bad value reference). ``fmi_entry`` keeps one more reference to each on every
-   failing FMI call (``keep_on_failure``); ``GuardedSlave`` routes every method the layer calls
-   through it and checks value references before pythonfmu's tables are read.
-3. On each instantiation it runs the slave script again in the module's namespace and releases
-   one reference to that namespace it never took: ``pin_namespace``.
+2. A failing call (the source is ``PySlaveInstance.cpp``; the shipped binary's machine code
+   does the same): when a Python method the layer calls raises, ``handle_py_exception`` ->
+   ``cleanPyObject`` releases (``Py_XDECREF``) the layer's references to the instance
+   (``pInstance_``), its log queue (``pMessages_``: what ``_get_log_queue`` returned) and
+   its class (``pClass_``), one each, and leaves the pointers set; ``fmi2FreeInstance``
+   (``~PySlaveInstance`` -> ``cleanPyObject``) releases the three once more. The layer owns
+   one reference to each, so an instance with N failing calls has each released N + 1
+   times, N more than the layer took. Every call type that raises goes that one way (one
+   release of each of the three per call, status fmi2Fatal): get* of an unknown or mistyped
+   value reference, set* of an output, of a mistyped reference or of a value outside the
+   DBC's range, a doStep that raises (an input never set, a step other than 10 ms), an
+   exitInitializationMode that raises (a bad parameter); setupExperiment,
+   enterInitializationMode, terminate and get/setFMUstate do not raise here but would go
+   the same way. A refused step (``do_step`` returns False: fmi2Discard) raises nothing and
+   releases nothing; an ``__init__`` that raises (no FMI entry) makes the layer release its
+   class reference only, which it owns: balanced as it is.
+   Balance: ``fmi_entry`` gives the layer, on each call that raises through it, one strong
+   reference to each of the three that no Python object holds (``Py_IncRef``): N given + 1
+   owned = N + 1 released, and after ``fmi2FreeInstance`` each object's count is its
+   holders', so an instance that failed is freed like one that never did. An instance whose
+   queue the layer never asked for (made in Python, not by the layer) is given nothing.
+   Before, the reference was kept by appending the three to a module list: the count was
+   right while the list lived, but a list is itself a holder, which the garbage collector
+   counts and which releases its entries when it goes (at interpreter exit), so each object
+   ended with N references fewer than its holders. A refused set (N = 1) freed the queue at
+   exit under the instance still holding it, and the collector's traversal crashed on it
+   (SIGSEGV under ``PYTHONMALLOC=debug``, in the test process and in a host process after
+   three refused calls; the normal allocator hid the use after free).
+   ``GuardedSlave`` routes every method the layer calls on an instance through
+   ``fmi_entry`` and checks value references before pythonfmu's tables are read.
+3. On each instantiation (``findClass``) the layer imports the slave script's module (the
+   first time, that runs the script) and then runs the script again in the module's
+   namespace with locals of its own (``PyEval_EvalCode(code, module dict, new dict)``),
+   after which it releases one reference to that namespace which ``PyModule_GetDict`` only
+   lent it (``Py_DECREF(pGlobals)``). K instantiations: the script runs K + 1 times, K
+   references released. The script calls ``pin_namespace`` on each run; the layer's runs
+   (globals and locals differ) give one reference no Python object holds, the import's run
+   none: K given, K released. (A list of the namespace, as before, freed it under its
+   module once the list went: the same mistake as in 2.)
+
+A reference given to the layer is taken with the interpreter's own ``Py_IncRef`` (ctypes):
+the layer releases it with ``Py_DECREF``, so nothing on the Python side releases it again.
 
 pythonfmu 0.7 turns a Python exception into fmi2Fatal and a ``do_step`` returning False into
 fmi2Discard; fmi2Error cannot be returned from Python.
@@ -62,8 +97,9 @@ F = TypeVar("F", bound=Callable[..., Any])
 FINALIZE = "finalizePythonInterpreter"  # exported by pythonfmu 0.7's layer (extern "C")
 LIB_DIR = ("binaries", "linux64")  # where the FMU keeps the layer this guard is for
 
-_PINNED: list[dict[str, Any]] = []
-_FAILED: list[Any] = []
+# the interpreter's Py_IncRef, a foreign function of our own (not ctypes.pythonapi's, whose
+# argtypes other code may set): a strong reference that no Python object holds
+_py_incref = ctypes.PYFUNCTYPE(None, ctypes.py_object)(("Py_IncRef", ctypes.pythonapi))
 _LIBS: dict[str, Any] = {}  # library path -> its finalizePythonInterpreter
 
 
@@ -74,24 +110,44 @@ class FmuError(Exception):
         return str(self)
 
 
+def give_layer_reference(obj: object) -> None:
+    """One strong reference to ``obj`` that no Python object holds: the one the layer releases
+    although it never took it (faults 2 and 3)."""
+    _py_incref(obj)
+
+
 def pin_namespace(namespace: dict[str, Any]) -> None:
-    """Keep one more reference to the slave script's namespace; the script calls this.
+    """The slave script's namespace, on each run of the script; the script calls this.
 
     pythonfmu 0.7's FMI layer, on each instantiation, runs the script once more in the
-    module's namespace and then releases one reference to that namespace that it never
-    took: without a reference for each run the namespace is freed under the module (the
-    second instance finds ``module has no attribute 'VecuEcu'``, the process may crash).
+    module's namespace with locals of its own and then releases one reference to that
+    namespace that it never took (fault 3): that run gives it one, the import's run (globals
+    and locals the same dict, no release after it) none. Without it the namespace is freed
+    under the module (the second instance finds ``module has no attribute 'VecuEcu'``, the
+    process may crash).
     """
-    _PINNED.append(namespace)
+    caller = sys._getframe(1)  # the script's module-level frame
+    if caller.f_globals is namespace and caller.f_locals is not namespace:
+        give_layer_reference(namespace)
 
 
-def keep_on_failure(slave: Any) -> None:
-    """Keep one more reference to a slave whose FMI call is about to raise (fault 2)."""
-    _FAILED.extend((slave, slave.log_queue, type(slave)))
+def keep_on_failure(slave: GuardedSlave) -> None:
+    """A slave's FMI call is about to raise into the layer, which then releases its instance,
+    log queue and class references once more each (fault 2): one each for it to release.
+
+    An instance whose queue the layer never asked for (``_get_log_queue``, its first call
+    after constructing one) is not the layer's: nothing will be released, nothing is given.
+    """
+    queue = slave._layer_queue
+    if queue is None:
+        return
+    for obj in (slave, queue, type(slave)):
+        give_layer_reference(obj)
 
 
 def fmi_entry(method: F) -> F:
-    """A method the FMI layer calls: on any exception, ``keep_on_failure`` once per call."""
+    """A method the FMI layer calls: on any exception, ``keep_on_failure`` once per call, and
+    the slave's ``after_fatal`` (the exception is fmi2Fatal to the host)."""
 
     @functools.wraps(method)
     def call(self: Any, *args: Any) -> Any:
@@ -102,6 +158,7 @@ def fmi_entry(method: F) -> F:
             return method(self, *args)
         except BaseException:
             keep_on_failure(self)
+            self.after_fatal()
             raise
         finally:
             self._in_fmi_call = False
@@ -192,10 +249,23 @@ def _setter(name: str, kind: type) -> Callable[..., Any]:
 
 
 class GuardedSlave(pythonfmu.Fmi2Slave):
-    """``Fmi2Slave`` whose every FMI entry keeps its references when it raises (fault 2) and
-    refuses an unknown or mistyped value reference with one sentence."""
+    """``Fmi2Slave`` whose every FMI entry gives the layer the references it releases when the
+    entry raises (fault 2) and refuses an unknown or mistyped value reference with one
+    sentence."""
 
     _in_fmi_call = False
+    _layer_queue: list[Any] | None = None  # the log queue the layer holds (pMessages_)
+
+    def _get_log_queue(self) -> list[Any]:
+        # the layer's first call on an instance it constructed (also after fmi2Reset): what
+        # this returns is the pMessages_ it releases on a failing call
+        queue = super()._get_log_queue()
+        self._layer_queue = queue
+        return queue
+
+    def after_fatal(self) -> None:
+        """An FMI call is about to fail with fmi2Fatal: after it the host may only free the
+        instance (FMI 2.0), never terminate it; a slave releases here what terminate would."""
 
     get_real = _getter("get_real", Real)
     get_integer = _getter("get_integer", Integer)

@@ -406,3 +406,9 @@ class EcuSlave(GuardedSlave):
         if self.bus is not None:
             self.bus.shutdown()
             self.bus = None
+
+    def after_fatal(self) -> None:
+        # freeInstance alone may follow (no terminate): shut down, or python-can logs "not
+        # properly shut down" when the freed instance goes; kept, for a host that steps on
+        if self.bus is not None:
+            self.bus.shutdown()

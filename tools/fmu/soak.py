@@ -150,11 +150,13 @@ def _env() -> dict[str, str]:
     return env
 
 
-def run_host(host: str, fmu: str | Path, timeout: float = TIMEOUT_S) -> dict[str, Any]:
-    """One child process hosting the FMU; always waited for, killed past ``timeout``."""
-    cmd = [sys.executable, "-m", "tools.fmu.soak", "--child", host, str(fmu)]
-    t0 = time.monotonic()
-    proc = subprocess.Popen(cmd, cwd=ROOT, env=_env(), stdout=subprocess.PIPE,
+def run_child(
+    cmd: list[str], timeout: float, env: dict[str, str] | None = None
+) -> tuple[int | str, str, str]:
+    """``cmd`` in a child process in the source tree (``env``: default this one's, with the
+    tree on PYTHONPATH): its exit code (a signal negative, or "timeout"), stdout and stderr.
+    Always waited for; killed past ``timeout`` or when the caller is interrupted."""
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env or _env(), stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)  # fmt: skip
     try:
         out, err = proc.communicate(timeout=timeout)
@@ -167,8 +169,21 @@ def run_host(host: str, fmu: str | Path, timeout: float = TIMEOUT_S) -> dict[str
         if proc.poll() is None:  # an interrupt of the parent: the child never outlives it
             proc.kill()
             proc.wait()
+    return code, out, err
+
+
+def last_json(out: str) -> dict[str, Any] | None:
+    """The last line of ``out`` that is a JSON object (a child's report), or None."""
     lines = [ln for ln in out.splitlines() if ln.startswith("{")]
-    seen = json.loads(lines[-1]) if lines else None
+    return json.loads(lines[-1]) if lines else None
+
+
+def run_host(host: str, fmu: str | Path, timeout: float = TIMEOUT_S) -> dict[str, Any]:
+    """One child process hosting the FMU; always waited for, killed past ``timeout``."""
+    cmd = [sys.executable, "-m", "tools.fmu.soak", "--child", host, str(fmu)]
+    t0 = time.monotonic()
+    code, out, err = run_child(cmd, timeout)
+    seen = last_json(out)
     tail = [ln for ln in err.splitlines() if "missing input" not in ln][-8:]
     return {"exit": code, "seconds": time.monotonic() - t0, "seen": seen, "stderr": tail}
 

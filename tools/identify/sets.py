@@ -8,7 +8,15 @@ tuning has seen") are reported on ``TEST``. Both run on every CommonRoad vehicle
 
 from __future__ import annotations
 
-TRAINING: tuple[str, ...] = ("calibration_drive", "step_steer", "accel_then_brake", "ramp_steer")
+TRAINING: tuple[str, ...] = (
+    "calibration_drive",
+    "step_steer",
+    "accel_then_brake",
+    "ramp_steer",
+    # a hard straight braking (~0.85 g) with release and a second braking (issue 24: the tire
+    # model's saturation and the brake ramps; TEST's hard_braking_release is another one)
+    "hard_braking_stop",
+)
 TEST: tuple[str, ...] = (
     "paper_braking_in_turn",
     "sine_with_dwell",

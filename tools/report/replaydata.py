@@ -23,6 +23,7 @@ drawn as each stretch's worst code, its maximum).
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -130,6 +131,12 @@ class _InputReader:
         self.db = db = load_database([dbc.path(dbc.INPUTS)])
         self.wanted = {db.get_message_by_name(m).frame_id: m for m in INPUT_SIGNALS}
         self.envs = {m: Envelope(len(s), envelope.DEFAULT_BINS) for m, s in INPUT_SIGNALS.items()}
+        # per message, per signal: (scale, offset, its invalid raw or None): a sender's "value
+        # unknown" is a gap in the curve, not its raw scaled (65535 -> 655.35 rad/s spikes)
+        self.scaling = {
+            m: [_scaling(db.get_message_by_name(m).get_signal_by_name(s)) for s in sigs]
+            for m, sigs in INPUT_SIGNALS.items()
+        }
         self.pending: dict[str, tuple[list[float], list[list[float]]]] = {
             m: ([], []) for m in INPUT_SIGNALS
         }
@@ -145,12 +152,21 @@ class _InputReader:
             if name is None:
                 continue
             try:
-                values = self.db.decode_message(msg.arbitration_id, msg.data, decode_choices=False)
+                raw = self.db.decode_message(
+                    msg.arbitration_id, msg.data, decode_choices=False, scaling=False
+                )
             except Exception:  # a short or odd frame is skipped, not fatal
                 continue
             ts, rows = self.pending[name]
             ts.append(msg.timestamp - t0 + self.t_first)
-            rows.append([float(values[s]) for s in INPUT_SIGNALS[name]])
+            rows.append(
+                [
+                    math.nan if raw[s] == inv else raw[s] * scale + offset
+                    for s, (scale, offset, inv) in zip(
+                        INPUT_SIGNALS[name], self.scaling[name], strict=True
+                    )
+                ]
+            )
             if len(ts) == FRAME_BLOCK:
                 self._flush(name)
                 if progress and total:
@@ -173,6 +189,13 @@ class _InputReader:
                     unit = self.db.get_message_by_name(m).get_signal_by_name(sig).unit or ""
                     out[sig] = InputCurve(self.envs[m], j, unit)
         return out
+
+
+def _scaling(sig) -> tuple[float, float, int | None]:
+    """(scale, offset, invalid raw or None) of a cantools signal of our input DBC."""
+    attrs = getattr(getattr(sig, "dbc", None), "attributes", None) or {}
+    inv = attrs["InvalidRaw"].value if "InvalidRaw" in attrs else None
+    return float(sig.scale), float(sig.offset), None if inv is None else int(inv)
 
 
 def _estimates(path: Path, progress: Callable[[float], None] | None) -> tuple[list[str], dict]:
