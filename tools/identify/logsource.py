@@ -50,12 +50,14 @@ def read_log_table(path: str | Path, duration: float | None = None) -> RunTable:
     dec = CycleDecoder()
     rows = RowBlocks(1 + N_MEAS + T.N_TRUTH)
     cycles = continuous_cycles(frames, f"the log {path}", NEEDS_CONTINUOUS)
+    # warnings are said once the log is found usable: a log refused says one sentence only
+    warnings: list[tuple] = []
     for k, t_ns, group in cycles:
         if k > last:
             if duration is None or duration > MAX_LOG_S:
-                log.warning("the log %s is longer than %g s: identification reads its first "
-                            "%g s (cycles 0 to %d); cut it or give --duration", path,
-                            MAX_LOG_S, MAX_LOG_S, last)  # fmt: skip
+                warnings.append(("the log %s is longer than %g s: identification reads its "
+                                 "first %g s (cycles 0 to %d); cut it or give --duration", path,
+                                 MAX_LOG_S, MAX_LOG_S, last))  # fmt: skip
             break
         for msg in group:
             dec.take(msg)
@@ -67,7 +69,7 @@ def read_log_table(path: str | Path, duration: float | None = None) -> RunTable:
         raise UserError(f"the log {path} holds no CAN frames")
     cut = frames.truncated()
     if cut:
-        log.warning("the log %s is truncated (%s): read up to its cut", path, cut)
+        warnings.append(("the log %s is truncated (%s): read up to its cut", path, cut))
     if not dec.saw_inputs:
         raise UserError(f"the log {path} has no input frames of vecu_inputs.dbc; not our bus")
     missing = dec.missing_truth()
@@ -80,6 +82,8 @@ def read_log_table(path: str | Path, duration: float | None = None) -> RunTable:
             f"the log {path} lacks the truth frames {', '.join(missing)} that identification "
             "needs; record it again with this version of vecu run"
         )
+    for w in warnings:
+        log.warning(*w)
     a = rows.array()
     parts = (0, slice(1, 1 + N_MEAS), slice(1 + N_MEAS, None))
     t, meas, truth = (np.ascontiguousarray(a[:, s]) for s in parts)

@@ -110,9 +110,10 @@ def read_own_log(path: str | Path, duration: float | None = None) -> DriveTable:
     dec = CycleDecoder()
     rows = RowBlocks(1 + N_MEAS)
     cycles = continuous_cycles(frames, f"the log {path}", "a drive must be continuous")
+    cut_at = None  # said once the log is found usable: a log refused says one sentence only
     for k, t_ns, group in cycles:
         if k > last:
-            _said_cut(path, duration, f"cycles 0 to {last}")
+            cut_at = f"cycles 0 to {last}"
             break
         for msg in group:
             if not msg.is_extended_id and not msg.is_error_frame and msg.arbitration_id in keep:
@@ -125,6 +126,8 @@ def read_own_log(path: str | Path, duration: float | None = None) -> DriveTable:
             f"the log {path} has no input frames of vecu_inputs.dbc; not our bus "
             "(give --dbc and --mapping for another car's log)"
         )
+    if cut_at is not None:
+        _said_cut(path, duration, cut_at)
     _said_truncated(path, frames)
     a = rows.array()
     m = a[:, 1:]
@@ -172,9 +175,6 @@ def read_foreign_log(
             f"no frame of the log {path} has a timestamp that is a time (NaN or inf); "
             "record it with timestamps"
         )
-    if bounded.cut:
-        _said_cut(path, duration, bounded.cut)
-    _said_truncated(path, frames)
     v = s.values
     ref = None
     if reference is not None:
@@ -184,6 +184,9 @@ def read_foreign_log(
                 "the mapping converts to m/s; give its unit in the mapping"
             )
         ref = np.abs(v[reference])
+    if bounded.cut:  # (said once the log is found usable: a refusal is one sentence)
+        _said_cut(path, duration, bounded.cut)
+    _said_truncated(path, frames)
     t = s.t.copy()
     return DriveTable(
         name=path.stem,
