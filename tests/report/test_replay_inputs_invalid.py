@@ -14,6 +14,7 @@ import pytest
 
 import dbc
 from ecu.com.codec import load_database
+from plant.contract.dbcfile import attribute
 from tests.robustness.synthreplay import replay_folder
 from tools.report.replaydata import INPUT_SIGNALS, load_replay
 
@@ -24,8 +25,8 @@ def db():
 
 
 def _invalid_raw(sig) -> int | None:
-    attrs = sig.dbc.attributes if sig.dbc else {}
-    return int(attrs["InvalidRaw"].value) if "InvalidRaw" in attrs else None
+    inv = attribute(sig, "InvalidRaw")
+    return None if inv is None else int(inv)
 
 
 def _frames(db, n: int, invalid_at: dict[str, set[int]]) -> list[str]:

@@ -32,6 +32,7 @@ import numpy as np
 
 import dbc
 from ecu.com.codec import load_database
+from plant.contract.dbcfile import attribute
 from tools.errors import UserError
 from tools.fileio import read_text
 from tools.inspect.logio import line_count, read_log
@@ -193,8 +194,7 @@ class _InputReader:
 
 def _scaling(sig) -> tuple[float, float, int | None]:
     """(scale, offset, invalid raw or None) of a cantools signal of our input DBC."""
-    attrs = getattr(getattr(sig, "dbc", None), "attributes", None) or {}
-    inv = attrs["InvalidRaw"].value if "InvalidRaw" in attrs else None
+    inv = attribute(sig, "InvalidRaw")
     return float(sig.scale), float(sig.offset), None if inv is None else int(inv)
 
 
