@@ -71,14 +71,17 @@ def drives(tmp_path_factory) -> dict[str, Path]:
         log = d / f"{name}.log"
         EmbeddedRun("calibration_drive", vehicle=2, sensors=sensors, log_path=log).run()
         out[name] = log
+    out["firm"] = d / "firm.log"  # the recommended drive's firm straight braking (0.85 g)
+    EmbeddedRun("hard_braking_stop", vehicle=2, sensors="realistic", log_path=out["firm"]).run()
     (d / "sheet.toml").write_text(SHEET.format(h=0.63, tr=1.364))
     out["sheet"] = d / "sheet.toml"
     return out
 
 
 def _identify(drives, log, out: Path, *extra: str) -> int:
+    logs = [str(x) for x in (log if isinstance(log, tuple) else (log,))]
     return main(
-        ["identify", "--drive", str(log), "--sheet", str(drives["sheet"]), "-o", str(out), *extra]
+        ["identify", "--drive", *logs, "--sheet", str(drives["sheet"]), "-o", str(out), *extra]
     )
 
 
@@ -86,9 +89,13 @@ def _identify(drives, log, out: Path, *extra: str) -> int:
 def results(drives, tmp_path_factory) -> dict[str, dict]:
     d = tmp_path_factory.mktemp("out")
     res = {}
-    for name in ("plain", "faulty"):
+    for name, log in (
+        ("plain", drives["plain"]),
+        ("faulty", drives["faulty"]),
+        ("firm", (drives["plain"], drives["firm"])),
+    ):
         out = d / f"{name}.toml"
-        assert _identify(drives, drives[name], out) == 0
+        assert _identify(drives, log, out) == 0
         res[name] = json.loads(out.with_name(f"{name}.identify.json").read_text())
         res[name]["file"] = out
     return res
@@ -202,6 +209,33 @@ def test_drive_fitted_values_are_recovered(results):
     for key in ("stiffness_x", "stiffness_y"):
         v = plain[f"estimator.tire.{key}"]["value"]
         assert abs(v / TRUTH["tire"][key] - 1) < 0.25, (key, v)
+
+
+def test_a_firm_braking_gives_the_tire_curve_and_the_hard_braking(results):
+    """With the firm straight braking (0.85 g, the recommended drive's) the longitudinal
+    tire curve comes from the drive; without it from the prior, and the output says what to
+    drive. On the hard straight braking with release (a test scenario, 0.75 g, never
+    identified on), vehicle 2: before the curve was fitted the drive-calibrated ekf's Vx was
+    0.22 m/s off (the prior's curve beyond 0.3 g), 5.5x the truth-calibrated ekf's and 3x the
+    paper's; now within 1.5x the truth-calibrated one and ahead of the paper."""
+    from tools.bench.multimode import run_modes
+
+    firm, plain = results["firm"], results["plain"]
+    for key in ("peak_x", "shape_x", "curvature_x", "stiffness_x"):
+        got = firm["parameters"][f"estimator.tire.{key}"]
+        assert got["source"] == "drive" and got["sigma"] > 0, (key, got)
+    assert plain["parameters"]["estimator.tire.peak_x"]["source"] == "prior"
+    assert any("brake firmly once" in x for x in plain["lacks"]), plain["lacks"]
+    assert not any("brake firmly once" in x for x in firm["lacks"]), firm["lacks"]
+
+    def vx(params: str, mode: str = "ekf") -> float:
+        res = run_modes("hard_braking_release", 2, "realistic", 0, (mode,), params=params)
+        return res[mode]["metrics"]["vx_max_abs_err"]
+
+    got, without = vx(str(firm["file"])), vx(str(plain["file"]))
+    truth, paper = vx("cr_vehicle2"), vx("cr_vehicle2", "paper")
+    assert got < 1.5 * truth and got < paper, (got, truth, paper)
+    assert got < 0.5 * without, (got, without)
 
 
 @pytest.mark.parametrize(

@@ -2,7 +2,8 @@
 
 ``calibrate(drives, sheet)`` runs ``kinematics.fit_straight`` (radii, gyro and ay offsets),
 ``lateral.fit_lateral`` (cornering stiffness and dVy/dt), ``tilt.fit_tilt`` (pitch, ABS age,
-roll, imu_gravity) and ``slip.fit_slip`` (slip stiffness, brake balance), then fills what the
+roll, imu_gravity), ``slip.fit_slip`` (slip stiffness, brake balance) and ``curve.fit_curve``
+(the longitudinal tire curve, where the drive brakes firmly), then fills what the
 drive could not show from the sheet and the priors (``priors``). Each value is a ``Param``:
 where it came from ("drive", "sheet" or "prior"), its uncertainty (1 sigma, in its unit; NaN
 where none can be stated) and a note. ``lacks`` says what the drive did not hold and what to
@@ -18,10 +19,11 @@ import numpy as np
 
 from tools.errors import UserError
 from tools.identify.drive import priors
+from tools.identify.drive.curve import MU_FIRM, PRIOR_SIGMA, UNITS, CurveFit, fit_curve
 from tools.identify.drive.kinematics import StraightFit, fit_straight, prepare
 from tools.identify.drive.lateral import MIN_AY, LateralFit, fit_lateral
 from tools.identify.drive.sheet import Sheet
-from tools.identify.drive.slip import A_MIN, SlipFit, fit_slip
+from tools.identify.drive.slip import A_LINEAR, A_MIN, AxleRows, SlipFit, axle_rows, fit_slip
 from tools.identify.drive.source import CYCLE_S, DriveTable
 from tools.identify.drive.tilt import TiltFit, fit_tilt
 
@@ -47,6 +49,8 @@ class Calibration:
     lateral: LateralFit
     tilt: TiltFit
     slip: SlipFit
+    rows: AxleRows  # the straight braking and drive rows the slip and curve fits read
+    curve: CurveFit
     seconds: float  # [s] moving rows
     lacks: list[str] = field(default_factory=list)
     drives: list[str] = field(default_factory=list)
@@ -64,8 +68,13 @@ def calibrate(drives: Sequence[DriveTable], sheet: Sheet) -> Calibration:
         )
     lat = fit_lateral(preps, sheet)
     tilt = fit_tilt(preps, lat.dvy, st.ay_offset if st.ay_offset is not None else 0.0)
-    slip = fit_slip(preps, sheet, tilt)
-    cal = Calibration(sheet, {}, st, lat, tilt, slip, seconds, drives=[d.name for d in drives])
+    rows = axle_rows(preps, sheet, tilt)
+    slip = fit_slip(rows)
+    balance = slip.balance.value if slip.balance.value is not None else PRIOR_BALANCE
+    curve = fit_curve(rows, balance, float(priors.static_loads(sheet).mean()))
+    cal = Calibration(
+        sheet, {}, st, lat, tilt, slip, rows, curve, seconds, drives=[d.name for d in drives]
+    )
     _sheet_params(cal)
     _drive_params(cal)
     return cal
@@ -177,12 +186,28 @@ def _drive_params(cal: Calibration) -> None:
             f"no braking or drive above {A_MIN:g} m/s^2: slip stiffness from the "
             "prior; brake and accelerate firmly (0.2-0.3 g) on a straight"
         )
+    cv = cal.curve
     fitted: dict[str, float] = {}
     if ky is not None:
         fitted["stiffness_y"] = ky
     if kx.value is not None:
         fitted["stiffness_x"] = kx.value
+    if cv.values is not None:
+        fitted |= cv.values
+    else:
+        lacks.append(
+            f"no straight braking with a tire beyond {MU_FIRM:g} of its load "
+            f"({cv.firm_rows} rows): the longitudinal tire curve's shape and friction peak "
+            "from the prior; brake firmly once on a dry straight (0.8 g from 100 km/h, as "
+            "the plant's hard_braking_stop scenario)"
+        )
     tire = priors.tire_coefficients(s, fitted)
+    peak = (
+        f"friction peak {tire['peak_x']:.2f} from the drive (to |mu| {cv.mu_max:.2f}), "
+        f"{tire['peak_y']:g} lateral (prior)"
+        if cv.values is not None
+        else f"friction peak {tire['peak_x']:g} / {tire['peak_y']:g} (the drive never reaches it)"
+    )
     put(
         "estimator.tire",
         Param(
@@ -190,8 +215,7 @@ def _drive_params(cal: Calibration) -> None:
             "prior",
             note=(
                 "generic passenger-car shape on dry asphalt (tools/identify/drive/priors.py), "
-                "friction "
-                f"peak {tire['peak_x']:g} / {tire['peak_y']:g} (the drive never reaches it)"
+                + peak
             ),
         ),
     )
@@ -214,17 +238,30 @@ def _drive_params(cal: Calibration) -> None:
             "estimator.tire.stiffness_y",
             Param(tire["stiffness_y"], "prior", tire["stiffness_y"] * priors.TIRE_PRIOR_SHARE),
         )
-    if kx.value is not None:
-        how = "driven axle against the free one" if kx is slip.drive else "braking slips"
-        put(
-            "estimator.tire.stiffness_x",
-            Param(kx.value, "drive", kx.sigma, f"[1/unit slip] {how}, {kx.rows} rows"),
-        )
+    if cv.values is not None:
+        for key, value in cv.values.items():
+            put(
+                f"estimator.tire.{key}",
+                Param(
+                    value,
+                    "drive",
+                    cv.sigmas[key],
+                    f"{UNITS[key]} pure-slip curve, MAP fit on {cv.rows} straight braking and "
+                    f"drive rows ({cv.firm_rows} beyond |mu| {MU_FIRM:g}, RMS {cv.rms:.3f}) "
+                    "with the prior",
+                ),
+            )
     else:
-        put(
-            "estimator.tire.stiffness_x",
-            Param(tire["stiffness_x"], "prior", tire["stiffness_x"] * priors.TIRE_PRIOR_SHARE),
-        )
+        for key in ("peak_x", "shape_x", "curvature_x"):
+            note = f"{UNITS[key]} no firm straight braking in the drive"
+            put(f"estimator.tire.{key}", Param(tire[key], "prior", PRIOR_SIGMA[key], note))
+        if kx.value is not None:
+            how = "driven axle against the free one" if kx is slip.drive else "braking slips"
+            note = f"[1/unit slip] {how}, {kx.rows} rows"
+            put("estimator.tire.stiffness_x", Param(kx.value, "drive", kx.sigma, note))
+        else:
+            sigma = tire["stiffness_x"] * priors.TIRE_PRIOR_SHARE
+            put("estimator.tire.stiffness_x", Param(tire["stiffness_x"], "prior", sigma))
     put(
         "estimator.tire.camber_roll",
         Param(
@@ -245,7 +282,7 @@ def _drive_params(cal: Calibration) -> None:
                 b.sigma,
                 (
                     f"[-] the axles' slips while braking ({b.rows} rows, to "
-                    f"{slip.max_decel:.1f} m/s^2)"
+                    f"{min(slip.max_decel, A_LINEAR):.1f} m/s^2)"
                 ),
             ),
         )

@@ -31,20 +31,25 @@ From the drive's sensors alone (wheel speeds, IMU, steering; truth frames in a l
 bus are never read): relative rolling radii (absolute against the sheet's speed_reference if
 mapped, else the sheet's tire size), the gyro and ay offsets, whether the IMU reads gravity,
 the roll and pitch gradients, the ABS frames' age, the cornering stiffness (yaw response),
-the slip stiffness and the brake balance (axle slips). From the sheet and stated priors: the
-geometry, the load model (M h / L, M h / track, front roll-stiffness share 0.55), the tire
-shape and friction peak. Every key of car.toml says drive / sheet / prior with its 1-sigma
+the slip stiffness and the brake balance (axle slips), the longitudinal tire curve and its
+friction peak (a firm braking's slips). From the sheet and stated priors: the geometry, the
+load model (M h / L, M h / track, front roll-stiffness share 0.55), the lateral tire shape
+and friction peak. Every key of car.toml says drive / sheet / prior with its 1-sigma
 uncertainty and what the drive lacked; car.identify.json holds the same. A drive that
 contradicts the sheet (track, radius, stiffness per load outside the passenger-tire range,
 an implausible CG height) exits 1 unless --accept-mismatch. The mass and the CG height are
 not observable from these sensors: get them right on the sheet.
 
-The calibration drive (the plant's `calibration_drive` scenario, 14 s, is the minimum):
+The calibration drive (the plant's `calibration_drive` and `hard_braking_stop` scenarios,
+14 s and 6.5 s, are the minimum):
   1. 10 s straight at a steady 50-100 km/h (radii, offsets; standstill 5 s first is better);
   2. two firm brake pulses, 0.15-0.3 g, straight (brake balance, slip stiffness, pitch);
   3. two throttle pulses from 60 km/h, 0.15-0.2 g (slip stiffness, ABS age, pitch);
   4. steering sweeps left and right at 60-80 km/h to 0.4-0.7 g, or a 0.4 g circle both
-     ways (cornering stiffness, roll); one throttle and one brake pulse in the bend.
+     ways (cornering stiffness, roll); one throttle and one brake pulse in the bend;
+  5. one firm straight braking, 0.8 g from 100 km/h, then throttle (the tire's curve to
+     its knee, which hard braking needs; the plant's `hard_braking_stop` scenario); a second
+     log is fine: give both to --drive.
   A longer drive (2-5 minutes of the same) narrows every uncertainty. Drive on a dry, flat
   road (a grade reads as an ax offset).
 At most 10 minutes of each log are read (or --duration): a longer log is cut with a

@@ -54,13 +54,19 @@ def _line(key: str, p: Param) -> str:
     return f"{key} = {_value(p.value)}  # {_comment(p)}"
 
 
+def _tire_keys(g: dict[str, Param]) -> list[str]:
+    """The [estimator.tire] keys with a parameter of their own (source, sigma, note)."""
+    return [k for k, *_ in TIRE_KEYS if f"estimator.tire.{k}" in g]
+
+
 def _estimator(cal: Calibration, source: str) -> tuple[dict, dict[str, str]]:
     g = cal.params
     susp_keys = [
         f"{a}_{k}" for a in ("roll", "pitch") for k in ("frequency", "damping", "gradient")
     ]
     tire = dict(g["estimator.tire"].value)  # type: ignore[arg-type]
-    for k in ("stiffness_x", "stiffness_y"):
+    own = _tire_keys(g)
+    for k in own:
         tire[k] = float(g[f"estimator.tire.{k}"].value)  # type: ignore[arg-type]
     loads = g["estimator.loads"].value
     table: dict = {
@@ -94,7 +100,7 @@ def _estimator(cal: Calibration, source: str) -> tuple[dict, dict[str, str]]:
     comments["estimator.suspension.heave_damping"] = "prior: the schema's default [-]"
     comments["estimator.loads"] = _comment(g["estimator.loads"])
     comments["estimator.tire"] = _comment(g["estimator.tire"])
-    for k in ("stiffness_x", "stiffness_y"):
+    for k in own:
         comments[f"estimator.tire.{k}"] = _comment(g[f"estimator.tire.{k}"])
     comments["estimator.noise"] = "not identified: the tuned defaults of ecu/observer/ekf_params.py"
     comments["estimator.learning"] = "not identified: the defaults of ecu/observer/ekf_params.py"

@@ -11,9 +11,10 @@ ax, ay the kinematic accelerations of the CG [m/s^2], g [m/s^2], k [rad per m/s^
 [rad/s], zeta [-], b the offsets [m/s^2]. Without truth the kinematics come from the wheels:
 
     ax = dV/dt at t + age   V the mean speed of the axle without drive (``kinematics``:
-                            ``dfree``) on the rows without braking (ax_m > ``NO_BRAKE``),
-                            where it rolls free: a braked or driven wheel's slip builds up
-                            and decays with the torque, and its dV/dt is metres per second
+                            ``dfree``) on the rows without braking (ax_m > ``NO_BRAKE``,
+                            ``SETTLE`` after the last braking row), where it rolls
+                            free: a braked or driven wheel's slip builds up and decays
+                            with the torque, and its dV/dt is metres per second
                             squared off for 0.1-0.3 s; the ABS speed of a frame is the
                             speed ``age`` [s] before its instant (abs_age)
     ay = r V + dVy/dt       r the gyro minus its offset; dVy/dt from the lateral model
@@ -51,6 +52,8 @@ WARMUP = 50  # [cycles] not scored at the start of a drive (the filter starts at
 K_MAX = 0.03  # [rad per m/s^2] a soft car's roll gradient (1.7 deg per m/s^2) at most
 K_MIN = 0.002  # [rad per m/s^2] below on both axes: the IMU does not read gravity
 NO_BRAKE = -0.2  # [m/s^2] rows of the pitch and age fit: ax_m above
+SETTLE = 30  # [cycles] and this long after the last braking row
+RESOLVED = 0.02  # [-] the drive's dynamics must fit the residual this much better than the prior's
 MIN_STD = 0.5  # [m/s^2] RMS acceleration needed on the axis
 EFFECTIVE = 20  # [cycles] correlation time of the residual (uncertainty of a gradient)
 # prior: (frequency [rad/s], damping [-], gradient [rad per m/s^2]) of a passenger car
@@ -135,9 +138,18 @@ def _prior(axis: str, note: str) -> AxisFit:
     return AxisFit(w, z, k, k, 0.0, float("nan"), 0, "prior", note)
 
 
+def _rolling_free(p: Prepared) -> np.ndarray:
+    """Rows without braking (ax_m > ``NO_BRAKE``) and at least ``SETTLE`` after one: a
+    released wheel's slip decays over 0.1-0.3 s (from a firm braking's 3-5 % on the front
+    axle that is 0.5-1 m/s of speed), and its dV/dt meanwhile is not the car's."""
+    braking = p.ax <= NO_BRAKE
+    recent = np.convolve(braking.astype(float), np.ones(SETTLE + 1), mode="full")[: braking.size]
+    return ~braking & (recent == 0.0)
+
+
 def fit_pitch_age(preps: Sequence[Prepared]) -> tuple[AxisFit, float | None, float]:
     """(pitch axis, abs_age [s] or None, its uncertainty [s])."""
-    masks = [m & (p.ax > NO_BRAKE) for m, p in zip(_masks(preps), preps, strict=True)]
+    masks = [m & _rolling_free(p) for m, p in zip(_masks(preps), preps, strict=True)]
     n = int(sum(int(m.sum()) for m in masks))
     axs = np.concatenate([p.dfree[m] for p, m in zip(preps, masks, strict=True)]) if n else []
     if n < 200 or float(np.std(axs)) < MIN_STD:
@@ -184,7 +196,10 @@ def fit_roll(
 
 def _axis(axis: str, us, ys, masks, n: int, offset: float) -> AxisFit:
     """The grid fit of one axis; an optimum on the grid's edge (the dynamics not seen in the
-    drive) keeps the prior's frequency and damping and fits the gradient alone."""
+    drive), or one that fits the residual less than ``RESOLVED`` better than the prior's
+    frequency and damping (a flat optimum: a firm braking's pitch found 5 rad/s and 0.7 on
+    vehicle 2 where the truth is 9.1 and 0.32, 0.2 % better than the prior's 10 and 0.4),
+    keeps the prior's and fits the gradient alone."""
     w, z, (rms, gain, b, sg), edge = _grid(us, ys, masks)
     if gain / G > K_MAX:  # no passenger car tilts that far: the fit read something else
         why = (
@@ -193,10 +208,19 @@ def _axis(axis: str, us, ys, masks, n: int, offset: float) -> AxisFit:
         )
         return _prior(axis, why)
     note = ""
+    wp, zp, _k = PRIOR[axis]
+    at_prior = _node(us, ys, masks, wp, zp)
     if edge:
-        w, z, _k = PRIOR[axis]
-        rms, gain, b, sg = _node(us, ys, masks, w, z)
         note = "its dynamics not seen in the drive (optimum on the grid's edge): from the prior"
+    elif at_prior[0] < rms * (1.0 + RESOLVED):
+        note = (
+            "its dynamics not resolved by the drive (the prior's fit the residual within "
+            f"{at_prior[0] / rms - 1.0:.1%} of the best node's {w:g} rad/s, {z:.2f}): "
+            "from the prior"
+        )
+    if note:
+        w, z = wp, zp
+        rms, gain, b, sg = at_prior
     return AxisFit(w, z, gain / G, sg / G, b + offset, rms, n, "drive", note)
 
 
