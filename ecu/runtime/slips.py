@@ -12,6 +12,13 @@ Fx / (stiffness Fz), the small-slip limit, with the paper's tire coefficients. T
 matters where a wheel works hard: measured, accelerating in a turn (vehicle 1, front drive,
 fault-free), the inner front wheel's slip grew faster than the linear law says and its
 left/right residual reached 104 % of the limit (a false WS_FAULT_FL).
+
+The loads take the accelerometers as a body-fixed IMU reads them, tilt's gravity included
+(the wheel loads' height, ``P_H``, is identified on such readings): a levelled IMU's
+(``imu_gravity = false``) ax and ay are scaled up by the quasi-static tilt, 1 + g k. Without
+that, the same acceleration in a turn with a levelled IMU named the FL wheel for 2.6 s (the
+inner front wheel's expected slip came out too small, its mild-driving residual 0.0085
+against the 0.0045 limit; 0.0015 now, -0.0012 with a body-fixed IMU).
 """
 
 from __future__ import annotations
@@ -23,7 +30,10 @@ from ecu.observer import slots as ob
 from ecu.observer.ekf_params import (
     P_K_BBAL,
     P_K_DSPLIT,
+    P_K_GRAV,
     P_K_PRESENT,
+    P_KS_PITCH_GRAD,
+    P_KS_ROLL_GRAD,
     P_KT_CURV_X,
     P_KT_LOAD_PEAK_X,
     P_KT_NOMINAL_LOAD,
@@ -32,7 +42,7 @@ from ecu.observer.ekf_params import (
     P_KT_STIFF_X,
 )
 from ecu.observer.model import wheel_load
-from ecu.observer.params import P_C1, P_C2, P_C3, P_H, P_LF, P_LR, P_M
+from ecu.observer.params import P_C1, P_C2, P_C3, P_G, P_H, P_LF, P_LR, P_M
 
 
 @kernel
@@ -75,7 +85,13 @@ def expected_slips(u, p, out) -> float:
 
     Returns the smallest wheel load as a share of its static load (quasi-static, eq. 16).
     """
-    ax = u[ob.AX]
+    ax, ay = u[ob.AX], u[ob.AY]
+    if p[P_K_PRESENT] == 1.0 and p[P_K_GRAV] == 0.0:
+        # a levelled IMU: read as a body-fixed one would in the quasi-static state (the
+        # tilt's gravity added, ay_m = ay (1 + g k_r), ax_m = ax (1 + g k_p)), which is what
+        # the wheel loads' height was identified on
+        ax *= 1.0 + p[P_G] * p[P_KS_PITCH_GRAD]
+        ay *= 1.0 + p[P_G] * p[P_KS_ROLL_GRAD]
     if p[P_K_PRESENT] == 1.0:
         front = p[P_K_BBAL] if ax < 0.0 else p[P_K_DSPLIT]
     else:
@@ -85,7 +101,7 @@ def expected_slips(u, p, out) -> float:
     for k in range(4):
         share = front if k < 2 else 1.0 - front
         fx = 0.5 * share * p[P_M] * ax
-        fz = wheel_load(p, k, ax, u[ob.AY], share_f, p[P_H])
+        fz = wheel_load(p, k, ax, ay, share_f, p[P_H])
         fz0 = wheel_load(p, k, 0.0, 0.0, share_f, p[P_H])
         least = min(least, fz / fz0)
         if p[P_K_PRESENT] == 1.0:

@@ -34,7 +34,7 @@ from ecu.runtime.iomap import (
 )
 from ecu.runtime.quality import Q_DEGRADED, Q_INVALID, Q_VALID
 from ecu.runtime.slots import C_GYRO_SCALE, C_XFLAGS
-from plant.sensors.config import PRESETS
+from plant.sensors.config import PRESETS, SensorConfig
 from plant.sensors.faults import SensorFault
 from tests.integrity.runs import record
 from tools.embedded import EmbeddedRun
@@ -55,13 +55,14 @@ class Rec:
         duration: float = 6.0,
         scenario: str = "paper_braking_in_turn",
         vehicle: int = 2,
-        preset: str = "realistic",
+        preset: str | SensorConfig = "realistic",
     ):
+        base = PRESETS[preset]() if isinstance(preset, str) else preset
         run = EmbeddedRun(
             scenario,
             mode=MODES[mode],
             vehicle=vehicle,
-            sensors=dataclasses.replace(PRESETS[preset](), faults=faults),
+            sensors=dataclasses.replace(base, faults=faults),
             duration=duration,
         )
         rows: list[list[float]] = []
@@ -313,3 +314,24 @@ def test_an_imu_that_reads_no_gravity_is_no_wheel_scale_fault(mode):
     rec = Rec(mode, (), duration=8.0, preset="ideal")
     assert not rec.fault.any(), "a fault-free car with ideal sensors flagged a sensor"
     assert not (rec.q[rec.t > 1.0, QI_VX] == Q_INVALID).any()
+
+
+def _levelled() -> SensorConfig:
+    """Realistic sensors with a levelled (gravity-compensated) IMU."""
+    real = SensorConfig.realistic()
+    return dataclasses.replace(real, imu=dataclasses.replace(real.imu, gravity=False))
+
+
+@pytest.mark.parametrize("sensors", ["ideal", "levelled"])
+@pytest.mark.parametrize("mode", MODES)
+def test_a_levelled_imu_on_a_driven_turn_flags_nothing(mode, sensors):
+    """Vehicle 1's acceleration in a turn (front drive, the inner front wheel slipping) with an
+    IMU that reads no tilt's gravity (the ideal preset's, or a compensated one; the ECU is
+    told so): the wheels' expected slips took its ay as it came, while the wheel loads'
+    height was identified on a body-fixed IMU's readings (ay (1 + g k_r) in a steady turn).
+    The inner front wheel's expected slip came out too small, and FL was named for 2.6 s
+    (39 % of the cycles INVALID, Fx 0.084-0.089, torque RMS 33-36 N m)."""
+    preset = _levelled() if sensors == "levelled" else sensors
+    rec = Rec(mode, (), duration=7.0, scenario="accel_in_turn", vehicle=1, preset=preset)
+    assert not rec.fault.any(), "a fault-free car with a levelled IMU flagged a sensor"
+    assert (rec.q[rec.t > 1.0] != Q_INVALID).all()
