@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from tests.runtime.procgroup import end, start
-from tools.replay.runner import Replayer
+from tools.replay.batch import BatchLoop
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -120,7 +120,7 @@ def test_a_crash_leaves_the_previous_run_intact(fixcar, capsys, monkeypatch):
     def boom(self, k_end):
         raise RuntimeError("simulated crash")
 
-    monkeypatch.setattr(Replayer, "_run_block", boom)
+    monkeypatch.setattr(BatchLoop, "_run_cycles", boom)  # the offline loop, mid-replay
     with pytest.raises(RuntimeError, match="simulated crash"):
         fixcar.replay(capsys)
     assert {p.name: _md5(p) for p in out.iterdir()} == before  # no half file, no partial

@@ -21,6 +21,7 @@ if TYPE_CHECKING:  # the work's modules (numba, python-can, the ECU) are importe
     from ecu.runtime.ecu import ObserverEcu
     from tools.outdir import OutputDir
     from tools.replay import runner
+    from tools.replay.logsource import LogSource
     from tools.replay.runner import ReplayResult
 
 NAME = "replay"
@@ -137,8 +138,10 @@ def run(args: argparse.Namespace) -> int:
     from tools.fileio import check_output_file, spec_file
     from tools.inspect.logio import check_readable, check_writable_format
     from tools.outdir import OutputDir
+    from tools.replay.exitgc import freeze_at_exit
     from tools.replay.setup import load_foreign
 
+    freeze_at_exit()  # the process ends without walking numba's objects (exitgc)
     check_readable(args.log)
     given = [o for o in BUS_OPTIONS if getattr(args, o.lstrip("-").replace("-", "_"), None)]
     if given and not args.realtime:  # offline, no bus is opened: the option would be ignored
@@ -172,10 +175,12 @@ def default_out(log: Path) -> Path:
 def _replay(args: argparse.Namespace, foreign, od: OutputDir, warnings: list[str]) -> int:
     from tools.busopts import open_bus
     from tools.fileio import PendingFile, json_text
-    from tools.inspect.logio import open_writer, read_log
+    from tools.inspect.logio import open_writer
     from tools.replay.candump import CandumpWriter
     from tools.replay.columns import UNITS_NAME, units_doc
     from tools.replay.convert import ForeignConverter
+    from tools.replay.logsource import LogSource
+    from tools.replay.numbagate import lean_first_load
     from tools.replay.runner import EST_KEYS
     from tools.replay.sinks import CsvSink
     from tools.replay.truth import TruthScore
@@ -186,8 +191,10 @@ def _replay(args: argparse.Namespace, foreign, od: OutputDir, warnings: list[str
     log_path = args.out_log or out / "ecu.log"
     bus = open_bus(args) if args.realtime else None
     own_log = PendingFile(args.out_log) if args.out_log is not None else None
+    frames = LogSource(args.log)
     try:
-        ecu = _ecu(args, mapping, bus)
+        with lean_first_load():  # numba's first kernel load without scipy.linalg, cffi
+            ecu = _ecu(args, mapping, bus, frames)
         conv = ForeignConverter(mapping, foreign.db, ecu.inputs) if mapping else None
         refs = list(mapping.reference) if mapping else []
         sink = CsvSink(od.pending("estimates.csv"), refs)
@@ -198,8 +205,8 @@ def _replay(args: argparse.Namespace, foreign, od: OutputDir, warnings: list[str
                        max_gap_s=args.max_gap, sink=sink, truth=truth,
                        label=f"the log {args.log}",
                        align=not args.cycles_from_first_frame)  # fmt: skip
-        ecu.warm_up()
-        frames = read_log(args.log, fast=True)  # light frames of a candump log
+        if args.realtime:  # the first deadline must not wait for a kernel (offline: no need)
+            ecu.warm_up()
         try:
             with StopFlag() as stop:
                 res = rep.run(frames, realtime=args.realtime, should_stop=stop)
@@ -239,25 +246,27 @@ STATUS_ID = 0x320  # ECU_STATUS: OBSERVER_MODE is bits 12..13 (byte 1, high nibb
 SCAN_FRAMES = 5000  # frames of an own log looked at for the recorded ECU's mode
 
 
-def _recorded_mode(log) -> str:
-    """An own log replays with the mode its ECU ran in (ECU_STATUS), else ``auto``."""
+def _recorded_mode(frames: LogSource) -> str:
+    """An own log replays with the mode its ECU ran in (the first ECU_STATUS frame of its
+    first ``SCAN_FRAMES``), else ``auto``."""
+    import numpy as np
+
     from ecu.observer import MODE_NAMES
-    from tools.inspect.logio import read_log
+    from tools.replay.frameblock import EXTENDED
 
-    for i, msg in enumerate(read_log(log)):
-        if i >= SCAN_FRAMES:
-            break
-        if msg.arbitration_id == STATUS_ID and not msg.is_extended_id and len(msg.data) >= 2:
-            code = (msg.data[1] >> 4) & 3
-            return MODE_NAMES[code] if code < len(MODE_NAMES) else "auto"
-    return "auto"
+    b = frames.head(SCAN_FRAMES)
+    hit = np.flatnonzero((b.fid == STATUS_ID) & ((b.flags & EXTENDED) == 0) & (b.length >= 2))
+    if hit.size == 0:
+        return "auto"
+    code = (int(b.data[hit[0], 1]) >> 4) & 3
+    return MODE_NAMES[code] if code < len(MODE_NAMES) else "auto"
 
 
-def _ecu(args, mapping, bus: can.BusABC | None) -> ObserverEcu:
+def _ecu(args, mapping, bus: can.BusABC | None, frames: LogSource) -> ObserverEcu:
     from ecu.runtime.ecu import ObserverEcu
     from tools.modes import resolve_mode
 
-    mode_name = args.mode or (mapping.mode if mapping else _recorded_mode(args.log))
+    mode_name = args.mode or (mapping.mode if mapping else _recorded_mode(frames))
     config = {}
     if mapping is not None and mapping.timeout_cycles is not None:
         config["G_TIMEOUT_CYCLES"] = mapping.timeout_cycles

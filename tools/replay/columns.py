@@ -24,8 +24,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from ecu.runtime import iomap as io
-from tools.embedded import ESTIMATES
-from tools.run_recorder import SIGMAS
+from tools.run_recorder import ESTIMATES, SIGMAS
 
 UNITS_NAME = "estimates.units.json"
 QUALITY_CODES = {0: "VALID", 1: "DEGRADED", 2: "INVALID"}

@@ -29,7 +29,7 @@ import numpy as np
 
 from ecu.com.codec import Codec
 from tools.errors import UserError
-from tools.replay.decode import SignalField, words
+from tools.replay.decode import SignalField, field_table, words
 from tools.replay.mapping import Mapping, Source
 
 # our input message -> (observer inputs it carries, signal of each), quality signals set to 0
@@ -76,6 +76,20 @@ class Stream:
         self.frames += 1
         self.last_t = t
 
+    def seen_many(self, t: np.ndarray) -> None:
+        """``seen`` of each time of ``t`` [s] in turn (one pass of numpy)."""
+        if t.size == 0:
+            return
+        gaps = np.diff(t)
+        if self.frames:
+            gaps = np.append(t[0] - self.last_t, gaps)
+        else:
+            self.first_t = float(t[0])
+        if gaps.size:
+            self.max_gap_s = max(self.max_gap_s, float(gaps.max()))
+        self.frames += int(t.size)
+        self.last_t = float(t[-1])
+
 
 @dataclass
 class Block:
@@ -86,6 +100,18 @@ class Block:
     values: list[list[float]]  # [input][cycle] held value (observer units), INPUTS order
     send: list[list[bool]]  # [our message][cycle]
     refs: dict[str, np.ndarray]  # reference -> held value per cycle
+
+
+@dataclass
+class ForeignTables:
+    """``ForeignConverter.tables()``: the rows ``tools.replay.feed.foreign_cycles`` reads."""
+
+    src: np.ndarray  # int64 [source, 4]: stream, bytes needed, first field, fields
+    sff: np.ndarray  # float64 [source, 2]: factor, bias (``mapping.Source``)
+    ft: np.ndarray  # int64 [field, 5] (``decode.field_table``)
+    ff: np.ndarray  # float64 [field, 2]: scale, offset
+    msgs: np.ndarray  # int64 [message, 6]: codec index, ID, first slot, slots, first q, qs
+    slots: np.ndarray  # int64 [row, 3]: input, codec slot, wheel (sent as a magnitude)
 
 
 class ForeignConverter:
@@ -117,6 +143,26 @@ class ForeignConverter:
         self.frames_used = 0
         self.frames_undecodable = 0
         self.reset()
+
+    def tables(self) -> ForeignTables:
+        """The sources and our messages as the arrays ``tools.replay.feed`` reads."""
+        fields = [f for _src, _si, fs, _nb in self._sources for f in fs]
+        ft, ff = field_table(fields)
+        src, sff, k = [], [], 0
+        for s, si, fs, nbytes in self._sources:
+            src.append((si, nbytes, k, len(fs)))
+            sff.append((s.factor, s.bias))
+            k += len(fs)
+        msgs, slots = [], []
+        for mi, fid, pairs, q in self._msgs:
+            first = len(slots)
+            slots += [(ii, slot, int(wheel)) for ii, slot, wheel in pairs]
+            slots += [(0, slot, 0) for slot in q]
+            msgs.append((mi, fid, first, len(pairs), first + len(pairs), len(q)))
+        return ForeignTables(np.array(src, np.int64).reshape(-1, 4),
+                             np.array(sff, np.float64).reshape(-1, 2), ft, ff,
+                             np.array(msgs, np.int64).reshape(-1, 6),
+                             np.array(slots, np.int64).reshape(-1, 3))  # fmt: skip
 
     def _stream(self, src: Source) -> int:
         chans = self._by_id.setdefault((src.frame_id, src.extended), {})

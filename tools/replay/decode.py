@@ -78,9 +78,8 @@ class SignalField:
             else:
                 phys = raw.view(np.float64).copy()
         elif self.signed:
-            v = raw.view(np.int64) if n == 64 else raw.astype(np.int64)
-            if n < 64:
-                v = np.where(v >= (1 << (n - 1)), v - (1 << n), v)
+            up = np.uint64(64 - n)  # sign-extended by shifts (2^63 is no int64)
+            v = (raw << up).view(np.int64) >> np.int64(64 - n)
             phys = v.astype(np.float64)
         else:
             phys = raw.astype(np.float64)
@@ -93,3 +92,13 @@ def words(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     le = rows.view("<u8").reshape(-1).astype(np.uint64)
     be = rows.view(">u8").reshape(-1).astype(np.uint64)
     return le, be
+
+
+def field_table(fields: list[SignalField]) -> tuple[np.ndarray, np.ndarray]:
+    """``fields`` as the rows the compiled decoder reads (``tools.replay.feed``): int64
+    [n, 5] (shift, length [bit], big endian, signed, float) and float64 [n, 2] (scale,
+    offset), the same numbers ``SignalField.decode`` uses."""
+    ints = np.array([(f.shift, f.length, f.big_endian, f.signed, f.is_float) for f in fields],
+                    dtype=np.int64).reshape(-1, 5)  # fmt: skip
+    floats = np.array([(f.scale, f.offset) for f in fields], dtype=np.float64).reshape(-1, 2)
+    return ints, floats

@@ -26,10 +26,15 @@ import cmath
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-import can
+import numpy as np
 
 from ecu.runtime.clock import ECU_CYCLE_NS
+from tools.replay.frameblock import EXTENDED, FrameBlock
+
+if TYPE_CHECKING:
+    import can
 
 P = ECU_CYCLE_NS  # [ns]
 LOOKAHEAD = 4000  # frames of the log's start looked at (all IDs; ~2 s of a busy car bus)
@@ -73,11 +78,8 @@ def phase_of(
     """The cycle boundary for ``frames`` (the log's first ones), from the streams the ECU
     reads: ((frame ID, extended), name[, channel]) each; a channel (None: any) keeps the
     same ID on another bus of the log out."""
-    names: dict[tuple[int, bool], tuple[str, str | None]] = {}
-    for key, name, *channel in streams:
-        names[key] = (name, channel[0] if channel else None)
-    sums: dict[str, complex] = {}
-    counts: dict[str, int] = {}
+    names = _names(streams)
+    hits = []
     for msg in frames:
         hit = names.get((msg.arbitration_id, bool(msg.is_extended_id)))
         if hit is None or not math.isfinite(msg.timestamp):
@@ -85,7 +87,49 @@ def phase_of(
         name, channel = hit
         if channel is not None and str(msg.channel) != channel:
             continue
-        angle = 2.0 * math.pi * _ns_mod(msg.timestamp) / P
+        hits.append((name, _ns_mod(msg.timestamp)))
+    return _phase(hits)
+
+
+def phase_of_block(frames: FrameBlock, streams: Sequence, channel_names: Sequence[str]):
+    """``phase_of`` of the frames of a ``FrameBlock`` (``channel_names``: its channels'),
+    the same hits in the same order, their times modulo P found in one pass of numpy."""
+    names = _names(streams)
+    ext = (frames.flags & EXTENDED) != 0
+    fin = np.isfinite(frames.ts)
+    mods = np.zeros(frames.n, np.int64)  # as _ns_mod: whole microseconds, then ns mod P
+    us = frames.ts * 1e6
+    small = fin & (np.abs(us) < 2.0**52)  # int64 ns; beyond (absurd stamps) Python's ints
+    mods[small] = (np.rint(us[small]).astype(np.int64) * 1000) % P
+    for i in np.flatnonzero(fin & ~small).tolist():
+        mods[i] = _ns_mod(float(frames.ts[i]))
+    keep = np.zeros(frames.n, bool)
+    who = np.full(frames.n, -1, np.int64)
+    order = list(names.items())
+    for j, ((fid, x), (_name, channel)) in enumerate(order):
+        sel = (frames.fid == fid) & (ext == x) & fin
+        if channel is not None:
+            sel &= np.array([n == channel for n in channel_names], bool)[frames.chan]
+        keep |= sel
+        who[sel] = j
+    idx = np.flatnonzero(keep)
+    return _phase([(order[w][1][0], m) for w, m in zip(who[idx].tolist(), mods[idx].tolist(),
+                                                          strict=True)])  # fmt: skip
+
+
+def _names(streams: Sequence) -> dict[tuple[int, bool], tuple[str, str | None]]:
+    names: dict[tuple[int, bool], tuple[str, str | None]] = {}
+    for key, name, *channel in streams:
+        names[key] = (name, channel[0] if channel else None)
+    return names
+
+
+def _phase(hits: list[tuple[str, int]]) -> CyclePhase:
+    """The boundary from each hit's (stream name, time modulo P [ns]), in the log's order."""
+    sums: dict[str, complex] = {}
+    counts: dict[str, int] = {}
+    for name, mod in hits:
+        angle = 2.0 * math.pi * mod / P
         sums[name] = sums.get(name, 0j) + cmath.exp(1j * angle)
         counts[name] = counts.get(name, 0) + 1
     phases: dict[str, int] = {}

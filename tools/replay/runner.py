@@ -20,6 +20,13 @@ replays bit for bit. At each new segment (``timeline``) the ECU is re-initialise
 
 The only calls into the ECU are ``stage.put``/``clear``, ``compute``, ``transmit``, ``reset``,
 ``counters`` and the output values/bytes: the boundary the rest of replay relies on.
+
+Offline without the inputs logged, the same loop runs on blocks of frames (``batch``: the
+log read as arrays, ``logsource``; the timeline's rules on blocks, ``blocktime``; the cycles
+compiled, ``feed``: the ECU's staged frames and its compiled cycle as ``compute`` runs it),
+and gives the same rows, counters and files (``tests/replay/test_batch_loop.py``); in real
+time (``--realtime``) and with ``--with-inputs`` (the input frames in the ECU's log), frame
+by frame as above. The block of output rows and its writing: ``rows``.
 """
 
 from __future__ import annotations
@@ -38,15 +45,16 @@ from ecu.runtime import slots as rs
 from ecu.runtime.clock import ECU_CYCLE_NS, RateKeeper
 from ecu.runtime.ecu import ObserverEcu
 from ecu.runtime.iomap import I_AX, I_AY, I_WS, I_YAW
-from tools.embedded import ESTIMATES
 from tools.replay import counters as cnt
 from tools.replay.columns import quality_slots
 from tools.replay.consistency import Consistency
 from tools.replay.convert import ForeignConverter, Stream
+from tools.replay.frameblock import Channels, FrameBlock, message_blocks
 from tools.replay.phase import LOOKAHEAD, CyclePhase, phase_of
+from tools.replay.rows import OutputRows
 from tools.replay.sinks import MemorySink
 from tools.replay.timeline import DEFAULT_MAX_GAP_S, DEFAULT_REORDER_S, Timeline
-from tools.run_recorder import SIGMAS, sigma_slots
+from tools.run_recorder import ESTIMATES, sigma_slots
 
 EST_KEYS = (*ESTIMATES, "yaw")
 P = ECU_CYCLE_NS
@@ -86,7 +94,7 @@ class _Staged:
         self.arbitration_id, self.data = 0, b""
 
 
-class Replayer:
+class Replayer(OutputRows):
     """Replays a stream of frames through an ECU (``bus`` only for real-time output)."""
 
     def __init__(
@@ -134,10 +142,13 @@ class Replayer:
     # --- the loop ---------------------------------------------------------------------------
     def run(
         self,
-        frames: Iterable[can.Message],
+        frames: Iterable[can.Message] | Iterable[FrameBlock],
         realtime: bool = False,
         should_stop: Callable[[], bool] | None = None,
     ) -> ReplayResult:
+        """Replay ``frames``: ``can.Message``-likes, or a block source (``blocks()`` and
+        ``channels``: ``tools.replay.logsource``). Offline without ``log_inputs`` the loop
+        runs on blocks (``batch``); in real time or with the inputs logged, frame by frame."""
         ecu, conv = self.ecu, self.converter
         sink = self.sink if self.sink is not None else MemorySink(self.ref_names)
         self._sink, self._realtime = sink, realtime
@@ -148,6 +159,51 @@ class Replayer:
         self._total: dict | None = None
         self._staged = _Staged()
         streams = conv.streams if conv else self._own_streams()
+        self.stopped = False
+        wall0 = time.perf_counter()
+        if realtime or self.log_inputs:
+            if hasattr(frames, "blocks"):
+                frames = frames.messages()
+            tl, ids, t0 = self._run_frames(frames, streams)
+        else:
+            from tools.replay.batch import BatchLoop
+
+            if hasattr(frames, "blocks"):
+                channels, blocks = frames.channels, frames.blocks()
+            else:
+                channels = Channels()
+                blocks = message_blocks(frames, channels)
+            loop = BatchLoop(self, streams, channels.names)
+            tl, t0 = loop.run(blocks)
+            ids = loop.ids
+        self._flush()
+        res = sink.result() if hasattr(sink, "result") else {}
+        return ReplayResult(
+            t=res.get("t", np.zeros(0)),
+            t0=0.0 if math.isnan(t0) else t0,
+            est=res.get("est", {k: np.zeros(0) for k in EST_KEYS}),
+            valid=res.get("valid", np.zeros(0, np.int8)),
+            quality=res.get("quality", {}),
+            refs=res.get("refs", {}),
+            segment=res.get("segment", np.zeros(0, np.int64)),
+            cycles=self.cycles,
+            valid_cycles=self.valid_cycles,
+            duration_s=sum(s.cycles for s in tl.segments) * P * 1e-9,
+            frames_in=tl.frames_read,
+            frames_fed=self.fed,
+            frames_out=self.out,
+            counters=self._total if self._total is not None else ecu.counters(),
+            wall_s=time.perf_counter() - wall0,
+            realtime=self._keeper.summary() if self._keeper else {},
+            timeline=tl,
+            streams=streams,
+            ids_seen=ids,
+            stopped=self.stopped,
+        )
+
+    def _run_frames(self, frames: Iterable[can.Message], streams: list[Stream]):
+        """The loop frame by frame: (timeline, IDs seen, the first segment's t0 [s])."""
+        conv = self.converter
         own_idx = {(s.frame_id, False): i for i, s in enumerate(streams)} if not conv else {}
         frames = iter(frames)
         if self.align:  # the log's start read ahead (bounded) for the senders' phases
@@ -158,11 +214,9 @@ class Replayer:
         off = 0
         tl = Timeline(self.max_gap_s, self.reorder_s, label=self.label)
         ids: Counter = Counter()
-        chunk = 1 if realtime else self.block_cycles
+        chunk = 1 if self._realtime else self.block_cycles
         seg_cur, t_off, t_cov, t0 = -1, 0.0, 0.0, math.nan
         k_cur, group = 0, []
-        self.stopped = False
-        wall0 = time.perf_counter()
         for seg, t_ns, msg in tl.frames(frames):
             if seg != seg_cur:
                 if seg_cur >= 0:
@@ -203,30 +257,7 @@ class Replayer:
                 break
         if seg_cur >= 0:
             self._end_segment(tl, seg_cur, k_cur, group)
-        self._flush()
-        res = sink.result() if hasattr(sink, "result") else {}
-        return ReplayResult(
-            t=res.get("t", np.zeros(0)),
-            t0=0.0 if math.isnan(t0) else t0,
-            est=res.get("est", {k: np.zeros(0) for k in EST_KEYS}),
-            valid=res.get("valid", np.zeros(0, np.int8)),
-            quality=res.get("quality", {}),
-            refs=res.get("refs", {}),
-            segment=res.get("segment", np.zeros(0, np.int64)),
-            cycles=self.cycles,
-            valid_cycles=self.valid_cycles,
-            duration_s=sum(s.cycles for s in tl.segments) * P * 1e-9,
-            frames_in=tl.frames_read,
-            frames_fed=self.fed,
-            frames_out=self.out,
-            counters=self._total if self._total is not None else ecu.counters(),
-            wall_s=time.perf_counter() - wall0,
-            realtime=self._keeper.summary() if self._keeper else {},
-            timeline=tl,
-            streams=streams,
-            ids_seen=ids,
-            stopped=self.stopped,
-        )
+        return tl, ids, t0
 
     def _own_streams(self) -> list[Stream]:
         i = self.ecu.inputs
@@ -241,6 +272,10 @@ class Replayer:
             self.converter.reset()
         elif not self.stopped:
             self._own_cycle(k_last, group)
+        self.segment_done(tl, seg)
+
+    def segment_done(self, tl: Timeline, seg: int) -> None:
+        """A segment's cycles all run: its count, the counters kept, the ECU re-initialised."""
         tl.segments[seg].cycles = self.cycles - self._seg_start
         self._total = cnt.merge(self._total, self.ecu.counters())
         self.ecu.reset()
@@ -323,59 +358,3 @@ class Replayer:
         self.cycles += 1
         if self._n == self._vals.shape[0]:
             self._flush()
-
-    # --- blocks of output rows -------------------------------------------------------------
-    def _alloc_block(self) -> None:
-        b = 1 if self._realtime else self.block_cycles
-        self._meta = np.zeros((b, 4))
-        self._vals = np.zeros((b, self.ecu.outputs.values.size))
-        self._tx = np.zeros((b, *self.ecu.tx_bytes.shape), dtype=np.uint8)
-        self._refs = np.full((b, len(self.ref_names)), np.nan)
-        self._in = np.full((b, self._in_slots.size), np.nan)
-        self._sig = np.full((b, len(SIGMAS)), np.nan)
-        self._fed_log: list[can.Message] = []
-        self._n = 0
-
-    def _flush(self) -> None:
-        n = self._n
-        if n == 0:
-            return
-        meta, vals = self._meta[:n], self._vals[:n]
-        est = vals[:, self._slots]
-        yaw = vals[:, self._yaw[0]] + 2.0 * math.pi * vals[:, self._yaw[1]]
-        valid = meta[:, 2].astype(np.int8)
-        self.valid_cycles += int(valid.sum())
-        est = np.column_stack([est, yaw])
-        seg = meta[:, 1].astype(np.int64)
-        quality = vals[:, self._q].astype(np.int8)
-        self._sink.write(meta[:, 0], seg, valid, est, self._refs[:n], quality, self._sig[:n])
-        self.consistency.add(est, quality, self._in[:n], self._refs[:n])
-        if self.truth is not None and self.converter is None:
-            self.truth.estimates(seg, valid, est)
-        self.out += n * len(ecu_ids := self.ecu.outputs.frame_id)
-        if self.writer is not None:
-            self._write_frames(meta[:, 3], ecu_ids, n)
-        self._n = 0
-
-    def _write_frames(self, stamps: np.ndarray, ids, n: int) -> None:
-        w, ch = self.writer, self.channel
-        if not self._fed_log and hasattr(w, "write_block"):
-            w.write_block(stamps, ids, self._tx[:n], self.ecu.tx_length)  # one pass
-            return
-        fed = iter(self._fed_log)
-        pending = next(fed, None)
-        ids = [int(f) for f in ids]
-        for i in range(n):
-            stamp = float(stamps[i])
-            while pending is not None and pending.timestamp <= stamp:
-                w.on_message_received(pending)
-                pending = next(fed, None)
-            rows = self._tx[i]
-            for j, fid in enumerate(ids):
-                w.on_message_received(can.Message(timestamp=stamp, arbitration_id=fid,
-                                                  is_extended_id=False, data=rows[j].tobytes(),
-                                                  channel=ch))  # fmt: skip
-        while pending is not None:
-            w.on_message_received(pending)
-            pending = next(fed, None)
-        self._fed_log.clear()

@@ -1,7 +1,8 @@
 """Where the replay's per-cycle estimates go, a block of rows at a time.
 
 ``CsvSink`` streams them to ``estimates.csv`` (memory bounded whatever the log's length);
-``MemorySink`` keeps them as arrays (tests, the API, ``vecu mapping check``). Each block is
+``MemorySink`` keeps them as arrays (tests, the API, ``vecu mapping check``). The CSV's
+cells are the text Python's ``%`` gives them, written compiled (``numtext``). Each block is
 (t [s after the log's first frame], segment, valid, estimates [n, EST_KEYS], references,
 quality [n, EST_KEYS]: the ECU's code per estimate, 0 VALID, 1 DEGRADED, 2 INVALID).
 The CSV's columns and their units: ``tools.replay.columns``.
@@ -16,6 +17,7 @@ from typing import TextIO
 import numpy as np
 
 from tools.replay.columns import header
+from tools.replay.numtext import conversions, write_rows
 from tools.run_recorder import SIGMAS
 
 
@@ -67,6 +69,7 @@ class CsvSink:
         self._fmt = (
             "%.3f,%d," + ",".join(["%.6g"] * n) + ",%d" + ",%d" * q + ",%.4g" * self._n_sigma
         ) + "\n"
+        self._kinds, self._digits = conversions(self._fmt)
 
     def write(self, t, seg, valid, est, refs, quality=None, sigma=None) -> None:
         """One block of rows; ``sigma`` (rows x len(SIGMAS)): the stated 1-sigma (NaN: none)."""
@@ -74,9 +77,8 @@ class CsvSink:
             quality = np.full(est.shape, -1, np.int8)
         if sigma is None:
             sigma = np.full((len(t), self._n_sigma), np.nan)
-        fmt = self._fmt
-        rows = np.column_stack([t, valid, est, refs, seg, quality, sigma]).tolist()
-        self._f.write("".join(fmt % tuple(r) for r in rows))
+        rows = np.column_stack([t, valid, est, refs, seg, quality, sigma])
+        self._f.write(write_rows(rows, self._kinds, self._digits, self._fmt))
 
     def close(self) -> None:
         self._f.close()

@@ -24,7 +24,7 @@ import numpy as np
 
 import dbc
 from ecu.com.codec import Codec
-from tools.embedded import ALIGN_CYCLES, ESTIMATES, SCORED_TRUTH
+from tools.run_recorder import ALIGN_CYCLES, ESTIMATES, SCORED_TRUTH
 
 # truth key -> (truth message, signal): the truth DBC mirrors the estimates' (EST_* -> TRUTH_*)
 TRUTH_SIGNALS = {
@@ -65,6 +65,19 @@ class TruthScore:
         v = c.values
         yaw = v[self._yaw[0]] + 2.0 * math.pi * v[self._yaw[1]]
         self._truth.append(np.append(v[self._slots], yaw))
+
+    def slots(self) -> np.ndarray:
+        """The codec slots of a cycle's truth row for ``rows``: the scored keys', then the
+        yaw angle's two (``YAW``)."""
+        return np.array([*self._slots, *self._yaw], np.intp)
+
+    def rows(self, held: np.ndarray, frames: int) -> None:
+        """``cycle`` for a block of cycles decoded elsewhere (``tools.replay.feed``): their
+        held values at ``slots()`` [cycles, slots] and the truth frames decoded."""
+        n = len(self._slots)
+        yaw = held[:, n] + 2.0 * math.pi * held[:, n + 1]
+        self._truth.extend(np.column_stack([held[:, :n], yaw]))
+        self.frames += frames
 
     def estimates(self, segment: np.ndarray, valid: np.ndarray, est: np.ndarray) -> None:
         """A block of the replay's rows: segment, valid, estimates (columns ``est_keys``);
