@@ -36,6 +36,14 @@ KERNELS_PLANT = (
 KERNELS_TWOTRACK = ("plant/models/twotrack._plant_step", "plant/fused/twotrack.run_twotrack")
 KERNELS_MB = ("plant/models/mb_compiled._plant_step", "plant/fused/mb.run_mb")
 KERNELS_OPEN_LOOP = ("ecu/observer/uio.open_loop_step",)
+KERNELS_REPLAY = (  # vecu replay's own (the block reader, timeline, cycles, CSV and log text)
+    "tools/replay/candumpparse.parse_lines",
+    "tools/replay/timescan.scan",
+    "tools/replay/feed.own_cycles",
+    "tools/replay/feed.foreign_cycles",
+    "tools/replay/numtext.format_rows",
+    "tools/replay/candump.frame_lines",
+)
 
 
 def plant_kernels(model: str) -> tuple[str, ...]:

@@ -104,18 +104,11 @@ def test_every_signal_of_our_dbcs_on_a_runs_frames():
 
 
 def test_random_layouts_of_both_byte_orders_signs_and_floats():
-    from tests.replay.test_decode import _layouts
+    from tests.replay.test_decode import _layout_db, _layouts
 
     rng = np.random.default_rng(11)
     layouts = _layouts(rng, 150)
-    text = ['VERSION ""', "BS_:", "BU_: X"]
-    vt = []
-    for i, (start, length, order, sgn, scale, offset, is_float) in enumerate(layouts):
-        text.append(f"BO_ {i + 1} M{i}: 8 X")
-        text.append(f' SG_ S{i} : {start}|{length}@{order}{sgn} ({scale},{offset}) [0|0] "" X')
-        if is_float:
-            vt.append(f"SIG_VALTYPE_ {i + 1} S{i} : {1 if length == 32 else 2};")
-    db = cantools.database.load_string("\n".join(text + vt) + "\n", strict=False)
+    db = _layout_db(layouts)
     frames = FrameBlock.empty(300)
     frames.data[:] = rng.integers(0, 256, (300, 8), dtype=np.uint8)
     frames.length[:] = 8

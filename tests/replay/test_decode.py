@@ -39,9 +39,8 @@ def _layouts(rng, n: int):
     return out
 
 
-def test_decode_matches_cantools_on_random_layouts():
-    rng = np.random.default_rng(42)
-    layouts = _layouts(rng, 120)
+def _layout_db(layouts) -> cantools.database.Database:
+    """A DBC of one message a layout (``M<i>``, ID i + 1), its one signal ``S<i>``."""
     text = ['VERSION ""', "BS_:", "BU_: X"]
     vt = []
     for i, (start, length, order, sgn, scale, offset, is_float) in enumerate(layouts):
@@ -50,6 +49,13 @@ def test_decode_matches_cantools_on_random_layouts():
         if is_float:
             vt.append(f"SIG_VALTYPE_ {i + 1} S{i} : {1 if length == 32 else 2};")
     db = cantools.database.load_string("\n".join(text + vt) + "\n", strict=False)
+    return db
+
+
+def test_decode_matches_cantools_on_random_layouts():
+    rng = np.random.default_rng(42)
+    layouts = _layouts(rng, 120)
+    db = _layout_db(layouts)
     rows = rng.integers(0, 256, (300, 8), dtype=np.uint8)
     le, be = words(rows)
     checked = 0

@@ -1,7 +1,7 @@
 """`vecu replay` imports the reader its log's format needs and no other: a candump log is
 read by the compiled block reader (python-can's line reader only for unusual lines), any
-other format by python-can's reader of it; asammdf (MF4), scipy's linear algebra and cffi
-(numba's probes, ``numbagate``) are not imported. Checked on ``sys.modules`` of a fresh process."""
+other format by python-can's reader of it; asammdf (MF4) and pandas are not imported.
+Checked on ``sys.modules`` of a fresh process."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[2]
 FIXCAR = ROOT / "tests" / "data" / "replay"
 SUBARU = ROOT / "tests" / "data" / "subaru-motec"
 WATCHED = ("tools.replay.candumpblocks", "tools.replay.candumpparse",
-           "tools.inspect.candumpread", "asammdf", "scipy.linalg", "cffi", "pandas")  # fmt: skip
+           "tools.inspect.candumpread", "asammdf", "pandas")  # fmt: skip
 PROBE = """
 import json, sys
 from tools.cli import main
@@ -59,7 +59,6 @@ def test_a_candump_log_is_read_by_the_block_reader_alone(tmp_path):
     assert got["tools.replay.candumpblocks"] and got["tools.replay.candumpparse"]
     assert not got["tools.inspect.candumpread"]  # no unusual line: python-can's not needed
     assert not got["asammdf"] and not got["pandas"]
-    assert not got["scipy.linalg"] and not got["cffi"]  # numba's probes (numbagate)
 
 
 def test_another_format_is_read_by_python_can_alone(asc_log, tmp_path):
@@ -68,4 +67,3 @@ def test_another_format_is_read_by_python_can_alone(asc_log, tmp_path):
     assert not got["tools.replay.candumpblocks"] and not got["tools.replay.candumpparse"]
     assert not got["tools.inspect.candumpread"]
     assert not got["asammdf"] and not got["pandas"]
-    assert not got["scipy.linalg"] and not got["cffi"]  # numba's probes (numbagate)

@@ -9,10 +9,13 @@ bound to the suite's cache). A full warmup compiles for minutes: the calls name 
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 from tools import progress
 from tools.commands import warmup
@@ -73,3 +76,49 @@ def test_every_commands_kernels_have_a_part():
     assert set(warmup.PARTS) == set(warmup.ENTRIES) == set(warmup._WORK)
     missing = {name: sorted(set(v) - covered) for name, v in lists.items() if set(v) - covered}
     assert missing == {}
+
+
+PROBE = """
+import json, sys
+from numba.core.dispatcher import Dispatcher
+from tools.cli import main
+from tools.commands import warmup
+
+def compiled():
+    # every kernel of the project's modules imported so far: its signatures (compiled or
+    # loaded in this process)
+    return {f"{m}.{n}": sorted(map(str, d.signatures))
+            for m, mod in list(sys.modules.items()) if m.split(".")[0] in PKGS
+            for n, d in list(vars(mod).items()) if isinstance(d, Dispatcher)}
+
+PKGS = ("common", "ecu", "plant", "tools")
+warmup._WORK["replay"]()  # the part's work alone: the suite's cache keeps no marker of it
+before = compiled()
+for argv in json.loads(sys.argv[1]):
+    assert main(argv) == 0, argv
+after = compiled()
+print("NEW " + json.dumps({k: v for k, v in after.items() if v != before.get(k, [])}))
+"""
+
+
+@pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"), reason="no kernels")
+def test_the_replay_part_runs_every_kernel_a_replay_runs(tmp_path):
+    """After the replay part's work, replays of our own log (blocks, and frame by frame with
+    --with-inputs) and of another car's (both phases) compile or load no kernel and no
+    signature more in that process: whatever a replay runs, ``vecu warmup`` cached."""
+    from tools.embedded import EmbeddedRun
+
+    own = tmp_path / "traffic.log"
+    EmbeddedRun("sine_with_dwell", model="twotrack", seed=1, log_path=own, duration=1.0).run()
+    fix = ROOT / "tests" / "data" / "replay"
+    car = [str(fix / "fixcar.log"), "--dbc", str(fix / "fixcar.dbc"),
+           "--mapping", str(fix / "fixcar.toml")]  # fmt: skip
+    cases = [[str(own)], [str(own), "--with-inputs"], car, [*car, "--cycles-from-first-frame"]]
+    argvs = [["replay", *c, "--out", str(tmp_path / f"out{i}")] for i, c in enumerate(cases)]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    run = subprocess.run([sys.executable, "-c", PROBE, json.dumps(argvs)], cwd=ROOT, env=env,
+                         capture_output=True, text=True, timeout=1800)  # fmt: skip
+    line = [x for x in run.stdout.splitlines() if x.startswith("NEW ")]
+    assert line, run.stderr[-3000:]
+    assert json.loads(line[0][4:]) == {}
+    assert set(progress.KERNELS_REPLAY) <= set(warmup.ENTRIES["replay"])

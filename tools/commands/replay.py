@@ -135,13 +135,20 @@ def _inputs(args: argparse.Namespace, mapping, params_file) -> list:
 
 
 def run(args: argparse.Namespace) -> int:
+    from tools.replay.exitgc import freeze_at_exit
+
+    freeze_at_exit()  # the process ends without walking numba's objects (exitgc)
+    return replay_log(args)
+
+
+def replay_log(args: argparse.Namespace) -> int:
+    """The replay ``run`` does, without the exit handler (``vecu warmup`` runs it in its
+    own process: ``tools.replay.warm``)."""
     from tools.fileio import check_output_file, spec_file
     from tools.inspect.logio import check_readable, check_writable_format
     from tools.outdir import OutputDir
-    from tools.replay.exitgc import freeze_at_exit
     from tools.replay.setup import load_foreign
 
-    freeze_at_exit()  # the process ends without walking numba's objects (exitgc)
     check_readable(args.log)
     given = [o for o in BUS_OPTIONS if getattr(args, o.lstrip("-").replace("-", "_"), None)]
     if given and not args.realtime:  # offline, no bus is opened: the option would be ignored
@@ -180,7 +187,6 @@ def _replay(args: argparse.Namespace, foreign, od: OutputDir, warnings: list[str
     from tools.replay.columns import UNITS_NAME, units_doc
     from tools.replay.convert import ForeignConverter
     from tools.replay.logsource import LogSource
-    from tools.replay.numbagate import lean_first_load
     from tools.replay.runner import EST_KEYS
     from tools.replay.sinks import CsvSink
     from tools.replay.truth import TruthScore
@@ -193,8 +199,7 @@ def _replay(args: argparse.Namespace, foreign, od: OutputDir, warnings: list[str
     own_log = PendingFile(args.out_log) if args.out_log is not None else None
     frames = LogSource(args.log)
     try:
-        with lean_first_load():  # numba's first kernel load without scipy.linalg, cffi
-            ecu = _ecu(args, mapping, bus, frames)
+        ecu = _ecu(args, mapping, bus, frames)
         conv = ForeignConverter(mapping, foreign.db, ecu.inputs) if mapping else None
         refs = list(mapping.reference) if mapping else []
         sink = CsvSink(od.pending("estimates.csv"), refs)

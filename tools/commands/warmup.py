@@ -44,6 +44,7 @@ PARTS: dict[str, str] = {
     "mb": "multi-body plant (run, plant, hil-check, identify: the default model)",
     "report": "open-loop model of the report (report, run without --no-report)",
     "decoder": "frame decoder of logs and tools (replay, dump, identify --log, fmu)",
+    "replay": "replay's block reader, timeline, ECU cycles on blocks, CSV text (replay)",
 }
 DURATION_S = 0.05  # [s] simulated by each plant part: five ECU cycles
 # part -> its entry kernels (the lists the commands' compile notices look at): the part is
@@ -54,16 +55,18 @@ ENTRIES: dict[str, tuple[str, ...]] = {
     "mb": progress.KERNELS_ECU + progress.plant_kernels("mb"),
     "report": progress.KERNELS_OPEN_LOOP,
     "decoder": progress.KERNELS_CODEC,
+    "replay": progress.KERNELS_REPLAY + progress.KERNELS_ECU + progress.KERNELS_CODEC,
 }
 
 DESCRIPTION = """\
 Compile every numerical kernel the vecu commands use (the ECU cycle and its codec,
-sensors and both plants, the report's open-loop model) and keep the machine code in the
-cache, so that no later command waits for numba. The first start after an install, an
-upgrade or an edit of the sources otherwise compiles inside that command (about 45 s on a
-quiet 2-core box, up to 3x that under load); `vecu warmup` does it up front, with a line
-every 10 s while it compiles, and says what it did and how long it took. Run again on a
-warm cache it only says so (in about a second) and compiles nothing.
+sensors and both plants, the report's open-loop model, the replay's block reader and
+cycles) and keep the machine code in the cache, so that no later command waits for
+numba. The first start after an install, an upgrade or an edit of the sources otherwise
+compiles inside that command (about 45 s on a quiet 2-core box, up to 3x that under load);
+`vecu warmup` does it up front, with a line every 10 s while it compiles, and says what it
+did and how long it took. Run again on a warm cache it only says so (in about a second)
+and compiles nothing.
 
 When to run it:
   after `pip install`     so that the first `vecu run` starts at once
@@ -239,11 +242,18 @@ def _decoder() -> None:
     codec.decode(0, bytearray(frame), 0)  # the FMU, its own frames
 
 
+def _replay() -> None:
+    from tools.replay.warm import warm_replay
+
+    warm_replay()  # a synthetic log replayed as ours and as another car's (tools.replay.warm)
+
+
 _WORK: dict[str, Callable[[], None]] = {
     "twotrack": lambda: _plant_run("twotrack"),
     "mb": lambda: _plant_run("mb"),
     "report": _report,
     "decoder": _decoder,
+    "replay": _replay,
 }
 
 

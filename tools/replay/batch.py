@@ -24,7 +24,6 @@ import numpy as np
 
 from ecu.com.crc import CRC8_TABLE
 from ecu.runtime.clock import ECU_CYCLE_NS
-from tools.errors import UserError
 from tools.replay import feed
 from tools.replay.blocktime import BlockTimeline, Piece
 from tools.replay.frameblock import ERROR, EXTENDED, REMOTE, FrameBlock
@@ -32,7 +31,7 @@ from tools.replay.phase import LOOKAHEAD, phase_of_block
 from tools.replay.timeline import Timeline
 
 if TYPE_CHECKING:
-    from tools.replay.convert import ForeignConverter, Stream
+    from tools.replay.convert import Stream
     from tools.replay.runner import Replayer
 
 P = ECU_CYCLE_NS
@@ -185,7 +184,7 @@ class BatchLoop:
             uniq, first = np.unique(f.chan[where], return_index=True)
             for ci in uniq[np.argsort(first, kind="stable")].tolist():  # in order of arrival
                 on = where[f.chan[where] == ci]
-                si = _channel_stream(conv, (fid, x), chans, self.names[ci], on.size)
+                si = conv.channel_stream((fid, x), chans, self.names[ci], on.size)
                 if si is not None:
                     stream[on] = si
         for si, s in enumerate(self.streams):
@@ -252,27 +251,3 @@ class BatchLoop:
                                    rep._vals, rep._tx, rep._in, rep._sig, self._valid,
                                    rep._in_slots, self._sig_slots, rep._refs, self._scratch,
                                    f64, f32, self.tally)  # fmt: skip
-
-
-def _channel_stream(
-    conv: ForeignConverter, key: tuple[int, bool], chans: dict, ch: str, n: int
-) -> int | None:
-    """The stream of ``n`` frames of ``key`` on channel ``ch`` (``ForeignConverter.accept``),
-    None for another channel's (counted)."""
-    si = chans.get(ch)
-    if si is not None:
-        return si
-    si = chans.get(None)
-    if si is None:
-        label = conv.streams[next(iter(chans.values()))].message
-        conv.other_channel[label] = conv.other_channel.get(label, 0) + n
-        return None
-    first = conv._seen_channel.setdefault(key, ch)
-    if first != ch:
-        s = conv.streams[si]
-        raise UserError(
-            f"message {s.message} (0x{s.frame_id:X}) arrives on channels {first} and "
-            f'{ch} of the log; add channel = "{first}" to the mapping (its top level or '
-            "the entry) to read one bus"
-        )
-    return si

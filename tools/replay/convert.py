@@ -185,28 +185,37 @@ class ForeignConverter:
     def chunk_frames(self) -> int:
         return len(self._ck)
 
+    def channel_stream(self, key: tuple[int, bool], chans: dict, ch: str, n: int) -> int | None:
+        """The stream of ``n`` frames of ``key`` (mapped on ``chans``: channel -> stream, None
+        for any channel) on channel ``ch``; None for another channel's (counted). A message
+        mapped for any channel must stay on the first it arrives on."""
+        si = chans.get(ch)
+        if si is not None:
+            return si
+        si = chans.get(None)
+        if si is None:
+            label = self.streams[next(iter(chans.values()))].message
+            self.other_channel[label] = self.other_channel.get(label, 0) + n
+            return None
+        first = self._seen_channel.setdefault(key, ch)
+        if first != ch:
+            s = self.streams[si]
+            raise UserError(
+                f"message {s.message} (0x{s.frame_id:X}) arrives on channels {first} and "
+                f'{ch} of the log; add channel = "{first}" to the mapping (its top level or '
+                "the entry) to read one bus"
+            )
+        return si
+
     def accept(self, msg: can.Message, k: int, t: float) -> None:
         """Keep ``msg`` (cycle ``k``, ``t`` [s] of replayed log time) if it is mapped."""
         key = (msg.arbitration_id, msg.is_extended_id)
         chans = self._by_id.get(key)
         if chans is None or msg.is_error_frame or msg.is_remote_frame:
             return
-        ch = str(msg.channel)
-        si = chans.get(ch)
+        si = self.channel_stream(key, chans, str(msg.channel), 1)
         if si is None:
-            si = chans.get(None)
-            if si is None:
-                label = self.streams[next(iter(chans.values()))].message
-                self.other_channel[label] = self.other_channel.get(label, 0) + 1
-                return
-            first = self._seen_channel.setdefault(key, ch)
-            if first != ch:
-                s = self.streams[si]
-                raise UserError(
-                    f"message {s.message} (0x{s.frame_id:X}) arrives on channels {first} and "
-                    f'{ch} of the log; add channel = "{first}" to the mapping (its top level or '
-                    "the entry) to read one bus"
-                )
+            return
         self.streams[si].seen(t)
         data = msg.data
         n = len(data)
