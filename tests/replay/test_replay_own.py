@@ -150,3 +150,22 @@ def test_realtime_replay_paces_frames_onto_a_bus(lockstep_run, tmp_path, capsys,
     assert [strip(d) for i, d in got_pairs if i == 0x320] == [
         strip(d) for i, d in recorded if i == 0x320
     ]
+
+
+def test_a_cold_cache_is_announced(tmp_path, capsys, monkeypatch):
+    """The first replay after an install compiles its kernels (the ECU's, the codec's and the
+    block replay's own, about 30 s): it says so, as every command that compiles does; a user
+    error before it is still one sentence without the notice."""
+    from tools import progress
+
+    seen: list[tuple[str, tuple[str, ...]]] = []
+    monkeypatch.setattr(
+        progress, "compile_notice", lambda prefix, kernels, *a, **k: seen.append((prefix, kernels))
+    )
+    rc = main(["replay", str(FIXTURE), "--out", str(tmp_path / "o"), "--allow-missing"])
+    assert rc == 0 and len(seen) == 1, seen
+    prefix, kernels = seen[0]
+    assert prefix == "vecu replay"
+    assert set(progress.KERNELS_REPLAY + progress.KERNELS_ECU) <= set(kernels)
+    assert main(["replay", str(tmp_path / "none.log"), "--out", str(tmp_path / "p")]) == 2
+    assert len(seen) == 1

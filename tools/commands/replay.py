@@ -147,6 +147,7 @@ def replay_log(args: argparse.Namespace) -> int:
     from tools.fileio import check_output_file, spec_file
     from tools.inspect.logio import check_readable, check_writable_format
     from tools.outdir import OutputDir
+    from tools.progress import KERNELS_CODEC, KERNELS_ECU, KERNELS_REPLAY, compile_notice
     from tools.replay.setup import load_foreign
 
     check_readable(args.log)
@@ -167,6 +168,8 @@ def replay_log(args: argparse.Namespace) -> int:
     warnings = list(foreign.warnings) if foreign else []
     # checked and locked; renamed in at the end, an earlier replay's report removed then
     with OutputDir(out, "--out", inputs, replaces=("report",)) as od:
+        # a cold cache: said, with the measured duration and a line every 10 s (progress)
+        compile_notice("vecu replay", KERNELS_ECU + KERNELS_CODEC + KERNELS_REPLAY)
         return _replay(args, foreign, od, warnings)
 
 
