@@ -12,7 +12,7 @@ Columns, in this order (every cell a number, so any CSV reader takes the file as
     sigma_<k>  the ekf's stated 1-sigma of est_<k> (``ecu.observer.sigma``; about 68 % of
                the errors within it), NaN in the other modes; <k> over ``SIGMAS``
 
-``<key>`` runs over ``runner.EST_KEYS``; ``q_yaw`` is Q_YAW_ANGLE. The units are stated in
+``<key>`` runs over ``EST_KEYS``; ``q_yaw`` is Q_YAW_ANGLE. The units are stated in
 the sidecar ``estimates.units.json`` (``units_doc``), not in the CSV: a units row or a
 comment line would break the readers that take the first row as the header.
 """
@@ -26,6 +26,7 @@ import numpy as np
 from ecu.runtime import iomap as io
 from tools.run_recorder import ESTIMATES, SIGMAS
 
+EST_KEYS = (*ESTIMATES, "yaw")  # the replay's estimates: what the ECU sends, and the yaw angle
 UNITS_NAME = "estimates.units.json"
 QUALITY_CODES = {0: "VALID", 1: "DEGRADED", 2: "INVALID"}
 # estimate key -> its signal in EST_QUALITY (Q_<name>): the estimate's own signal name

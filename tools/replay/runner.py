@@ -46,7 +46,7 @@ from ecu.runtime.clock import ECU_CYCLE_NS, RateKeeper
 from ecu.runtime.ecu import ObserverEcu
 from ecu.runtime.iomap import I_AX, I_AY, I_WS, I_YAW
 from tools.replay import counters as cnt
-from tools.replay.columns import quality_slots
+from tools.replay.columns import EST_KEYS, quality_slots
 from tools.replay.consistency import Consistency
 from tools.replay.convert import ForeignConverter, Stream
 from tools.replay.frameblock import Channels, FrameBlock, message_blocks
@@ -56,7 +56,6 @@ from tools.replay.sinks import MemorySink
 from tools.replay.timeline import DEFAULT_MAX_GAP_S, DEFAULT_REORDER_S, Timeline
 from tools.run_recorder import ESTIMATES, sigma_slots
 
-EST_KEYS = (*ESTIMATES, "yaw")
 P = ECU_CYCLE_NS
 
 

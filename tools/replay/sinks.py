@@ -16,7 +16,7 @@ from typing import TextIO
 
 import numpy as np
 
-from tools.replay.columns import header
+from tools.replay.columns import EST_KEYS, header
 from tools.replay.numtext import conversions, write_rows
 from tools.run_recorder import SIGMAS
 
@@ -35,8 +35,6 @@ class MemorySink:
         )
 
     def result(self) -> dict:
-        from tools.replay.runner import EST_KEYS
-
         if not self._parts:
             est = np.zeros((0, len(EST_KEYS)))
             refs = np.zeros((0, len(self.ref_names)))
@@ -59,8 +57,6 @@ class CsvSink:
     """Writes the estimates table as it goes (``close`` when done)."""
 
     def __init__(self, path: Path, ref_names: Sequence[str] = ()) -> None:
-        from tools.replay.runner import EST_KEYS
-
         self.ref_names = list(ref_names)
         self._f: TextIO = path.open("w", newline="")
         self._f.write(",".join(header(EST_KEYS, self.ref_names)) + "\n")
