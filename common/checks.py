@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from common.errors import ConfigError
+from vecu.common.errors import ConfigError
 
 
 def number(where: str, name: str, val: Any, lo: float, hi: float, unit: str,

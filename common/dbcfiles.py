@@ -30,7 +30,7 @@ from pathlib import Path
 
 import cantools
 
-from common.errors import EXCERPT_CHARS, ConfigError, excerpt, printable
+from vecu.common.errors import EXCERPT_CHARS, ConfigError, excerpt, printable
 
 log = logging.getLogger(__name__)
 MAX_ENTRIES = 32

@@ -38,10 +38,10 @@ from pathlib import Path
 
 import numpy as np
 
-from common.errors import ConfigError
-from common.jit import kernel
-from common.tomlread import read_toml_file
-from plant.models.base import Command
+from vecu.common.errors import ConfigError
+from vecu.common.jit import kernel
+from vecu.common.tomlread import read_toml_file
+from vecu.plant.models.base import Command
 
 PARAMS_DIR = Path(__file__).parent / "params"
 

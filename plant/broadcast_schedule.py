@@ -31,8 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from common.errors import ConfigError
-from common.jit import kernel
+from vecu.common.errors import ConfigError
+from vecu.common.jit import kernel
 
 NS_PER_MS = 1_000_000
 JITTER_KINDS = ("uniform", "gaussian")

@@ -49,13 +49,13 @@ from collections.abc import Mapping
 import can
 import numpy as np
 
-from common.errors import ConfigError
-from common.jit import kernel
-from plant import truth as T
-from plant.broadcast_schedule import NO_DUE, HeldFrames, Schedule
-from plant.contract.encoder import Encoder, as_encoder
-from plant.sensors import slots as S
-from plant.sensors.suite import SensorSuite
+from vecu.common.errors import ConfigError
+from vecu.common.jit import kernel
+from vecu.plant import truth as T
+from vecu.plant.broadcast_schedule import NO_DUE, HeldFrames, Schedule
+from vecu.plant.contract.encoder import Encoder, as_encoder
+from vecu.plant.sensors import slots as S
+from vecu.plant.sensors.suite import SensorSuite
 
 log = logging.getLogger(__name__)
 

@@ -37,11 +37,11 @@ import math
 
 import numpy as np
 
-from common.errors import ConfigError
-from common.jit import kernel
-from plant import truth as T
-from plant.actuators import PlantParams, py_max, py_min
-from plant.scenarios import LateralProgram, Scenario
+from vecu.common.errors import ConfigError
+from vecu.common.jit import kernel
+from vecu.plant import truth as T
+from vecu.plant.actuators import PlantParams, py_max, py_min
+from vecu.plant.scenarios import LateralProgram, Scenario
 
 G = 9.81  # [m/s^2]
 SPEED_KP = 1.5  # [1/s] speed PI, acceleration per speed error

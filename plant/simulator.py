@@ -25,17 +25,17 @@ from collections.abc import Callable
 
 import numpy as np
 
-from common.errors import ConfigError
-from plant import scenarios
-from plant import truth as T
-from plant.actuators import Actuators, load_plant_params
-from plant.driver import Driver
-from plant.fused import fused_runner
-from plant.fused.control import control_step
-from plant.models import make_model
-from plant.models.base import Command
-from plant.scenarios import Scenario
-from plant.variation import Variation
+from vecu.common.errors import ConfigError
+from vecu.plant import scenarios
+from vecu.plant import truth as T
+from vecu.plant.actuators import Actuators, load_plant_params
+from vecu.plant.driver import Driver
+from vecu.plant.fused import fused_runner
+from vecu.plant.fused.control import control_step
+from vecu.plant.models import make_model
+from vecu.plant.models.base import Command
+from vecu.plant.scenarios import Scenario
+from vecu.plant.variation import Variation
 
 DEFAULT_DT = 1e-3  # [s] both models (MB: stability and accuracy, see plant.models.multibody)
 DT_RANGE = (1e-5, 1e-2)  # [s]

@@ -24,7 +24,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-from common.errors import ConfigError
+from vecu.common.errors import ConfigError
 
 FACTOR_RANGE = (0.2, 5.0)  # [-] a factor outside this is a typo, not a car
 

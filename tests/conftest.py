@@ -7,7 +7,7 @@ import os
 
 import pytest
 
-import dbc
+from vecu import dbc
 
 _channel_ids = itertools.count()
 

@@ -48,7 +48,7 @@ def imported_modules(path: Path, root: Path = ROOT) -> list[str]:
             out.extend(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom):
             base = package[: len(package) - node.level + 1] if node.level else []
-            if node.module:
+            if node.module and node.module != "vecu":  # from vecu import ecu: ecu
                 out.append(".".join([*base, node.module]))
             else:  # ``from .. import ecu``: the names are the modules
                 out.extend(".".join([*base, alias.name]) for alias in node.names)
@@ -59,7 +59,8 @@ def imported_modules(path: Path, root: Path = ROOT) -> list[str]:
             literal = isinstance(arg, ast.Constant) and isinstance(arg.value, str)
             if name in ("import_module", "__import__") and literal:
                 out.append(arg.value)
-    return out
+    # the folders' names: vecu.ecu.x is the module ecu.x of the folder ecu/
+    return [m.removeprefix("vecu.") for m in out]
 
 
 def violations(root: Path = ROOT) -> list[tuple[str, str]]:
@@ -102,15 +103,15 @@ def test_the_plant_model_package_is_free_of_the_ecu():
 @pytest.mark.parametrize(
     ("source", "name", "expected"),
     [
-        ("import ecu\n", "plant/a.py", ("plant/a.py", "ecu")),
-        ("from ecu.observer import uio\n", "plant/a.py", ("plant/a.py", "ecu.observer")),
-        ("def f():\n    from tools import cli\n", "ecu/a.py", ("ecu/a.py", "tools")),
+        ("from vecu import ecu\n", "plant/a.py", ("plant/a.py", "ecu")),
+        ("from vecu.ecu.observer import uio\n", "plant/a.py", ("plant/a.py", "ecu.observer")),
+        ("def f():\n    from vecu.tools import cli\n", "ecu/a.py", ("ecu/a.py", "tools")),
         (
             "import importlib\nimportlib.import_module('plant.x')\n",
             "ecu/a.py",
             ("ecu/a.py", "plant.x"),
         ),
-        ("import dbc\n", "common/a.py", ("common/a.py", "dbc")),
+        ("from vecu import dbc\n", "common/a.py", ("common/a.py", "dbc")),
     ],
 )
 def test_the_checker_sees_each_kind_of_import(tmp_path, source, name, expected):
@@ -125,9 +126,13 @@ def test_the_checker_accepts_the_allowed_directions(tmp_path):
     for pkg in OURS:
         (tmp_path / pkg).mkdir()
         (tmp_path / pkg / "__init__.py").write_text("")
-    (tmp_path / "tools" / "a.py").write_text("import plant, ecu, common, dbc\n")
-    (tmp_path / "plant" / "a.py").write_text("from common.jit import kernel\nimport dbc\n")
-    (tmp_path / "ecu" / "a.py").write_text("from common.errors import ConfigError\nimport dbc\n")
+    (tmp_path / "tools" / "a.py").write_text("from vecu import plant, ecu, common, dbc\n")
+    (tmp_path / "plant" / "a.py").write_text(
+        "from vecu.common.jit import kernel\nfrom vecu import dbc\n"
+    )
+    (tmp_path / "ecu" / "a.py").write_text(
+        "from vecu.common.errors import ConfigError\nfrom vecu import dbc\n"
+    )
     (tmp_path / "common" / "a.py").write_text("from . import errors\nimport numpy\n")
     assert violations(tmp_path) == []
 

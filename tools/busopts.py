@@ -29,10 +29,10 @@ import socket
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from common.errors import excerpt
-from tools.argtypes import int_range
-from tools.errors import UserError
-from tools.fileio import check_input
+from vecu.common.errors import excerpt
+from vecu.tools.argtypes import int_range
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import check_input
 
 if TYPE_CHECKING:  # python-can is imported where a bus is configured or opened: --help is light
     import can

@@ -29,11 +29,11 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
-from common.errors import ConfigError, excerpt, printable
-from tools.commands import COMMANDS
-from tools.errors import UserError
-from tools.inspect.mf4gate import defer_asammdf
-from tools.shutdown import EXIT_SIGINT, EXIT_SIGTERM, Terminated, raise_on_sigterm
+from vecu.common.errors import ConfigError, excerpt, printable
+from vecu.tools.commands import COMMANDS
+from vecu.tools.errors import UserError
+from vecu.tools.inspect.mf4gate import defer_asammdf
+from vecu.tools.shutdown import EXIT_SIGINT, EXIT_SIGTERM, Terminated, raise_on_sigterm
 
 DESCRIPTION = """\
 vecu: a virtual ECU on CAN running a software sensor: an extended Kalman filter
@@ -113,7 +113,7 @@ def build_parser(load: str | None = None) -> argparse.ArgumentParser:
         if name != load:
             sub.add_parser(name, help=row.help, description=row.help)
             continue
-        mod = importlib.import_module(f"tools.commands.{row.module}")
+        mod = importlib.import_module(f"vecu.tools.commands.{row.module}")
         p = sub.add_parser(
             name,
             help=row.help,
@@ -127,7 +127,7 @@ def build_parser(load: str | None = None) -> argparse.ArgumentParser:
 
 def _model_range_error(exc: BaseException) -> bool:
     """Whether ``exc`` is the plant's ModelRangeError (without importing the plant)."""
-    base = sys.modules.get("plant.models.base")  # loaded if it raised
+    base = sys.modules.get("vecu.plant.models.base")  # loaded if it raised
     cls = getattr(base, "ModelRangeError", None)
     return cls is not None and isinstance(exc, cls)
 

@@ -31,7 +31,7 @@ FIRST_TIME = "about 45 s on a quiet 2-core box, up to 3x that under load"
 
 
 def _times_path() -> Path:
-    from common.jit import cache_root
+    from vecu.common.jit import cache_root
 
     return cache_root() / TIMES_FILE
 

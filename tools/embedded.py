@@ -38,23 +38,23 @@ from pathlib import Path
 import can
 import numpy as np
 
-import dbc
-from common.errors import ConfigError
-from ecu.runtime import iomap as io
-from ecu.runtime import slots as rs
-from ecu.runtime.clock import ECU_CYCLE_NS, NS_PER_MS, RateKeeper
-from ecu.runtime.ecu import ObserverEcu
-from plant import scenarios
-from plant import truth as T
-from plant.broadcaster import Broadcaster
-from plant.scenarios import Scenario
-from plant.sensors.config import PRESETS, SensorConfig
-from plant.sensors.suite import SensorSuite
-from plant.simulator import Simulation
-from plant.variation import Variation
-from tools import rtsetup
-from tools.lockstep_bus import lockstep_pair
-from tools.run_recorder import (
+from vecu import dbc
+from vecu.common.errors import ConfigError
+from vecu.ecu.runtime import iomap as io
+from vecu.ecu.runtime import slots as rs
+from vecu.ecu.runtime.clock import ECU_CYCLE_NS, NS_PER_MS, RateKeeper
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.plant import scenarios
+from vecu.plant import truth as T
+from vecu.plant.broadcaster import Broadcaster
+from vecu.plant.scenarios import Scenario
+from vecu.plant.sensors.config import PRESETS, SensorConfig
+from vecu.plant.sensors.suite import SensorSuite
+from vecu.plant.simulator import Simulation
+from vecu.plant.variation import Variation
+from vecu.tools import rtsetup
+from vecu.tools.lockstep_bus import lockstep_pair
+from vecu.tools.run_recorder import (
     ALIGN_CYCLES,
     DIAG_NAMES,
     ESTIMATES,

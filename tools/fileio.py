@@ -49,7 +49,7 @@ from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
-from tools.errors import UserError
+from vecu.tools.errors import UserError
 
 try:
     import fcntl

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import can
 
-import dbc
-from ecu.com.codec import Codec
-from ecu.runtime.slots import INPUT_MESSAGES
+from vecu import dbc
+from vecu.ecu.com.codec import Codec
+from vecu.ecu.runtime.slots import INPUT_MESSAGES
 
 AXLES = (("WHEEL_SPEED_FRONT", ("FL", "FR")), ("WHEEL_SPEED_REAR", ("RL", "RR")))
 

@@ -26,7 +26,7 @@ def add_mode_argument(p: argparse.ArgumentParser) -> None:
 
 def resolve_mode(name: str, params: str) -> int:
     """The mode number for ``--mode NAME`` with the vehicle parameters ``params``."""
-    from ecu.observer import MODE_EKF, MODE_NAMES, load_params
+    from vecu.ecu.observer import MODE_EKF, MODE_NAMES, load_params
 
     if name == "auto":
         return MODE_EKF if load_params(params).has_estimator else MODE_NAMES.index("paper")

@@ -23,8 +23,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from tools.errors import UserError
-from tools.fileio import (
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import (
     LOCK_NAME,
     Inputs,
     PathLike,

@@ -18,13 +18,13 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from plant import scenarios
-from tools import argtypes
-from tools.errors import UserError
-from tools.fileio import check_input
+from vecu.plant import scenarios
+from vecu.tools import argtypes
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import check_input
 
 if TYPE_CHECKING:  # the sensor models (numba) are imported when a spec is read: --help is light
-    from plant.sensors import SensorConfig
+    from vecu.plant.sensors import SensorConfig
 
 MODELS = ("mb", "twotrack", "mb_cr")
 CATALOGUE = "catalogue:"  # prefix of a sensor spec naming a case of the fault catalogue
@@ -33,7 +33,7 @@ SENSORS_HELP = (
     "(true values, DBC quantization only), offsets (realistic plus a 0.5 deg/s gyro and a "
     "0.1 m/s^2 ay offset), a sensor TOML file (base realistic, then [abs] [imu] [sas] tables "
     "and [[fault]] tables of sensor faults) or catalogue:NAME[@ONSET] (realistic plus the "
-    "fault case NAME of plant.sensors.faults.catalogue(), e.g. catalogue:gyro_stuck@3.5; "
+    "fault case NAME of vecu.plant.sensors.faults.catalogue(), e.g. catalogue:gyro_stuck@3.5; "
     "onset 2 s unless given)"
 )
 
@@ -65,9 +65,9 @@ def add_plant_arguments(p: argparse.ArgumentParser, repeat_scenario: bool = Fals
 def catalogue_config(spec: str, option: str = "--sensors") -> SensorConfig:
     """``catalogue:NAME[@ONSET]``: the realistic preset plus that case's faults (``UserError``,
     one sentence, for an unknown NAME or a bad ONSET)."""
-    from plant.sensors import SensorConfig
-    from plant.sensors.config import validate
-    from plant.sensors.faults import catalogue
+    from vecu.plant.sensors import SensorConfig
+    from vecu.plant.sensors.config import validate
+    from vecu.plant.sensors.faults import catalogue
 
     name, at, onset_text = spec.removeprefix(CATALOGUE).partition("@")
     cases = catalogue()
@@ -101,8 +101,8 @@ def catalogue_config(spec: str, option: str = "--sensors") -> SensorConfig:
 def sensor_config(spec: str, option: str = "--sensors") -> SensorConfig:
     """A preset name, a TOML file or ``catalogue:NAME[@ONSET]`` (``ConfigError`` for a bad
     file, ``UserError`` for a bad name)."""
-    from plant.sensors import load_toml
-    from plant.sensors.config import PRESETS
+    from vecu.plant.sensors import load_toml
+    from vecu.plant.sensors.config import PRESETS
 
     if spec in PRESETS:
         return PRESETS[spec]()
@@ -127,6 +127,6 @@ def load_scenario(spec: str) -> scenarios.Scenario:
 
 def make_simulation(scenario: scenarios.Scenario, model: str, seed: int):
     """The plant simulator (``plant.simulator.Simulation``)."""
-    from plant.simulator import Simulation  # the vehicle models compile on first use
+    from vecu.plant.simulator import Simulation  # the vehicle models compile on first use
 
     return Simulation(scenario, model=model, seed=seed)

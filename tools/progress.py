@@ -172,7 +172,7 @@ def kernels_cold(kernels: Iterable[str]) -> bool:
     """Whether any of ``kernels`` ("pkg/module.function") has no cached machine code yet."""
     if os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
         return False  # pure Python: nothing compiles
-    from common.jit import numba_cache_dir
+    from vecu.common.jit import numba_cache_dir
 
     try:
         root = numba_cache_dir()
@@ -194,8 +194,8 @@ def compile_notice(
     kernels = tuple(kernels)
     if not kernels_cold(kernels):
         return False
-    from common.jit import numba_cache_dir
-    from tools import compilewatch
+    from vecu.common.jit import numba_cache_dir
+    from vecu.tools import compilewatch
 
     global last_watch
     out = stream if stream is not None else sys.stderr

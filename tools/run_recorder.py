@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecu.observer import MODE_NAMES
-from ecu.observer import slots as ob
-from ecu.runtime import iomap as io
-from ecu.runtime import slots as rs
-from ecu.runtime.ecu import ObserverEcu
-from plant import truth as T
-from tools.metrics import paper_metrics
+from vecu.ecu.observer import MODE_NAMES
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.runtime import iomap as io
+from vecu.ecu.runtime import slots as rs
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.plant import truth as T
+from vecu.tools.metrics import paper_metrics
 
 ALIGN_CYCLES = 1
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from tools.metrics import GOALS, PAPER_FIGURES, WHEELS
+from vecu.tools.metrics import GOALS, PAPER_FIGURES, WHEELS
 
 LABELS = {
     "vx_max_abs_err": ("max |eVx|", "m/s"),

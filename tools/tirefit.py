@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from tools.errors import UserError
+from vecu.tools.errors import UserError
 
 FIT_EXTRA = 'pip install "vecu[fit]"'
 

@@ -15,10 +15,10 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
-from common.errors import ConfigError
-from plant.sensors.config import SensorConfig
-from plant.variation import KEYS as PLANT_KEYS
-from plant.variation import Variation, variation_from
+from vecu.common.errors import ConfigError
+from vecu.plant.sensors.config import SensorConfig
+from vecu.plant.variation import KEYS as PLANT_KEYS
+from vecu.plant.variation import Variation, variation_from
 
 # key -> (ImuConfig field, factor to its unit)
 OFFSETS: dict[str, tuple[str, float]] = {

@@ -20,11 +20,11 @@ from pathlib import Path
 import cantools
 import numpy as np
 
-from common.dbcfiles import load_dbc
-from common.errors import ConfigError
-from ecu.com import e2e, kernels
-from ecu.com.crc import CRC8_TABLE
-from ecu.com.layout import M_CYCLE_NS, M_DATA_ID, M_ID, M_LENGTH, Layout, build_layout
+from vecu.common.dbcfiles import load_dbc
+from vecu.common.errors import ConfigError
+from vecu.ecu.com import e2e, kernels
+from vecu.ecu.com.crc import CRC8_TABLE
+from vecu.ecu.com.layout import M_CYCLE_NS, M_DATA_ID, M_ID, M_LENGTH, Layout, build_layout
 
 
 def load_database(paths: Iterable[str | Path]) -> cantools.database.can.Database:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.jit import kernel
+from vecu.common.jit import kernel
 
 POLY = 0x1D
 

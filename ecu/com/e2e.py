@@ -54,8 +54,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.jit import kernel
-from ecu.com.crc import CRC8_TABLE, e2e_crc
+from vecu.common.jit import kernel
+from vecu.ecu.com.crc import CRC8_TABLE, e2e_crc
 
 # check verdicts
 OK = 0

@@ -27,9 +27,9 @@ import math
 
 import numpy as np
 
-from common.jit import kernel
-from ecu.com import e2e
-from ecu.com.layout import (
+from vecu.common.jit import kernel
+from vecu.ecu.com import e2e
+from vecu.ecu.com.layout import (
     F_OFFSET,
     F_SCALE,
     KIND_COUNTER,

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from common.errors import ConfigError
+from vecu.common.errors import ConfigError
 
 M_ID, M_LENGTH, M_FIRST_SIG, M_N_SIG, M_DATA_ID, M_CYCLE_NS, M_E2E = range(7)
 N_M = 7

@@ -18,8 +18,8 @@ Calibration tools: the Burckhardt fit ``tools.tirefit`` (``vecu tirefit``), the 
 parameters ``vecu identify``.
 """
 
-from ecu.observer.params import VehicleParams, available_params, load_params
-from ecu.observer.slots import (
+from vecu.ecu.observer.params import VehicleParams, available_params, load_params
+from vecu.ecu.observer.slots import (
     MODE_EKF,
     MODE_EXTENDED,
     MODE_NAMES,
@@ -31,7 +31,7 @@ from ecu.observer.slots import (
     new_output,
     new_state,
 )
-from ecu.observer.uio import (
+from vecu.ecu.observer.uio import (
     observer_init,
     observer_step,
     observer_substeps,

@@ -51,9 +51,9 @@ from __future__ import annotations
 
 import math
 
-from common.jit import kernel
-from ecu.observer import slots as S
-from ecu.observer.ekf_model import (
+from vecu.common.jit import kernel
+from vecu.ecu.observer import slots as S
+from vecu.ecu.observer.ekf_model import (
     body_accels,
     body_tilt,
     process_step,
@@ -63,12 +63,12 @@ from ecu.observer.ekf_model import (
     wheel_load_dynamic,
     wheel_trig,
 )
-from ecu.observer.ekf_params import (
+from vecu.ecu.observer.ekf_params import (
     P_K_RRA,
     P_KT_PEAK_X,
     P_KT_PEAK_Y,
 )
-from ecu.observer.ekf_slots import (
+from vecu.ecu.observer.ekf_slots import (
     A_CONV_T,
     A_DP,
     A_F0,
@@ -102,8 +102,8 @@ from ecu.observer.ekf_slots import (
     XPHI,
     XW,
 )
-from ecu.observer.ekf_start import ekf_init
-from ecu.observer.ekf_update import (
+from vecu.ecu.observer.ekf_start import ekf_init
+from vecu.ecu.observer.ekf_update import (
     L_AFTER,
     L_AX,
     L_AY,
@@ -127,8 +127,8 @@ from ecu.observer.ekf_update import (
     _vec,
     measure,
 )
-from ecu.observer.params import P_CONV_TIME, P_RL, P_V_LOW
-from ecu.observer.sigma import stated_sigma
+from vecu.ecu.observer.params import P_CONV_TIME, P_RL, P_V_LOW
+from vecu.ecu.observer.sigma import stated_sigma
 
 NK = S.NK
 NIS_CONVERGED = 4.0  # [-] low-passed NIS of every measurement below: the filter is consistent

@@ -47,9 +47,9 @@ from __future__ import annotations
 
 import math
 
-from common.jit import kernel
-from ecu.observer import slots as S
-from ecu.observer.ekf_params import (
+from vecu.common.jit import kernel
+from vecu.ecu.observer import slots as S
+from vecu.ecu.observer.ekf_params import (
     N_LOAD,
     P_K_BBAL,
     P_K_DSPLIT,
@@ -82,7 +82,7 @@ from ecu.observer.ekf_params import (
     P_KT_STIFF_X,
     P_KT_STIFF_Y,
 )
-from ecu.observer.ekf_slots import (
+from vecu.ecu.observer.ekf_slots import (
     A_AXF,
     A_AXF_D,
     A_AYF,
@@ -101,7 +101,7 @@ from ecu.observer.ekf_slots import (
     KVY,
     KW,
 )
-from ecu.observer.params import (
+from vecu.ecu.observer.params import (
     P_DRAG,
     P_EF,
     P_ER,

@@ -36,9 +36,9 @@ from typing import Any
 
 import numpy as np
 
-from common.checks import number
-from common.errors import ConfigError
-from ecu.blocks import Block
+from vecu.common.checks import number
+from vecu.common.errors import ConfigError
+from vecu.ecu.blocks import Block
 
 N_LOAD = 11  # load-model coefficients per wheel
 N_LOAD_OLD = 9  # the load model without the heave terms (files written before them)

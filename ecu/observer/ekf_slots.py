@@ -50,8 +50,8 @@ Auxiliaries (relative to ``XAUX``):
 
 from __future__ import annotations
 
-from ecu.blocks import Block
-from ecu.observer.slots import N_AUX, NK, X_EKF, X_INTEG
+from vecu.ecu.blocks import Block
+from vecu.ecu.observer.slots import N_AUX, NK, X_EKF, X_INTEG
 
 # EKF state vector (relative to XK): exactly NK slots (the covariance is NK x NK)
 EKF_STATE_BLOCK = _k = Block("k: the ekf's state vector (relative to XK)", capacity=NK)

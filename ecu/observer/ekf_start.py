@@ -12,16 +12,16 @@ from __future__ import annotations
 
 import math
 
-from common.jit import kernel
-from ecu.observer import slots as S
-from ecu.observer.ekf_model import (
+from vecu.common.jit import kernel
+from vecu.ecu.observer import slots as S
+from vecu.ecu.observer.ekf_model import (
     body_accels,
     body_tilt,
     suspension_step,
     torque_pattern,
     wheel_load_dynamic,
 )
-from ecu.observer.ekf_slots import (
+from vecu.ecu.observer.ekf_slots import (
     A_AXF,
     A_AXF_D,
     A_AYF,
@@ -48,8 +48,8 @@ from ecu.observer.ekf_slots import (
     XK,
     XP,
 )
-from ecu.observer.ekf_update import L_P0_BAX, L_P0_BAY, L_P0_BR, _clear, _mat, _vec
-from ecu.observer.params import P_RR
+from vecu.ecu.observer.ekf_update import L_P0_BAX, L_P0_BAY, L_P0_BR, _clear, _mat, _vec
+from vecu.ecu.observer.params import P_RR
 
 NK = S.NK
 BODY = (A_AYF, A_AYF_D, A_AXF, A_AXF_D, A_HF, A_HF_D)  # the body filters' auxiliaries

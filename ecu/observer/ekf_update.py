@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import math
 
-from common.jit import kernel
-from ecu.observer import slots as S
-from ecu.observer.ekf_model import tilt_compensated, tire_of_state
-from ecu.observer.ekf_params import P_K_AGE, learning_slot, noise_slot
-from ecu.observer.ekf_slots import (
+from vecu.common.jit import kernel
+from vecu.ecu.observer import slots as S
+from vecu.ecu.observer.ekf_model import tilt_compensated, tire_of_state
+from vecu.ecu.observer.ekf_params import P_K_AGE, learning_slot, noise_slot
+from vecu.ecu.observer.ekf_slots import (
     A_FZ,
     A_NIS,
     A_NIS_NOW,
@@ -43,7 +43,7 @@ from ecu.observer.ekf_slots import (
     XP,
     XV,
 )
-from ecu.observer.params import P_DRAG, P_M, P_RR
+from vecu.ecu.observer.params import P_DRAG, P_M, P_RR
 
 NK = S.NK
 MAX_REJECT = 3  # wheel-speed samples rejected in a row at most (then it is a real change)

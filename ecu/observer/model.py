@@ -69,8 +69,8 @@ from __future__ import annotations
 
 import math
 
-from common.jit import kernel
-from ecu.observer.params import (
+from vecu.common.jit import kernel
+from vecu.ecu.observer.params import (
     P_C1,
     P_C2,
     P_C3,
@@ -107,7 +107,7 @@ from ecu.observer.params import (
     P_V_LOW,
     P_V_MIN,
 )
-from ecu.observer.slots import (
+from vecu.ecu.observer.slots import (
     AX,
     AX_MODEL,
     AXF,

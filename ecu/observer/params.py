@@ -21,11 +21,11 @@ from typing import Any
 
 import numpy as np
 
-from common.checks import number, per_wheel
-from common.errors import ConfigError
-from common.tomlread import read_toml_file
-from ecu.blocks import Block
-from ecu.observer.ekf_params import P_K0, P_K_END, parse_estimator
+from vecu.common.checks import number, per_wheel
+from vecu.common.errors import ConfigError
+from vecu.common.tomlread import read_toml_file
+from vecu.ecu.blocks import Block
+from vecu.ecu.observer.ekf_params import P_K0, P_K_END, parse_estimator
 
 PARAMS_DIR = Path(__file__).with_name("params")
 

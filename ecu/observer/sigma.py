@@ -29,10 +29,10 @@ import math
 
 import numpy as np
 
-from common.jit import kernel
-from ecu.observer import slots as S
+from vecu.common.jit import kernel
+from vecu.ecu.observer import slots as S
 
-# class: (A [-], B [-]) from `python -m tools.bench.sigma_calibration X.json --fit`
+# class: (A [-], B [-]) from `python -m vecu.tools.bench.sigma_calibration X.json --fit`
 CONSTANTS: dict[str, tuple[float, float]] = {
     "VX": (0.402, 0.0),
     "VY": (0.607, 0.0),

@@ -55,7 +55,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecu.blocks import Block
+from vecu.ecu.blocks import Block
 
 WHEELS = ("FL", "FR", "RL", "RR")
 N_WHEELS = 4
@@ -92,13 +92,13 @@ N_X_UIO = _x.end  # paper and extended modes use x[0:N_X_UIO]
 # tables must fit them: NK exactly, the auxiliaries at most N_AUX).
 NK = 26
 N_AUX = 47
-_x.section("the ekf mode (ecu.observer.ekf_slots)")
+_x.section("the ekf mode (vecu.ecu.observer.ekf_slots)")
 X_EKF = _x.add("X_EKF", NK + 3 * NK * NK + 6 * NK + N_AUX, "SI", "EKF_X_BLOCK")
 # The ECU's integrity monitor (``ecu.runtime.integrity``) keeps its filters after the ekf block:
 # they are per-sensor states of the ECU, saved and reset with the observer's (the table:
 # ``ecu.runtime.integrity_slots``, at most N_INTEG).
 N_INTEG = 136
-_x.section("the integrity monitor (ecu.runtime.integrity_slots)")
+_x.section("the integrity monitor (vecu.ecu.runtime.integrity_slots)")
 X_INTEG = _x.add("X_INTEG", N_INTEG, "SI", "INTEG_BLOCK")
 N_X = _x.close(globals())
 

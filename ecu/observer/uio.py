@@ -31,9 +31,9 @@ state, so no NaN or inf comes out for any finite (or even non-finite) input, any
 
 from __future__ import annotations
 
-from common.jit import kernel
-from ecu.observer.model import KIND_EXTENDED, KIND_OPEN, KIND_PAPER, deriv, tilt_compensated
-from ecu.observer.params import (
+from vecu.common.jit import kernel
+from vecu.ecu.observer.model import KIND_EXTENDED, KIND_OPEN, KIND_PAPER, deriv, tilt_compensated
+from vecu.ecu.observer.params import (
     P_CONV_TIME,
     P_CONV_TOL,
     P_INTEGRATOR,
@@ -43,7 +43,7 @@ from ecu.observer.params import (
     P_STEER_RATIO,
     P_V_LOW,
 )
-from ecu.observer.slots import (
+from vecu.ecu.observer.slots import (
     AX,
     AXF,
     AY,

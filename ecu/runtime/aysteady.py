@@ -25,9 +25,9 @@ speed-scale check. Float states in ``x[X_INTEG + I_AYS*]`` (``integrity_slots``)
 
 from __future__ import annotations
 
-from common.jit import kernel
-from ecu.runtime.integrity_slots import I_AYS, I_AYS_BAD, I_AYS_T
-from ecu.runtime.residual import DT, lowpass
+from vecu.common.jit import kernel
+from vecu.ecu.runtime.integrity_slots import I_AYS, I_AYS_BAD, I_AYS_T
+from vecu.ecu.runtime.residual import DT, lowpass
 
 AYS_TAU = 0.15  # [s]
 AYS_TIME = 0.3  # [s] of steady turning before it judges

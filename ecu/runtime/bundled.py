@@ -16,8 +16,8 @@ from __future__ import annotations
 
 from numba.experimental import structref
 
-from common.jit import kernel
-from ecu.runtime import bundle
+from vecu.common.jit import kernel
+from vecu.ecu.runtime import bundle
 
 CYCLE_FIELDS = (
     "st_ids", "st_len", "st_data", "st_res",

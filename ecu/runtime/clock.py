@@ -29,7 +29,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from common.jit import kernel
+from vecu.common.jit import kernel
 
 NS_PER_S = 1_000_000_000
 NS_PER_MS = 1_000_000

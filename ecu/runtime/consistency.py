@@ -30,13 +30,13 @@ from __future__ import annotations
 
 import math
 
-from common.jit import kernel
-from ecu.observer import slots as ob
-from ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_KS_PITCH_GRAD, P_KS_ROLL_GRAD
-from ecu.observer.params import P_G, P_M
-from ecu.runtime.integrity_slots import I_SUM_MS
-from ecu.runtime.residual import DT, mean_wheel_speed
-from ecu.runtime.slots import C_SUM_FAULT
+from vecu.common.jit import kernel
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_KS_PITCH_GRAD, P_KS_ROLL_GRAD
+from vecu.ecu.observer.params import P_G, P_M
+from vecu.ecu.runtime.integrity_slots import I_SUM_MS
+from vecu.ecu.runtime.residual import DT, mean_wheel_speed
+from vecu.ecu.runtime.slots import C_SUM_FAULT
 
 TAU = 1.0  # [s] the running mean square's window
 LIMIT_XY = 0.08  # [g] RMS of r_x, r_y beyond which the forces do not carry the car

@@ -60,12 +60,12 @@ from __future__ import annotations
 
 import math
 
-from common.jit import kernel
-from ecu.observer import slots as ob
-from ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_KS_ROLL_GRAD
-from ecu.observer.params import P_EF, P_ER, P_G, P_RR
-from ecu.runtime.aysteady import ay_steady
-from ecu.runtime.integrity_slots import (
+from vecu.common.jit import kernel
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_KS_ROLL_GRAD
+from vecu.ecu.observer.params import P_EF, P_ER, P_G, P_RR
+from vecu.ecu.runtime.aysteady import ay_steady
+from vecu.ecu.runtime.integrity_slots import (
     I_AX_OPPOSITE,
     I_AX_SUB,
     I_AX_WHEELS,
@@ -86,8 +86,8 @@ from ecu.runtime.integrity_slots import (
     I_X_PRIMED,
     I_X_V_PREV,
 )
-from ecu.runtime.residual import DT, judge, rate
-from ecu.runtime.slots import (
+from vecu.ecu.runtime.residual import DT, judge, rate
+from vecu.ecu.runtime.slots import (
     C_CYCLES,
     C_GYRO_SCALE,
     C_GYRO_SPIKE_RUN,
@@ -105,12 +105,12 @@ from ecu.runtime.slots import (
     G_SPIKE_MAX,
     G_X_TAU,
 )
-from ecu.runtime.speedscale import XF_SCALE, lowpass, speed_scale
-from ecu.runtime.steering import (
+from vecu.ecu.runtime.speedscale import XF_SCALE, lowpass, speed_scale
+from vecu.ecu.runtime.steering import (
     EVIDENCE_DRDT,
     check_steering,
 )
-from ecu.runtime.steps import (
+from vecu.ecu.runtime.steps import (
     HELD_AX,
     HELD_AY,
     SEED_AX,
@@ -120,7 +120,7 @@ from ecu.runtime.steps import (
     prime_steps,
     seed_residual,
 )
-from ecu.runtime.validate import median4
+from vecu.ecu.runtime.validate import median4
 
 # bits of C_XFLAGS (this cycle); C_XFLAG_CYCLES counts the cycles of each
 XF_GYRO_SPIKE = 1

@@ -43,18 +43,18 @@ import math
 
 import numpy as np
 
-from common.jit import kernel
-from ecu.com import e2e, kernels
-from ecu.com.layout import M_LENGTH
-from ecu.observer import slots as ob
-from ecu.observer.ekf import ekf_cycle
-from ecu.observer.ekf_slots import A_STARTED, XAUX
-from ecu.observer.ekf_start import ekf_freeze
-from ecu.observer.params import P_RR
-from ecu.observer.uio import observer_init, observer_substeps, steering_to_road_wheel
-from ecu.runtime.consistency import check_consistency
-from ecu.runtime.integrity import check_offsets, check_wheels, reprime
-from ecu.runtime.iomap import (
+from vecu.common.jit import kernel
+from vecu.ecu.com import e2e, kernels
+from vecu.ecu.com.layout import M_LENGTH
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.observer.ekf import ekf_cycle
+from vecu.ecu.observer.ekf_slots import A_STARTED, XAUX
+from vecu.ecu.observer.ekf_start import ekf_freeze
+from vecu.ecu.observer.params import P_RR
+from vecu.ecu.observer.uio import observer_init, observer_substeps, steering_to_road_wheel
+from vecu.ecu.runtime.consistency import check_consistency
+from vecu.ecu.runtime.integrity import check_offsets, check_wheels, reprime
+from vecu.ecu.runtime.iomap import (
     I_AX,
     I_AY,
     I_MSG,
@@ -64,9 +64,9 @@ from ecu.runtime.iomap import (
     O_SAT,
     O_STATUS_MSG,
 )
-from ecu.runtime.publish import check_round_trip, publish
-from ecu.runtime.residual import mean_wheel_speed
-from ecu.runtime.slots import (
+from vecu.ecu.runtime.publish import check_round_trip, publish
+from vecu.ecu.runtime.residual import mean_wheel_speed
+from vecu.ecu.runtime.slots import (
     C_AGE,
     C_BABBLING,
     C_BABBLING_CYCLES,
@@ -104,7 +104,7 @@ from ecu.runtime.slots import (
     IN_SAS,
     N_IN,
 )
-from ecu.runtime.validate import validate_inputs
+from vecu.ecu.runtime.validate import validate_inputs
 
 ALL_VALID = (1 << N_IN) - 1
 TWO_PI = 2.0 * math.pi

@@ -33,21 +33,21 @@ from pathlib import Path
 import can
 import numpy as np
 
-import dbc
-from common.errors import ConfigError
-from ecu.com import e2e
-from ecu.com.codec import Codec
-from ecu.com.crc import CRC8_TABLE
-from ecu.com.rxstage import RxStage
-from ecu.observer import MODE_PAPER, load_params, new_input, new_output, new_state
-from ecu.observer.ekf_params import P_K_GRAV
-from ecu.observer.slots import MODE_EKF, MODE_NAMES
-from ecu.runtime import slots as s
-from ecu.runtime.bundled import cycle_arrays
-from ecu.runtime.clock import BurstPhase
-from ecu.runtime.crosscheck import XF_NAMES
-from ecu.runtime.cycle import run_cycle
-from ecu.runtime.iomap import I_MSG, REQUIRED_INPUTS, REQUIRED_OUTPUTS, build_iomap
+from vecu import dbc
+from vecu.common.errors import ConfigError
+from vecu.ecu.com import e2e
+from vecu.ecu.com.codec import Codec
+from vecu.ecu.com.crc import CRC8_TABLE
+from vecu.ecu.com.rxstage import RxStage
+from vecu.ecu.observer import MODE_PAPER, load_params, new_input, new_output, new_state
+from vecu.ecu.observer.ekf_params import P_K_GRAV
+from vecu.ecu.observer.slots import MODE_EKF, MODE_NAMES
+from vecu.ecu.runtime import slots as s
+from vecu.ecu.runtime.bundled import cycle_arrays
+from vecu.ecu.runtime.clock import BurstPhase
+from vecu.ecu.runtime.crosscheck import XF_NAMES
+from vecu.ecu.runtime.cycle import run_cycle
+from vecu.ecu.runtime.iomap import I_MSG, REQUIRED_INPUTS, REQUIRED_OUTPUTS, build_iomap
 
 log = logging.getLogger(__name__)
 WHEELS = ("FL", "FR", "RL", "RR")

@@ -21,11 +21,11 @@ from __future__ import annotations
 
 import math
 
-from common.jit import kernel
-from ecu.observer import slots as ob
-from ecu.observer.params import P_EF, P_ER, P_LF, P_RR
-from ecu.runtime.crosscheck import XF_AXLES
-from ecu.runtime.integrity_slots import (
+from vecu.common.jit import kernel
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.observer.params import P_EF, P_ER, P_LF, P_RR
+from vecu.ecu.runtime.crosscheck import XF_AXLES
+from vecu.ecu.runtime.integrity_slots import (
     I_AXDEV,
     I_AXDEV_FAST,
     I_FR,
@@ -34,8 +34,8 @@ from ecu.runtime.integrity_slots import (
     I_VREF,
     I_VREF_SET,
 )
-from ecu.runtime.residual import DT, lowpass
-from ecu.runtime.slots import (
+from vecu.ecu.runtime.residual import DT, lowpass
+from vecu.ecu.runtime.slots import (
     C_AXLE_FLAG,
     C_INCONSISTENT,
     C_INCONSISTENT_CYCLES,

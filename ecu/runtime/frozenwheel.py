@@ -30,19 +30,19 @@ Float states in ``x[X_INTEG + I_WF_*]`` (``integrity_slots``).
 
 from __future__ import annotations
 
-from common.jit import kernel
-from ecu.observer import slots as ob
-from ecu.observer.params import P_RR
-from ecu.runtime.integrity_slots import (
+from vecu.common.jit import kernel
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.observer.params import P_RR
+from vecu.ecu.runtime.integrity_slots import (
     I_WF_LAST,
     I_WF_RATE,
     I_WF_RATE0,
     I_WF_RUN,
     I_WF_V0,
 )
-from ecu.runtime.residual import DT
-from ecu.runtime.slots import C_AGE, IN_WSF, IN_WSR
-from ecu.runtime.speedscale import lowpass
+from vecu.ecu.runtime.residual import DT
+from vecu.ecu.runtime.slots import C_AGE, IN_WSF, IN_WSR
+from vecu.ecu.runtime.speedscale import lowpass
 
 FROZEN_W_SAMPLES = 5  # [samples] the same raw value in a row (50 ms at the ABS's 100 Hz)
 FROZEN_W_DRIFT = 0.015  # [m/s] each other wheel moved since (at 1 m/s^2: 15 ms)

@@ -61,11 +61,11 @@ import math
 
 import numpy as np
 
-from common.jit import kernel
-from ecu.observer import slots as ob
-from ecu.observer.ekf_slots import A_OUT, XAUX
-from ecu.observer.params import P_EF, P_ER, P_RR
-from ecu.runtime.crosscheck import (
+from vecu.common.jit import kernel
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.observer.ekf_slots import A_OUT, XAUX
+from vecu.ecu.observer.params import P_EF, P_ER, P_RR
+from vecu.ecu.runtime.crosscheck import (
     N_XF,
     OUT_AX,
     OUT_AY,
@@ -77,9 +77,9 @@ from ecu.runtime.crosscheck import (
     XF_STEER,
     check_sensors,
 )
-from ecu.runtime.frontrear import front_rear, ground_speed
-from ecu.runtime.frozenwheel import frozen_wheels
-from ecu.runtime.integrity_slots import (
+from vecu.ecu.runtime.frontrear import front_rear, ground_speed
+from vecu.ecu.runtime.frozenwheel import frozen_wheels
+from vecu.ecu.runtime.integrity_slots import (
     I_AX_EXPLAINS,
     I_AX_SUB,
     I_AX_WHEELS,
@@ -99,9 +99,9 @@ from ecu.runtime.integrity_slots import (
     I_VREF_SET,
     I_X_PRIMED,
 )
-from ecu.runtime.residual import DT, lowpass, mean_wheel_speed
-from ecu.runtime.slips import expected_slips
-from ecu.runtime.slots import (
+from vecu.ecu.runtime.residual import DT, lowpass, mean_wheel_speed
+from vecu.ecu.runtime.slips import expected_slips
+from vecu.ecu.runtime.slots import (
     C_AXLE_FLAG,
     C_CYCLES,
     C_INCONSISTENT,

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecu.com.codec import Codec
-from ecu.runtime.slots import INPUT_MESSAGES
+from vecu.ecu.com.codec import Codec
+from vecu.ecu.runtime.slots import INPUT_MESSAGES
 
 WHEELS = ("FL", "FR", "RL", "RR")
 

@@ -22,9 +22,9 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-from ecu.runtime import slots as s
-from ecu.runtime.clock import ECU_CYCLE_NS, REALTIME_GUARD_NS, RateKeeper
-from ecu.runtime.ecu import ObserverEcu
+from vecu.ecu.runtime import slots as s
+from vecu.ecu.runtime.clock import ECU_CYCLE_NS, REALTIME_GUARD_NS, RateKeeper
+from vecu.ecu.runtime.ecu import ObserverEcu
 
 POLL_NS = 250_000  # [ns] receive period while learning the senders' phases
 

@@ -17,14 +17,14 @@ import math
 
 import numpy as np
 
-from common.jit import kernel
-from ecu.com import kernels
-from ecu.com.layout import F_OFFSET, F_SCALE, KIND_DATA, M_FIRST_SIG, M_LENGTH, M_N_SIG, S_KIND
-from ecu.observer import slots as ob
-from ecu.observer.model import wheel_load
-from ecu.observer.params import P_H, P_LF, P_LR
-from ecu.runtime.integrity_slots import Q_SCRATCH
-from ecu.runtime.iomap import (
+from vecu.common.jit import kernel
+from vecu.ecu.com import kernels
+from vecu.ecu.com.layout import F_OFFSET, F_SCALE, KIND_DATA, M_FIRST_SIG, M_LENGTH, M_N_SIG, S_KIND
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.observer.model import wheel_load
+from vecu.ecu.observer.params import P_H, P_LF, P_LR
+from vecu.ecu.runtime.integrity_slots import Q_SCRATCH
+from vecu.ecu.runtime.iomap import (
     I_AX,
     I_AY,
     N_QUALITY,
@@ -48,8 +48,8 @@ from ecu.runtime.iomap import (
     O_WQ,
     O_YAW,
 )
-from ecu.runtime.quality import apply_quality, finish_quality
-from ecu.runtime.slots import (
+from vecu.ecu.runtime.quality import apply_quality, finish_quality
+from vecu.ecu.runtime.slots import (
     C_CONVERGED,
     C_CYCLES,
     C_DEADLINE_MISSES,

@@ -54,10 +54,10 @@ import math
 
 import numpy as np
 
-from common.jit import kernel
-from ecu.observer import slots as ob
-from ecu.runtime.consistency import SUM_FX, SUM_FY, SUM_FZ
-from ecu.runtime.crosscheck import (
+from vecu.common.jit import kernel
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.runtime.consistency import SUM_FX, SUM_FY, SUM_FZ
+from vecu.ecu.runtime.crosscheck import (
     XF_AX,
     XF_AXLES,
     XF_AY,
@@ -68,8 +68,8 @@ from ecu.runtime.crosscheck import (
     XF_STEER_OFS,
     XF_YAW_LOST,
 )
-from ecu.runtime.integrity import OFS_AX, OFS_AY, OFS_GYRO, monitored_offsets
-from ecu.runtime.iomap import (
+from vecu.ecu.runtime.integrity import OFS_AX, OFS_AY, OFS_GYRO, monitored_offsets
+from vecu.ecu.runtime.iomap import (
     N_QUALITY,
     O_ACCEL_FAULT,
     O_GYRO_FAULT,
@@ -96,7 +96,7 @@ from ecu.runtime.iomap import (
     QI_YAW,
     QUALITY_ORDER,
 )
-from ecu.runtime.slots import (
+from vecu.ecu.runtime.slots import (
     C_AXLE_FLAG,
     C_CYCLES,
     C_HELD,
@@ -110,7 +110,7 @@ from ecu.runtime.slots import (
     C_XFLAGS,
     G_MODE,
 )
-from ecu.runtime.steps import HELD_AX, HELD_AY, HELD_STEER
+from vecu.ecu.runtime.steps import HELD_AX, HELD_AY, HELD_STEER
 
 Q_VALID = 0
 Q_DEGRADED = 1

@@ -11,9 +11,9 @@ the sensor) shows it below half of both limits.
 
 from __future__ import annotations
 
-from common.jit import kernel
-from ecu.observer import slots as ob
-from ecu.observer.params import P_RR
+from vecu.common.jit import kernel
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.observer.params import P_RR
 
 DT = 0.01  # [s] ECU cycle
 FAST_TAU = 0.03  # [s] the fast stage of each residual (a gross fault within a cycle or two) ...

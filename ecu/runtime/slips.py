@@ -25,9 +25,9 @@ from __future__ import annotations
 
 import math
 
-from common.jit import kernel
-from ecu.observer import slots as ob
-from ecu.observer.ekf_params import (
+from vecu.common.jit import kernel
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.observer.ekf_params import (
     P_K_BBAL,
     P_K_DSPLIT,
     P_K_GRAV,
@@ -41,8 +41,8 @@ from ecu.observer.ekf_params import (
     P_KT_SHAPE_X,
     P_KT_STIFF_X,
 )
-from ecu.observer.model import wheel_load
-from ecu.observer.params import P_C1, P_C2, P_C3, P_G, P_H, P_LF, P_LR, P_M
+from vecu.ecu.observer.model import wheel_load
+from vecu.ecu.observer.params import P_C1, P_C2, P_C3, P_G, P_H, P_LF, P_LR, P_M
 
 
 @kernel

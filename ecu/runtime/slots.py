@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecu.blocks import Block
+from vecu.ecu.blocks import Block
 
 INPUT_MESSAGES = ("WHEEL_SPEED_FRONT", "WHEEL_SPEED_REAR", "IMU_ACCEL_YAW", "STEERING_ANGLE")
 IN_WSF, IN_WSR, IN_IMU, IN_SAS = range(4)
@@ -104,7 +104,7 @@ C_FROZEN = _c.add(
     "C_FROZEN", 1, "-", "cycles the observer has been frozen in the current outage (coast spent)"
 )
 C_RESYNCS = _c.add("C_RESYNCS", 1, "-", "outages after which the speed states were re-synchronised")
-_c.section("integrity monitor (ecu.runtime.integrity), per wheel k where the width is 4")
+_c.section("integrity monitor (vecu.ecu.runtime.integrity), per wheel k where the width is 4")
 C_SPIKES = _c.add(
     "C_SPIKES", 4, "-", "wheel-speed samples rejected as spikes (replaced by the prediction)"
 )
@@ -128,7 +128,7 @@ C_OFFSET_CYCLES = _c.add("C_OFFSET_CYCLES", 3, "-", "cycles each offset was flag
 C_QUALITY_CYCLES = _c.add(
     "C_QUALITY_CYCLES", 3, "-", "cycles the estimates were sent VALID, DEGRADED, INVALID (worst)"
 )
-_c.section("sensor cross-checks (ecu.runtime.crosscheck), the axles' front/rear check")
+_c.section("sensor cross-checks (vecu.ecu.runtime.crosscheck), the axles' front/rear check")
 C_XFLAGS = _c.add(
     "C_XFLAGS", 1, "-", "bits XF_* of crosscheck: which sensor is found wrong (this cycle)"
 )
@@ -213,7 +213,7 @@ G_MAX_RX_PER_CYCLE = _g.add(
 G_COAST_CYCLES = _g.add(
     "G_COAST_CYCLES", 1, "-", "cycles the observer coasts on the last valid inputs in an outage"
 )
-_g.section("integrity monitor (ecu.runtime.integrity)")
+_g.section("integrity monitor (vecu.ecu.runtime.integrity)")
 G_SPIKE_ABS = _g.add("G_SPIKE_ABS", 1, "rad/s", "a wheel speed further than this ...")
 G_SPIKE_REL = _g.add(
     "G_SPIKE_REL", 1, "-", "... plus this share of the speed from its prediction is a spike"

@@ -26,21 +26,21 @@ Measured fault-free (shipped scenarios, vehicles 1 and 2, the roll's gravity rem
 
 from __future__ import annotations
 
-from common.jit import kernel
-from ecu.observer import slots as ob
-from ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_KS_ROLL_GRAD
-from ecu.observer.ekf_slots import A_LEARN_T, KBAY, KBR, XAUX, XK
-from ecu.observer.ekf_update import L_AFTER
-from ecu.observer.params import P_G
-from ecu.runtime.integrity_slots import (
+from vecu.common.jit import kernel
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_KS_ROLL_GRAD
+from vecu.ecu.observer.ekf_slots import A_LEARN_T, KBAY, KBR, XAUX, XK
+from vecu.ecu.observer.ekf_update import L_AFTER
+from vecu.ecu.observer.params import P_G
+from vecu.ecu.runtime.integrity_slots import (
     I_GYRO_OFS,
     I_RGW,
     I_RHO,
     I_RHO_T,
     I_STRAIGHT_T,
 )
-from ecu.runtime.residual import DT, lowpass
-from ecu.runtime.slots import C_GYRO_SCALE, C_SCALE_UNSURE, C_XFLAGS, G_MODE, G_OFS_MIN_TIME
+from vecu.ecu.runtime.residual import DT, lowpass
+from vecu.ecu.runtime.slots import C_GYRO_SCALE, C_SCALE_UNSURE, C_XFLAGS, G_MODE, G_OFS_MIN_TIME
 
 XF_SCALE = 256  # crosscheck's bit of C_XFLAGS for the wheels' scale
 STEADY_DRDT = 0.05  # [rad/s^2] |dr/dt| below which the yaw rate is steady (crosscheck too)

@@ -23,10 +23,10 @@ of steering wheel, a scale error under ~30 %. Float states in ``x[X_INTEG + I_*]
 
 from __future__ import annotations
 
-from common.jit import kernel
-from ecu.observer import slots as ob
-from ecu.observer.params import P_LF, P_LR, P_STEER_RATIO
-from ecu.runtime.integrity_slots import (
+from vecu.common.jit import kernel
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.observer.params import P_LF, P_LR, P_STEER_RATIO
+from vecu.ecu.runtime.integrity_slots import (
     I_D_PREV,
     I_DDT,
     I_DOFS,
@@ -34,10 +34,10 @@ from ecu.runtime.integrity_slots import (
     I_DRES,
     I_GYRO_OFS,
 )
-from ecu.runtime.residual import DT, judge, rate
-from ecu.runtime.slots import G_OFS_STEER, G_STEER_LIMIT
-from ecu.runtime.speedscale import STEADY_DRDT, lowpass
-from ecu.runtime.steps import SEED_STEER, seed_residual
+from vecu.ecu.runtime.residual import DT, judge, rate
+from vecu.ecu.runtime.slots import G_OFS_STEER, G_STEER_LIMIT
+from vecu.ecu.runtime.speedscale import STEADY_DRDT, lowpass
+from vecu.ecu.runtime.steps import SEED_STEER, seed_residual
 
 STRAIGHT_R = 0.005  # [rad/s] |yaw rate| below which the steering offset is learnt
 STRAIGHT_AY = 0.3  # [m/s^2]

@@ -25,10 +25,10 @@ and beyond what a driver or a road does to these signals in 10 ms (a steering wh
 
 from __future__ import annotations
 
-from common.jit import kernel
-from ecu.observer import slots as ob
-from ecu.observer.params import P_STEER_RATIO
-from ecu.runtime.integrity_slots import (
+from vecu.common.jit import kernel
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.observer.params import P_STEER_RATIO
+from vecu.ecu.runtime.integrity_slots import (
     I_AX_OPPOSITE,
     I_FROZEN_RUN,
     I_LAST,
@@ -37,8 +37,8 @@ from ecu.runtime.integrity_slots import (
     I_RW_FROZEN,
     I_RW_LP,
 )
-from ecu.runtime.residual import DT, lowpass
-from ecu.runtime.slots import C_HELD, C_INPUT_STEPS
+from vecu.ecu.runtime.residual import DT, lowpass
+from vecu.ecu.runtime.slots import C_HELD, C_INPUT_STEPS
 
 AY_JUMP = 2.0  # [m/s^2] per cycle
 AX_JUMP = 2.5  # [m/s^2] per cycle (a brake onset: 0.78 fault-free)

@@ -17,10 +17,10 @@ import math
 
 import numpy as np
 
-from common.jit import kernel
-from ecu.com import e2e
-from ecu.runtime.iomap import I_AX, I_AY, I_IMUQ, I_MSG, I_SASQ, I_SWA, I_WS, I_WSQ, I_YAW
-from ecu.runtime.slots import (
+from vecu.common.jit import kernel
+from vecu.ecu.com import e2e
+from vecu.ecu.runtime.iomap import I_AX, I_AY, I_IMUQ, I_MSG, I_SASQ, I_SWA, I_WS, I_WSQ, I_YAW
+from vecu.ecu.runtime.slots import (
     C_AGE,
     C_INVALIDATIONS,
     C_PLAUSIBILITY,

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import cantools
 
-from common.dbcfiles import load_dbc
+from vecu.common.dbcfiles import load_dbc
 
 
 def load(paths: str | Path | Iterable[str | Path]) -> cantools.database.can.Database:

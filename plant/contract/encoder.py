@@ -40,10 +40,10 @@ from typing import NamedTuple
 import cantools
 import numpy as np
 
-from common.errors import ConfigError
-from common.jit import kernel
-from plant.contract import e2e
-from plant.contract.dbcfile import attribute, load
+from vecu.common.errors import ConfigError
+from vecu.common.jit import kernel
+from vecu.plant.contract import e2e
+from vecu.plant.contract.dbcfile import attribute, load
 
 CRC_TABLE = np.array(e2e.TABLE, dtype=np.uint8)  # the plant's own table (plant.contract.e2e)
 # columns of the per-field integer table ``fi``

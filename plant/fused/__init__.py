@@ -24,10 +24,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from plant.actuators import Actuators
-from plant.driver import Driver
-from plant.fused.control import no_hook
-from plant.sensors.suite import SensorSuite
+from vecu.plant.actuators import Actuators
+from vecu.plant.driver import Driver
+from vecu.plant.fused.control import no_hook
+from vecu.plant.sensors.suite import SensorSuite
 
 Runner = Callable[[int, int], int]  # (steps, t_ns) -> steps done
 
@@ -53,14 +53,14 @@ def _model(model) -> tuple[Callable, tuple] | None:
         return None
     name = type(model).__name__
     if name == "CompiledMultibodyModel":
-        from plant.fused import mb
-        from plant.models.mb_compiled import CompiledMultibodyModel
+        from vecu.plant.fused import mb
+        from vecu.plant.models.mb_compiled import CompiledMultibodyModel
 
         if type(model) is CompiledMultibodyModel:
             return mb.run_mb, mb.model_args(model)
     if name == "TwoTrackModel":
-        from plant.fused import twotrack
-        from plant.models.twotrack import TwoTrackModel
+        from vecu.plant.fused import twotrack
+        from vecu.plant.models.twotrack import TwoTrackModel
 
         if type(model) is TwoTrackModel:
             return twotrack.run_twotrack, twotrack.model_args(model)

@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.jit import kernel
-from plant import truth as T
-from plant.actuators import AS_SWA, actuator_update
-from plant.driver import DS_DRIVE, DS_PEDAL, DS_SWA, driver_update
+from vecu.common.jit import kernel
+from vecu.plant import truth as T
+from vecu.plant.actuators import AS_SWA, actuator_update
+from vecu.plant.driver import DS_DRIVE, DS_PEDAL, DS_SWA, driver_update
 
 
 @kernel

@@ -13,11 +13,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.jit import kernel
-from plant.fused.control import control_step, restore, save
-from plant.models import mb_eqs as E
-from plant.models.mb_compiled import N_FB, STEP_OK, CompiledMultibodyModel, _plant_step
-from plant.sensors.suite import suite_step
+from vecu.common.jit import kernel
+from vecu.plant.fused.control import control_step, restore, save
+from vecu.plant.models import mb_eqs as E
+from vecu.plant.models.mb_compiled import N_FB, STEP_OK, CompiledMultibodyModel, _plant_step
+from vecu.plant.sensors.suite import suite_step
 
 SNAP_ROWS = 4  # x, f0, w, fb
 SNAP_LEN = max(E.N_X, E.N_W, N_FB)

@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.jit import kernel
-from plant.fused.control import control_step, restore, save
-from plant.models import twotrack_eqs as E
-from plant.models.twotrack import N_FB, TwoTrackModel, _plant_step
-from plant.sensors.suite import suite_step
+from vecu.common.jit import kernel
+from vecu.plant.fused.control import control_step, restore, save
+from vecu.plant.models import twotrack_eqs as E
+from vecu.plant.models.twotrack import N_FB, TwoTrackModel, _plant_step
+from vecu.plant.sensors.suite import suite_step
 
 SNAP_ROWS = 2  # q, fb
 SNAP_LEN = max(E.N_Q, N_FB)

@@ -11,9 +11,9 @@
 
 from __future__ import annotations
 
-from common.errors import ConfigError
-from plant.models.base import Command, VehicleModel
-from plant.variation import Variation
+from vecu.common.errors import ConfigError
+from vecu.plant.models.base import Command, VehicleModel
+from vecu.plant.variation import Variation
 
 MODEL_NAMES = ("mb", "twotrack", "mb_cr")
 
@@ -26,16 +26,16 @@ def make_model(
     """The vehicle model ``name`` for CommonRoad parameter set ``vehicle`` (``variation``:
     the car of a Monte Carlo draw, ``plant.variation``)."""
     if name == "mb":
-        from plant.models.mb_compiled import CompiledMultibodyModel
+        from vecu.plant.models.mb_compiled import CompiledMultibodyModel
 
         return CompiledMultibodyModel(vehicle, rolling_resistance, variation)
     if name == "mb_cr":
-        from plant.models.multibody import MultibodyModel
+        from vecu.plant.models.multibody import MultibodyModel
 
         return MultibodyModel(vehicle, rolling_resistance, variation)
     if name == "twotrack":
-        from plant.models.twotrack import TwoTrackModel
-        from plant.models.twotrack_params import load_twotrack_params
+        from vecu.plant.models.twotrack import TwoTrackModel
+        from vecu.plant.models.twotrack_params import load_twotrack_params
 
         params = load_twotrack_params(vehicle)
         if variation is not None:

@@ -22,7 +22,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from common.jit import kernel
+from vecu.common.jit import kernel
 
 N_WHEELS = 4
 

@@ -36,13 +36,13 @@ import math
 
 import numpy as np
 
-from common.jit import kernel
-from plant import truth as T
-from plant.models import mb_eqs as E
-from plant.models import mb_params as P
-from plant.models.base import Command, ModelRangeError, resultant_torque
-from plant.models.multibody import DT, MAX_SETTLED, MIN_SPEED, SETTLE_TIME, set_vehicle
-from plant.variation import Variation
+from vecu.common.jit import kernel
+from vecu.plant import truth as T
+from vecu.plant.models import mb_eqs as E
+from vecu.plant.models import mb_params as P
+from vecu.plant.models.base import Command, ModelRangeError, resultant_torque
+from vecu.plant.models.multibody import DT, MAX_SETTLED, MIN_SPEED, SETTLE_TIME, set_vehicle
+from vecu.plant.variation import Variation
 
 # settled start states and their feedback (torques, loads) (this model's own cache)
 _SETTLED: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}

@@ -55,9 +55,9 @@ from __future__ import annotations
 
 import math
 
-from common.jit import kernel
-from plant.models import mb_params as P
-from plant.models.mb_params import G
+from vecu.common.jit import kernel
+from vecu.plant.models import mb_params as P
+from vecu.plant.models.mb_params import G
 
 # ---- state x ----------------------------------------------------------------------------------
 X_POS = 0  # [m]

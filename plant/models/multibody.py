@@ -49,11 +49,11 @@ from vehiclemodels.init_mb import init_mb
 from vehiclemodels.utils.steering_constraints import steering_constraints
 from vehiclemodels.vehicle_dynamics_mb import vehicle_dynamics_mb
 
-from common.errors import ConfigError
-from plant import truth as T
-from plant.models.base import Command, ModelRangeError, resultant_torque
-from plant.models.mb_tires import tire_forces
-from plant.variation import Variation
+from vecu.common.errors import ConfigError
+from vecu.plant import truth as T
+from vecu.plant.models.base import Command, ModelRangeError, resultant_torque
+from vecu.plant.models.mb_tires import tire_forces
+from vecu.plant.variation import Variation
 
 DT = 1e-3  # [s] default fixed step (see the module docstring)
 SETTLE_TIME = 3.0  # [s] suspension settling before t = 0 (see ``MultibodyModel._settle``)

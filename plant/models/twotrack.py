@@ -31,11 +31,11 @@ import math
 
 import numpy as np
 
-from common.jit import kernel
-from plant import truth as TR
-from plant.models import twotrack_eqs as E
-from plant.models.base import Command, ModelRangeError
-from plant.models.twotrack_params import TwoTrackParams, load_twotrack_params
+from vecu.common.jit import kernel
+from vecu.plant import truth as TR
+from vecu.plant.models import twotrack_eqs as E
+from vecu.plant.models.base import Command, ModelRangeError
+from vecu.plant.models.twotrack_params import TwoTrackParams, load_twotrack_params
 
 # Envelope of the model (a road car; beyond it the equations mean nothing).
 V_MAX = 150.0  # [m/s] |Vx|, |Vy|

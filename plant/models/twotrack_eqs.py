@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import math
 
-from common.jit import kernel
+from vecu.common.jit import kernel
 
 # ---- state q ---------------------------------------------------------------------------------
 VX = 0  # [m/s] longitudinal speed of the CG, body frame

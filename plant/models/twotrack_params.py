@@ -26,10 +26,10 @@ from typing import Any
 
 import numpy as np
 
-from common.checks import number, per_wheel
-from common.errors import ConfigError
-from common.tomlread import read_toml_file
-from plant.models import twotrack_eqs as E
+from vecu.common.checks import number, per_wheel
+from vecu.common.errors import ConfigError
+from vecu.common.tomlread import read_toml_file
+from vecu.plant.models import twotrack_eqs as E
 
 PARAMS_DIR = Path(__file__).parents[1] / "params"
 TABLE = "twotrack"

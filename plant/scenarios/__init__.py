@@ -30,8 +30,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from common.errors import ConfigError
-from common.tomlread import read_toml_file
+from vecu.common.errors import ConfigError
+from vecu.common.tomlread import read_toml_file
 
 SCENARIO_DIR = Path(__file__).parent
 DEFAULT = "paper_braking_in_turn"

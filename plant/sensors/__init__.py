@@ -7,9 +7,9 @@ values are the slots of ``plant.sensors.slots``; the DBC quantization is the cod
 encode time.
 """
 
-from plant.sensors.config import AbsConfig, ImuConfig, SasConfig, SensorConfig, load_toml
-from plant.sensors.faults import FaultInjector, SensorFault, catalogue
-from plant.sensors.suite import SensorSuite
+from vecu.plant.sensors.config import AbsConfig, ImuConfig, SasConfig, SensorConfig, load_toml
+from vecu.plant.sensors.faults import FaultInjector, SensorFault, catalogue
+from vecu.plant.sensors.suite import SensorSuite
 
 __all__ = [
     "AbsConfig",

@@ -31,9 +31,9 @@ import math
 
 import numpy as np
 
-from common.jit import kernel
-from plant.sensors.config import AbsConfig
-from plant.sensors.slots import Q_DEGRADED, Q_NOT_AVAILABLE, Q_OK
+from vecu.common.jit import kernel
+from vecu.plant.sensors.config import AbsConfig
+from vecu.plant.sensors.slots import Q_DEGRADED, Q_NOT_AVAILABLE, Q_OK
 
 TWO_PI = 2.0 * math.pi
 

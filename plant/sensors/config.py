@@ -26,10 +26,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from common.errors import ConfigError
-from common.tomlread import read_toml_file
-from plant.broadcast_schedule import Schedule, parse_schedule
-from plant.sensors.faults import KINDS, WHEEL_GROUPS, SensorFault, check
+from vecu.common.errors import ConfigError
+from vecu.common.tomlread import read_toml_file
+from vecu.plant.broadcast_schedule import Schedule, parse_schedule
+from vecu.plant.sensors.faults import KINDS, WHEEL_GROUPS, SensorFault, check
 
 
 @dataclass(frozen=True)

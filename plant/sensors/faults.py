@@ -50,8 +50,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from common.errors import ConfigError
-from plant.sensors import slots as S
+from vecu.common.errors import ConfigError
+from vecu.plant.sensors import slots as S
 
 WHEELS = ("FL", "FR", "RL", "RR")  # the order of the WS slots (plant.truth.WHEELS)
 WHEEL_GROUPS = {

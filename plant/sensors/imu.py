@@ -28,10 +28,10 @@ import math
 
 import numpy as np
 
-from common.jit import kernel
-from plant import truth as T
-from plant.sensors import slots as S
-from plant.sensors.config import ImuConfig
+from vecu.common.jit import kernel
+from vecu.plant import truth as T
+from vecu.plant.sensors import slots as S
+from vecu.plant.sensors.config import ImuConfig
 
 G = 9.80665  # [m/s^2] standard gravity
 

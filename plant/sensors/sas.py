@@ -13,10 +13,10 @@ import math
 
 import numpy as np
 
-from common.jit import kernel
-from plant import truth as T
-from plant.sensors import slots as S
-from plant.sensors.config import SasConfig
+from vecu.common.jit import kernel
+from vecu.plant import truth as T
+from vecu.plant.sensors import slots as S
+from vecu.plant.sensors.config import SasConfig
 
 
 @kernel

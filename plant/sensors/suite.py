@@ -23,14 +23,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.jit import kernel
-from plant import truth as T
-from plant.sensors import slots as S
-from plant.sensors.abs_wheel import ToothedWheels, abs_measure, abs_step
-from plant.sensors.config import SensorConfig, validate
-from plant.sensors.faults import FaultInjector
-from plant.sensors.imu import Imu, imu_sample
-from plant.sensors.sas import SteeringAngleSensor, sas_sample
+from vecu.common.jit import kernel
+from vecu.plant import truth as T
+from vecu.plant.sensors import slots as S
+from vecu.plant.sensors.abs_wheel import ToothedWheels, abs_measure, abs_step
+from vecu.plant.sensors.config import SensorConfig, validate
+from vecu.plant.sensors.faults import FaultInjector
+from vecu.plant.sensors.imu import Imu, imu_sample
+from vecu.plant.sensors.sas import SteeringAngleSensor, sas_sample
 
 
 @kernel

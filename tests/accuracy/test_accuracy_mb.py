@@ -3,7 +3,7 @@ model), realistic sensors, CommonRoad vehicle 2 (and 1 for the ekf mode on a sin
 on test-set scenarios (never tuned on).
 
 Limits are 1.3 x the figures measured when they were set (``MEASURED``, from
-``python -m tools.bench.accuracy``; the same plant run seen by one ECU per mode, as the bench
+``python -m vecu.tools.bench.accuracy``; the same plant run seen by one ECU per mode, as the bench
 does). A change that makes any mode worse by more than 30 % on any figure fails here; an
 improvement must lower ``MEASURED``: a figure that beats it by half fails too, saying so (its
 1.3 x limit would let it get 2.6 times worse unseen).
@@ -15,7 +15,7 @@ import math
 
 import pytest
 
-from tools.bench.multimode import run_modes
+from vecu.tools.bench.multimode import run_modes
 
 MODES = ("paper", "extended", "ekf")
 MARGIN = 1.3
@@ -65,7 +65,7 @@ def _judge(label: str, metrics: dict, measured: dict[str, float]) -> None:
             stale.append(f"{key} {got:.4g} (MEASURED {ref:.4g})")
     assert not stale, (
         f"{label}: better by more than half than MEASURED, which must be lowered to the new "
-        f"figures (python -m tools.bench.accuracy): {', '.join(stale)}"
+        f"figures (python -m vecu.tools.bench.accuracy): {', '.join(stale)}"
     )
 
 

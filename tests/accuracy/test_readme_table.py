@@ -1,13 +1,13 @@
 """The README's accuracy table is the bench's, never typed: it equals what the committed bench
-result renders (docs/accuracy.json, written by ``python -m tools.bench.accuracy``)."""
+result renders (docs/accuracy.json, written by ``python -m vecu.tools.bench.accuracy``)."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-from tools.bench.accuracy import BEGIN, END, render_readme
-from tools.identify.sets import TEST, TRAINING
+from vecu.tools.bench.accuracy import BEGIN, END, render_readme
+from vecu.tools.identify.sets import TEST, TRAINING
 
 ROOT = Path(__file__).resolve().parents[2]
 

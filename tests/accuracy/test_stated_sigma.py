@@ -17,10 +17,10 @@ import csv
 import numpy as np
 import pytest
 
-from ecu.observer import sigma as sg
-from tools.bench import sigma_calibration as bench
-from tools.cli import main
-from tools.identify.sets import TEST
+from vecu.ecu.observer import sigma as sg
+from vecu.tools.bench import sigma_calibration as bench
+from vecu.tools.cli import main
+from vecu.tools.identify.sets import TEST
 
 LOW, HIGH = 0.60, 0.80  # [-] share of |error| <= sigma per class, TEST set
 LOW_ESTIMATE = 0.58  # [-] the same, each estimate on its own

@@ -10,8 +10,8 @@ import math
 
 import pytest
 
-from tools.bench import suite
-from tools.cli import main
+from vecu.tools.bench import suite
+from vecu.tools.cli import main
 
 EXPECTED = [
     "codec.decode.cantools",

@@ -13,8 +13,8 @@ import pytest
 from vehiclemodels.parameters_vehicle1 import parameters_vehicle1
 from vehiclemodels.parameters_vehicle2 import parameters_vehicle2
 
-from tools.bench.drive_calibration import markdown, sheet_for
-from tools.identify.drive.sheet import load_sheet
+from vecu.tools.bench.drive_calibration import markdown, sheet_for
+from vecu.tools.identify.drive.sheet import load_sheet
 
 CARS = [(1, parameters_vehicle1, "FWD"), (2, parameters_vehicle2, "RWD")]
 
@@ -44,7 +44,7 @@ def test_the_table_gives_the_ratio_of_drive_to_truth():
         },
         {"vehicle": 1, "scenario": "s", "column": "paper", "metrics": m},
     ]
-    from tools.bench.drive_calibration import worst
+    from vecu.tools.bench.drive_calibration import worst
 
     md = markdown({"cells": cells, "worst": worst(cells, (1,))}, (1,))
     row = next(line for line in md.splitlines() if "drive / truth" in line)

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from tools.bench.false_alarms import STARTUP_CYCLES, main, markdown, summarise
+from vecu.tools.bench.false_alarms import STARTUP_CYCLES, main, markdown, summarise
 
 
 def _row(mode: str, **counters) -> dict:
@@ -40,7 +40,7 @@ def test_the_command_refuses_a_folder_without_results_and_an_existing_output(tmp
     assert main([str(tmp_path), str(tmp_path / "out.json")]) == 2
     assert "no results.parquet" in capsys.readouterr().err
     pytest.importorskip("pyarrow")
-    from tools.campaign.store import ResultStore  # noqa: F401  (the campaign extra is there)
+    from vecu.tools.campaign.store import ResultStore  # noqa: F401  (the campaign extra is there)
 
     mine = tmp_path / "mine.json"
     mine.write_text("{}")

@@ -11,10 +11,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from ecu.runtime.iomap import N_QUALITY, QUALITY_ORDER
-from plant.sensors.faults import catalogue
-from tools.bench import integrity as ib
-from tools.bench.valid_metrics import (
+from vecu.ecu.runtime.iomap import N_QUALITY, QUALITY_ORDER
+from vecu.plant.sensors.faults import catalogue
+from vecu.tools.bench import integrity as ib
+from vecu.tools.bench.valid_metrics import (
     GROUPS,
     KEYS,
     availability,
@@ -22,8 +22,8 @@ from tools.bench.valid_metrics import (
     not_valid_share,
     valid_metrics,
 )
-from tools.embedded import DIAG_NAMES
-from tools.metrics import GOALS
+from vecu.tools.embedded import DIAG_NAMES
+from vecu.tools.metrics import GOALS
 
 DT = 0.01  # [s] one ECU cycle
 

@@ -8,7 +8,7 @@ import json
 
 import pytest
 
-from tools.bench import integrity as ib
+from vecu.tools.bench import integrity as ib
 
 COMMON = {"fault", "scenario", "vehicle", "mode", "seed", "kinds", "cycles", "sim_s", "valid",
           "false_alarm_share", "not_valid_share", "error", "wall_s"}  # fmt: skip

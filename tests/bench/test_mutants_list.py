@@ -1,7 +1,7 @@
 """The mutation list of ``tools.bench.mutants`` stays runnable: every mutation's source text
 occurs exactly once in its file of the current code, and every test node id that must kill it
 exists (pytest collects it). The mutations themselves are not run here (a numba compile and
-its tests each: ``python3 -m tools.bench.mutants``)."""
+its tests each: ``python3 -m vecu.tools.bench.mutants``)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-from tools.bench import mutants as M
+from vecu.tools.bench import mutants as M
 
 MUTANTS = M.load_mutants()
 

@@ -22,11 +22,11 @@ import time
 from pathlib import Path
 
 from tests.campaign.conftest import by_value, write_spec
-from tools.campaign.cell import run_cell
-from tools.campaign.engine import execute
-from tools.campaign.spec import load_spec
-from tools.campaign.store import ResultStore, read_rows
-from tools.cli import main
+from vecu.tools.campaign.cell import run_cell
+from vecu.tools.campaign.engine import execute
+from vecu.tools.campaign.spec import load_spec
+from vecu.tools.campaign.store import ResultStore, read_rows
+from vecu.tools.cli import main
 
 SPEC = """
 name = "t"
@@ -49,7 +49,7 @@ def _by_value():
 def _gate(gate: str) -> None:
     """On a worker (``client.run``): each run first says it started (a file ``started-PID-RUN``
     in ``gate``), then waits until the file ``open`` is there."""
-    from tools.campaign import cell
+    from vecu.tools.campaign import cell
 
     real = getattr(cell, "_ungated_sweep_row", cell._sweep_row)
 
@@ -66,7 +66,7 @@ def _gate(gate: str) -> None:
 
 
 def _ungate() -> None:
-    from tools.campaign import cell
+    from vecu.tools.campaign import cell
 
     if hasattr(cell, "_ungated_sweep_row"):
         cell._sweep_row = cell._ungated_sweep_row

@@ -15,10 +15,10 @@ from pathlib import Path
 import pytest
 
 from tests.campaign.conftest import write_spec
-from tools.campaign.engine import execute
-from tools.campaign.spec import load_spec
-from tools.campaign.store import ResultStore, read_rows
-from tools.cli import main
+from vecu.tools.campaign.engine import execute
+from vecu.tools.campaign.spec import load_spec
+from vecu.tools.campaign.store import ResultStore, read_rows
+from vecu.tools.cli import main
 
 SUBARU = Path(__file__).resolve().parents[1] / "data" / "subaru-motec"
 # three short runs of our own bus (truth frames on): scenario, seed, mode

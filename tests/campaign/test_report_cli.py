@@ -9,11 +9,11 @@ import shlex
 import sys
 
 from tests.campaign.conftest import write_spec
-from tools.campaign.engine import execute
-from tools.campaign.report import write_report
-from tools.campaign.spec import load_spec
-from tools.campaign.store import ResultStore
-from tools.cli import main
+from vecu.tools.campaign.engine import execute
+from vecu.tools.campaign.report import write_report
+from vecu.tools.campaign.spec import load_spec
+from vecu.tools.campaign.store import ResultStore
+from vecu.tools.cli import main
 
 SPEC = """
 duration = 1.0

@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 
 from tests.campaign.conftest import write_spec
-from tools.campaign.store import read_rows
-from tools.cli import main
+from vecu.tools.campaign.store import read_rows
+from vecu.tools.cli import main
 
 
 def _free_port() -> int:

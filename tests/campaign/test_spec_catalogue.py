@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import pytest
 
-from common.errors import ConfigError
-from plant.sensors.faults import catalogue
 from tests.campaign.conftest import write_spec
-from tools.campaign.cell import rerun_line
-from tools.campaign.spec import load_spec
+from vecu.common.errors import ConfigError
+from vecu.plant.sensors.faults import catalogue
+from vecu.tools.campaign.cell import rerun_line
+from vecu.tools.campaign.spec import load_spec
 
 SPEC = """
 duration = 3.0

@@ -7,14 +7,14 @@ import dataclasses
 import pyarrow.parquet as pq
 import pytest
 
-from common.errors import ConfigError
-from plant.models.multibody import mb_parameters
-from plant.variation import Variation
 from tests.campaign.conftest import write_spec
-from tools.campaign.spec import load_spec
-from tools.campaign.store import ResultStore, read_rows
-from tools.errors import UserError
-from tools.vary import parse_vary
+from vecu.common.errors import ConfigError
+from vecu.plant.models.multibody import mb_parameters
+from vecu.plant.variation import Variation
+from vecu.tools.campaign.spec import load_spec
+from vecu.tools.campaign.store import ResultStore, read_rows
+from vecu.tools.errors import UserError
+from vecu.tools.vary import parse_vary
 
 SPREAD = """
 duration = 1.0

@@ -17,10 +17,10 @@ from __future__ import annotations
 import re
 
 from tests.campaign.conftest import by_value, write_spec
-from tools.campaign.engine import Warm, warm_workers
-from tools.campaign.spec import Cell
-from tools.cli import main
-from tools.commands.campaign import compile_note, kernel_parts
+from vecu.tools.campaign.engine import Warm, warm_workers
+from vecu.tools.campaign.spec import Cell
+from vecu.tools.cli import main
+from vecu.tools.commands.campaign import compile_note, kernel_parts
 
 
 def _by_value():
@@ -29,7 +29,7 @@ def _by_value():
 
 def _open_loop_signatures() -> int:
     """On a worker: the compiled signatures its open-loop kernel holds (loaded or compiled)."""
-    from ecu.observer.uio import open_loop_step
+    from vecu.ecu.observer.uio import open_loop_step
 
     return len(open_loop_step.signatures)
 

@@ -8,8 +8,8 @@ import io
 import json
 import time
 
-from common.jit import cache_root, numba_cache_dir
-from tools import compilewatch, progress
+from vecu.common.jit import cache_root, numba_cache_dir
+from vecu.tools import compilewatch, progress
 
 KERNELS = ("ecu/runtime/cycle.ecu_cycle",)
 

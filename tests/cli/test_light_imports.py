@@ -13,7 +13,7 @@ from pathlib import Path
 
 import can
 
-from tools.commands import COMMANDS
+from vecu.tools.commands import COMMANDS
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "tests" / "data"
@@ -21,7 +21,7 @@ HEAVY = ("numpy", "numba", "scipy", "can", "cantools", "asammdf", "pandas", "mat
 
 HELP_PROBE = """
 import contextlib, io, json, sys
-from tools.cli import main
+from vecu.tools.cli import main
 loaded = {}
 for name in sys.argv[1:]:
     with contextlib.redirect_stdout(io.StringIO()):
@@ -35,7 +35,7 @@ print(json.dumps(loaded))
 
 RUN_PROBE = """
 import contextlib, io, json, sys
-from tools.cli import main
+from vecu.tools.cli import main
 with contextlib.redirect_stdout(io.StringIO()):
     rc = main(sys.argv[1:])
 print(json.dumps({"rc": rc, "loaded": [m for m in HEAVY if m in sys.modules]}))
@@ -54,8 +54,8 @@ def test_every_commands_help_imports_nothing_heavy():
 
 
 def test_the_modes_written_out_are_the_ecus():
-    from ecu.observer import MODE_NAMES
-    from tools import modes
+    from vecu.ecu.observer import MODE_NAMES
+    from vecu.tools import modes
 
     assert modes.MODE_NAMES == MODE_NAMES
 

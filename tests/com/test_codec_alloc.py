@@ -22,13 +22,13 @@ import numpy as np
 import pytest
 from numba import njit
 
-import dbc
-from ecu.com import kernels
-from ecu.com.codec import Codec
-from ecu.com.crc import CRC8_TABLE
-from ecu.com.rxstage import RxStage
-from tools.bench.allocs import nrt_allocations
-from tools.inputframes import InputFrames
+from vecu import dbc
+from vecu.ecu.com import kernels
+from vecu.ecu.com.codec import Codec
+from vecu.ecu.com.crc import CRC8_TABLE
+from vecu.ecu.com.rxstage import RxStage
+from vecu.tools.bench.allocs import nrt_allocations
+from vecu.tools.inputframes import InputFrames
 
 NRT_DECODE_STAGED = 24  # 12 arrays, each wrapped in a MemInfo (two NRT allocator calls)
 NRT_ENCODE = 16  # 8 arrays

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-import dbc
-from common.errors import ConfigError
-from ecu.com.codec import Codec
+from vecu import dbc
+from vecu.common.errors import ConfigError
+from vecu.ecu.com.codec import Codec
 
 
 def test_missing_required_message():

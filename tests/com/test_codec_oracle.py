@@ -10,9 +10,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import dbc
-from ecu.com import e2e, kernels
-from ecu.com.codec import Codec
+from vecu import dbc
+from vecu.ecu.com import e2e, kernels
+from vecu.ecu.com.codec import Codec
 
 DB = cantools.database.can.Database()
 for _p in dbc.all_paths():
@@ -183,7 +183,7 @@ def test_counter_sequence_through_decode():
 def test_batch_decode_matches_single_decode():
     import can
 
-    from ecu.com.rxstage import RxStage
+    from vecu.ecu.com.rxstage import RxStage
 
     tx = Codec(DB)
     names = ["WHEEL_SPEED_FRONT", "IMU_ACCEL_YAW", "STEERING_ANGLE"]

@@ -13,9 +13,9 @@ import math
 import cantools
 import pytest
 
-import dbc
-from ecu.com import e2e
-from ecu.com.codec import Codec
+from vecu import dbc
+from vecu.ecu.com import e2e
+from vecu.ecu.com.codec import Codec
 
 DB = cantools.database.can.Database()
 for _p in dbc.all_paths():

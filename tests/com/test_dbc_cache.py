@@ -9,11 +9,11 @@ import os
 import cantools
 import pytest
 
-import dbc
-from common import dbcfiles
-from common.errors import ConfigError
-from ecu.com.codec import Codec, load_database
-from plant.contract import dbcfile
+from vecu import dbc
+from vecu.common import dbcfiles
+from vecu.common.errors import ConfigError
+from vecu.ecu.com.codec import Codec, load_database
+from vecu.plant.contract import dbcfile
 
 
 @pytest.fixture

@@ -5,8 +5,8 @@ from __future__ import annotations
 import cantools
 import pytest
 
-import dbc
-from ecu.com.codec import Codec
+from vecu import dbc
+from vecu.ecu.com.codec import Codec
 
 ALL = dbc.all_paths()
 
@@ -81,7 +81,7 @@ def test_ids_do_not_collide(dbc_paths):
 
 
 def test_layout_table_is_current():
-    from tools.commands.dbc_doc import render_layout
+    from vecu.tools.commands.dbc_doc import render_layout
 
     committed = (dbc.path(dbc.INPUTS).parent / "LAYOUT.md").read_text()
     assert committed == render_layout(ALL), "dbc/LAYOUT.md is stale: run `vecu dbc-doc`"

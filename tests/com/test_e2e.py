@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecu.com import e2e
-from ecu.com.crc import crc8
-from plant.contract import e2e as plant_e2e
+from vecu.ecu.com import e2e
+from vecu.ecu.com.crc import crc8
+from vecu.plant.contract import e2e as plant_e2e
 
 
 def gf2_crc(data: bytes, init: int = 0x00, xorout: int = 0x00) -> int:
@@ -218,7 +218,7 @@ def test_window_of_init_starts_empty():
 
 def _narrow_codec(tmp_path):
     """A message whose field is wider than its DBC range (the shipped DBCs use every raw)."""
-    from ecu.com.codec import Codec
+    from vecu.ecu.com.codec import Codec
 
     p = tmp_path / "narrow.dbc"
     p.write_text(
@@ -237,7 +237,7 @@ def _pct_frame(raw: int, counter: int) -> bytearray:
 
 
 def test_out_of_range_frames_count_as_errors_in_the_state_machine(tmp_path):
-    from ecu.com import kernels
+    from vecu.ecu.com import kernels
 
     rx = _narrow_codec(tmp_path)
     results = [rx.decode(0, _pct_frame(20, c)) for c in range(2)]
@@ -251,7 +251,7 @@ def test_out_of_range_frames_count_as_errors_in_the_state_machine(tmp_path):
 
 
 def test_out_of_range_first_frame_keeps_nodata(tmp_path):
-    from ecu.com import kernels
+    from vecu.ecu.com import kernels
 
     rx = _narrow_codec(tmp_path)
     assert rx.decode(0, _pct_frame(101, 0)) == kernels.REJECT_RANGE

@@ -10,9 +10,9 @@ from collections import deque
 import can
 import numpy as np
 
-from ecu.runtime import slots as s
-from ecu.runtime.ecu import ObserverEcu
-from tools.inputframes import InputFrames
+from vecu.ecu.runtime import slots as s
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.tools.inputframes import InputFrames
 
 PERIOD_NS = 10_000_000
 INPUT_NAMES = s.INPUT_MESSAGES

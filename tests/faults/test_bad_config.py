@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from ecu.observer.params import PARAMS_DIR
-from tools.cli import main
+from vecu.ecu.observer.params import PARAMS_DIR
+from vecu.tools.cli import main
 
 DATA = Path(__file__).parent.parent / "data" / "faults"
 SHIPPED = PARAMS_DIR / "cr_vehicle2.toml"

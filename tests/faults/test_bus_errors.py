@@ -22,12 +22,12 @@ import sys
 import cantools
 import numpy as np
 
-import dbc
-from ecu.runtime import slots as s
-from ecu.runtime.ecu import ObserverEcu
-from ecu.runtime.loop import run_realtime
-from tools.embedded import EmbeddedRun
-from tools.faults import FaultBus, bus_wrapper
+from vecu import dbc
+from vecu.ecu.runtime import slots as s
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.ecu.runtime.loop import run_realtime
+from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.faults import FaultBus, bus_wrapper
 
 sys.path.insert(0, os.path.dirname(__file__))
 from ecu_harness import PERIOD_NS, Inputs, ListBus

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import cantools
 
-import dbc
-from tools.cli import main
+from vecu import dbc
+from vecu.tools.cli import main
 
 # output frames per ECU cycle: one per message of the output DBC
 N_OUT = len(cantools.database.load_file(str(dbc.path(dbc.OUTPUTS))).messages)

@@ -23,12 +23,12 @@ import sys
 import cantools
 import numpy as np
 
-import dbc
-from ecu.runtime import slots as s
-from ecu.runtime.clock import LockstepClock
-from ecu.runtime.ecu import ObserverEcu
-from tools.embedded import EmbeddedRun
-from tools.faults import JumpingClock, bus_wrapper
+from vecu import dbc
+from vecu.ecu.runtime import slots as s
+from vecu.ecu.runtime.clock import LockstepClock
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.faults import JumpingClock, bus_wrapper
 
 sys.path.insert(0, os.path.dirname(__file__))
 from ecu_harness import ESTIMATE_MESSAGES, PERIOD_NS, Inputs, ListBus

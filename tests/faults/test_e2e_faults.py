@@ -20,9 +20,9 @@ import can
 import numpy as np
 import pytest
 
-from ecu.com import e2e
-from ecu.runtime import slots as s
-from tools.faults import FaultBus
+from vecu.ecu.com import e2e
+from vecu.ecu.runtime import slots as s
+from vecu.tools.faults import FaultBus
 
 sys.path.insert(0, os.path.dirname(__file__))
 from ecu_harness import (
@@ -133,7 +133,7 @@ def test_counter_value_15_is_an_error(ready):
 def _run_faulted(spec: str, cycles: int):
     inner = ListBus()
     bus = FaultBus(inner, spec)
-    from ecu.runtime.ecu import ObserverEcu
+    from vecu.ecu.runtime.ecu import ObserverEcu
 
     ecu = ObserverEcu(bus, publish_timing=False)
     inputs = Inputs()

@@ -13,7 +13,7 @@ import sys
 
 import can
 
-from tools.faults import FaultBus, load_faults, parse_spec
+from vecu.tools.faults import FaultBus, load_faults, parse_spec
 
 sys.path.insert(0, os.path.dirname(__file__))
 from ecu_harness import ListBus

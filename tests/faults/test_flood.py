@@ -26,11 +26,11 @@ import cantools
 import numpy as np
 import pytest
 
-import dbc
-from ecu.runtime import slots as s
-from ecu.runtime.clock import ECU_CYCLE_NS
-from tools.embedded import EmbeddedRun
-from tools.faults import bus_wrapper
+from vecu import dbc
+from vecu.ecu.runtime import slots as s
+from vecu.ecu.runtime.clock import ECU_CYCLE_NS
+from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.faults import bus_wrapper
 
 # output frames per ECU cycle: one per message of the output DBC
 N_OUT = len(cantools.database.load_file(str(dbc.path(dbc.OUTPUTS))).messages)

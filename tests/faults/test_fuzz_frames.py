@@ -24,8 +24,8 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ecu.com import e2e, kernels
-from ecu.runtime import slots as s
+from vecu.ecu.com import e2e, kernels
+from vecu.ecu.runtime import slots as s
 
 sys.path.insert(0, os.path.dirname(__file__))
 from ecu_harness import estimate_slots, ready_ecu, restore, snapshot

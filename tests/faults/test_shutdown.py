@@ -1,6 +1,6 @@
 """Clean shutdown on SIGINT and SIGTERM of every long-running command (SPEC 6).
 
-Each command runs as a subprocess (``python -m tools.cli``); once it is running it gets
+Each command runs as a subprocess (``python -m vecu.tools.cli``); once it is running it gets
 the signal. Pass criteria: exit status 130 / 143 for a command the signal cut short (run,
 dump: 128 + the signal's number, issue 23) and 0 for one that runs until stopped (ecu,
 plant), the summary printed (with "stopped by SIG..."), the bus shut down (no "not
@@ -26,12 +26,12 @@ from pathlib import Path
 import cantools
 import pytest
 
-import dbc
 from tests.runtime.procgroup import end, start
-from tools.embedded import LOG_EPOCH_S
+from vecu import dbc
+from vecu.tools.embedded import LOG_EPOCH_S
 
 ROOT = Path(__file__).resolve().parents[2]
-VECU = [sys.executable, "-m", "tools.cli"]
+VECU = [sys.executable, "-m", "vecu.tools.cli"]
 ENV = {**os.environ, "PYTHONUNBUFFERED": "1"}
 LINE = re.compile(r"^\((\d+\.\d{6})\) vcan0 ([0-9A-F]{3})#([0-9A-F]{16})( [RT])?$")
 # one frame per message of the input, truth and output DBCs

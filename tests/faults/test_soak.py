@@ -24,7 +24,7 @@ import os
 
 import pytest
 
-from tools.faults.soak import run_soak
+from vecu.tools.faults.soak import run_soak
 
 FRAMES = int(float(os.environ.get("VECU_SOAK_FRAMES", "1e6")))
 RATE = 0.01

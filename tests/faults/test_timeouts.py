@@ -28,8 +28,8 @@ import cantools
 import numpy as np
 import pytest
 
-import dbc
-from ecu.runtime import slots as s
+from vecu import dbc
+from vecu.ecu.runtime import slots as s
 
 sys.path.insert(0, os.path.dirname(__file__))
 from ecu_harness import INPUT_NAMES, PERIOD_NS, ready_ecu, restore, snapshot

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from tools.fmu.build import build_fmu
+from vecu.tools.fmu.build import build_fmu
 
 
 @pytest.fixture(scope="session")

@@ -24,8 +24,8 @@ from typing import Any
 
 from fmpy.fmi1 import FMICallException
 
-from tools.fmu.build import MODEL_IDENTIFIER
-from tools.fmu.cosim import FmuInstance
+from vecu.tools.fmu.build import MODEL_IDENTIFIER
+from vecu.tools.fmu.cosim import FmuInstance
 
 STEPS = 3  # doSteps before the bad references: the reported SIGSEGV came after a run
 

@@ -13,9 +13,9 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from tools.fmu import doc
-from tools.fmu.cosim import FmuInstance, cosimulate
-from tools.fmu.ports import input_codec, output_codec
+from vecu.tools.fmu import doc
+from vecu.tools.fmu.cosim import FmuInstance, cosimulate
+from vecu.tools.fmu.ports import input_codec, output_codec
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -89,7 +89,7 @@ def test_parameters_reach_the_ecu(fmu_path: Path) -> None:
 
 def _vecu(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "tools.cli", *args], capture_output=True, text=True, cwd=cwd
+        [sys.executable, "-m", "vecu.tools.cli", *args], capture_output=True, text=True, cwd=cwd
     )
 
 

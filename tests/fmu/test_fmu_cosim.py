@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ecu.com.layout import F_SCALE, S_HAS_INVALID, S_INVALID
-from tools.embedded import ESTIMATES, EmbeddedRun
-from tools.fmu.cosim import FmuInstance, cosimulate
-from tools.fmu.ports import VALID_SUFFIX, output_codec
-from tools.modes import resolve_mode
+from vecu.ecu.com.layout import F_SCALE, S_HAS_INVALID, S_INVALID
+from vecu.tools.embedded import ESTIMATES, EmbeddedRun
+from vecu.tools.fmu.cosim import FmuInstance, cosimulate
+from vecu.tools.fmu.ports import VALID_SUFFIX, output_codec
+from vecu.tools.modes import resolve_mode
 
 SCENARIO, SEED, DURATION = "paper_braking_in_turn", 3, 2.0
 

@@ -10,7 +10,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Error
 
-from tools.fmu.cosim import FmuInstance
+from vecu.tools.fmu.cosim import FmuInstance
 
 pytestmark = pytest.mark.filterwarnings("ignore::ResourceWarning")
 

@@ -27,8 +27,8 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Discard, fmi2Error, fmi2Fatal, fmi2OK
 
-from tools.fmu.cosim import FmuInstance
-from tools.fmu.soak import last_json, run_child, run_host
+from vecu.tools.fmu.cosim import FmuInstance
+from vecu.tools.fmu.soak import last_json, run_child, run_host
 
 pytestmark = pytest.mark.filterwarnings("ignore::ResourceWarning")
 
@@ -158,7 +158,7 @@ def test_exit_guard_takes_the_loaded_layer_only(fmu_path: Path, tmp_path: Path) 
     """The guard of fault 1 holds the library an instance runs on, and never loads one."""
     from fmpy import extract
 
-    from tools.fmu import hostsafety
+    from vecu.tools.fmu import hostsafety
 
     with FmuInstance(fmu_path) as fmu:
         so = Path(fmu._dir, "binaries", "linux64", "VecuEcu.so").resolve()

@@ -31,16 +31,16 @@ from pathlib import Path
 import cantools
 import pytest
 
-import dbc
 from tests.runtime.procgroup import Child
-from tools.hil.checks import BENCH_LATE_FRACTION
-from tools.hil.faulty_ecu import FAULTS
-from tools.netns import NetNs, rt_prefix
+from vecu import dbc
+from vecu.tools.hil.checks import BENCH_LATE_FRACTION
+from vecu.tools.hil.faulty_ecu import FAULTS
+from vecu.tools.netns import NetNs, rt_prefix
 
 GROUP = "239.74.163.11"
 BUS = ["--interface", "udp_multicast", "--channel", GROUP]
-VECU = [sys.executable, "-m", "tools.cli"]
-FAULTY = [sys.executable, "-m", "tools.hil.faulty_ecu"]
+VECU = [sys.executable, "-m", "vecu.tools.cli"]
+FAULTY = [sys.executable, "-m", "vecu.tools.hil.faulty_ecu"]
 VM_TOLERANCES = Path(__file__).resolve().parents[1] / "data" / "hil" / "vm_tolerances.toml"
 HIL = ["hil-check", *BUS, "--model", "twotrack", "--duration", "5", "--gap-at", "1.5",
        "--wait", "60", "--tolerances", str(VM_TOLERANCES)]  # fmt: skip

@@ -24,14 +24,14 @@ import can
 import cantools
 import pytest
 
-import dbc
-from ecu.runtime.clock import ECU_CYCLE_NS
-from ecu.runtime.ecu import ObserverEcu
-from ecu.runtime.loop import run_realtime
-from tools.hil import tolerances
-from tools.hil.checks import run_checks
-from tools.hil.faulty_ecu import FaultyEcu
-from tools.hil.rig import HilRig
+from vecu import dbc
+from vecu.ecu.runtime.clock import ECU_CYCLE_NS
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.ecu.runtime.loop import run_realtime
+from vecu.tools.hil import tolerances
+from vecu.tools.hil.checks import run_checks
+from vecu.tools.hil.faulty_ecu import FaultyEcu
+from vecu.tools.hil.rig import HilRig
 
 # output frames per ECU cycle: one per message of the output DBC
 N_OUT = len(cantools.database.load_file(str(dbc.path(dbc.OUTPUTS))).messages)

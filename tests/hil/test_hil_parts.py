@@ -9,15 +9,15 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-import dbc
-from common.errors import ConfigError
-from plant.contract.encoder import Encoder
-from tools.cli import main
-from tools.hil import report, tolerances
-from tools.hil.checks import CheckResult, Decoded, check_cycle_time, check_e2e, check_latency
-from tools.hil.contract import OutputContract
-from tools.hil.faulty_ecu import FaultyEcu
-from tools.hil.rig import N_PROBES, STATUS_MESSAGE, Recording, Timeline
+from vecu import dbc
+from vecu.common.errors import ConfigError
+from vecu.plant.contract.encoder import Encoder
+from vecu.tools.cli import main
+from vecu.tools.hil import report, tolerances
+from vecu.tools.hil.checks import CheckResult, Decoded, check_cycle_time, check_e2e, check_latency
+from vecu.tools.hil.contract import OutputContract
+from vecu.tools.hil.faulty_ecu import FaultyEcu
+from vecu.tools.hil.rig import N_PROBES, STATUS_MESSAGE, Recording, Timeline
 
 
 def test_shipped_tolerances_load_and_a_user_file_overrides_single_keys(tmp_path):

@@ -22,14 +22,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecu.observer import load_params
-from ecu.observer.ekf_model import body_tilt, suspension_step, tire_forces, wheel_load_dynamic
-from ecu.observer.ekf_params import P_K_GRAV, P_K_LOADS, P_K_SUSP, P_K_TIRE, TIRE_KEYS
-from ecu.observer.ekf_slots import A_AXF, A_AYF, A_HF
-from plant import truth as T
-from tools.identify.suspension import FilterFit, SuspensionFit
-from tools.identify.table import M_AX, M_AY, M_SWA, M_WS, M_YAW_RATE, N_MEAS, RunTable
-from tools.identify.tire import wheel_positions
+from vecu.ecu.observer import load_params
+from vecu.ecu.observer.ekf_model import body_tilt, suspension_step, tire_forces, wheel_load_dynamic
+from vecu.ecu.observer.ekf_params import P_K_GRAV, P_K_LOADS, P_K_SUSP, P_K_TIRE, TIRE_KEYS
+from vecu.ecu.observer.ekf_slots import A_AXF, A_AYF, A_HF
+from vecu.plant import truth as T
+from vecu.tools.identify.suspension import FilterFit, SuspensionFit
+from vecu.tools.identify.table import M_AX, M_AY, M_SWA, M_WS, M_YAW_RATE, N_MEAS, RunTable
+from vecu.tools.identify.tire import wheel_positions
 
 BASE = load_params("cr_vehicle2")
 ROLL = FilterFit(frequency=13.0, damping=0.42, gradient=0.015, rms=0.0, at_edge=False)
@@ -188,7 +188,7 @@ def runs() -> list[RunTable]:
 @pytest.fixture(scope="session")
 def logs(tmp_path_factory):
     """A 9 s calibration-drive log with truth, and a 1 s one without."""
-    from tools.cli import main
+    from vecu.tools.cli import main
 
     d = tmp_path_factory.mktemp("logs")
     common = ["run", "--no-report", "--no-progress", "--scenario", "calibration_drive"]

@@ -19,11 +19,11 @@ import tomllib
 
 import pytest
 
-from ecu.observer import MODE_EKF, load_params
-from tools.cli import main
-from tools.embedded import EmbeddedRun
-from tools.identify.sets import TEST, TRAINING
-from tools.identify.write import base_path
+from vecu.ecu.observer import MODE_EKF, load_params
+from vecu.tools.cli import main
+from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.identify.sets import TEST, TRAINING
+from vecu.tools.identify.write import base_path
 
 
 def _run_ekf(params) -> dict:

@@ -27,11 +27,11 @@ from pathlib import Path
 import can
 import pytest
 
-from ecu.observer import MODE_EKF, load_params
-from plant.sensors.config import load_toml
-from tools.cli import main
-from tools.embedded import EmbeddedRun
-from tools.identify.drive.source import input_ids
+from vecu.ecu.observer import MODE_EKF, load_params
+from vecu.plant.sensors.config import load_toml
+from vecu.tools.cli import main
+from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.identify.drive.source import input_ids
 
 SHEET = """\
 name = "cr2_sheet"
@@ -177,7 +177,7 @@ def test_the_drive_calibrated_ekf_beats_the_paper_where_no_drive_shows_the_physi
     0 in its place Vy was 0.59 m/s off, 12.7x the truth-calibrated ekf's), the loads in the
     roll transients on the dampers' share of the load transfer (2 zeta; without it Fz 85 daN
     off, the paper's 63)."""
-    from tools.bench.multimode import run_modes
+    from vecu.tools.bench.multimode import run_modes
 
     drive = run_modes(
         "sine_with_dwell", 2, "realistic", 0, ("ekf",), params=str(results["plain"]["file"])
@@ -218,7 +218,7 @@ def test_a_firm_braking_gives_the_tire_curve_and_the_hard_braking(results):
     identified on), vehicle 2: before the curve was fitted the drive-calibrated ekf's Vx was
     0.22 m/s off (the prior's curve beyond 0.3 g), 5.5x the truth-calibrated ekf's and 3x the
     paper's; now within 1.5x the truth-calibrated one and ahead of the paper."""
-    from tools.bench.multimode import run_modes
+    from vecu.tools.bench.multimode import run_modes
 
     firm, plain = results["firm"], results["plain"]
     for key in ("peak_x", "shape_x", "curvature_x", "stiffness_x"):

@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tools.identify.drive import priors
-from tools.identify.drive.curve import MIN_FIRM, fit_curve
-from tools.identify.drive.slip import AxleRows
-from tools.identify.tire import mf
+from vecu.tools.identify.drive import priors
+from vecu.tools.identify.drive.curve import MIN_FIRM, fit_curve
+from vecu.tools.identify.drive.slip import AxleRows
+from vecu.tools.identify.tire import mf
 
 pytest.importorskip("scipy")
 

@@ -18,9 +18,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tools.identify.drive import tilt
-from tools.identify.drive.sheet import G
-from tools.identify.filters import filtered
+from vecu.tools.identify.drive import tilt
+from vecu.tools.identify.drive.sheet import G
+from vecu.tools.identify.filters import filtered
 
 pytest.importorskip("scipy")
 

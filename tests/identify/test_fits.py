@@ -21,11 +21,6 @@ import dataclasses
 import numpy as np
 import pytest
 
-from ecu.observer import load_params
-from ecu.observer.ekf_model import suspension_step, tire_forces
-from ecu.observer.ekf_params import P_K_SUSP, P_K_TIRE
-from ecu.observer.ekf_slots import A_AXF, A_AXF_D, A_AYF, A_AYF_D, A_HF, A_HF_D
-from plant import truth as T
 from tests.identify.conftest import (
     ABS_AGE,
     BASE,
@@ -38,14 +33,19 @@ from tests.identify.conftest import (
     TIRE,
     make_runs,
 )
-from tools.identify.filters import second_order
-from tools.identify.loads import LoadFit, fit_loads
-from tools.identify.radius import fit_radius
-from tools.identify.sensors import fit_sensors
-from tools.identify.split import fit_split
-from tools.identify.static import static_report
-from tools.identify.suspension import fit_suspension
-from tools.identify.tire import KEYS, fit_tire, force_errors, mf, samples
+from vecu.ecu.observer import load_params
+from vecu.ecu.observer.ekf_model import suspension_step, tire_forces
+from vecu.ecu.observer.ekf_params import P_K_SUSP, P_K_TIRE
+from vecu.ecu.observer.ekf_slots import A_AXF, A_AXF_D, A_AYF, A_AYF_D, A_HF, A_HF_D
+from vecu.plant import truth as T
+from vecu.tools.identify.filters import second_order
+from vecu.tools.identify.loads import LoadFit, fit_loads
+from vecu.tools.identify.radius import fit_radius
+from vecu.tools.identify.sensors import fit_sensors
+from vecu.tools.identify.split import fit_split
+from vecu.tools.identify.static import static_report
+from vecu.tools.identify.suspension import fit_suspension
+from vecu.tools.identify.tire import KEYS, fit_tire, force_errors, mf, samples
 
 
 def test_cycle_filter_is_the_ecu_kernel():
@@ -139,7 +139,7 @@ def test_rolling_resistance_arm_is_recovered(runs):
 
 
 def test_no_load_difference_gives_no_rolling_resistance(runs):
-    from tools.identify.split import fit_rolling
+    from vecu.tools.identify.split import fit_rolling
 
     level = []
     for tb in runs:
@@ -151,7 +151,7 @@ def test_no_load_difference_gives_no_rolling_resistance(runs):
 
 
 def test_one_steady_brake_level_still_gives_the_balance():
-    from tools.identify.split import fit_share
+    from vecu.tools.identify.split import fit_share
 
     rng = np.random.default_rng(2)
     total = np.full(300, -916.0) + rng.normal(0.0, 1.0, 300)
@@ -179,7 +179,7 @@ def test_abs_age_and_imu_gravity_are_recovered(gravity):
 
 
 def test_scored_rows_skip_the_warm_up_and_incomplete_truth(runs):
-    from tools.identify.loads import scored_rows
+    from vecu.tools.identify.loads import scored_rows
 
     tb = runs[0]
     tr = tb.truth.copy()

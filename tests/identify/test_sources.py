@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from tools.identify.logsource import read_log_table
-from tools.identify.simulate import simulate
-from tools.identify.table import NEEDED, CycleDecoder, held
-from tools.identify.write import base_path
+from vecu.tools.identify.logsource import read_log_table
+from vecu.tools.identify.simulate import simulate
+from vecu.tools.identify.table import NEEDED, CycleDecoder, held
+from vecu.tools.identify.write import base_path
 
 
 def test_log_and_simulation_give_the_same_table(logs):

@@ -17,11 +17,11 @@ import tomllib
 
 import pytest
 
-from tools.errors import UserError
-from tools.fileio import write_text
-from tools.identify.section import with_header
-from tools.identify.tomlout import format_section
-from tools.identify.write import base_path, check_targets, compose, json_path
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import write_text
+from vecu.tools.identify.section import with_header
+from vecu.tools.identify.tomlout import format_section
+from vecu.tools.identify.write import base_path, check_targets, compose, json_path
 
 BASE = base_path("cr_vehicle2")
 

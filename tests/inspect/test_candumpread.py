@@ -8,7 +8,7 @@ from pathlib import Path
 import can
 import pytest
 
-from tools.inspect.candumpread import read_candump
+from vecu.tools.inspect.candumpread import read_candump
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 ATTRS = ("timestamp", "channel", "arbitration_id", "is_extended_id", "is_error_frame",

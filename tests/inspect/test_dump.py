@@ -11,9 +11,9 @@ from pathlib import Path
 import can
 import pytest
 
-from tools.cli import main
-from tools.inspect.decoder import FrameDecoder
-from tools.inspect.table import MonitorTable
+from vecu.tools.cli import main
+from vecu.tools.inspect.decoder import FrameDecoder
+from vecu.tools.inspect.table import MonitorTable
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "inspect"
 FIXTURE = DATA / "frames.log"

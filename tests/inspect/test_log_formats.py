@@ -11,8 +11,8 @@ from pathlib import Path
 import can
 import pytest
 
-import dbc
-from tools.cli import main
+from vecu import dbc
+from vecu.tools.cli import main
 
 FIXTURE = Path(__file__).resolve().parents[1] / "data" / "inspect" / "frames.log"
 HAS_ASAMMDF = importlib.util.find_spec("asammdf") is not None
@@ -52,7 +52,7 @@ def test_round_trip_through_python_can_reader(tmp_path, capsys, suffix):
 
 
 def test_mf4_without_asammdf_is_one_sentence(tmp_path, capsys, monkeypatch):
-    import tools.inspect.logio as logio
+    from vecu.tools.inspect import logio as logio
 
     monkeypatch.setattr(logio.importlib.util, "find_spec", lambda name: None)
     assert main(["dump", str(FIXTURE), "--log", str(tmp_path / "x.mf4"), "-q"]) == 2

@@ -84,7 +84,7 @@ class _Imports(ast.NodeVisitor):
 
 def third_party_imports(root: Path = ROOT) -> dict[str, dict[str, set[str]]]:
     """{"eager" | "lazy": {module name: files importing it}} over the installed packages."""
-    own = set(PACKAGES)
+    own = {*PACKAGES, "vecu"}  # the folders, and the package that holds them
     found: dict[str, dict[str, set[str]]] = {"eager": {}, "lazy": {}}
     for pkg in PACKAGES:
         for f in sorted((root / pkg).rglob("*.py")):

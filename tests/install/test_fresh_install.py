@@ -32,13 +32,13 @@ from pathlib import Path
 
 import pytest
 
-from tools.commands import COMMANDS
+from vecu.tools.commands import COMMANDS
 
 sys.path.insert(0, os.path.dirname(__file__))
 from readme_cmds import readme_lines
 
 ROOT = Path(__file__).resolve().parents[2]
-PACKAGES = ("common", "dbc", "ecu", "plant", "tools")
+PACKAGES = ("vecu",)  # the one installed package: vecu.common, vecu.dbc, ... inside
 README_LINES = ["pip install . && vecu run", 'pip install -e ".[test]" && python3 -m pytest -q']
 # what the second README line's pytest runs here (the whole suite would test itself)
 SUITE_SAMPLE = (
@@ -71,14 +71,14 @@ for name in names:
     assert "site-packages" in (mod.__file__ or ""), (name, mod.__file__)
 print(len(names), "modules")
 assert not failed, failed
-assert extra_only == ["tools.fmu.hostsafety", "tools.fmu.slave"], extra_only
+assert extra_only == ["vecu.tools.fmu.hostsafety", "vecu.tools.fmu.slave"], extra_only
 """
 
 INSTALLED_FILES = """\
-import dbc
+from vecu import dbc
 from can.interfaces.udp_multicast.utils import pack_message, unpack_message
 import can
-from tools.bench import allocs
+from vecu.tools.bench import allocs
 for name in (dbc.INPUTS, dbc.OUTPUTS, dbc.TRUTH):
     p = dbc.path(name)
     assert "site-packages" in str(p) and p.is_file(), p
@@ -89,9 +89,10 @@ print("compiler", allocs.available())
 """
 
 KERNEL = """\
-from ecu.com.crc import crc8
+from vecu.ecu.com.crc import crc8
 assert crc8(b"123456789") == 0x4B  # SPEC 2: CRC-8 SAE J1850 check value
-import common.jit, ecu
+import vecu.common.jit  # noqa: F401  (loads common.jit for the name common)
+from vecu import common, ecu
 print(ecu.__file__)
 print(common.jit.numba_cache_dir())
 """
@@ -212,7 +213,9 @@ def test_then_the_editable_install_works(installed):
     m = installed
     m.sh(f"{README_LINES[1]} {SUITE_SAMPLE}", cwd=m.src)
     assert m.project_dirs_in_site() == []  # nothing left to shadow the editable copy
-    assert m.python("import ecu, plant.models.base; print(ecu.__file__)").startswith(str(m.src))
+    assert m.python(
+        "import vecu.plant.models.base; from vecu import ecu, plant; print(ecu.__file__)"
+    ).startswith(str(m.src))
     m.sh("vecu --help")
     m.short_run("editable-run")
     assert m.cache_files() == []
@@ -223,7 +226,9 @@ def test_reverse_order_editable_then_installed(tmp_path):
     m = Machine(tmp_path)
     m.sh(f"{README_LINES[1]} {SUITE_SAMPLE}", cwd=m.src)
     m.sh(README_LINES[0], cwd=m.src)
-    assert m.python("import ecu, plant.models.base; print(ecu.__file__)").startswith(str(m.site))
+    assert m.python(
+        "import vecu.plant.models.base; from vecu import ecu, plant; print(ecu.__file__)"
+    ).startswith(str(m.site))
     assert m.project_dirs_in_site() == list(PACKAGES)
     m.sh("vecu --help")
     assert m.cache_files() == []

@@ -10,8 +10,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from plant.scenarios import LateralProgram, LongitudinalSegment, Scenario
-from tools.embedded import EmbeddedRun
+from vecu.plant.scenarios import LateralProgram, LongitudinalSegment, Scenario
+from vecu.tools.embedded import EmbeddedRun
 
 
 def faulty(run: EmbeddedRun, fn: Callable[[float, np.ndarray], None]) -> None:

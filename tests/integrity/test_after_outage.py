@@ -14,17 +14,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecu.observer import MODE_EKF, MODE_PAPER
-from ecu.observer import slots as ob
-from ecu.observer.params import P_STEER_RATIO
-from ecu.runtime.crosscheck import XF_GYRO_SPIKE
-from ecu.runtime.iomap import O_Q, QI_R, QI_VY
-from ecu.runtime.quality import Q_VALID
-from ecu.runtime.slots import C_HELD, C_XFLAGS
-from plant.scenarios import LateralProgram, Scenario
 from tests.integrity.runs import held_speed, record
-from tools.embedded import EmbeddedRun
-from tools.faults import bus_wrapper
+from vecu.ecu.observer import MODE_EKF, MODE_PAPER
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.observer.params import P_STEER_RATIO
+from vecu.ecu.runtime.crosscheck import XF_GYRO_SPIKE
+from vecu.ecu.runtime.iomap import O_Q, QI_R, QI_VY
+from vecu.ecu.runtime.quality import Q_VALID
+from vecu.ecu.runtime.slots import C_HELD, C_XFLAGS
+from vecu.plant.scenarios import LateralProgram, Scenario
+from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.faults import bus_wrapper
 
 MODES = {"ekf": MODE_EKF, "paper": MODE_PAPER}
 T0, T1 = 0.95, 1.6  # [s] both wheel-speed frames lost (the steering step is at 1 s)

@@ -17,10 +17,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecu.runtime.iomap import QI_FX, QI_T
-from ecu.runtime.quality import Q_VALID
-from plant.sensors.faults import SensorFault
 from tests.integrity.test_crosscheck import MODES, ONSET, Rec
+from vecu.ecu.runtime.iomap import QI_FX, QI_T
+from vecu.ecu.runtime.quality import Q_VALID
+from vecu.plant.sensors.faults import SensorFault
 
 
 @pytest.mark.parametrize("mode", MODES)

@@ -21,14 +21,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ecu.observer import slots as ob
-from ecu.observer.ekf_params import P_K_GRAV, P_KS_ROLL_GRAD
-from ecu.observer.params import P_EF, P_ER, P_G, P_LF, P_LR, P_RR, load_params
-from ecu.runtime.crosscheck import OUT_AY, OUT_GYRO, VOTE_SHARE, XF_AY, XF_GYRO, check_sensors
-from ecu.runtime.integrity_slots import I_AYR, I_DRDT, I_GF, I_GR
-from ecu.runtime.residual import DT
-from ecu.runtime.slots import C_CYCLES, C_XFLAGS, G_GYRO_LIMIT, new_config, new_counters
-from ecu.runtime.steering import EVIDENCE_DRDT
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.observer.ekf_params import P_K_GRAV, P_KS_ROLL_GRAD
+from vecu.ecu.observer.params import P_EF, P_ER, P_G, P_LF, P_LR, P_RR, load_params
+from vecu.ecu.runtime.crosscheck import OUT_AY, OUT_GYRO, VOTE_SHARE, XF_AY, XF_GYRO, check_sensors
+from vecu.ecu.runtime.integrity_slots import I_AYR, I_DRDT, I_GF, I_GR
+from vecu.ecu.runtime.residual import DT
+from vecu.ecu.runtime.slots import C_CYCLES, C_XFLAGS, G_GYRO_LIMIT, new_config, new_counters
+from vecu.ecu.runtime.steering import EVIDENCE_DRDT
 
 V0 = 22.0  # [m/s] at the start ...
 AX = -6.0  # [m/s^2] ... braking throughout

@@ -15,11 +15,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecu.runtime import aysteady as A
-from ecu.runtime.iomap import QI_FY, QI_FZ
-from ecu.runtime.quality import Q_VALID
-from plant.sensors.faults import SensorFault
 from tests.integrity.test_crosscheck import MODES, Rec
+from vecu.ecu.runtime import aysteady as A
+from vecu.ecu.runtime.iomap import QI_FY, QI_FZ
+from vecu.ecu.runtime.quality import Q_VALID
+from vecu.plant.sensors.faults import SensorFault
 
 STEADY_ONSET = 3.4  # [s] the braking in turn's yaw rate is steady from ~3.2 s to the brake
 

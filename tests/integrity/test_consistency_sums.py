@@ -15,15 +15,15 @@ import dataclasses
 import numpy as np
 import pytest
 
-from ecu.observer import MODE_NAMES, load_params
-from ecu.observer import slots as ob
-from ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_KS_ROLL_GRAD
-from ecu.observer.params import P_G, P_M, P_RR
-from ecu.runtime import consistency as cs
-from ecu.runtime import iomap as io
-from ecu.runtime.slots import C_SUM_FAULT, new_counters
-from plant.scenarios import load
-from tools.embedded import EmbeddedRun
+from vecu.ecu.observer import MODE_NAMES, load_params
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_KS_ROLL_GRAD
+from vecu.ecu.observer.params import P_G, P_M, P_RR
+from vecu.ecu.runtime import consistency as cs
+from vecu.ecu.runtime import iomap as io
+from vecu.ecu.runtime.slots import C_SUM_FAULT, new_counters
+from vecu.plant.scenarios import load
+from vecu.tools.embedded import EmbeddedRun
 
 
 def _run(mode: str):

@@ -14,11 +14,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecu.observer import MODE_EKF, MODE_PAPER, load_params
-from ecu.observer import slots as S
-from ecu.observer.ekf_slots import KVX, XK
-from ecu.runtime import slots as rs
-from tools.embedded import EmbeddedRun
+from vecu.ecu.observer import MODE_EKF, MODE_PAPER, load_params
+from vecu.ecu.observer import slots as S
+from vecu.ecu.observer.ekf_slots import KVX, XK
+from vecu.ecu.runtime import slots as rs
+from vecu.tools.embedded import EmbeddedRun
 
 KICK_T = 2.0  # [s]
 DT = 0.01  # [s] one ECU cycle

@@ -15,8 +15,9 @@ import math
 import numpy as np
 import pytest
 
-from ecu.observer import MODE_EKF, MODE_PAPER
-from ecu.runtime.iomap import (
+from tests.integrity.runs import record
+from vecu.ecu.observer import MODE_EKF, MODE_PAPER
+from vecu.ecu.runtime.iomap import (
     O_ACCEL_FAULT,
     O_GYRO_FAULT,
     O_Q,
@@ -32,13 +33,12 @@ from ecu.runtime.iomap import (
     QI_VY,
     QI_YAW,
 )
-from ecu.runtime.quality import Q_DEGRADED, Q_INVALID, Q_VALID
-from ecu.runtime.slots import C_GYRO_SCALE, C_XFLAGS
-from plant.sensors.config import PRESETS, SensorConfig
-from plant.sensors.faults import SensorFault
-from tests.integrity.runs import record
-from tools.embedded import EmbeddedRun
-from tools.faults import FaultBus
+from vecu.ecu.runtime.quality import Q_DEGRADED, Q_INVALID, Q_VALID
+from vecu.ecu.runtime.slots import C_GYRO_SCALE, C_XFLAGS
+from vecu.plant.sensors.config import PRESETS, SensorConfig
+from vecu.plant.sensors.faults import SensorFault
+from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.faults import FaultBus
 
 MODES = {"ekf": MODE_EKF, "paper": MODE_PAPER}
 ONSET = 2.0
@@ -244,9 +244,9 @@ def test_a_car_loaded_off_its_calibration_is_no_sensor_fault():
     tools/campaign/examples/false_alarms.toml, 6 of its first 33 runs)."""
     from dataclasses import replace
 
-    from plant.scenarios import load as load_scenario
-    from tools.plantopts import sensor_config
-    from tools.vary import parse_vary
+    from vecu.plant.scenarios import load as load_scenario
+    from vecu.tools.plantopts import sensor_config
+    from vecu.tools.vary import parse_vary
 
     vary = parse_vary("mass=1.095007; cg_height=1.003194; friction=0.973197; gyro_offset=0.0925")
     run = EmbeddedRun(

@@ -15,19 +15,19 @@ import dataclasses
 import numpy as np
 import pytest
 
-from ecu.observer import MODE_EKF, MODE_PAPER
-from ecu.observer.ekf_slots import A_OUT, XAUX
-from ecu.observer.params import P_ER
-from ecu.runtime.crosscheck import XF_AXLES
-from ecu.runtime.iomap import O_Q, O_WS_FAULT, QI_VX, QUALITY_ORDER
-from ecu.runtime.quality import Q_INVALID, Q_VALID, WS_INCONSISTENT
-from ecu.runtime.slots import C_AXLE_FLAG, C_XFLAGS, DEFAULTS, G_FR_LIMIT
-from plant.scenarios import LateralProgram, Scenario
-from plant.sensors.config import PRESETS
-from plant.sensors.faults import SensorFault
 from tests.integrity.runs import held_speed, record
-from tools.bench.valid_metrics import estimate_key
-from tools.embedded import EmbeddedRun
+from vecu.ecu.observer import MODE_EKF, MODE_PAPER
+from vecu.ecu.observer.ekf_slots import A_OUT, XAUX
+from vecu.ecu.observer.params import P_ER
+from vecu.ecu.runtime.crosscheck import XF_AXLES
+from vecu.ecu.runtime.iomap import O_Q, O_WS_FAULT, QI_VX, QUALITY_ORDER
+from vecu.ecu.runtime.quality import Q_INVALID, Q_VALID, WS_INCONSISTENT
+from vecu.ecu.runtime.slots import C_AXLE_FLAG, C_XFLAGS, DEFAULTS, G_FR_LIMIT
+from vecu.plant.scenarios import LateralProgram, Scenario
+from vecu.plant.sensors.config import PRESETS
+from vecu.plant.sensors.faults import SensorFault
+from vecu.tools.bench.valid_metrics import estimate_key
+from vecu.tools.embedded import EmbeddedRun
 
 WHEELS = ("FL", "FR", "RL", "RR")
 V = 12.0  # [m/s]

@@ -13,12 +13,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecu.observer import MODE_EKF, MODE_PAPER
-from ecu.runtime.iomap import O_OFS_FLAG, O_Q, O_WS_FAULT, QI_FX, QI_R, QI_T, QI_VX, QI_YAW
-from ecu.runtime.quality import Q_DEGRADED, Q_INVALID, Q_VALID
-from plant.sensors import slots as S
-from plant.sensors.config import SensorConfig
-from tools.embedded import EmbeddedRun
+from vecu.ecu.observer import MODE_EKF, MODE_PAPER
+from vecu.ecu.runtime.iomap import O_OFS_FLAG, O_Q, O_WS_FAULT, QI_FX, QI_R, QI_T, QI_VX, QI_YAW
+from vecu.ecu.runtime.quality import Q_DEGRADED, Q_INVALID, Q_VALID
+from vecu.plant.sensors import slots as S
+from vecu.plant.sensors.config import SensorConfig
+from vecu.tools.embedded import EmbeddedRun
 
 MODES = {"paper": MODE_PAPER, "ekf": MODE_EKF}
 FL, RR = 0, 3
@@ -137,7 +137,7 @@ def test_gyro_offset_beyond_its_range_is_flagged(mode):
 
 def test_offsets_within_their_range_raise_no_flag():
     """The 'offsets' preset (0.5 deg/s, 0.1 m/s^2) is what the estimator must absorb."""
-    from plant.sensors.config import offsets
+    from vecu.plant.sensors.config import offsets
 
     for mode in MODES.values():
         run = EmbeddedRun("paper_braking_in_turn", mode=mode, sensors=offsets(), truth=False)

@@ -16,13 +16,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecu.observer import MODE_EKF, MODE_PAPER
-from ecu.observer import slots as ob
-from ecu.runtime.iomap import I_WS, O_OFS_FLAG, O_WS_FAULT
-from ecu.runtime.slots import G_SPIKE_MAX
-from plant.sensors import slots as S
 from tests.integrity.runs import faulty, record, straight_pedal
-from tools.embedded import EmbeddedRun
+from vecu.ecu.observer import MODE_EKF, MODE_PAPER
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.runtime.iomap import I_WS, O_OFS_FLAG, O_WS_FAULT
+from vecu.ecu.runtime.slots import G_SPIKE_MAX
+from vecu.plant.sensors import slots as S
+from vecu.tools.embedded import EmbeddedRun
 
 MODES = {"paper": MODE_PAPER, "ekf": MODE_EKF}
 WHEELS = ("FL", "FR", "RL", "RR")

@@ -16,14 +16,24 @@ import dataclasses
 import numpy as np
 import pytest
 
-from ecu.observer import MODE_EKF, MODE_PAPER
-from ecu.runtime.iomap import N_QUALITY, O_Q, O_WS_FAULT, QI_FX, QI_FY, QI_FZ, QI_R, QI_T, QI_YAW
-from ecu.runtime.quality import Q_DEGRADED, Q_VALID, WS_INCONSISTENT
-from ecu.runtime.slots import DEFAULTS, G_SETTLE_CYCLES
-from plant.sensors.config import PRESETS
-from plant.sensors.faults import SensorFault
 from tests.integrity.runs import record, straight_pedal
-from tools.embedded import EmbeddedRun
+from vecu.ecu.observer import MODE_EKF, MODE_PAPER
+from vecu.ecu.runtime.iomap import (
+    N_QUALITY,
+    O_Q,
+    O_WS_FAULT,
+    QI_FX,
+    QI_FY,
+    QI_FZ,
+    QI_R,
+    QI_T,
+    QI_YAW,
+)
+from vecu.ecu.runtime.quality import Q_DEGRADED, Q_VALID, WS_INCONSISTENT
+from vecu.ecu.runtime.slots import DEFAULTS, G_SETTLE_CYCLES
+from vecu.plant.sensors.config import PRESETS
+from vecu.plant.sensors.faults import SensorFault
+from vecu.tools.embedded import EmbeddedRun
 
 MODES = {"ekf": MODE_EKF, "paper": MODE_PAPER}
 RR = 3

@@ -17,15 +17,15 @@ import math
 import numpy as np
 import pytest
 
-from ecu.observer import load_params, new_input, new_state
-from ecu.observer import slots as ob
-from ecu.runtime import steps
-from ecu.runtime.iomap import QI_YAW
-from ecu.runtime.quality import Q_VALID
-from ecu.runtime.slots import C_HELD, C_INPUT_STEPS, new_counters
 from tests.integrity.test_crosscheck import MODES, ONSET, Rec, _fault
-from tools.bench.integrity import FIGURES, verdict
-from tools.bench.valid_metrics import valid_metrics
+from vecu.ecu.observer import load_params, new_input, new_state
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.runtime import steps
+from vecu.ecu.runtime.iomap import QI_YAW
+from vecu.ecu.runtime.quality import Q_VALID
+from vecu.ecu.runtime.slots import C_HELD, C_INPUT_STEPS, new_counters
+from vecu.tools.bench.integrity import FIGURES, verdict
+from vecu.tools.bench.valid_metrics import valid_metrics
 
 
 @pytest.fixture(scope="module")

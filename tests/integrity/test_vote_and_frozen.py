@@ -13,14 +13,14 @@ import math
 import numpy as np
 import pytest
 
-from ecu.observer import slots as ob
-from ecu.observer.params import N_P, P_RR
-from ecu.runtime.frozenwheel import FROZEN_W_DRIFT, frozen_wheels
-from ecu.runtime.iomap import QI_FX, QI_R, QI_T, QI_VX
-from ecu.runtime.quality import Q_INVALID, Q_VALID, WS_INCONSISTENT
-from ecu.runtime.slots import C_AGE, IN_WSF, IN_WSR, new_counters
-from plant.sensors.faults import SensorFault
 from tests.integrity.test_crosscheck import MODES, ONSET, Rec
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.observer.params import N_P, P_RR
+from vecu.ecu.runtime.frozenwheel import FROZEN_W_DRIFT, frozen_wheels
+from vecu.ecu.runtime.iomap import QI_FX, QI_R, QI_T, QI_VX
+from vecu.ecu.runtime.quality import Q_INVALID, Q_VALID, WS_INCONSISTENT
+from vecu.ecu.runtime.slots import C_AGE, IN_WSF, IN_WSR, new_counters
+from vecu.plant.sensors.faults import SensorFault
 
 FL = 0
 

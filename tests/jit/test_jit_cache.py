@@ -26,7 +26,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 
 CALLEE = """\
-from common.jit import kernel
+from vecu.common.jit import kernel
 
 LIMIT = {limit}
 
@@ -42,8 +42,8 @@ def spare(d):
 """
 
 CALLER = """\
-from common.jit import kernel
-from common.probe_callee import verdict
+from vecu.common.jit import kernel
+from vecu.common.probe_callee import verdict
 
 
 @kernel
@@ -52,7 +52,8 @@ def check(d):
 """
 
 PROBE = """\
-import common, common.probe_caller as c
+from vecu import common
+from vecu.common import probe_caller as c
 assert common.__file__.startswith({src!r}), common.__file__
 print("verdict", c.check(4))
 print("hits", sum(c.check.stats.cache_hits.values()))
@@ -61,6 +62,7 @@ print("hits", sum(c.check.stats.cache_hits.values()))
 
 def _tree(tmp_path: Path, limit: int) -> Path:
     src = tmp_path / "src"
+    shutil.copytree(ROOT / "vecu", src / "vecu", ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copytree(ROOT / "common", src / "common", ignore=shutil.ignore_patterns("__pycache__"))
     (src / "common" / "probe_callee.py").write_text(CALLEE.format(limit=limit))
     (src / "common" / "probe_caller.py").write_text(CALLER)
@@ -133,7 +135,7 @@ def test_unwritable_cache_runs_uncached_with_one_warning(tmp_path, where):
 
 
 def test_cache_root_follows_the_environment(monkeypatch, tmp_path):
-    from common import jit
+    from vecu.common import jit
 
     monkeypatch.delenv("VECU_CACHE_DIR", raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
@@ -147,7 +149,7 @@ def test_cache_root_follows_the_environment(monkeypatch, tmp_path):
 
 
 def test_old_key_folders_are_pruned_when_a_new_one_is_made(tmp_path):
-    from common.jit import KEEP_KEYS, KEY_LENGTH
+    from vecu.common.jit import KEEP_KEYS, KEY_LENGTH
 
     src, cache = _tree(tmp_path, limit=3), tmp_path / "cache"
     numba_dir = cache / "numba"

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecu.observer import (
+from vecu.ecu.observer import (
     load_params,
     new_input,
     new_output,
@@ -20,7 +20,7 @@ from ecu.observer import (
     open_loop_step,
     steering_to_road_wheel,
 )
-from ecu.observer import slots as S
+from vecu.ecu.observer import slots as S
 
 V0 = 70.0 / 3.6  # [m/s]
 SWA_TURN = 0.42  # [rad] steering-wheel angle for R ~ 100 m on cr_vehicle2 (ratio 16)

@@ -17,7 +17,7 @@ import tracemalloc
 import numpy as np
 from numba.core.runtime import _nrt_python, rtsys
 
-from ecu.observer import (
+from vecu.ecu.observer import (
     MODE_EXTENDED,
     MODE_PAPER,
     load_params,
@@ -29,7 +29,7 @@ from ecu.observer import (
     open_loop_step,
     steering_to_road_wheel,
 )
-from ecu.observer import slots as S
+from vecu.ecu.observer import slots as S
 
 TRACED_TOL = 2048  # [bytes] tracemalloc noise allowed (a few interpreter-internal objects)
 BLOCKS_TOL = 16  # [blocks] sys.getallocatedblocks noise allowed

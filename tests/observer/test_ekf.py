@@ -9,15 +9,15 @@ import pytest
 from numba import njit
 from numba.core.runtime import _nrt_python, rtsys
 
-from common.errors import ConfigError
-from ecu.observer import MODE_EKF, load_params, new_input, new_output, new_state
-from ecu.observer import slots as S
-from ecu.observer.ekf import ekf_cycle
-from ecu.observer.ekf_params import N_LOAD, P_K_LOADS, P_K_RRA
-from ecu.observer.ekf_slots import A_LEARN_T, A_RESETS, KBR, KT, KVX, KW, XAUX, XK, XP
-from ecu.observer.params import params_from_dict
-from ecu.observer.uio import steering_to_road_wheel
-from ecu.runtime.ecu import ObserverEcu
+from vecu.common.errors import ConfigError
+from vecu.ecu.observer import MODE_EKF, load_params, new_input, new_output, new_state
+from vecu.ecu.observer import slots as S
+from vecu.ecu.observer.ekf import ekf_cycle
+from vecu.ecu.observer.ekf_params import N_LOAD, P_K_LOADS, P_K_RRA
+from vecu.ecu.observer.ekf_slots import A_LEARN_T, A_RESETS, KBR, KT, KVX, KW, XAUX, XK, XP
+from vecu.ecu.observer.params import params_from_dict
+from vecu.ecu.observer.uio import steering_to_road_wheel
+from vecu.ecu.runtime.ecu import ObserverEcu
 
 R = 0.344  # [m] rolling radius of cr_vehicle2
 
@@ -149,7 +149,7 @@ def test_the_ekf_mode_needs_an_estimator_section():
 def test_estimator_section_errors_are_one_sentence():
     import tomllib
 
-    from ecu.observer.params import PARAMS_DIR
+    from vecu.ecu.observer.params import PARAMS_DIR
 
     doc = tomllib.loads((PARAMS_DIR / "cr_vehicle2.toml").read_text())
     doc["estimator"]["tire"]["peak_xx"] = 1.0
@@ -166,8 +166,8 @@ def test_a_load_model_without_the_heave_terms_still_loads():
     any other length is one sentence."""
     import tomllib
 
-    from ecu.observer.ekf_params import N_LOAD, P_K_LOADS, P_K_SUSP
-    from ecu.observer.params import PARAMS_DIR
+    from vecu.ecu.observer.ekf_params import N_LOAD, P_K_LOADS, P_K_SUSP
+    from vecu.ecu.observer.params import PARAMS_DIR
 
     doc = tomllib.loads((PARAMS_DIR / "cr_vehicle2.toml").read_text())
     full = params_from_dict(doc, "x.toml").to_array()
@@ -190,7 +190,7 @@ def test_each_cycle_measures_with_the_loads_the_previous_cycle_sent_for_its_inst
     cycle k are the estimate for cycle k + 1's instant, where its tire pseudo-measurements use
     them (not the model again on cycle k + 1's inputs); the Fy sent carries the tire model's
     change over the cycle (STEER_LEAD), so it is not the filter's state."""
-    from ecu.observer.ekf_slots import A_FZ, KFY
+    from vecu.ecu.observer.ekf_slots import A_FZ, KFY
 
     p, x, u, y = _setup(ay=2.0, r=0.1)
     for k in range(60):

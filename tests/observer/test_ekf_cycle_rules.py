@@ -19,12 +19,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecu.observer import load_params, new_input, new_output, new_state
-from ecu.observer import slots as S
-from ecu.observer.ekf import OPEN_T, USAGE_PEAK, ekf_cycle
-from ecu.observer.ekf_params import P_K_AGE, P_K_TIRE
-from ecu.observer.ekf_slots import A_NIS, A_OUT, A_RESETS, KBR, KFX, KFY, KVX, XAUX, XK, XP
-from ecu.observer.uio import steering_to_road_wheel
+from vecu.ecu.observer import load_params, new_input, new_output, new_state
+from vecu.ecu.observer import slots as S
+from vecu.ecu.observer.ekf import OPEN_T, USAGE_PEAK, ekf_cycle
+from vecu.ecu.observer.ekf_params import P_K_AGE, P_K_TIRE
+from vecu.ecu.observer.ekf_slots import A_NIS, A_OUT, A_RESETS, KBR, KFX, KFY, KVX, XAUX, XK, XP
+from vecu.ecu.observer.uio import steering_to_road_wheel
 
 NK = S.NK
 R = 0.344  # [m] rolling radius of cr_vehicle2

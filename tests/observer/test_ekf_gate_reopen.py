@@ -7,11 +7,11 @@ towards it (and being gated again). On synthetic steady straight driving (``ekf_
 
 from __future__ import annotations
 
-from ecu.observer import load_params, new_input, new_output, new_state
-from ecu.observer import slots as S
-from ecu.observer.ekf import ekf_cycle
-from ecu.observer.ekf_slots import KW, XK
-from ecu.observer.uio import steering_to_road_wheel
+from vecu.ecu.observer import load_params, new_input, new_output, new_state
+from vecu.ecu.observer import slots as S
+from vecu.ecu.observer.ekf import ekf_cycle
+from vecu.ecu.observer.ekf_slots import KW, XK
+from vecu.ecu.observer.uio import steering_to_road_wheel
 
 R = 0.344  # [m] rolling radius of cr_vehicle2
 

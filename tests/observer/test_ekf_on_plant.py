@@ -19,16 +19,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecu.observer import MODE_EKF, MODE_PAPER
-from ecu.observer import slots as S
-from ecu.observer.ekf_params import noise_slot
-from ecu.observer.ekf_slots import KW, XP
-from ecu.runtime import slots as rs
-from ecu.runtime.crosscheck import XF_AX, XF_AY
-from plant.sensors import slots as SS
 from tests.integrity.runs import faulty, record, straight_pedal
-from tools.embedded import EmbeddedRun
-from tools.faults import bus_wrapper
+from vecu.ecu.observer import MODE_EKF, MODE_PAPER
+from vecu.ecu.observer import slots as S
+from vecu.ecu.observer.ekf_params import noise_slot
+from vecu.ecu.observer.ekf_slots import KW, XP
+from vecu.ecu.runtime import slots as rs
+from vecu.ecu.runtime.crosscheck import XF_AX, XF_AY
+from vecu.plant.sensors import slots as SS
+from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.faults import bus_wrapper
 
 NK = S.NK
 TURN = "paper_braking_in_turn"  # straight 1 s, into a 100 m radius by 3 s, brakes from 4 s

@@ -14,11 +14,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecu.observer import MODE_EKF, ekf
-from ecu.observer import slots as S
-from ecu.observer.ekf_model import process_step, wheel_trig
-from ecu.observer.ekf_slots import KDT, KT, KVX, KW, XK, XP, XPHI
-from tools.embedded import EmbeddedRun
+from vecu.ecu.observer import MODE_EKF, ekf
+from vecu.ecu.observer import slots as S
+from vecu.ecu.observer.ekf_model import process_step, wheel_trig
+from vecu.ecu.observer.ekf_slots import KDT, KT, KVX, KW, XK, XP, XPHI
+from vecu.tools.embedded import EmbeddedRun
 
 NK = S.NK
 

@@ -12,9 +12,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecu.observer.ekf_slots import KBAX, KBAY, KBR, KR, KVX, KW
-from ecu.observer.ekf_update import LEARN_ALL, LEARN_NONE, update
-from ecu.observer.slots import NK
+from vecu.ecu.observer.ekf_slots import KBAX, KBAY, KBR, KR, KVX, KW
+from vecu.ecu.observer.ekf_update import LEARN_ALL, LEARN_NONE, update
+from vecu.ecu.observer.slots import NK
 
 OFFSETS = (KBR, KBAY, KBAX)
 

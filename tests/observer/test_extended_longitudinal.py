@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecu.observer import MODE_EXTENDED, MODE_PAPER, load_params, new_input, new_state
-from ecu.observer import params as P
-from ecu.observer import slots as S
-from ecu.observer.model import tilt_compensated, tilt_compensated_lagged
-from tools.embedded import EmbeddedRun
-from tools.plantopts import sensor_config
+from vecu.ecu.observer import MODE_EXTENDED, MODE_PAPER, load_params, new_input, new_state
+from vecu.ecu.observer import params as P
+from vecu.ecu.observer import slots as S
+from vecu.ecu.observer.model import tilt_compensated, tilt_compensated_lagged
+from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.plantopts import sensor_config
 
 CYCLE = 0.01  # [s] one ECU cycle on the plant
 

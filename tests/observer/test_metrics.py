@@ -7,7 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from tools.metrics import FORCE_FLOOR, GOALS, PAPER_FIGURES, STUDY_FIGURES, compare, paper_metrics
+from vecu.tools.metrics import (
+    FORCE_FLOOR,
+    GOALS,
+    PAPER_FIGURES,
+    STUDY_FIGURES,
+    compare,
+    paper_metrics,
+)
 
 WHEELS = ("FL", "FR", "RL", "RR")
 

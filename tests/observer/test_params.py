@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from common.errors import ConfigError
-from ecu.observer import available_params, load_params
-from ecu.observer import params as P
+from vecu.common.errors import ConfigError
+from vecu.ecu.observer import available_params, load_params
+from vecu.ecu.observer import params as P
 
 SHIPPED = P.PARAMS_DIR / "cr_vehicle2.toml"
 

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ecu.observer import slots as S
-from ecu.observer.uio import observer_step
+from vecu.ecu.observer import slots as S
+from vecu.ecu.observer.uio import observer_step
 
 ROOT = Path(__file__).resolve().parents[2]
 N_STEPS = 400
@@ -26,8 +26,8 @@ SCRIPT = textwrap.dedent(
     """
     import sys
     import numpy as np
-    from ecu.observer import load_params, new_output, observer_step, open_loop_step
-    from ecu.observer import slots as S
+    from vecu.ecu.observer import load_params, new_output, observer_step, open_loop_step
+    from vecu.ecu.observer import slots as S
     d = np.load(sys.argv[1])
     p = load_params("cr_vehicle2").to_array()
     out = {}

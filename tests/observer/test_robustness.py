@@ -8,7 +8,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ecu.observer import (
+from vecu.ecu.observer import (
     MODE_EXTENDED,
     MODE_PAPER,
     load_params,
@@ -20,7 +20,7 @@ from ecu.observer import (
     observer_substeps,
     open_loop_step,
 )
-from ecu.observer import slots as S
+from vecu.ecu.observer import slots as S
 
 P = load_params("cr_vehicle2").to_array()
 P_RK4 = P.copy()

@@ -18,12 +18,12 @@ import functools
 
 import numpy as np
 
-from ecu.observer import MODE_EXTENDED, MODE_PAPER
-from ecu.observer import params as P
-from ecu.observer import slots as S
-from ecu.observer.params import P_INTEGRATOR
-from ecu.runtime import slots as rs
-from tools.embedded import EmbeddedRun
+from vecu.ecu.observer import MODE_EXTENDED, MODE_PAPER
+from vecu.ecu.observer import params as P
+from vecu.ecu.observer import slots as S
+from vecu.ecu.observer.params import P_INTEGRATOR
+from vecu.ecu.runtime import slots as rs
+from vecu.tools.embedded import EmbeddedRun
 
 MS = 1000  # samples per second (1 ms steps)
 CYCLE = 0.01  # [s] one ECU cycle on the plant

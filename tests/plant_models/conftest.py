@@ -6,7 +6,7 @@ import functools
 
 import pytest
 
-from plant.simulator import Simulation
+from vecu.plant.simulator import Simulation
 
 
 @functools.cache

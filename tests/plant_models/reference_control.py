@@ -11,10 +11,10 @@ from __future__ import annotations
 import bisect
 import math
 
-from plant import truth as T
-from plant.actuators import PlantParams
-from plant.models.base import Command
-from plant.scenarios import LateralProgram, Scenario
+from vecu.plant import truth as T
+from vecu.plant.actuators import PlantParams
+from vecu.plant.models.base import Command
+from vecu.plant.scenarios import LateralProgram, Scenario
 
 G = 9.81
 SPEED_KP = 1.5

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import plant.scenarios
-from tools.cli import main
+import vecu.plant.scenarios  # noqa: F401  (loads plant.scenarios for the name plant)
+from vecu import plant
+from vecu.tools.cli import main
 
 
 def test_spinning_scenario_is_a_one_line_error(tmp_path, capsys):

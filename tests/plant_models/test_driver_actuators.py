@@ -6,10 +6,10 @@ import math
 
 import pytest
 
-from plant import scenarios
-from plant.actuators import Actuators, load_plant_params
-from plant.driver import interp, sine_with_dwell
-from plant.models.base import Command
+from vecu.plant import scenarios
+from vecu.plant.actuators import Actuators, load_plant_params
+from vecu.plant.driver import interp, sine_with_dwell
+from vecu.plant.models.base import Command
 
 
 def test_interp_is_piecewise_linear_and_held_outside():

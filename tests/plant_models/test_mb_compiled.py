@@ -7,7 +7,7 @@ component's magnitude over the sample. Whole runs: ``tools.bench.plant_bench.TRU
 (Vx, Vy 1e-6 m/s, yaw rate 1e-6 rad/s, forces 1e-3 N, ...) on every plant step. Both paths
 evaluate the same floating-point expressions, so in practice they agree bit for bit; the
 tolerances are what the plant promises. The runs here are capped at ``CAP`` s per scenario and
-vehicle (the paper's scenario on vehicle 2 runs whole); ``python -m tools.bench.plant_bench
+vehicle (the paper's scenario on vehicle 2 runs whole); ``python -m vecu.tools.bench.plant_bench
 --crosscheck`` runs every scenario whole on vehicles 1-3.
 """
 
@@ -25,19 +25,19 @@ from vehiclemodels.init_mb import init_mb
 from vehiclemodels.utils.steering_constraints import steering_constraints
 from vehiclemodels.vehicle_dynamics_mb import vehicle_dynamics_mb
 
-from common.errors import ConfigError
-from plant import scenarios
-from plant import truth as T
-from plant.models import make_model
-from plant.models import mb_eqs as E
-from plant.models import mb_params as P
-from plant.models.base import Command, ModelRangeError
-from plant.models.mb_compiled import CompiledMultibodyModel, initial_state, steering_rate
-from plant.models.mb_tires import tire_forces as package_tire_forces
-from plant.models.multibody import MultibodyModel, mb_parameters
-from plant.simulator import Simulation
-from plant.variation import Variation
-from tools.bench.plant_bench import TRUTH_TOLERANCES, record_truth, truth_deviation
+from vecu.common.errors import ConfigError
+from vecu.plant import scenarios
+from vecu.plant import truth as T
+from vecu.plant.models import make_model
+from vecu.plant.models import mb_eqs as E
+from vecu.plant.models import mb_params as P
+from vecu.plant.models.base import Command, ModelRangeError
+from vecu.plant.models.mb_compiled import CompiledMultibodyModel, initial_state, steering_rate
+from vecu.plant.models.mb_tires import tire_forces as package_tire_forces
+from vecu.plant.models.multibody import MultibodyModel, mb_parameters
+from vecu.plant.simulator import Simulation
+from vecu.plant.variation import Variation
+from vecu.tools.bench.plant_bench import TRUTH_TOLERANCES, record_truth, truth_deviation
 
 VEHICLES = (1, 2, 3)
 CAP = 6.0  # [s] simulated per scenario and vehicle here (the bench runs them whole)

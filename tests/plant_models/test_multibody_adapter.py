@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from vehiclemodels.vehicle_dynamics_mb import vehicle_dynamics_mb
 
-from plant import scenarios
-from plant import truth as T
-from plant.models.base import Command, ModelRangeError
-from plant.models.multibody import OMEGA, YAW_RATE, MultibodyModel
-from plant.simulator import Simulation
+from vecu.plant import scenarios
+from vecu.plant import truth as T
+from vecu.plant.models.base import Command, ModelRangeError
+from vecu.plant.models.multibody import OMEGA, YAW_RATE, MultibodyModel
+from vecu.plant.simulator import Simulation
 
 
 @pytest.fixture(scope="module")

@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from plant import scenarios
-from plant.truth import NAMES, WHEELS
+from vecu.plant import scenarios
+from vecu.plant.truth import NAMES, WHEELS
 
 G = 9.81
 ALL = scenarios.names()

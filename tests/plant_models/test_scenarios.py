@@ -7,11 +7,11 @@ from pathlib import Path
 
 import pytest
 
-from common.errors import ConfigError
-from plant import scenarios
-from plant.actuators import load_plant_params
-from plant.models.multibody import mb_parameters
-from plant.simulator import Simulation
+from vecu.common.errors import ConfigError
+from vecu.plant import scenarios
+from vecu.plant.actuators import load_plant_params
+from vecu.plant.models.multibody import mb_parameters
+from vecu.plant.simulator import Simulation
 
 REQUIRED = ("paper_braking_in_turn", "accel_then_brake", "sine_with_dwell", "step_steer")
 

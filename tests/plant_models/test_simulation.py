@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from plant import truth as T
-from plant.models import VehicleModel
-from plant.simulator import Simulation
+from vecu.plant import truth as T
+from vecu.plant.models import VehicleModel
+from vecu.plant.simulator import Simulation
 
 
 @pytest.mark.parametrize("model", ["twotrack", "mb"])

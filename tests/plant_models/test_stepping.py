@@ -15,18 +15,18 @@ import dataclasses
 import numpy as np
 import pytest
 
-from plant import scenarios
-from plant import truth as T
-from plant.actuators import actuator_update
-from plant.driver import driver_update, interp_table, sine_dwell
-from plant.fused import fused_runner
-from plant.fused.control import control_step
-from plant.models.base import ModelRangeError
-from plant.scenarios import LongitudinalSegment
-from plant.sensors import SensorSuite
-from plant.sensors.config import PRESETS
-from plant.simulator import Simulation
 from tests.plant_models.reference_control import ReferenceControl
+from vecu.plant import scenarios
+from vecu.plant import truth as T
+from vecu.plant.actuators import actuator_update
+from vecu.plant.driver import driver_update, interp_table, sine_dwell
+from vecu.plant.fused import fused_runner
+from vecu.plant.fused.control import control_step
+from vecu.plant.models.base import ModelRangeError
+from vecu.plant.scenarios import LongitudinalSegment
+from vecu.plant.sensors import SensorSuite
+from vecu.plant.sensors.config import PRESETS
+from vecu.plant.simulator import Simulation
 
 CAP_NS = 4_000_000_000  # [ns] of each scenario for the step-by-step comparisons
 

@@ -19,12 +19,12 @@ import tomllib
 import numpy as np
 import pytest
 
-from ecu import observer
-from ecu.observer import slots as S
-from ecu.observer.params import P_INTEGRATOR, PARAMS_DIR, params_from_dict
-from plant import scenarios
-from plant.models.twotrack_params import TwoTrackParams, load_twotrack_params
-from plant.truth import WHEELS
+from vecu.ecu import observer
+from vecu.ecu.observer import slots as S
+from vecu.ecu.observer.params import P_INTEGRATOR, PARAMS_DIR, params_from_dict
+from vecu.plant import scenarios
+from vecu.plant.models.twotrack_params import TwoTrackParams, load_twotrack_params
+from vecu.plant.truth import WHEELS
 
 REL_TOL = 1e-9  # [-] of each series' largest magnitude
 RK4 = 1.0
@@ -107,7 +107,7 @@ def test_plant_two_track_equals_the_ecu_open_loop_model(record, name):
 def test_the_overlay_really_carries_the_plant_values():
     tt = load_twotrack_params(2)
     p = observer_params_like(tt)
-    from ecu.observer.params import P_C1, P_EF, P_IZZ, P_M, P_SIGY
+    from vecu.ecu.observer.params import P_C1, P_EF, P_IZZ, P_M, P_SIGY
 
     assert p[P_M] == tt.mass and p[P_IZZ] == tt.izz and p[P_EF] == tt.half_track_front
     assert tuple(p[P_C1 : P_C1 + 4]) == tt.c1 and tuple(p[P_SIGY : P_SIGY + 4]) == tt.sigma_y

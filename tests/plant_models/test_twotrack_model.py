@@ -16,11 +16,15 @@ import numpy as np
 import pytest
 from numba.core.runtime import _nrt_python, rtsys
 
-from plant import truth as TR
-from plant.models import twotrack_eqs as E
-from plant.models.base import Command, ModelRangeError
-from plant.models.twotrack import TwoTrackModel
-from plant.models.twotrack_params import PARAMS_DIR, load_twotrack_params, twotrack_params_from_dict
+from vecu.plant import truth as TR
+from vecu.plant.models import twotrack_eqs as E
+from vecu.plant.models.base import Command, ModelRangeError
+from vecu.plant.models.twotrack import TwoTrackModel
+from vecu.plant.models.twotrack_params import (
+    PARAMS_DIR,
+    load_twotrack_params,
+    twotrack_params_from_dict,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 G = 9.81
@@ -154,8 +158,8 @@ SCRIPT = textwrap.dedent(
     """
     import sys
     import numpy as np
-    from plant.models.base import Command
-    from plant.models.twotrack import TwoTrackModel
+    from vecu.plant.models.base import Command
+    from vecu.plant.models.twotrack import TwoTrackModel
     m = TwoTrackModel(2, 0.01)
     m.reset(19.4)
     cmd = Command()

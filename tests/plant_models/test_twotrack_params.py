@@ -6,10 +6,14 @@ import tomllib
 
 import pytest
 
-from common.errors import ConfigError
-from plant.actuators import load_plant_params
-from plant.models import twotrack_eqs as E
-from plant.models.twotrack_params import PARAMS_DIR, load_twotrack_params, twotrack_params_from_dict
+from vecu.common.errors import ConfigError
+from vecu.plant.actuators import load_plant_params
+from vecu.plant.models import twotrack_eqs as E
+from vecu.plant.models.twotrack_params import (
+    PARAMS_DIR,
+    load_twotrack_params,
+    twotrack_params_from_dict,
+)
 
 
 def _doc(vehicle: int = 2) -> dict:

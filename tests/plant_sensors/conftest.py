@@ -10,8 +10,8 @@ import can
 import numpy as np
 import pytest
 
-from plant import truth as T
-from plant.sensors import SensorSuite
+from vecu.plant import truth as T
+from vecu.plant.sensors import SensorSuite
 
 STEP_NS = 1_000_000  # [ns] synthetic plant step
 SAMPLE_NS = 10_000_000  # [ns] 100 Hz frames

@@ -27,16 +27,16 @@ from pathlib import Path
 import can
 import numpy as np
 
-import dbc
-from plant import scenarios
-from plant.broadcaster import Broadcaster
-from plant.contract.encoder import Encoder
-from plant.models.base import ModelRangeError
-from plant.scenarios import LongitudinalSegment
-from plant.sensors import SensorSuite
-from plant.sensors.config import PRESETS, SensorConfig
-from plant.sensors.faults import SensorFault
-from plant.simulator import Simulation
+from vecu import dbc
+from vecu.plant import scenarios
+from vecu.plant.broadcaster import Broadcaster
+from vecu.plant.contract.encoder import Encoder
+from vecu.plant.models.base import ModelRangeError
+from vecu.plant.scenarios import LongitudinalSegment
+from vecu.plant.sensors import SensorSuite
+from vecu.plant.sensors.config import PRESETS, SensorConfig
+from vecu.plant.sensors.faults import SensorFault
+from vecu.plant.simulator import Simulation
 
 FIXTURE = Path(__file__).parent / "data" / "plant_output.json"
 BLOCK_NS = 500_000_000  # [ns] one digest per half second of simulated time
@@ -93,7 +93,7 @@ class _Keep(can.BusABC):
 
 def _fresh() -> None:
     """Empty both multi-body models' caches of settled starts (module docstring)."""
-    from plant.models import mb_compiled, multibody
+    from vecu.plant.models import mb_compiled, multibody
 
     mb_compiled._SETTLED.clear()
     multibody._SETTLED.clear()

@@ -7,9 +7,9 @@ import math
 
 import numpy as np
 
-from plant import truth as T
-from plant.sensors import slots as S
-from plant.sensors.abs_wheel import abs_advance
+from vecu.plant import truth as T
+from vecu.plant.sensors import slots as S
+from vecu.plant.sensors.abs_wheel import abs_advance
 
 G = 9.80665
 

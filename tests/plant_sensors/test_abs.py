@@ -8,10 +8,10 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from plant import truth as T
-from plant.sensors import AbsConfig, SensorConfig, SensorSuite
-from plant.sensors import slots as S
-from plant.sensors.abs_wheel import abs_advance
+from vecu.plant import truth as T
+from vecu.plant.sensors import AbsConfig, SensorConfig, SensorSuite
+from vecu.plant.sensors import slots as S
+from vecu.plant.sensors.abs_wheel import abs_advance
 
 LSB = 0.01  # [rad/s] DBC resolution of WS_*
 

@@ -10,13 +10,13 @@ import cantools
 import numpy as np
 import pytest
 
-import dbc
-from common.errors import ConfigError
-from plant import truth as T
-from plant.broadcaster import INPUT_SIGNALS, TRUTH_SIGNALS, Broadcaster, wrap_yaw
-from plant.contract.encoder import Encoder
-from plant.sensors import SensorConfig, SensorSuite
-from plant.sensors import slots as S
+from vecu import dbc
+from vecu.common.errors import ConfigError
+from vecu.plant import truth as T
+from vecu.plant.broadcaster import INPUT_SIGNALS, TRUTH_SIGNALS, Broadcaster, wrap_yaw
+from vecu.plant.contract.encoder import Encoder
+from vecu.plant.sensors import SensorConfig, SensorSuite
+from vecu.plant.sensors import slots as S
 
 STEP_NS = 1_000_000
 INPUT_IDS = {0xA0, 0xA1, 0xB0, 0xC0}

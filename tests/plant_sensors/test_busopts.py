@@ -9,9 +9,9 @@ import socket
 import can
 import pytest
 
-from tools import busopts
-from tools.busopts import add_bus_arguments, open_bus, resolve_bus_config
-from tools.errors import UserError
+from vecu.tools import busopts
+from vecu.tools.busopts import add_bus_arguments, open_bus, resolve_bus_config
+from vecu.tools.errors import UserError
 
 
 @pytest.fixture(autouse=True)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from common.errors import ConfigError
-from plant.sensors import SensorConfig, load_toml
+from vecu.common.errors import ConfigError
+from vecu.plant.sensors import SensorConfig, load_toml
 
 
 def test_presets():

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from plant import truth as T
-from plant.sensors import ImuConfig, SasConfig, SensorConfig, SensorSuite
-from plant.sensors import slots as S
-from plant.sensors.imu import G
+from vecu.plant import truth as T
+from vecu.plant.sensors import ImuConfig, SasConfig, SensorConfig, SensorSuite
+from vecu.plant.sensors import slots as S
+from vecu.plant.sensors.imu import G
 
 QUIET = dict(
     sigma_ax=0.0,

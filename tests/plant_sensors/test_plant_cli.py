@@ -9,13 +9,13 @@ import can
 import cantools
 import pytest
 
-import dbc
-from ecu.com import e2e
-from ecu.com.codec import Codec
-from plant import simulator  # noqa: F401  (the real plant: a broken import fails, never skips)
-from plant import truth as T
-from tools.cli import main
-from tools.commands import plant as plant_cmd
+from vecu import dbc
+from vecu.ecu.com import e2e
+from vecu.ecu.com.codec import Codec
+from vecu.plant import simulator  # noqa: F401  (the real plant: a broken import fails, never skips)
+from vecu.plant import truth as T
+from vecu.tools.cli import main
+from vecu.tools.commands import plant as plant_cmd
 
 # plant frames per cycle: one per message of the input and the truth DBC
 N_PLANT = sum(

@@ -24,14 +24,14 @@ import cantools
 import numpy as np
 import pytest
 
-import dbc
-from ecu.com import e2e as ecu_e2e
-from ecu.com.codec import Codec
-from plant import truth as T
-from plant.broadcaster import INPUT_SIGNALS, TRUTH_SIGNALS, TRUTH_YAW, Broadcaster, wrap_yaw
-from plant.sensors import SensorSuite
-from plant.sensors import slots as S
-from tools.plantopts import load_scenario, make_simulation, sensor_config
+from vecu import dbc
+from vecu.ecu.com import e2e as ecu_e2e
+from vecu.ecu.com.codec import Codec
+from vecu.plant import truth as T
+from vecu.plant.broadcaster import INPUT_SIGNALS, TRUTH_SIGNALS, TRUTH_YAW, Broadcaster, wrap_yaw
+from vecu.plant.sensors import SensorSuite
+from vecu.plant.sensors import slots as S
+from vecu.tools.plantopts import load_scenario, make_simulation, sensor_config
 
 PERIOD_NS = 10_000_000
 # plant frames per cycle: one per message of the input and the truth DBC
@@ -194,7 +194,7 @@ def test_the_ecu_takes_every_plant_frame(sent):
 def test_bit_placement_is_cantools_for_any_layout(tmp_path):
     """Big-endian, odd starts, signed and unsigned, no E2E header: the encoder's frames are
     cantools' own encode of the same raws (the placement is learnt from cantools)."""
-    from plant.contract.encoder import Encoder
+    from vecu.plant.contract.encoder import Encoder
 
     p = tmp_path / "mixed.dbc"
     p.write_text(

@@ -17,14 +17,14 @@ import can
 import numpy as np
 import pytest
 
-import dbc
-from common.errors import ConfigError
-from plant.broadcast_schedule import BLOCK, Schedule, SendTiming
-from plant.broadcaster import Broadcaster
-from plant.sensors.config import SensorConfig, load_toml
-from plant.sensors.suite import SensorSuite
-from plant.simulator import Simulation
-from tools.lockstep_bus import lockstep_pair
+from vecu import dbc
+from vecu.common.errors import ConfigError
+from vecu.plant.broadcast_schedule import BLOCK, Schedule, SendTiming
+from vecu.plant.broadcaster import Broadcaster
+from vecu.plant.sensors.config import SensorConfig, load_toml
+from vecu.plant.sensors.suite import SensorSuite
+from vecu.plant.simulator import Simulation
+from vecu.tools.lockstep_bus import lockstep_pair
 
 MS = 1_000_000  # [ns]
 WS_F, WS_R, IMU, SAS = 0x0A0, 0x0A1, 0x0B0, 0x0C0

@@ -20,11 +20,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from common.errors import ConfigError
-from plant import truth as T
-from plant.sensors import SensorConfig, SensorFault, SensorSuite, catalogue, load_toml
-from plant.sensors import slots as S
-from plant.sensors.faults import FaultInjector
+from vecu.common.errors import ConfigError
+from vecu.plant import truth as T
+from vecu.plant.sensors import SensorConfig, SensorFault, SensorSuite, catalogue, load_toml
+from vecu.plant.sensors import slots as S
+from vecu.plant.sensors.faults import FaultInjector
 
 FL, FR, RL, RR = range(4)
 T_END = 3.0  # [s] of synthetic truth
@@ -290,7 +290,7 @@ def test_shipped_example_loads_and_is_a_catalogue_case():
 
 
 def test_campaign_example_sweeps_the_example_fault_file():
-    from tools.campaign.spec import load_spec
+    from vecu.tools.campaign.spec import load_spec
 
     spec = load_spec(EXAMPLE.with_name("fault_catalogue.toml"))
     files = {c.sensors for c in spec.cells} - {"realistic"}
@@ -367,7 +367,7 @@ def test_a_bad_fault_in_code_is_refused_by_the_suite(fault, needle):
 
 @pytest.mark.slow
 def test_vecu_run_flags_a_mis_scaled_wheel(tmp_path):
-    from tools.cli import main
+    from vecu.tools.cli import main
 
     sensors = _toml(tmp_path, W + "size = 0.10\nonset = 1.0\n")
     out = tmp_path / "run"
@@ -381,7 +381,7 @@ def test_vecu_run_flags_a_mis_scaled_wheel(tmp_path):
 
 def test_vecu_run_with_a_bad_fault_file_exits_2_with_one_line(tmp_path):
     sensors = _toml(tmp_path, W + "size = 0.9\n")
-    argv = [sys.executable, "-m", "tools.cli", "run", "--sensors", str(sensors),
+    argv = [sys.executable, "-m", "vecu.tools.cli", "run", "--sensors", str(sensors),
             "--duration", "3", "--out", str(tmp_path / "run"), "--no-progress"]  # fmt: skip
     res = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert res.returncode == 2, res.stderr
@@ -392,8 +392,8 @@ def test_vecu_run_with_a_bad_fault_file_exits_2_with_one_line(tmp_path):
 
 def test_the_sensor_file_of_vecu_plant_help_loads_with_its_fault(tmp_path):
     """The [[fault]] example `vecu plant --help` teaches is a file the plant takes as it is."""
-    from tools.commands.plant import DESCRIPTION
-    from tools.plantopts import sensor_config
+    from vecu.tools.commands.plant import DESCRIPTION
+    from vecu.tools.plantopts import sensor_config
 
     text = DESCRIPTION.split("a sensor file with a fault", 1)[1].split("\n\n", 1)[0]
     body = [ln[2:] for ln in text.splitlines()[2:] if ln.startswith("  ")]

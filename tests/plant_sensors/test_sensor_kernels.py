@@ -9,21 +9,21 @@ import math
 import numpy as np
 import pytest
 
-import dbc
-from plant import truth as T
-from plant.broadcaster import Broadcaster, due_entries, truth_values
-from plant.contract.encoder import Encoder
-from plant.sensors import SensorFault, SensorSuite
-from plant.sensors.config import PRESETS, SasConfig
-from plant.sensors.imu import imu_sample
-from plant.sensors.sas import sas_sample
-from plant.sensors.suite import suite_sample, suite_step
 from tests.plant_sensors.conftest import braking_ramp, constant_turn
 from tests.plant_sensors.reference_sensors import (
     ReferenceSchedule,
     ReferenceSuite,
     wrap_yaw,
 )
+from vecu import dbc
+from vecu.plant import truth as T
+from vecu.plant.broadcaster import Broadcaster, due_entries, truth_values
+from vecu.plant.contract.encoder import Encoder
+from vecu.plant.sensors import SensorFault, SensorSuite
+from vecu.plant.sensors.config import PRESETS, SasConfig
+from vecu.plant.sensors.imu import imu_sample
+from vecu.plant.sensors.sas import sas_sample
+from vecu.plant.sensors.suite import suite_sample, suite_step
 
 STEP_NS, SAMPLE_NS = 1_000_000, 10_000_000
 

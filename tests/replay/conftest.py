@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from tools.cli import main
+from vecu.tools.cli import main
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "replay"
 

@@ -8,10 +8,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tools.errors import UserError
-from tools.replay.blocktime import BlockTimeline
-from tools.replay.frameblock import Channels, message_blocks
-from tools.replay.timeline import Timeline
+from vecu.tools.errors import UserError
+from vecu.tools.replay.blocktime import BlockTimeline
+from vecu.tools.replay.frameblock import Channels, message_blocks
+from vecu.tools.replay.timeline import Timeline
 
 
 class _Msg:

@@ -11,10 +11,10 @@ import can
 import numpy as np
 import pytest
 
-from tools.errors import UserError
-from tools.replay import candumpblocks
-from tools.replay.candumpblocks import CandumpBlocks
-from tools.replay.frameblock import ERROR, EXTENDED, FD, REMOTE, FrameBlock
+from vecu.tools.errors import UserError
+from vecu.tools.replay import candumpblocks
+from vecu.tools.replay.candumpblocks import CandumpBlocks
+from vecu.tools.replay.frameblock import ERROR, EXTENDED, FD, REMOTE, FrameBlock
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 SUBARU = DATA / "subaru-motec" / "can_sample.log.gz"

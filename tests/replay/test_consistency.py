@@ -15,11 +15,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ecu.observer import load_params
-from tools.cli import main
-from tools.embedded import EmbeddedRun
-from tools.replay.consistency import INPUTS, Consistency, line
-from tools.replay.runner import EST_KEYS
+from vecu.ecu.observer import load_params
+from vecu.tools.cli import main
+from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.replay.consistency import INPUTS, Consistency, line
+from vecu.tools.replay.runner import EST_KEYS
 
 PARAMS = Path(__file__).resolve().parents[2] / "ecu" / "observer" / "params" / "cr_vehicle2.toml"
 WHEELS = ("FL", "FR", "RL", "RR")
@@ -44,7 +44,7 @@ def _cycles(n: int = 500, ax: float = -3.0, yaw_rate: float = 0.2):
         side = (-1.0 if k % 2 == 0 else 1.0) if k >= 2 else 0.0
         inputs[:, k] = (v + side * yaw_rate * e) / p.rolling_radius[k]
     p_arr = p.to_array()
-    from ecu.observer.ekf_params import P_K_GRAV, P_K_SUSP
+    from vecu.ecu.observer.ekf_params import P_K_GRAV, P_K_SUSP
 
     grav = p_arr[P_K_GRAV]
     inputs[:, 4] = ax * (1.0 + g * p_arr[P_K_SUSP + 5] * grav)  # as the IMU reads it

@@ -17,8 +17,8 @@ import can
 import numpy as np
 import pytest
 
-from tools.cli import main
-from tools.replay.phase import CyclePhase, P, describe, phase_of
+from vecu.tools.cli import main
+from vecu.tools.replay.phase import CyclePhase, P, describe, phase_of
 
 MS = 1_000_000  # [ns]
 IMU, SAS = 0x0B0, 0x0C0  # IMU_ACCEL_YAW, STEERING_ANGLE of dbc/vecu_inputs.dbc

@@ -20,11 +20,11 @@ import cantools
 import numpy as np
 import pytest
 
-from tools.cli import main
-from tools.commands.mapping import verdict
-from tools.replay.check import Finding
-from tools.replay.evidence import relate
-from tools.replay.mapping import MAPPINGS_DIR
+from vecu.tools.cli import main
+from vecu.tools.commands.mapping import verdict
+from vecu.tools.replay.check import Finding
+from vecu.tools.replay.evidence import relate
+from vecu.tools.replay.mapping import MAPPINGS_DIR
 
 SUBARU = Path(__file__).resolve().parents[1] / "data" / "subaru-motec"
 

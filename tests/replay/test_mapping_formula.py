@@ -13,9 +13,9 @@ import math
 
 import pytest
 
-from ecu.observer import load_params
-from tools.replay.dbcload import load_foreign_dbc
-from tools.replay.mapping import load_mapping
+from vecu.ecu.observer import load_params
+from vecu.tools.replay.dbcload import load_foreign_dbc
+from vecu.tools.replay.mapping import load_mapping
 
 DEG = math.pi / 180.0
 

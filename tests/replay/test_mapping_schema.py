@@ -13,9 +13,9 @@ import math
 import numpy as np
 import pytest
 
-from common.errors import ConfigError
-from tools.replay.dbcload import load_foreign_dbc
-from tools.replay.mapping import load_mapping
+from vecu.common.errors import ConfigError
+from vecu.tools.replay.dbcload import load_foreign_dbc
+from vecu.tools.replay.mapping import load_mapping
 
 
 def _load(fixcar, path=None, params=None):
@@ -112,11 +112,11 @@ def test_reference_is_written_in_si(fixcar, capsys):
 
 
 def _series(fixcar, log=None):
-    import dbc as ours
-    from ecu.com.codec import Codec
-    from ecu.runtime.iomap import REQUIRED_INPUTS
-    from tools.inspect.logio import read_log
-    from tools.replay.series import input_series
+    from vecu import dbc as ours
+    from vecu.ecu.com.codec import Codec
+    from vecu.ecu.runtime.iomap import REQUIRED_INPUTS
+    from vecu.tools.inspect.logio import read_log
+    from vecu.tools.replay.series import input_series
 
     codec = Codec.from_dbc(ours.path(ours.INPUTS), required=REQUIRED_INPUTS)
     db = load_foreign_dbc(fixcar.dbc)

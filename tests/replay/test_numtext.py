@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tools.replay.numtext import conversions, write_rows
+from vecu.tools.replay.numtext import conversions, write_rows
 
 SPECIALS = [0.0, -0.0, np.nan, np.inf, -np.inf, 0.5, 1.5, 2.5, -2.5, 0.0005, 0.00015, 1e-4,
             1e-5, 9.99995e-5, 123456.5, 999999.5, 9999995.0, 1e15, 1e16, 1e17, 1e22, 1e23,

@@ -18,11 +18,11 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 FIXCAR = ROOT / "tests" / "data" / "replay"
 SUBARU = ROOT / "tests" / "data" / "subaru-motec"
-WATCHED = ("tools.replay.candumpblocks", "tools.replay.candumpparse",
-           "tools.inspect.candumpread", "asammdf", "pandas")  # fmt: skip
+WATCHED = ("vecu.tools.replay.candumpblocks", "vecu.tools.replay.candumpparse",
+           "vecu.tools.inspect.candumpread", "asammdf", "pandas")  # fmt: skip
 PROBE = """
 import json, sys
-from tools.cli import main
+from vecu.tools.cli import main
 rc = main(sys.argv[2:])
 loaded = {m: sys.modules.get(m) is not None for m in json.loads(sys.argv[1])}
 print("LOADED " + json.dumps({"rc": rc, **loaded}))
@@ -56,14 +56,14 @@ def test_a_candump_log_is_read_by_the_block_reader_alone(tmp_path):
     got = _loaded(FIXCAR / "fixcar.log", tmp_path / "out", FIXCAR / "fixcar.dbc",
                   str(FIXCAR / "fixcar.toml"))  # fmt: skip
     assert got["rc"] == 0
-    assert got["tools.replay.candumpblocks"] and got["tools.replay.candumpparse"]
-    assert not got["tools.inspect.candumpread"]  # no unusual line: python-can's not needed
+    assert got["vecu.tools.replay.candumpblocks"] and got["vecu.tools.replay.candumpparse"]
+    assert not got["vecu.tools.inspect.candumpread"]  # no unusual line: python-can's not needed
     assert not got["asammdf"] and not got["pandas"]
 
 
 def test_another_format_is_read_by_python_can_alone(asc_log, tmp_path):
     got = _loaded(asc_log, tmp_path / "out", SUBARU / "sample_can_spec.dbc", "subaru_motec")
     assert got["rc"] == 0
-    assert not got["tools.replay.candumpblocks"] and not got["tools.replay.candumpparse"]
-    assert not got["tools.inspect.candumpread"]
+    assert not got["vecu.tools.replay.candumpblocks"] and not got["vecu.tools.replay.candumpparse"]
+    assert not got["vecu.tools.inspect.candumpread"]
     assert not got["asammdf"] and not got["pandas"]

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from tests.runtime.procgroup import end, start
-from tools.replay.batch import BatchLoop
+from vecu.tools.replay.batch import BatchLoop
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -141,7 +141,7 @@ def _long_log(fixcar, copies: int) -> Path:
 def test_sigterm_writes_the_summary_with_stopped_by(fixcar):
     log = _long_log(fixcar, 150)  # 15 min of log: long enough to be interrupted
     out = fixcar.tmp / "out"
-    cmd = [sys.executable, "-m", "tools.cli", "replay", str(log), "--dbc", str(fixcar.dbc),
+    cmd = [sys.executable, "-m", "vecu.tools.cli", "replay", str(log), "--dbc", str(fixcar.dbc),
            "--mapping", str(fixcar.mapping), "--out", str(out)]  # fmt: skip
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = start(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,

@@ -16,12 +16,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import dbc
-from ecu.com.codec import load_database
-from tools.cli import main
-from tools.inspect.logio import read_log
-from tools.replay.columns import QUALITY_OF
-from tools.replay.runner import EST_KEYS
+from vecu import dbc
+from vecu.ecu.com.codec import load_database
+from vecu.tools.cli import main
+from vecu.tools.inspect.logio import read_log
+from vecu.tools.replay.columns import QUALITY_OF
+from vecu.tools.replay.runner import EST_KEYS
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "subaru-motec"
 CUT_S = 20.0  # [s] of the log replayed: a stretch at standstill, a turn and a drive

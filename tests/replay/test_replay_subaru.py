@@ -31,11 +31,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from common.errors import ConfigError
-from ecu.com.codec import load_database
-from ecu.observer import load_params
-from tools.cli import main
-from tools.replay.mapping import load_mapping
+from vecu.common.errors import ConfigError
+from vecu.ecu.com.codec import load_database
+from vecu.ecu.observer import load_params
+from vecu.tools.cli import main
+from vecu.tools.replay.mapping import load_mapping
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "subaru-motec"
 LOG_GZ, DBC = DATA / "can_sample.log.gz", DATA / "sample_can_spec.dbc"

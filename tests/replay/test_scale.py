@@ -40,7 +40,7 @@ def _copies(fixcar, copies: int, gap_at: int | None = None, name: str = "big.log
 
 def _replay_rss(fixcar, log: Path, out: Path) -> tuple[int, dict]:
     """(peak RSS [bytes], summary) of `vecu replay` in a subprocess."""
-    cmd = [sys.executable, "-m", "tools.cli", "replay", str(log), "--dbc", str(fixcar.dbc),
+    cmd = [sys.executable, "-m", "vecu.tools.cli", "replay", str(log), "--dbc", str(fixcar.dbc),
            "--mapping", str(fixcar.mapping), "--out", str(out)]  # fmt: skip
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     errfile = out.parent / f"{out.name}.stderr"

@@ -9,8 +9,8 @@ import can
 import numpy as np
 import pytest
 
-from tools.errors import UserError
-from tools.replay.timeline import Timeline
+from vecu.tools.errors import UserError
+from vecu.tools.replay.timeline import Timeline
 
 
 def _shift(lines: list[str], start: int, dt: float) -> list[str]:

@@ -12,11 +12,11 @@ import math
 import numpy as np
 import pytest
 
-import dbc
-from ecu.com.codec import load_database
-from plant.contract.dbcfile import attribute
 from tests.robustness.synthreplay import replay_folder
-from tools.report.replaydata import INPUT_SIGNALS, load_replay
+from vecu import dbc
+from vecu.ecu.com.codec import load_database
+from vecu.plant.contract.dbcfile import attribute
+from vecu.tools.report.replaydata import INPUT_SIGNALS, load_replay
 
 
 @pytest.fixture(scope="module")

@@ -9,13 +9,13 @@ import re
 import numpy as np
 import pytest
 
-from tools.cli import main
-from tools.metrics import paper_metrics
-from tools.report.build import build_report
-from tools.report.figures import FIGURES
-from tools.report.openloop import open_loop
-from tools.report.page import ROWS
-from tools.report.rundata import load_run
+from vecu.tools.cli import main
+from vecu.tools.metrics import paper_metrics
+from vecu.tools.report.build import build_report
+from vecu.tools.report.figures import FIGURES
+from vecu.tools.report.openloop import open_loop
+from vecu.tools.report.page import ROWS
+from vecu.tools.report.rundata import load_run
 
 WHEELS = ("FL", "FR", "RL", "RR")
 SCORED = (

@@ -8,13 +8,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tools.cli import main
-from tools.embedded import SCORED_TRUTH
-from tools.report import table
-from tools.report.envelope import Envelope
-from tools.report.openloop import OpenLoop, open_loop
-from tools.report.rundata import KEYS, RunData, load_run, stream_run
-from tools.report.score import Scorer, score
+from vecu.tools.cli import main
+from vecu.tools.embedded import SCORED_TRUTH
+from vecu.tools.report import table
+from vecu.tools.report.envelope import Envelope
+from vecu.tools.report.openloop import OpenLoop, open_loop
+from vecu.tools.report.rundata import KEYS, RunData, load_run, stream_run
+from vecu.tools.report.score import Scorer, score
 
 
 @pytest.fixture(scope="module")
@@ -136,7 +136,7 @@ def test_a_run_data_block_is_what_the_figures_take():
     z = np.zeros(n)
     block = RunData(z, np.ones(n, np.int8), {k: z for k in KEYS}, {k: z for k in KEYS}, z,
                     np.zeros((n, 4)))  # fmt: skip
-    from tools.report.figures import Traces
+    from vecu.tools.report.figures import Traces
 
     tr = Traces(bins=4)
     tr.add(block, {k: z for k in KEYS})

@@ -22,7 +22,7 @@ LINE = re.compile(r"^\(([^)]*)\)(.*)$")
 DRIVER = """
 import json, resource, sys, time, tracemalloc
 resource.setrlimit(resource.RLIMIT_AS, (AS_BYTES, AS_BYTES))
-from tools.cli import main
+from vecu.tools.cli import main
 warm, argv = json.loads(sys.argv[1]), json.loads(sys.argv[2])
 if warm:
     main(warm)

@@ -18,11 +18,11 @@ from pathlib import Path
 
 from robust_helpers import NOTICE
 
-from tools.cli import main
+from vecu.tools.cli import main
 
 CALL_TIMEOUT_S = 300.0  # [s] a cold numba cache compiles in the first call (minutes when busy)
 AS_HEADROOM = 2 << 30  # [bytes] address space a call may add
-OURS = ("tools", "common", "ecu", "plant", "dbc")  # our packages' loggers
+OURS = ("vecu",)  # our package's loggers (vecu.tools..., vecu.ecu...)
 
 
 class WorkReached(BaseException):

@@ -28,7 +28,7 @@ DRIVER = """
 import json, sys, tracemalloc
 setup, warm, argv = sys.argv[1], json.loads(sys.argv[2]), json.loads(sys.argv[3])
 exec(setup)
-from tools.cli import main
+from vecu.tools.cli import main
 warm_rc = main(warm) if warm else 0
 tracemalloc.start()
 rc = main(argv)

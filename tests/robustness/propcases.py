@@ -19,7 +19,7 @@ from pathlib import Path
 
 from hypothesis import strategies as st
 
-from tools.cli import build_parser
+from vecu.tools.cli import build_parser
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "tests" / "data"
@@ -71,11 +71,14 @@ CONTEXTS: dict[tuple[str, str], list[str]] = {
 # where the real work begins after every input was read and checked: the test stops there
 # (a simulation of minutes, a dask cluster) and counts the inputs as accepted
 WORK: dict[str, tuple[str, ...]] = {
-    "identify": ("tools.identify.simulate._Recorder.run", "tools.identify.pipeline.identify",
-                 "tools.identify.drive.calibrate.calibrate"),
-    "campaign": ("tools.campaign.engine.open_client",),
-    "report": ("tools.report.build.make_figures", "tools.report.build.replay_figures"),
-}  # fmt: skip
+    "identify": (
+        "vecu.tools.identify.simulate._Recorder.run",
+        "vecu.tools.identify.pipeline.identify",
+        "vecu.tools.identify.drive.calibrate.calibrate",
+    ),
+    "campaign": ("vecu.tools.campaign.engine.open_client",),
+    "report": ("vecu.tools.report.build.make_figures", "vecu.tools.report.build.replay_figures"),
+}
 # options that write (a file, or a folder: metavar DIR)
 OUTPUTS = {
     "run": {"--out"}, "ecu": {"--summary-json"}, "dump": {"--log"}, "replay": {"--out", "--log"},

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from tools.cli import main
+from vecu.tools.cli import main
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 LOG = DATA / "inspect" / "frames.log"  # 9 frames of our bus, candump -L

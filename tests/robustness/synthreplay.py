@@ -17,11 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
-import dbc
-from ecu.com.codec import load_database
-from tools.replay.columns import header
-from tools.replay.runner import EST_KEYS
-from tools.report.replaydata import INPUT_SIGNALS
+from vecu import dbc
+from vecu.ecu.com.codec import load_database
+from vecu.tools.replay.columns import header
+from vecu.tools.replay.runner import EST_KEYS
+from vecu.tools.report.replaydata import INPUT_SIGNALS
 
 REFS = ("speed",)
 

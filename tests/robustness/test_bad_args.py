@@ -79,7 +79,7 @@ def test_a_bus_opt_of_the_right_type_opens_the_bus(vecu, opt):
     ],
 )  # fmt: skip
 def test_numbers_checked_before_the_work(vecu, tmp_path, argv, needle, no_work):
-    no_work("tools.bench.suite.run_all")
+    no_work("vecu.tools.bench.suite.run_all")
     rc, _, err = vecu(argv)
     assert rc == 2
     one_sentence(err, needle)

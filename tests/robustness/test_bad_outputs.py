@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-import dbc
-from ecu.observer.params import PARAMS_DIR
+from vecu import dbc
+from vecu.ecu.observer.params import PARAMS_DIR
 
 sys.path.insert(0, os.path.dirname(__file__))
 from robust_helpers import LOG, digest, leftovers, one_sentence
@@ -21,19 +21,19 @@ from robust_helpers import LOG, digest, leftovers, one_sentence
 # name -> (command line with OUT for the output, option, "file"|"dir", the work it must not start)
 COMMANDS = {
     "dump --log": (["dump", str(LOG), "-q", "--log", "OUT.log"], "--log", "file",
-                   "tools.commands.dump.dump"),
+                   "vecu.tools.commands.dump.dump"),
     "ecu --summary-json": (["ecu", "--duration", "0.1", "--summary-json", "OUT.json"],
-                           "--summary-json", "file", "tools.commands.ecu.open_bus"),
+                           "--summary-json", "file", "vecu.tools.commands.ecu.open_bus"),
     "bench --out": (["bench", "--quick", "--only", "codec", "--out", "OUT.json"], "--out",
-                    "file", "tools.bench.suite.run_all"),
+                    "file", "vecu.tools.bench.suite.run_all"),
     "hil-check --junit": (["hil-check", "--junit", "OUT.xml"], "--junit", "file",
-                          "tools.commands.hil_check.open_bus"),
+                          "vecu.tools.commands.hil_check.open_bus"),
     "hil-check --json": (["hil-check", "--json", "OUT.json"], "--json", "file",
-                         "tools.commands.hil_check.open_bus"),
+                         "vecu.tools.commands.hil_check.open_bus"),
     "run --out": (["run", "--model", "twotrack", "--duration", "0.5", "--no-report", "--out",
-                   "OUT"], "--out", "dir", "tools.commands.run.EmbeddedRun"),
+                   "OUT"], "--out", "dir", "vecu.tools.commands.run.EmbeddedRun"),
     "report --out": (["report", "RUN", "--out", "OUT"], "--out", "dir",
-                     "tools.report.build.stream_run"),
+                     "vecu.tools.report.build.stream_run"),
 }  # fmt: skip
 
 
@@ -102,28 +102,28 @@ def test_output_that_is_an_input_is_refused(vecu, tmp_path, no_work, case):
             ["dump", src, "--log", out],
             "--log",
             "LOG",
-            "tools.commands.dump.dump",
+            "vecu.tools.commands.dump.dump",
         )
     elif case == "bench":
         src = out = tmp_path / "old.json"
         src.write_text('{"figures": {}}\n')
         argv = ["bench", "--quick", "--only", "codec", "--compare", src, "--out", out]
-        option, needle, work = "--out", "--compare", "tools.bench.suite.run_all"
+        option, needle, work = "--out", "--compare", "vecu.tools.bench.suite.run_all"
     elif case == "ecu":
         src = out = _params_copy(tmp_path)
         argv = ["ecu", "--params", src, "--summary-json", out, "--duration", "0.1"]
-        option, needle, work = "--summary-json", "--params", "tools.commands.ecu.open_bus"
+        option, needle, work = "--summary-json", "--params", "vecu.tools.commands.ecu.open_bus"
     elif case == "hil-check":
         src = out = tmp_path / "tol.toml"
         src.write_text("")
         argv = ["hil-check", "--tolerances", src, "--json", out]
-        option, needle, work = "--json", "--tolerances", "tools.commands.hil_check.open_bus"
+        option, needle, work = "--json", "--tolerances", "vecu.tools.commands.hil_check.open_bus"
     else:
         src = out = tmp_path / "run"
         src.mkdir()
         (src / "estimates.csv").write_text("t,valid\n")
         argv = ["report", src, "--out", out]
-        option, needle, work = "--out", "RUN", "tools.report.build.stream_run"
+        option, needle, work = "--out", "RUN", "vecu.tools.report.build.stream_run"
     no_work(work)
     files = [src / "estimates.csv"] if src.is_dir() else [src]
     before = [digest(f) for f in files]
@@ -147,7 +147,7 @@ def test_a_failed_report_leaves_no_folder_behind(vecu, tmp_path):
 
 
 def test_junit_and_json_on_one_path_are_refused(vecu, tmp_path, no_work):
-    no_work("tools.commands.hil_check.open_bus")
+    no_work("vecu.tools.commands.hil_check.open_bus")
     out = tmp_path / "report.txt"
     rc, _, err = vecu(["hil-check", "--junit", out, "--json", out])
     assert rc == 2
@@ -158,7 +158,7 @@ def test_junit_and_json_on_one_path_are_refused(vecu, tmp_path, no_work):
 def _unshare_ro(folder: Path, argv: list[str]) -> subprocess.CompletedProcess:
     inner = (
         f'mount --bind "{folder}" "{folder}" && mount -o remount,bind,ro "{folder}" "{folder}"'
-        ' && exec "$0" -m tools.cli "$@"'
+        ' && exec "$0" -m vecu.tools.cli "$@"'
     )
     return subprocess.run(
         ["unshare", "-m", "sh", "-c", inner, sys.executable, *argv],

@@ -18,8 +18,8 @@ import pytest
 sys.path.insert(0, os.path.dirname(__file__))
 from robust_helpers import DATA, LOG, digest, one_sentence
 
-from common.errors import ConfigError
-from ecu.observer import load_params
+from vecu.common.errors import ConfigError
+from vecu.ecu.observer import load_params
 
 MAX_MESSAGE_CHARS = 1000  # tools.cli.MAX_MESSAGE_CHARS: an error line is at most this long
 
@@ -73,8 +73,8 @@ def test_a_dbc_line_of_50_mb_is_quoted_as_an_excerpt(vecu, long_line_dbc, cmd):
 
 
 def test_one_line_escapes_and_bounds_any_message():
-    from common.errors import excerpt
-    from tools.cli import MAX_MESSAGE_CHARS, one_line
+    from vecu.common.errors import excerpt
+    from vecu.tools.cli import MAX_MESSAGE_CHARS, one_line
 
     assert one_line("a\nb\x1b[2J") == "a\\nb\\x1b[2J"
     long = one_line("--x: " + "y" * 100_000 + "; fix it")
@@ -125,7 +125,7 @@ def test_a_message_defined_twice_is_one_warning_line(tmp_path):
     """In a real process: cantools logs two lines per message defined twice; vecu one."""
     dbc = _twice(tmp_path)
     res = subprocess.run(
-        [sys.executable, "-m", "tools.cli", "mapping", "suggest", "--dbc", str(dbc)],
+        [sys.executable, "-m", "vecu.tools.cli", "mapping", "suggest", "--dbc", str(dbc)],
         cwd=ROOT, capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert res.returncode == 0, res.stderr
@@ -154,7 +154,7 @@ def test_a_tire_curve_out_of_range_is_one_sentence_without_warnings(capfd, tmp_p
                                                                     needle):  # fmt: skip
     """numpy's and scipy's RuntimeWarnings (overflow) and LAPACK's own lines (DLASCL) are
     not printed: the values are refused first (filterwarnings = error makes a warning fail)."""
-    from tools.cli import main
+    from vecu.tools.cli import main
 
     f = tmp_path / "curve.csv"
     f.write_text("slip,mu\n" + rows)

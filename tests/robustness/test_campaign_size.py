@@ -9,9 +9,9 @@ import tracemalloc
 
 import pytest
 
-from common.errors import ConfigError
-from tools.campaign import spec as campaign_spec
-from tools.campaign.spec import MAX_RUNS, load_spec, sweep_size
+from vecu.common.errors import ConfigError
+from vecu.tools.campaign import spec as campaign_spec
+from vecu.tools.campaign.spec import MAX_RUNS, load_spec, sweep_size
 
 MILLION = """
 name = "million"
@@ -76,14 +76,14 @@ def test_a_spec_at_the_limit_is_expanded(tmp_path):
 
 
 def test_the_help_states_the_limit_of_the_spec_module():
-    from tools.commands import campaign
+    from vecu.tools.commands import campaign
 
     assert campaign.MAX_RUNS == campaign_spec.MAX_RUNS
     assert f"{MAX_RUNS:,}" in campaign.DESCRIPTION
 
 
 def test_a_store_without_rows_writes_no_file(tmp_path):
-    from tools.campaign.store import RESULTS, ResultStore
+    from vecu.tools.campaign.store import RESULTS, ResultStore
 
     store = ResultStore(tmp_path)
     store.flush()
@@ -94,7 +94,7 @@ def test_an_empty_results_file_of_an_older_version_reads_as_no_rows(tmp_path):
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from tools.campaign.store import RESULTS, ResultStore
+    from vecu.tools.campaign.store import RESULTS, ResultStore
 
     pq.write_table(pa.table({}), tmp_path / RESULTS)  # what an interrupted campaign left
     assert ResultStore(tmp_path).done == set()

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from common.errors import ConfigError
-from plant.sensors import load_toml
-from tools.faults.config import MAX_COUNT, parse_spec
+from vecu.common.errors import ConfigError
+from vecu.plant.sensors import load_toml
+from vecu.tools.faults.config import MAX_COUNT, parse_spec
 
 
 @pytest.mark.parametrize(

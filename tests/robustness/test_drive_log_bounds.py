@@ -26,10 +26,10 @@ from badlogs import edit_times, frames_in
 from memprobe import peak, tiled
 from robust_helpers import DATA, one_sentence
 
-from tools.errors import UserError
-from tools.identify import logsource
-from tools.identify.drive import source
-from tools.inspect import logio
+from vecu.tools.errors import UserError
+from vecu.tools.identify import logsource
+from vecu.tools.identify.drive import source
+from vecu.tools.inspect import logio
 
 FIX = DATA / "replay"
 base_log = test_log_memory.base_log  # fixture: the calibration drive of our bus (14 s), truth on
@@ -64,7 +64,7 @@ def counted(monkeypatch) -> list:
 
 
 def _foreign():
-    from tools.replay.setup import load_foreign
+    from vecu.tools.replay.setup import load_foreign
 
     return load_foreign(str(FIX / "fixcar.toml"), FIX / "fixcar.dbc", "cr_vehicle2")
 
@@ -190,7 +190,7 @@ def test_the_bounded_stream_passes_every_frame_it_does_not_cut():
 SLACK_MB = 4.0  # [MB] the longer drive may cost this much more
 # the first 13 s: within the first copy of the 14 s drive (a copy's start is a jump of every
 # state, which no calibration fits)
-SMALL = "import tools.identify.logsource as s\ns.MAX_LOG_S = 13.0\n"
+SMALL = "from vecu.tools.identify import logsource as s\ns.MAX_LOG_S = 13.0\n"
 
 
 @pytest.mark.slow

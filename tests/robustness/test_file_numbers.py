@@ -21,8 +21,8 @@ import pytest
 sys.path.insert(0, os.path.dirname(__file__))
 from robust_helpers import LOG, digest, one_sentence
 
-from common.errors import ConfigError
-from ecu.com.codec import Codec, load_database
+from vecu.common.errors import ConfigError
+from vecu.ecu.com.codec import Codec, load_database
 
 ROOT = Path(__file__).resolve().parents[2]
 INPUTS = ROOT / "dbc" / "vecu_inputs.dbc"
@@ -85,7 +85,7 @@ def test_a_sensor_setting_beyond_the_models_is_one_sentence(vecu, tmp_path, old,
 
 @pytest.fixture(scope="module")
 def run_folder(tmp_path_factory) -> Path:
-    from tools.cli import main
+    from vecu.tools.cli import main
 
     run = tmp_path_factory.mktemp("run") / "run"
     rc = main(["run", "--duration", "0.2", "--no-report", "--no-progress", "--out", str(run)])

@@ -16,7 +16,7 @@ import pytest
 sys.path.insert(0, os.path.dirname(__file__))
 from robust_helpers import DATA, LOG, digest, one_sentence
 
-from common.errors import ConfigError
+from vecu.common.errors import ConfigError
 
 MAPPING = DATA / "replay" / "fixcar.toml"
 DBC_KINDS = {  # kind -> what the sentence says
@@ -88,13 +88,13 @@ def _bad_toml(tmp_path: Path, kind: str) -> Path:
 
 
 def _read_scenario(p: Path) -> None:
-    from plant import scenarios
+    from vecu.plant import scenarios
 
     scenarios.load_file(p)
 
 
 def _read_sensors(p: Path) -> None:
-    from plant.sensors import load_toml
+    from vecu.plant.sensors import load_toml
 
     load_toml(p)
 
@@ -113,8 +113,8 @@ def _read_vehicle(module: str, func: str):
 READERS = {
     "scenario": lambda p, _mp: _read_scenario(p),
     "sensors": lambda p, _mp: _read_sensors(p),
-    "twotrack vehicle": _read_vehicle("plant.models.twotrack_params", "load_twotrack_params"),
-    "plant vehicle": _read_vehicle("plant.actuators", "load_plant_params"),
+    "twotrack vehicle": _read_vehicle("vecu.plant.models.twotrack_params", "load_twotrack_params"),
+    "plant vehicle": _read_vehicle("vecu.plant.actuators", "load_plant_params"),
 }
 TOML_KINDS = {  # kind -> what the sentence says
     "folder": "folder",

@@ -31,7 +31,7 @@ def run_log(tmp_path_factory) -> Path:
     """One second of our bus with truth (about 2200 frames), candump -L, made once."""
     out = tmp_path_factory.mktemp("gaprun") / "run"
     subprocess.run(
-        [sys.executable, "-m", "tools.cli", "run", "--duration", "1", "--no-report",
+        [sys.executable, "-m", "vecu.tools.cli", "run", "--duration", "1", "--no-report",
          "--no-progress", "--out", str(out)],
         cwd=ROOT, check=True, capture_output=True, timeout=300,
     )  # fmt: skip
@@ -157,7 +157,7 @@ def binary_logs(run_log, tmp_path_factory) -> dict[str, Path]:
     out = {}
     for suffix in (".asc", ".blf"):
         whole = folder / f"whole{suffix}"
-        subprocess.run([sys.executable, "-m", "tools.cli", "dump", str(run_log), "-q",
+        subprocess.run([sys.executable, "-m", "vecu.tools.cli", "dump", str(run_log), "-q",
                         "--no-progress", "--log", str(whole)],
                        cwd=ROOT, check=True, capture_output=True, timeout=120)  # fmt: skip
         data = whole.read_bytes()
@@ -198,9 +198,9 @@ def test_flipped_bytes_in_a_blf_are_one_sentence(vecu, binary_logs, tmp_path, cm
 def test_cycles_never_span_a_gap(run_log, tmp_path):
     """The grouping itself: a gap in the middle of a cycle stream is refused before any
     cycle of it is made (the old grouping made 10^8 empty cycles of a 1e6 s gap)."""
-    from tools.errors import UserError
-    from tools.inspect.logio import read_log
-    from tools.replay.cycles import continuous_cycles
+    from vecu.tools.errors import UserError
+    from vecu.tools.inspect.logio import read_log
+    from vecu.tools.replay.cycles import continuous_cycles
 
     log, first = _gap_log(run_log, tmp_path, 1e6)
     made = 0

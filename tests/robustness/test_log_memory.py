@@ -35,9 +35,9 @@ from memprobe import ROOT, peak, tiled
 SLACK_MB = 4.0
 BOUND_MB = 60.0  # [MB] and neither may cost more
 SMALL = (
-    "import tools.report.table as t, tools.report.envelope as e\n"
+    "from vecu.tools.report import table as t; from vecu.tools.report import envelope as e\n"
     "t.BLOCK_ROWS = 256\ne.DEFAULT_BINS = 128\n"
-    "import tools.identify.logsource as s\ns.MAX_LOG_S = 20.0\n"
+    "from vecu.tools.identify import logsource as s\ns.MAX_LOG_S = 20.0\n"
 )
 
 
@@ -47,10 +47,23 @@ def base_log(tmp_path_factory) -> Path:
     identification needs) on our bus, truth on, multi-body plant."""
     out = tmp_path_factory.mktemp("memrun") / "run"
     subprocess.run(
-        [sys.executable, "-m", "tools.cli", "run", "--scenario", "calibration_drive", "--no-report",
-         "--no-progress", "--out", str(out)],
-        cwd=ROOT, check=True, capture_output=True, timeout=300,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "vecu.tools.cli",
+            "run",
+            "--scenario",
+            "calibration_drive",
+            "--no-report",
+            "--no-progress",
+            "--out",
+            str(out),
+        ],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
     return out / "traffic.log"
 
 

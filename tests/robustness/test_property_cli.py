@@ -321,7 +321,7 @@ def test_a_real_process_starts_and_ends_under_2_gb(case, tmp_path):
 
     env = {**os.environ, "PYTHONPATH": str(pc.ROOT)}
     res = subprocess.run(
-        [sys.executable, "-m", "tools.cli", *argv], cwd=tmp_path, env=env, preexec_fn=cap,
+        [sys.executable, "-m", "vecu.tools.cli", *argv], cwd=tmp_path, env=env, preexec_fn=cap,
         capture_output=True, text=True, timeout=CALL_TIMEOUT_S,
     )  # fmt: skip
     assert res.returncode in codes, res.stderr[-2000:]

@@ -23,7 +23,7 @@ TIMEOUT_S = 300.0
 def _vecu(*argv: str, cwd: Path) -> subprocess.CompletedProcess:
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH")) if p)
-    return subprocess.run([sys.executable, "-m", "tools.cli", *argv], cwd=cwd, env=env,
+    return subprocess.run([sys.executable, "-m", "vecu.tools.cli", *argv], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=TIMEOUT_S)  # fmt: skip
 
 

@@ -26,11 +26,11 @@ sys.path.insert(0, os.path.dirname(__file__))
 from memprobe import peak
 from synthreplay import columns, replay_folder
 
-from tools.cli import main
-from tools.replay.runner import EST_KEYS
-from tools.report import envelope, replayfigs, table
-from tools.report.replaydata import INPUT_SIGNALS, load_replay
-from tools.report.replayfigs import quality_shares
+from vecu.tools.cli import main
+from vecu.tools.replay.runner import EST_KEYS
+from vecu.tools.report import envelope, replayfigs, table
+from vecu.tools.report.replaydata import INPUT_SIGNALS, load_replay
+from vecu.tools.report.replayfigs import quality_shares
 
 BLOCK, BINS = 64, 16  # small, so that a replay of a few thousand rows spans many of both
 
@@ -154,7 +154,7 @@ def test_the_report_of_a_long_replay_says_how_it_is_drawn(tmp_path, reads, capsy
 SLACK_MB = 10.0
 BOUND_MB = 60.0  # [MB] and neither more than this
 SMALL = (
-    "import tools.report.table as t, tools.report.envelope as e\n"
+    "from vecu.tools.report import table as t; from vecu.tools.report import envelope as e\n"
     "t.BLOCK_ROWS = 256\ne.DEFAULT_BINS = 128\n"
 )
 

@@ -40,7 +40,7 @@ class Command:
 
     def __init__(self, args: list, cwd: Path) -> None:
         self.p = subprocess.Popen(
-            [sys.executable, "-m", "tools.cli", *map(str, args)], cwd=cwd, env=ENV,
+            [sys.executable, "-m", "vecu.tools.cli", *map(str, args)], cwd=cwd, env=ENV,
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
         )  # fmt: skip
         self.out: list[str] = []
@@ -117,7 +117,7 @@ def _whole_candump(path: Path) -> int:
 def long_log(tmp_path_factory) -> Path:
     """100 copies of one second of our bus with truth, end to end (222 k frames, 101 s)."""
     folder = tmp_path_factory.mktemp("stoplog")
-    subprocess.run([sys.executable, "-m", "tools.cli", "run", "--duration", "1", "--no-report",
+    subprocess.run([sys.executable, "-m", "vecu.tools.cli", "run", "--duration", "1", "--no-report",
                     "--no-progress", "--out", str(folder / "run")],
                    cwd=ROOT, env=ENV, check=True, capture_output=True, timeout=300)  # fmt: skip
     lines = (folder / "run" / "traffic.log").read_text().splitlines()

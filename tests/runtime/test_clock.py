@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ecu.runtime.clock import NS_PER_MS, LockstepClock, RateKeeper
+from vecu.ecu.runtime.clock import NS_PER_MS, LockstepClock, RateKeeper
 
 
 class FakeTime:

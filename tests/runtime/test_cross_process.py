@@ -30,17 +30,17 @@ import cantools
 import numpy as np
 import pytest
 
-import dbc
 from tests.runtime.procgroup import Child
-from tools.embedded import EmbeddedRun
-from tools.netns import NetNs, rt_prefix
+from vecu import dbc
+from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.netns import NetNs, rt_prefix
 
 GROUP = "239.74.163.7"
 DURATION = 6.0
 HERE = Path(__file__).resolve().parent
-VECU = [sys.executable, "-m", "tools.cli"]
+VECU = [sys.executable, "-m", "vecu.tools.cli"]
 # the ECU with a receive buffer that a stall of the loaded box cannot overflow (bigrcvbuf.py)
-VECU_BIGBUF = [sys.executable, str(HERE / "bigrcvbuf.py"), "tools.cli"]
+VECU_BIGBUF = [sys.executable, str(HERE / "bigrcvbuf.py"), "vecu.tools.cli"]
 RECORDER = [sys.executable, str(HERE / "udprecorder.py")]
 DB = cantools.database.can.Database()
 for _p in dbc.all_paths():

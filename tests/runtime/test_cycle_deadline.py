@@ -18,17 +18,17 @@ import can
 import numpy as np
 import pytest
 
-from ecu.com import e2e
-from ecu.observer.slots import MODE_EKF
-from ecu.runtime import slots as s
-from ecu.runtime.clock import BurstPhase, burst_deadline, circular_phase
-from ecu.runtime.ecu import ObserverEcu
-from ecu.runtime.iomap import I_MSG
-from ecu.runtime.loop import run_realtime
-from plant.broadcast_schedule import Schedule, SendTiming
-from plant.sensors.config import SensorConfig
-from tools.embedded import EmbeddedRun
-from tools.inputframes import InputFrames
+from vecu.ecu.com import e2e
+from vecu.ecu.observer.slots import MODE_EKF
+from vecu.ecu.runtime import slots as s
+from vecu.ecu.runtime.clock import BurstPhase, burst_deadline, circular_phase
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.ecu.runtime.iomap import I_MSG
+from vecu.ecu.runtime.loop import run_realtime
+from vecu.plant.broadcast_schedule import Schedule, SendTiming
+from vecu.plant.sensors.config import SensorConfig
+from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.inputframes import InputFrames
 
 MS = 1_000_000  # [ns]
 P = 10 * MS

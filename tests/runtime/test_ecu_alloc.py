@@ -24,12 +24,12 @@ import cantools
 import pytest
 from numba import njit
 
-import dbc
-from ecu.runtime import slots as s
-from ecu.runtime.cycle import run_cycle
-from ecu.runtime.ecu import ObserverEcu
-from tools.bench.allocs import net_growth, nrt_allocations
-from tools.bench.ringbus import RingBus
+from vecu import dbc
+from vecu.ecu.runtime import slots as s
+from vecu.ecu.runtime.cycle import run_cycle
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.tools.bench.allocs import net_growth, nrt_allocations
+from vecu.tools.bench.ringbus import RingBus
 
 # output frames per ECU cycle: one per message of the output DBC
 N_OUT = len(cantools.database.load_file(str(dbc.path(dbc.OUTPUTS))).messages)
@@ -119,12 +119,12 @@ def test_steady_state_cycles_leave_the_python_heap_flat(inputs):
 STEP_CALLS = textwrap.dedent(
     """
     import json
-    from ecu.runtime import slots as s
-    from ecu.runtime.ecu import ObserverEcu
-    from tools.bench.allocs import allocator_calls_per_call
-    from tools.bench.ringbus import RingBus
-    from tools.bench.virtual_rig import virtual_rig
-    from tools.inputframes import InputFrames
+    from vecu.ecu.runtime import slots as s
+    from vecu.ecu.runtime.ecu import ObserverEcu
+    from vecu.tools.bench.allocs import allocator_calls_per_call
+    from vecu.tools.bench.ringbus import RingBus
+    from vecu.tools.bench.virtual_rig import virtual_rig
+    from vecu.tools.inputframes import InputFrames
 
     t = [0]
     def stepper(ecu):

@@ -8,9 +8,9 @@ import can
 import cantools
 import numpy as np
 
-import dbc
-from ecu.runtime import slots as s
-from ecu.runtime.ecu import ObserverEcu
+from vecu import dbc
+from vecu.ecu.runtime import slots as s
+from vecu.ecu.runtime.ecu import ObserverEcu
 
 # output frames per ECU cycle: one per message of the output DBC
 N_OUT = len(cantools.database.load_file(str(dbc.path(dbc.OUTPUTS))).messages)

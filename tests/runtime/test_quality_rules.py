@@ -12,11 +12,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecu.observer import MODE_EKF, MODE_PAPER
-from ecu.observer import slots as ob
-from ecu.runtime import quality as Q
-from ecu.runtime.ecu import ObserverEcu
-from ecu.runtime.iomap import (
+from vecu.ecu.observer import MODE_EKF, MODE_PAPER
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.runtime import quality as Q
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.ecu.runtime.iomap import (
     N_QUALITY,
     QI_BETA,
     QI_FX,
@@ -28,7 +28,7 @@ from ecu.runtime.iomap import (
     QI_VY,
     QI_YAW,
 )
-from ecu.runtime.slots import C_OFFSET_FLAGS
+from vecu.ecu.runtime.slots import C_OFFSET_FLAGS
 
 MODES = {"paper": MODE_PAPER, "ekf": MODE_EKF}
 

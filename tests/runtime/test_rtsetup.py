@@ -16,10 +16,10 @@ import uuid
 import can
 import pytest
 
-from tools import rtsetup
-from tools.cli import main
-from tools.embedded import EmbeddedRun
-from tools.hil.rig import HilRig
+from vecu.tools import rtsetup
+from vecu.tools.cli import main
+from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.hil.rig import HilRig
 
 
 @pytest.fixture
@@ -113,7 +113,7 @@ def test_hil_rig_plays_its_session_with_the_setup(rt_calls, channel):
 
 
 def test_the_benchmarks_realtime_child_runs_with_the_setup():
-    from tools.bench import ecu_bench
+    from vecu.tools.bench import ecu_bench
 
     res = ecu_bench.realtime_1ms(ticks=50)  # a child process of its own
     assert int(res["setup"]["gc"].split()[1]) > 1000, res["setup"]

@@ -10,9 +10,9 @@ import cantools
 import numpy as np
 import pytest
 
-import dbc
-from tools.cli import main
-from tools.embedded import EmbeddedRun
+from vecu import dbc
+from vecu.tools.cli import main
+from vecu.tools.embedded import EmbeddedRun
 
 # output frames per ECU cycle: one per message of the output DBC
 N_OUT = len(cantools.database.load_file(str(dbc.path(dbc.OUTPUTS))).messages)

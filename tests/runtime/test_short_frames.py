@@ -14,9 +14,9 @@ from pathlib import Path
 import can
 import cantools
 
-from ecu.com import e2e
-from ecu.runtime import slots as s
-from ecu.runtime.ecu import ObserverEcu
+from vecu.ecu.com import e2e
+from vecu.ecu.runtime import slots as s
+from vecu.ecu.runtime.ecu import ObserverEcu
 
 SHORT_DBC = Path(__file__).resolve().parents[1] / "data" / "short_frames" / "vecu_outputs_short.dbc"
 CYCLES = 40

@@ -16,13 +16,13 @@ from pathlib import Path
 
 import pytest
 
-from ecu.blocks import Block
-from ecu.observer import ekf_params as ekp
-from ecu.observer import ekf_slots as eks
-from ecu.observer import params as prm
-from ecu.observer import slots as ob
-from ecu.runtime import integrity_slots as its
-from ecu.runtime import slots as rs
+from vecu.ecu.blocks import Block
+from vecu.ecu.observer import ekf_params as ekp
+from vecu.ecu.observer import ekf_slots as eks
+from vecu.ecu.observer import params as prm
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.runtime import integrity_slots as its
+from vecu.ecu.runtime import slots as rs
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -14,12 +14,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecu.observer import MODE_EKF, MODE_PAPER
-from ecu.observer import slots as ob
-from ecu.runtime import slots as s
-from ecu.runtime.crosscheck import I_RAW
-from ecu.runtime.ecu import ObserverEcu
-from ecu.runtime.iomap import I_WS
+from vecu.ecu.observer import MODE_EKF, MODE_PAPER
+from vecu.ecu.observer import slots as ob
+from vecu.ecu.runtime import slots as s
+from vecu.ecu.runtime.crosscheck import I_RAW
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.ecu.runtime.iomap import I_WS
 
 MODES = {"paper": MODE_PAPER, "ekf": MODE_EKF}
 WS = 55.0  # [rad/s] ~19 m/s

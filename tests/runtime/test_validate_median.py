@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import pytest
 
-from ecu.runtime import slots as s
-from ecu.runtime.ecu import ObserverEcu
-from ecu.runtime.iomap import I_WS, I_WSQ
-from ecu.runtime.validate import median4, plausible
+from vecu.ecu.runtime import slots as s
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.ecu.runtime.iomap import I_WS, I_WSQ
+from vecu.ecu.runtime.validate import median4, plausible
 
 WHEELS = ("FL", "FR", "RL", "RR")
 

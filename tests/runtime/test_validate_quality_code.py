@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import pytest
 
-from ecu.observer import MODE_EKF, MODE_PAPER
-from ecu.runtime import slots as s
-from ecu.runtime.ecu import ObserverEcu
-from ecu.runtime.iomap import I_AX, I_AY, I_SWA, I_WS, I_WSQ, I_YAW
-from ecu.runtime.validate import plausible
+from vecu.ecu.observer import MODE_EKF, MODE_PAPER
+from vecu.ecu.runtime import slots as s
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.ecu.runtime.iomap import I_AX, I_AY, I_SWA, I_WS, I_WSQ, I_YAW
+from vecu.ecu.runtime.validate import plausible
 
 MODES = {"paper": MODE_PAPER, "ekf": MODE_EKF}
 WHEELS = ("FL", "FR", "RL", "RR")
@@ -58,7 +58,7 @@ def test_a_wheel_speed_frame_with_quality_2_makes_the_input_invalid(
 
 @pytest.mark.parametrize("m", [s.IN_IMU, s.IN_SAS], ids=["IMU", "SAS"])
 def test_plausible_refuses_an_imu_or_sas_quality_of_2_or_more(m: int):
-    from ecu.runtime.iomap import I_IMUQ, I_SASQ
+    from vecu.ecu.runtime.iomap import I_IMUQ, I_SASQ
 
     e = ObserverEcu(None, params="cr_vehicle2")
     vals = e.inputs.values

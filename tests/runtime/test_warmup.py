@@ -17,8 +17,8 @@ from pathlib import Path
 
 import pytest
 
-from tools import progress
-from tools.commands import warmup
+from vecu.tools import progress
+from vecu.tools.commands import warmup
 
 ROOT = Path(__file__).resolve().parents[2]
 PART = "decoder"
@@ -27,7 +27,14 @@ PART = "decoder"
 def _warmup(cache: Path, *args: str, only: str | None = PART) -> subprocess.CompletedProcess:
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_DISABLE_JIT"}
     env["VECU_CACHE_DIR"] = str(cache)
-    argv = [sys.executable, "-m", "tools.cli", "warmup", *(["--only", only] if only else []), *args]
+    argv = [
+        sys.executable,
+        "-m",
+        "vecu.tools.cli",
+        "warmup",
+        *(["--only", only] if only else []),
+        *args,
+    ]
     return subprocess.run(argv, cwd=ROOT, env=env, capture_output=True, text=True, timeout=900)
 
 
@@ -81,8 +88,8 @@ def test_every_commands_kernels_have_a_part():
 PROBE = """
 import json, sys
 from numba.core.dispatcher import Dispatcher
-from tools.cli import main
-from tools.commands import warmup
+from vecu.tools.cli import main
+from vecu.tools.commands import warmup
 
 def compiled():
     # every kernel of the project's modules imported so far: its signatures (compiled or
@@ -106,7 +113,7 @@ def test_the_replay_part_runs_every_kernel_a_replay_runs(tmp_path):
     """After the replay part's work, replays of our own log (blocks, and frame by frame with
     --with-inputs) and of another car's (both phases) compile or load no kernel and no
     signature more in that process: whatever a replay runs, ``vecu warmup`` cached."""
-    from tools.embedded import EmbeddedRun
+    from vecu.tools.embedded import EmbeddedRun
 
     own = tmp_path / "traffic.log"
     EmbeddedRun("sine_with_dwell", model="twotrack", seed=1, log_path=own, duration=1.0).run()

@@ -24,8 +24,8 @@ from pathlib import Path
 
 import pytest
 
-from tools import cli
-from tools.commands import COMMANDS
+from vecu.tools import cli
+from vecu.tools.commands import COMMANDS
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -38,7 +38,7 @@ attempts = []
 
 class Blocker:
     def find_spec(self, name, path=None, target=None):
-        if name.split(".")[0] not in BLOCKED:
+        if name.removeprefix("vecu.").split(".")[0] not in BLOCKED:
             return None
         f = sys._getframe(1)
         while f and ("importlib" in f.f_code.co_filename):
@@ -47,7 +47,7 @@ class Blocker:
         raise ModuleNotFoundError(f"No module named {{name!r}} (blocked)", name=name)
 
 sys.meta_path.insert(0, Blocker())
-from tools.cli import main
+from vecu.tools.cli import main
 try:
     rc = main(sys.argv[1:])
 except SystemExit as exc:
@@ -74,11 +74,11 @@ def _probe(args: list[str], blocked: tuple[str, ...] = (), timeout: float = 300)
 
 
 def _top(modules: set[str]) -> set[str]:
-    return {m.split(".")[0] for m in modules}
+    return {m.removeprefix("vecu.").split(".")[0] for m in modules}
 
 
 def _commands(modules: set[str]) -> set[str]:
-    return {m for m in modules if m.startswith("tools.commands.")}
+    return {m for m in modules if m.startswith("vecu.tools.commands.")}
 
 
 def test_top_level_help_imports_no_command_and_nothing_heavy():
@@ -93,7 +93,7 @@ def test_top_level_help_imports_no_command_and_nothing_heavy():
 @pytest.mark.parametrize("name", list(COMMANDS))
 def test_table_matches_each_module_and_full_help(name, capsys):
     row = COMMANDS[name]
-    mod = importlib.import_module(f"tools.commands.{row.module}")
+    mod = importlib.import_module(f"vecu.tools.commands.{row.module}")
     declared = (mod.NAME, mod.HELP)
     assert declared == (name, row.help)
     assert callable(mod.add_arguments) and callable(mod.run)
@@ -109,7 +109,7 @@ def test_table_matches_each_module_and_full_help(name, capsys):
 def test_a_command_imports_only_its_own_module():
     out, modules, _ = _probe(["dbc-doc", "--help"])
     assert "usage: vecu dbc-doc" in out
-    assert _commands(modules) == {"tools.commands.dbc_doc"}
+    assert _commands(modules) == {"vecu.tools.commands.dbc_doc"}
 
 
 @pytest.mark.slow  # compiles the ECU's kernels where the cache is cold
@@ -123,7 +123,7 @@ def test_vecu_ecu_loads_nothing_of_the_plant_matplotlib_or_scipy(virtual_channel
     )
     assert "20 cycles" in runs[0]  # it really ran
     for _, mods, tried in ((out, modules, attempts), runs):
-        assert _commands(mods) == {"tools.commands.ecu"}
+        assert _commands(mods) == {"vecu.tools.commands.ecu"}
         assert _top(mods) & set(blocked) == set()
         numba_dir = str(Path(importlib.util.find_spec("numba").origin).parent)
         ours = [a for a in tried if not a[1].startswith(numba_dir)]

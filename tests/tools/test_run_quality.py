@@ -7,11 +7,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecu.runtime.iomap import N_QUALITY, QUALITY_ORDER
-from ecu.runtime.quality import Q_INVALID, Q_VALID
-from tools.bench.valid_metrics import KEYS
-from tools.embedded import DIAG_NAMES, EmbeddedRun
-from tools.plantopts import sensor_config
+from vecu.ecu.runtime.iomap import N_QUALITY, QUALITY_ORDER
+from vecu.ecu.runtime.quality import Q_INVALID, Q_VALID
+from vecu.tools.bench.valid_metrics import KEYS
+from vecu.tools.embedded import DIAG_NAMES, EmbeddedRun
+from vecu.tools.plantopts import sensor_config
 
 
 @pytest.fixture(scope="module")

@@ -8,11 +8,11 @@ import dataclasses
 
 import pytest
 
-from plant.sensors.config import SensorConfig
-from plant.sensors.faults import catalogue
-from tools.cli import main
-from tools.errors import UserError
-from tools.plantopts import sensor_config
+from vecu.plant.sensors.config import SensorConfig
+from vecu.plant.sensors.faults import catalogue
+from vecu.tools.cli import main
+from vecu.tools.errors import UserError
+from vecu.tools.plantopts import sensor_config
 
 
 def test_catalogue_name_is_realistic_plus_that_case():

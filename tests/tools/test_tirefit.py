@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tools.cli import main
-from tools.tirefit import burckhardt, fit_burckhardt
+from vecu.tools.cli import main
+from vecu.tools.tirefit import burckhardt, fit_burckhardt
 
 
 @pytest.mark.parametrize(

@@ -24,7 +24,7 @@ kernels from the cache) are timed apart. Each phase also says where the time wen
 The box this runs on is shared: a 2-worker phase beside one busy core of another job can only
 reach ~1x. The JSON keeps every phase, so each ratio is read with its load.
 
-    python -m tools.bench.campaign_bench docs/campaign.json
+    python -m vecu.tools.bench.campaign_bench docs/campaign.json
 """
 
 from __future__ import annotations
@@ -38,12 +38,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from tools.campaign.engine import close_client, execute, open_client
-from tools.campaign.spec import Cell
-from tools.campaign.store import ResultStore
-from tools.embedded import EmbeddedRun
-from tools.fileio import json_text
-from tools.modes import resolve_mode
+from vecu.tools.campaign.engine import close_client, execute, open_client
+from vecu.tools.campaign.spec import Cell
+from vecu.tools.campaign.store import ResultStore
+from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.fileio import json_text
+from vecu.tools.modes import resolve_mode
 
 SCENARIO = "paper_braking_in_turn"
 TARGETS = {"twotrack": 50.0, "mb": 5.0}
@@ -97,7 +97,7 @@ def _worker_state() -> dict:
 
 
 def serial(runs: int) -> dict:
-    from tools.campaign.cell import run_cell
+    from vecu.tools.campaign.cell import run_cell
 
     _warm_worker()
     t0 = time.perf_counter()

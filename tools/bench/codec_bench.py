@@ -13,7 +13,7 @@ Three ways of ours are measured in the same run as cantools:
 Targets (SPEC section 5): decode <= 0.5 us, encode <= 1 us per frame median, and each
 >= 5x faster than cantools.
 
-    python3 -m tools.bench.codec_bench OUT.json
+    python3 -m vecu.tools.bench.codec_bench OUT.json
 """
 
 from __future__ import annotations
@@ -25,12 +25,12 @@ from pathlib import Path
 import can
 import numpy as np
 
-import dbc
-from ecu.com import kernels
-from ecu.com.codec import Codec
-from ecu.com.crc import CRC8_TABLE
-from ecu.com.rxstage import RxStage
-from tools.bench.timing import per_call_ns, stats
+from vecu import dbc
+from vecu.ecu.com import kernels
+from vecu.ecu.com.codec import Codec
+from vecu.ecu.com.crc import CRC8_TABLE
+from vecu.ecu.com.rxstage import RxStage
+from vecu.tools.bench.timing import per_call_ns, stats
 
 INPUTS = ["WHEEL_SPEED_FRONT", "WHEEL_SPEED_REAR", "IMU_ACCEL_YAW", "STEERING_ANGLE"]
 

@@ -11,7 +11,7 @@
 - ``allocations``: net growth over many cycles and allocator calls per cycle, ours alone
   (a bus double that allocates nothing) and with the virtual bus (python-can's share).
 
-    python3 -m tools.bench.ecu_bench OUT.json [--quick]
+    python3 -m vecu.tools.bench.ecu_bench OUT.json [--quick]
 """
 
 from __future__ import annotations
@@ -25,15 +25,15 @@ from pathlib import Path
 import can
 import numpy as np
 
-from ecu.observer import new_input, new_output, new_state, observer_init, observer_step
-from ecu.runtime.clock import NS_PER_MS, RateKeeper
-from ecu.runtime.ecu import ObserverEcu
-from ecu.runtime.slots import INPUT_MESSAGES
-from tools.bench.allocs import allocator_calls_per_call, net_growth
-from tools.bench.ringbus import RingBus
-from tools.bench.timing import stats
-from tools.bench.virtual_rig import virtual_rig
-from tools.inputframes import InputFrames
+from vecu.ecu.observer import new_input, new_output, new_state, observer_init, observer_step
+from vecu.ecu.runtime.clock import NS_PER_MS, RateKeeper
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.ecu.runtime.slots import INPUT_MESSAGES
+from vecu.tools.bench.allocs import allocator_calls_per_call, net_growth
+from vecu.tools.bench.ringbus import RingBus
+from vecu.tools.bench.timing import stats
+from vecu.tools.bench.virtual_rig import virtual_rig
+from vecu.tools.inputframes import InputFrames
 
 
 def ecu_cycle(cycles: int = 3000) -> dict:
@@ -59,11 +59,11 @@ def ecu_cycle(cycles: int = 3000) -> dict:
 
 
 def _rt_child(ticks: int, priority: int | None, q) -> None:
-    from tools.rtsetup import prepare_realtime
+    from vecu.tools.rtsetup import prepare_realtime
 
     setup = prepare_realtime(priority=priority)
     x, u, y = new_state(), new_input(), new_output()
-    from ecu.observer import load_params
+    from vecu.ecu.observer import load_params
 
     p = load_params("cr_vehicle2").to_array()
     observer_init(x, p, 20.0)

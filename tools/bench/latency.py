@@ -24,7 +24,7 @@ cycle that used period k is the first one after B_k that took frames, and
     delivery     = A_n - (S_n + P_n)  (the bus and the receiving process)
     e2e          = phase_wait + processing (arrival of the last input -> last TX)
 
-    python -m tools.bench.latency OUT.json [--quick]
+    python -m vecu.tools.bench.latency OUT.json [--quick]
 """
 
 from __future__ import annotations
@@ -42,12 +42,12 @@ from pathlib import Path
 import can
 import numpy as np
 
-from ecu.runtime.clock import ECU_CYCLE_NS
-from ecu.runtime.ecu import ObserverEcu
-from tools.bench.timing import stats
-from tools.bench.virtual_rig import virtual_rig
-from tools.inputframes import InputFrames
-from tools.netns import NetNs, rt_prefix
+from vecu.ecu.runtime.clock import ECU_CYCLE_NS
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.tools.bench.timing import stats
+from vecu.tools.bench.virtual_rig import virtual_rig
+from vecu.tools.inputframes import InputFrames
+from vecu.tools.netns import NetNs, rt_prefix
 
 GROUP = "239.74.163.21"
 STATUS_ID = 0x320
@@ -94,9 +94,9 @@ def _open(channel: str) -> can.BusABC:
 
 
 def _ecu_child(channel: str, duration_s: float, out: str) -> None:
-    from ecu.runtime import slots as s
-    from ecu.runtime.loop import run_realtime
-    from tools.rtsetup import prepare_realtime
+    from vecu.ecu.runtime import slots as s
+    from vecu.ecu.runtime.loop import run_realtime
+    from vecu.tools.rtsetup import prepare_realtime
 
     bus = _open(channel)
     ecu = ObserverEcu(bus)
@@ -224,7 +224,7 @@ def cross_process(duration_s: float = 4.0) -> dict:
         env = {**os.environ, "PYTHONUNBUFFERED": "1"}
         root = str(Path(__file__).resolve().parents[2])
         env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
-        me = [sys.executable, "-m", "tools.bench.latency"]
+        me = [sys.executable, "-m", "vecu.tools.bench.latency"]
         pre = ["ip", "netns", "exec", ns.name]
         rt_ecu, rt_stim = rt_prefix(20), rt_prefix(10)
         periods = round(duration_s * 100)

@@ -16,11 +16,11 @@ import dataclasses
 
 import can
 
-from ecu.observer import MODE_NAMES
-from ecu.runtime.ecu import ObserverEcu
-from plant.scenarios import Scenario
-from tools.embedded import EmbeddedRun, EstimateRecorder, observer_params_for
-from tools.plantopts import load_scenario
+from vecu.ecu.observer import MODE_NAMES
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.plant.scenarios import Scenario
+from vecu.tools.embedded import EmbeddedRun, EstimateRecorder, observer_params_for
+from vecu.tools.plantopts import load_scenario
 
 
 class QueueBus(can.BusABC):

@@ -23,7 +23,7 @@ cache key is their source, ``common.jit``): a minute or two each. The cache is t
 (VECU_CACHE_DIR in its temporary folder): the user's is neither read nor pruned. One mutation
 at a time (the kernels' compiles and the plant runs take a core each).
 
-    python3 -m tools.bench.mutants [--only ID,...] [--json OUT] [--timeout S]
+    python3 -m vecu.tools.bench.mutants [--only ID,...] [--json OUT] [--timeout S]
         [--mutants FILE] [--no-baseline] [--list]
 
 Writes OUT (default docs/mutants.json, rewritten after every mutation: settings, commit,
@@ -51,8 +51,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from common.tomlread import read_toml
-from tools.errors import UserError
+from vecu.common.tomlread import read_toml
+from vecu.tools.errors import UserError
 
 ROOT = Path(__file__).resolve().parents[2]
 LIST = Path(__file__).with_name("mutants.toml")
@@ -63,7 +63,8 @@ PYTEST = ("-m", "pytest", "-q", "-n0", "-p", "no:cacheprovider")
 SKIP_TOP = {".git", "runs", "campaigns", "build", "dist", ".venv"}
 SKIP_ANY = {"__pycache__", ".pytest_cache", ".ruff_cache", ".hypothesis", ".mypy_cache"}
 SKIP_SUFFIX = (".pyc", ".nbi", ".nbc", ".egg-info")
-PACKAGES = ("ecu", "plant", "tools", "common", "dbc")  # must import from the copy
+# must import from the copy
+PACKAGES = ("vecu", "vecu.ecu", "vecu.plant", "vecu.tools", "vecu.common", "vecu.dbc")
 KEYS = ("id", "description", "file", "find", "replace", "tests")
 ID_RE = re.compile(r"[a-z0-9][a-z0-9_-]*")
 FAILED_RE = re.compile(r"^(?:FAILED|ERROR) (.+?)(?: - |$)", re.MULTILINE)  # its node id
@@ -299,7 +300,7 @@ def line(row: dict[str, Any]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="python3 -m tools.bench.mutants",
+        prog="python3 -m vecu.tools.bench.mutants",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -316,7 +317,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--list", action="store_true", help="print the ids and exit")
     args = ap.parse_args(argv)
     try:
-        from tools.fileio import check_output_file, write_json
+        from vecu.tools.fileio import check_output_file, write_json
 
         if not (args.timeout > 0 and args.timeout < 1e6):
             raise UserError(f"--timeout must be in (0, 1e6) seconds, got {args.timeout:g}")

@@ -2,7 +2,7 @@
 
 Not a test: it measures ratios within one run on this machine and writes JSON.
 
-    python -m tools.bench.observer_bench OUT.json [--repeats N]
+    python -m vecu.tools.bench.observer_bench OUT.json [--repeats N]
 
 Variants (paper mode, explicit Euler, 1 ms, a steady braking-in-turn operating point):
     compiled          ``observer_step`` called from Python (includes numba's ~0.2-0.5 us dispatch)
@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ecu.observer import (
+from vecu.ecu.observer import (
     MODE_EXTENDED,
     MODE_PAPER,
     load_params,
@@ -46,9 +46,9 @@ from ecu.observer import (
     observer_substeps,
     steering_to_road_wheel,
 )
-from ecu.observer import slots as S
-from ecu.observer.params import P_PITCH_GRAD, P_ROLL_GRAD
-from tools.bench.observer_numpy import numpy_observer_step
+from vecu.ecu.observer import slots as S
+from vecu.ecu.observer.params import P_PITCH_GRAD, P_ROLL_GRAD
+from vecu.tools.bench.observer_numpy import numpy_observer_step
 
 TARGET_MEDIAN_US = 3.0  # SPEC section 5: observer step <= 3 us median (compiled)
 
@@ -101,7 +101,7 @@ def _pure_python(repeats: int) -> dict[str, float]:
     root = Path(__file__).resolve().parents[2]
     env["PYTHONPATH"] = str(root) + os.pathsep + env.get("PYTHONPATH", "")
     code = (
-        "import json, sys; from tools.bench.observer_bench import _pure_child; "
+        "import json, sys; from vecu.tools.bench.observer_bench import _pure_child; "
         f"print(json.dumps(_pure_child({repeats})))"
     )
     res = subprocess.run(
@@ -135,12 +135,12 @@ def accuracy(
     The observer starts from the measured speed with T^ = 0 and sees only the sensor frames.
     psi^ is compared as an increment from t_skip (it is open loop from its own start).
     """
-    from plant import truth as TR
-    from plant.sensors import slots as MS
-    from plant.sensors.config import SensorConfig
-    from plant.sensors.suite import SensorSuite
-    from plant.simulator import Simulation
-    from tools.metrics import compare_to_targets, paper_metrics
+    from vecu.plant import truth as TR
+    from vecu.plant.sensors import slots as MS
+    from vecu.plant.sensors.config import SensorConfig
+    from vecu.plant.sensors.suite import SensorSuite
+    from vecu.plant.simulator import Simulation
+    from vecu.tools.metrics import compare_to_targets, paper_metrics
 
     p = load_params(params).to_array()
     if sensors != "realistic":
@@ -197,8 +197,8 @@ def cycle_costs(repeats: int, ov: float) -> dict:
     """One 10 ms observer cycle per mode, as the ECU calls it (paper: 10 Euler steps of 1 ms;
     ekf: one ``ekf_cycle``: 15 scalar updates, the 26 x 26 covariance propagated, 10 mean
     steps), at the same operating point."""
-    from ecu.observer import MODE_EKF
-    from ecu.observer.ekf import ekf_cycle
+    from vecu.ecu.observer import MODE_EKF
+    from vecu.ecu.observer.ekf import ekf_cycle
 
     x, u, p, y = _setup()
     out = {}

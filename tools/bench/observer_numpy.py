@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecu.observer import params as P
-from ecu.observer import slots as S
+from vecu.ecu.observer import params as P
+from vecu.ecu.observer import slots as S
 
 
 def numpy_observer_step(x: np.ndarray, u: np.ndarray, p: np.ndarray, dt: float) -> None:

@@ -28,8 +28,8 @@ step), so that the package figure can be explained.
 paths and reports the largest truth deviation per quantity against ``TRUTH_TOLERANCES``
 (``tests/plant_models/test_mb_compiled.py`` runs a shorter set of the same).
 
-    python -m tools.bench.plant_bench [OUT.json]
-    python -m tools.bench.plant_bench --crosscheck [OUT.json]
+    python -m vecu.tools.bench.plant_bench [OUT.json]
+    python -m vecu.tools.bench.plant_bench --crosscheck [OUT.json]
 """
 
 from __future__ import annotations
@@ -43,10 +43,10 @@ from pathlib import Path
 import can
 import numpy as np
 
-from plant import scenarios
-from plant import truth as T
-from plant.models.base import Command, ModelRangeError
-from plant.simulator import Simulation
+from vecu.plant import scenarios
+from vecu.plant import truth as T
+from vecu.plant.models.base import Command, ModelRangeError
+from vecu.plant.simulator import Simulation
 
 SCENARIO = "paper_braking_in_turn"
 # [sim s / wall s] mb: issue 25's goal for the multi-body plant (SPEC's lockstep figure, with
@@ -85,10 +85,10 @@ def _median(v: list[float]) -> float:
 def _plant_loop(model: str, end_s: float | None = None):
     """(run, simulated ns): a callable running the whole plant of a lockstep run (to
     ``end_s`` [s], None: the scenario's end)."""
-    import dbc
-    from plant.broadcaster import Broadcaster
-    from plant.contract.encoder import Encoder
-    from plant.sensors import SensorSuite
+    from vecu import dbc
+    from vecu.plant.broadcaster import Broadcaster
+    from vecu.plant.contract.encoder import Encoder
+    from vecu.plant.sensors import SensorSuite
 
     sim = Simulation(SCENARIO, model)
     suite = SensorSuite(seed=0)
@@ -110,7 +110,7 @@ def _plant_loop(model: str, end_s: float | None = None):
 
 def _embedded_loop(model: str, bus: str, end_s: float | None = None):
     """(run, simulated ns): plant and ECU of ``vecu run`` in lockstep on ``bus``, no log."""
-    from tools.embedded import EmbeddedRun
+    from vecu.tools.embedded import EmbeddedRun
 
     er = EmbeddedRun(SCENARIO, model=model, bus=bus, duration=end_s)
     return (lambda: er.run()), er.sim.duration_ns

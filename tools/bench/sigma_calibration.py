@@ -6,7 +6,7 @@ states ``sigma = sqrt((A sqrt(P))^2 + (B |Fx|)^2)`` per class (B for Fy only: se
 ``ecu.observer.sigma``); this bench measures how often ``|error| <= sigma`` over the cycles
 sent valid.
 
-    python -m tools.bench.sigma_calibration OUT.json [--fit] [--vehicles 1,2] [--md OUT.md]
+    python -m vecu.tools.bench.sigma_calibration OUT.json [--fit] [--vehicles 1,2] [--md OUT.md]
         [--keep DIR]
 
 Each scenario of ``tools.identify.sets`` (TRAINING, and TEST that no tuning saw) runs once per
@@ -29,11 +29,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ecu.observer import MODE_NAMES
-from ecu.observer import sigma as sg
-from ecu.observer import slots as ob
-from tools.embedded import EmbeddedRun
-from tools.identify.sets import TEST, TRAINING
+from vecu.ecu.observer import MODE_NAMES
+from vecu.ecu.observer import sigma as sg
+from vecu.ecu.observer import slots as ob
+from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.identify.sets import TEST, TRAINING
 
 WHEELS = ("FL", "FR", "RL", "RR")
 TARGET = 0.683  # the share of a normal distribution within 1 sigma
@@ -174,7 +174,8 @@ def markdown(result: dict) -> str:
     lines = [
         "# The ekf's stated 1-sigma against its errors",
         "",
-        "Written by `python -m tools.bench.sigma_calibration docs/sigma.json --md docs/SIGMA.md`."
+        "Written by `python -m vecu.tools.bench.sigma_calibration docs/sigma.json --md "
+        "docs/SIGMA.md`."
         " Multi-body plant, realistic sensors, seed 0, ekf mode, vehicles "
         f"{', '.join(map(str, result['vehicles']))}, the cycles sent valid. The ECU states "
         "sigma = sqrt((A sqrt(P))^2 + (B |Fx|)^2) per class (`ecu/observer/sigma.py`; y[SIGMA_*],"

@@ -40,7 +40,7 @@ def _value(v: float, unit: str, vs: str = "") -> dict:
 
 # --- the sections: (run, figures) --------------------------------------------------------
 def _codec(quick: bool) -> tuple[dict, dict]:
-    from tools.bench import codec_bench
+    from vecu.tools.bench import codec_bench
 
     r = codec_bench.run(calls=400 if quick else 2000, batches=20 if quick else 50)
     f = {}
@@ -56,9 +56,9 @@ def _codec(quick: bool) -> tuple[dict, dict]:
 
 def _observer(quick: bool) -> tuple[dict, dict]:
     try:
-        mod = importlib.import_module("tools.bench.observer_bench")
+        mod = importlib.import_module("vecu.tools.bench.observer_bench")
     except ImportError as exc:
-        return {"skipped": f"tools.bench.observer_bench not available ({exc})"}, {}
+        return {"skipped": f"vecu.tools.bench.observer_bench not available ({exc})"}, {}
     r = mod.run(repeats=2000 if quick else 20000)
     _observer_max(mod, r, 1000 if quick else 5000)
     base = r["compiled"]["median_us"]
@@ -77,7 +77,7 @@ def _observer(quick: bool) -> tuple[dict, dict]:
 
 def _observer_max(mod, r: dict, repeats: int) -> None:
     """observer_bench reports median, p99 and min; the max comes from its own sampler."""
-    from ecu.observer import MODE_PAPER, observer_step, observer_substeps
+    from vecu.ecu.observer import MODE_PAPER, observer_step, observer_substeps
 
     x, u, p, y = mod._setup()
     ov = mod._clock_overhead_ns()
@@ -99,7 +99,7 @@ def _observer_max(mod, r: dict, repeats: int) -> None:
 
 
 def _ecu(quick: bool) -> tuple[dict, dict]:
-    from tools.bench import ecu_bench
+    from vecu.tools.bench import ecu_bench
 
     r = ecu_bench.ecu_cycle(500 if quick else 3000)
     return r, {
@@ -109,7 +109,7 @@ def _ecu(quick: bool) -> tuple[dict, dict]:
 
 
 def _latency(quick: bool) -> tuple[dict, dict]:
-    from tools.bench import latency
+    from vecu.tools.bench import latency
 
     r = latency.run(quick=quick)
     f = {
@@ -130,7 +130,7 @@ def _latency(quick: bool) -> tuple[dict, dict]:
 
 
 def _realtime(quick: bool) -> tuple[dict, dict]:
-    from tools.bench import ecu_bench
+    from vecu.tools.bench import ecu_bench
 
     ticks = 2000 if quick else 10_000
     r = {"normal": ecu_bench.realtime_1ms(ticks), "fifo": ecu_bench.realtime_1ms(ticks, 50)}
@@ -149,7 +149,7 @@ def _realtime(quick: bool) -> tuple[dict, dict]:
 
 
 def _allocations(quick: bool) -> tuple[dict, dict]:
-    from tools.bench import ecu_bench
+    from vecu.tools.bench import ecu_bench
 
     r = ecu_bench.allocation_figures(5000 if quick else 20_000)
     n = r["ours_net"]["calls"]
@@ -170,7 +170,7 @@ def _allocations(quick: bool) -> tuple[dict, dict]:
 
 
 def _plant(quick: bool) -> tuple[dict, dict]:
-    from tools.bench import plant_bench
+    from vecu.tools.bench import plant_bench
 
     r = plant_bench.run(mb_repeats=1 if quick else 3, tt_repeats=1 if quick else 3)
     f = {

@@ -36,10 +36,10 @@ from typing import Any
 
 import numpy as np
 
-from ecu.runtime.iomap import QUALITY_ORDER
-from ecu.runtime.quality import Q_VALID
-from tools.embedded import DIAG_NAMES
-from tools.metrics import paper_metrics
+from vecu.ecu.runtime.iomap import QUALITY_ORDER
+from vecu.ecu.runtime.quality import Q_VALID
+from vecu.tools.embedded import DIAG_NAMES
+from vecu.tools.metrics import paper_metrics
 
 BLAME_WINDOW_S = 1.0  # [s] from the detection: the reasons read as the blame
 EPS_S = 1e-6  # [s] cycle times are k * 10 ms in floating point

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import can
 
-from ecu.runtime.ecu import ObserverEcu
-from tools.inputframes import InputFrames
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.tools.inputframes import InputFrames
 
 
 @dataclass

@@ -35,9 +35,9 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from common.errors import ConfigError
-from tools.campaign.spec import Cell
-from tools.errors import UserError
+from vecu.common.errors import ConfigError
+from vecu.tools.campaign.spec import Cell
+from vecu.tools.errors import UserError
 
 
 def _replay_options(cell: Cell) -> list[str]:
@@ -79,11 +79,11 @@ def _scalars(prefix: str, d: dict[str, Any]) -> dict[str, Any]:
 
 
 def _sweep_row(cell: Cell) -> dict[str, Any]:
-    from ecu.observer import MODE_NAMES
-    from tools.embedded import EmbeddedRun
-    from tools.faults import bus_wrapper, load_faults
-    from tools.plantopts import load_scenario, sensor_config
-    from tools.vary import parse_vary
+    from vecu.ecu.observer import MODE_NAMES
+    from vecu.tools.embedded import EmbeddedRun
+    from vecu.tools.faults import bus_wrapper, load_faults
+    from vecu.tools.plantopts import load_scenario, sensor_config
+    from vecu.tools.vary import parse_vary
 
     scenario = load_scenario(cell.scenario)
     if cell.vehicle:
@@ -118,7 +118,7 @@ def _sweep_row(cell: Cell) -> dict[str, Any]:
 
 
 def _replay_row(cell: Cell) -> dict[str, Any]:
-    from tools.cli import main
+    from vecu.tools.cli import main
 
     with tempfile.TemporaryDirectory(prefix="vecu-campaign-") as tmp:
         out = Path(tmp) / "replay"
@@ -143,7 +143,7 @@ def _replay_row(cell: Cell) -> dict[str, Any]:
 
 def run_cell(cell: Cell) -> dict[str, Any]:
     """Run one cell to its row (on a worker; ``error`` set when it could not run)."""
-    from plant.models.base import ModelRangeError
+    from vecu.plant.models.base import ModelRangeError
 
     t0, c0 = time.perf_counter(), time.process_time()
     row: dict[str, Any] = cell.inputs()

@@ -33,9 +33,9 @@ import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
-from tools.campaign.cell import run_cell
-from tools.campaign.spec import Cell
-from tools.campaign.store import ResultStore
+from vecu.tools.campaign.cell import run_cell
+from vecu.tools.campaign.spec import Cell
+from vecu.tools.campaign.store import ResultStore
 
 log = logging.getLogger(__name__)
 POLL_S = 0.1  # [s] how often the loop looks at finished runs and at a stop request
@@ -64,14 +64,14 @@ class Warm:
 
 def _warm_worker(parts: tuple[str, ...]) -> int:
     """On a worker: load or compile the kernels of ``parts``; the kernels compiled."""
-    from tools.commands.warmup import warm
+    from vecu.tools.commands.warmup import warm
 
     return sum(r.compiled for r in warm(parts))
 
 
 def _worker_cold(parts: tuple[str, ...]) -> bool:
     """On a worker: whether some of ``parts`` has no cached kernels there."""
-    from tools.commands.warmup import parts_cold
+    from vecu.tools.commands.warmup import parts_cold
 
     return parts_cold(parts)
 

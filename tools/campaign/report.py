@@ -22,11 +22,11 @@ from typing import Any
 
 import numpy as np
 
-from tools.campaign.store import RESULTS, read_rows
-from tools.errors import UserError
-from tools.metrics import HEADLINE, PAPER_FIGURES
-from tools.outdir import OutputDir
-from tools.summary import LABELS
+from vecu.tools.campaign.store import RESULTS, read_rows
+from vecu.tools.errors import UserError
+from vecu.tools.metrics import HEADLINE, PAPER_FIGURES
+from vecu.tools.outdir import OutputDir
+from vecu.tools.summary import LABELS
 
 GROUPS = (("mode", "mode"), ("scenario", "scenario"), ("vehicle_run", "vehicle"))
 CSS = """body{font-family:sans-serif;margin:2em;max-width:80em}

@@ -51,19 +51,19 @@ from typing import Any
 
 import numpy as np
 
-from common.errors import ConfigError
-from common.tomlread import read_toml
-from ecu.observer import MODE_NAMES
-from plant import scenarios
-from plant.sensors.config import PRESETS
-from tools.embedded import observer_params_for
-from tools.errors import UserError
-from tools.fileio import read_text
-from tools.modes import CHOICES as MODE_CHOICES
-from tools.modes import resolve_mode
-from tools.plantopts import CATALOGUE, MODELS, load_scenario, sensor_config
-from tools.vary import KEYS as VARY_KEYS
-from tools.vary import OFFSETS, format_vary, make_vary
+from vecu.common.errors import ConfigError
+from vecu.common.tomlread import read_toml
+from vecu.ecu.observer import MODE_NAMES
+from vecu.plant import scenarios
+from vecu.plant.sensors.config import PRESETS
+from vecu.tools.embedded import observer_params_for
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import read_text
+from vecu.tools.modes import CHOICES as MODE_CHOICES
+from vecu.tools.modes import resolve_mode
+from vecu.tools.plantopts import CATALOGUE, MODELS, load_scenario, sensor_config
+from vecu.tools.vary import KEYS as VARY_KEYS
+from vecu.tools.vary import OFFSETS, format_vary, make_vary
 
 TOP_KEYS = ("name", "description", "duration", "sweep", "spread", "fleet")
 SWEEP_KEYS = ("scenarios", "vehicles", "models", "modes", "sensors", "seeds", "faults", "params")

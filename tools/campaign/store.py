@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from common.errors import ConfigError
+from vecu.common.errors import ConfigError
 
 RESULTS = "results.parquet"
 FLUSH_S = 2.0  # [s] at most this long between writes while runs finish

@@ -6,9 +6,9 @@ import argparse
 import json
 from pathlib import Path
 
-from tools.errors import UserError
-from tools.fileio import check_output_file, read_text, write_json
-from tools.progress import KERNELS_CODEC, KERNELS_ECU, Progress, compile_notice
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import check_output_file, read_text, write_json
+from vecu.tools.progress import KERNELS_CODEC, KERNELS_ECU, Progress, compile_notice
 
 NAME = "bench"
 HELP = "measure codec, observer, ECU cycle, end-to-end latency, real-time jitter, plant speed"
@@ -40,7 +40,7 @@ examples:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from tools.bench.suite import SECTIONS
+    from vecu.tools.bench.suite import SECTIONS
 
     p.add_argument("--out", type=Path, metavar="FILE", help="write the results as JSON")
     p.add_argument(
@@ -57,7 +57,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tools.bench import suite
+    from vecu.tools.bench import suite
 
     old = None
     if args.compare is not None:

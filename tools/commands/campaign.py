@@ -6,8 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from tools import argtypes
-from tools.errors import UserError
+from vecu.tools import argtypes
+from vecu.tools.errors import UserError
 
 NAME = "campaign"
 HELP = "run a sweep or a fleet of logs on dask.distributed (Parquet results, resumable, report)"
@@ -103,14 +103,14 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _campaign(args: argparse.Namespace) -> int:
-    from tools.campaign.engine import Warm, close_client, execute, open_client
-    from tools.campaign.spec import load_spec
-    from tools.campaign.store import ResultStore
-    from tools.commands.warmup import warm_here
-    from tools.fileio import check_input
-    from tools.outdir import OutputDir
-    from tools.progress import Progress
-    from tools.shutdown import StopFlag
+    from vecu.tools.campaign.engine import Warm, close_client, execute, open_client
+    from vecu.tools.campaign.spec import load_spec
+    from vecu.tools.campaign.store import ResultStore
+    from vecu.tools.commands.warmup import warm_here
+    from vecu.tools.fileio import check_input
+    from vecu.tools.outdir import OutputDir
+    from vecu.tools.progress import Progress
+    from vecu.tools.shutdown import StopFlag
 
     check_input(args.spec, "SPEC")
     spec = load_spec(args.spec)
@@ -169,7 +169,7 @@ def kernel_parts(cells) -> tuple[str, ...]:
     """The ``vecu warmup`` parts the campaign's runs use: a sweep's plant models (mb_cr, the
     CommonRoad package's own, needs only the ECU and sensors, which the two-track part
     has), a fleet's ECU and log decoder."""
-    from tools.commands.warmup import PARTS
+    from vecu.tools.commands.warmup import PARTS
 
     kinds = {c.kind for c in cells}
     need = {("mb" if c.model == "mb" else "twotrack") for c in cells if c.kind != "replay"}
@@ -181,8 +181,8 @@ def kernel_parts(cells) -> tuple[str, ...]:
 def _warm_workers(client, parts, stop):
     """The workers' warm-up (``engine.warm_workers``), with the compile notice and a line
     every 10 s when some worker has no cached kernels (asked first: a look at its cache)."""
-    from tools.campaign.engine import warm_workers, workers_cold
-    from tools.commands.warmup import compile_watch
+    from vecu.tools.campaign.engine import warm_workers, workers_cold
+    from vecu.tools.commands.warmup import compile_watch
 
     cold = workers_cold(client, parts)
     if not cold:
@@ -217,7 +217,7 @@ def compile_note(here_s: float, warm) -> str:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from tools.campaign.report import write_report
+    from vecu.tools.campaign.report import write_report
 
     if args.results is None:
         raise UserError("vecu campaign report needs the campaign's folder: report DIR")

@@ -6,12 +6,13 @@ The table in ``dbc/LAYOUT.md`` is this command's output; a test fails when it is
 from __future__ import annotations
 
 import argparse
+import sysconfig
 from collections.abc import Iterable
 from pathlib import Path
 
-import dbc
-from tools.errors import UserError
-from tools.fileio import check_dbc, check_output_file, print_or_write, require_messages
+from vecu import dbc
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import check_dbc, check_output_file, print_or_write, require_messages
 
 NAME = "dbc-doc"
 HELP = "print or write the bit-layout and quantization table of the DBC files"
@@ -33,7 +34,7 @@ def _fmt(v) -> str:
 
 def render_layout(paths: Iterable[Path]) -> str:
     """The Markdown layout table of the DBC files ``paths``."""
-    from ecu.com.codec import load_database  # cantools and the codec's kernels: not for --help
+    from vecu.ecu.com.codec import load_database  # cantools and the codec's kernels: not for --help
 
     out = [
         "# Bus contract: bit layout and quantization",
@@ -87,12 +88,25 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--stdout", action="store_true", help="print instead of writing dbc/LAYOUT.md")
 
 
+def installed(path: Path) -> bool:
+    """Whether ``path`` is in an installed copy (site-packages), not a source tree."""
+    sites = {sysconfig.get_paths()[k] for k in ("purelib", "platlib")}
+    return any(p in ("site-packages", "dist-packages") for p in Path(path).parts) or any(
+        Path(path).resolve().is_relative_to(Path(s).resolve()) for s in sites
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     for p in args.dbc:
         check_dbc(p, "DBC")
     paths = args.dbc or dbc.all_paths()
     target = None
     if not (args.stdout or args.dbc):
+        if installed(dbc.path(dbc.INPUTS)):
+            raise UserError(
+                "the shipped DBC files are installed, and vecu writes nothing into "
+                "site-packages: print the table with --stdout (> LAYOUT.md)"
+            )
         try:
             target = check_output_file(dbc.path(dbc.INPUTS).parent / "LAYOUT.md")
         except UserError as exc:

@@ -10,25 +10,25 @@ from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from tools.argtypes import positive_int, positive_seconds
-from tools.busopts import HELP_EPILOG, add_bus_arguments, open_bus
-from tools.errors import UserError
-from tools.fileio import PendingFile, check_input, check_output_file
-from tools.inspect.logio import (
+from vecu.tools.argtypes import positive_int, positive_seconds
+from vecu.tools.busopts import HELP_EPILOG, add_bus_arguments, open_bus
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import PendingFile, check_input, check_output_file
+from vecu.tools.inspect.logio import (
     check_readable,
     check_writable_format,
     line_count,
     open_writer,
     read_log,
 )
-from tools.progress import KERNELS_CODEC, Progress, compile_notice
-from tools.shutdown import StopFlag
+from vecu.tools.progress import KERNELS_CODEC, Progress, compile_notice
+from vecu.tools.shutdown import StopFlag
 
 if TYPE_CHECKING:  # python-can and the decoder (numba, cantools) are imported by ``run``
     import can
 
-    from tools.inspect.decoder import FrameDecoder
-    from tools.inspect.table import MonitorTable
+    from vecu.tools.inspect.decoder import FrameDecoder
+    from vecu.tools.inspect.table import MonitorTable
 
 NAME = "dump"
 HELP = "show CAN traffic (live or from a log) decoded, with E2E verdicts; log it to a file"
@@ -89,7 +89,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def format_line(msg: can.Message, dec, channel: str | None = None) -> str:
     """``tools.inspect.lines.format_line``, imported when a frame is shown (not for --help)."""
-    from tools.inspect.lines import format_line as line
+    from vecu.tools.inspect.lines import format_line as line
 
     return line(msg, dec, channel)
 
@@ -183,7 +183,7 @@ def dump(
     quiet: bool = False,
 ) -> int:
     """Decode, show and log frames; returns the number of frames shown."""
-    from tools.inspect.table import CLEAR
+    from vecu.tools.inspect.table import CLEAR
 
     shown = 0
     next_draw = time.monotonic()
@@ -227,8 +227,8 @@ def _show_progress(args: argparse.Namespace) -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tools.inspect.decoder import FrameDecoder
-    from tools.inspect.table import MonitorTable
+    from vecu.tools.inspect.decoder import FrameDecoder
+    from vecu.tools.inspect.table import MonitorTable
 
     for p in args.dbc or []:
         check_input(p, "--dbc")

@@ -7,13 +7,13 @@ import logging
 import sys
 from pathlib import Path
 
-from tools import rtsetup
-from tools.argtypes import run_seconds
-from tools.busopts import add_bus_arguments, describe_bus, open_bus
-from tools.fileio import check_output_file, spec_file, write_json
-from tools.modes import add_mode_argument, resolve_mode
-from tools.progress import KERNELS_ECU, compile_notice
-from tools.shutdown import StopFlag
+from vecu.tools import rtsetup
+from vecu.tools.argtypes import run_seconds
+from vecu.tools.busopts import add_bus_arguments, describe_bus, open_bus
+from vecu.tools.fileio import check_output_file, spec_file, write_json
+from vecu.tools.modes import add_mode_argument, resolve_mode
+from vecu.tools.progress import KERNELS_ECU, compile_notice
+from vecu.tools.shutdown import StopFlag
 
 NAME = "ecu"
 HELP = "run the observer ECU on a CAN bus (real time, 10 ms cycle) until stopped"
@@ -66,12 +66,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     # the ECU (numba), the fault injector and python-can are imported here: --help is light
-    from ecu.observer import load_params
-    from ecu.runtime.ecu import ObserverEcu
-    from ecu.runtime.loop import run_realtime
-    from tools import summary
-    from tools.faults import FaultBus, load_faults
-    from tools.faults.report import reaction_lines
+    from vecu.ecu.observer import load_params
+    from vecu.ecu.runtime.ecu import ObserverEcu
+    from vecu.ecu.runtime.loop import run_realtime
+    from vecu.tools import summary
+    from vecu.tools.faults import FaultBus, load_faults
+    from vecu.tools.faults.report import reaction_lines
 
     # cheap checks first: a bad file or output path fails with one sentence before the bus
     # is opened (and not after the ECU ran for hours)

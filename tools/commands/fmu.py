@@ -7,10 +7,10 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from tools.errors import UserError
-from tools.fileio import check_input, check_output_file, print_or_write, spec_file
-from tools.modes import CHOICES
-from tools.modes import HELP as MODE_HELP
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import check_input, check_output_file, print_or_write, spec_file
+from vecu.tools.modes import CHOICES
+from vecu.tools.modes import HELP as MODE_HELP
 
 NAME = "fmu"
 HELP = "build the observer ECU as an FMI 2.0 co-simulation FMU, or document its variables"
@@ -79,7 +79,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _build(args: argparse.Namespace) -> int:
-    from tools.fmu.build import build_fmu
+    from vecu.tools.fmu.build import build_fmu
 
     params = spec_file(args.params, "--params")
     if args.out.suffix.lower() != ".fmu":
@@ -91,7 +91,7 @@ def _build(args: argparse.Namespace) -> int:
 
 
 def _doc(args: argparse.Namespace) -> int:
-    from tools.fmu import doc
+    from vecu.tools.fmu import doc
 
     out = None
     if args.out is not None:  # never over the FMU, nor over a file this command did not write
@@ -107,7 +107,7 @@ def _doc(args: argparse.Namespace) -> int:
         except (OSError, KeyError, ValueError) as exc:  # ValueError: UnicodeDecodeError too
             raise UserError(f"{args.fmu} is not an FMU ({exc}); give a .fmu file") from None
     else:
-        from tools.fmu.build import build_fmu
+        from vecu.tools.fmu.build import build_fmu
 
         with tempfile.TemporaryDirectory(prefix="vecu-fmu-doc-") as tmp:
             xml = doc.model_description(build_fmu(Path(tmp) / "vecu_ecu.fmu"))

@@ -9,13 +9,13 @@ import sys
 import time
 from pathlib import Path
 
-from plant import scenarios
-from tools.argtypes import nonnegative_seconds, positive_seconds
-from tools.busopts import HELP_EPILOG, add_bus_arguments, describe_bus, open_bus
-from tools.errors import UserError
-from tools.fileio import check_input, check_output_file, same_file
-from tools.plantopts import add_plant_arguments
-from tools.progress import Progress, compile_notice, plant_kernels
+from vecu.plant import scenarios
+from vecu.tools.argtypes import nonnegative_seconds, positive_seconds
+from vecu.tools.busopts import HELP_EPILOG, add_bus_arguments, describe_bus, open_bus
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import check_input, check_output_file, same_file
+from vecu.tools.plantopts import add_plant_arguments
+from vecu.tools.progress import Progress, compile_notice, plant_kernels
 
 log = logging.getLogger(__name__)
 
@@ -121,11 +121,11 @@ def _play(rig, stop, name: str, quiet: bool):
 
 
 def run(args: argparse.Namespace) -> int:
-    from tools.hil import report, tolerances
-    from tools.hil.checks import run_checks
-    from tools.hil.rig import HilRig
-    from tools.rtsetup import realtime
-    from tools.shutdown import StopFlag
+    from vecu.tools.hil import report, tolerances
+    from vecu.tools.hil.checks import run_checks
+    from vecu.tools.hil.rig import HilRig
+    from vecu.tools.rtsetup import realtime
+    from vecu.tools.shutdown import StopFlag
 
     _check_args(args)
     tol = tolerances.load(args.tolerances)

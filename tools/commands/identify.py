@@ -9,16 +9,16 @@ import sys
 import textwrap
 from pathlib import Path
 
-from tools import argtypes
-from tools.errors import UserError
-from tools.fileio import check_input, check_output_file, read_text, write_text
+from vecu.tools import argtypes
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import check_input, check_output_file, read_text, write_text
 
 NAME = "identify"
 HELP = "calibrate the ekf estimator from runs with truth, or a car from a drive and a data sheet"
 
 
 def _drive_help() -> str:
-    from tools.identify.drive.command import HELP_TEXT
+    from vecu.tools.identify.drive.command import HELP_TEXT
 
     return HELP_TEXT
 
@@ -59,7 +59,7 @@ DESCRIPTION += _drive_help()
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from tools.identify.drive import command as drive_cmd
+    from vecu.tools.identify.drive import command as drive_cmd
 
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument(
@@ -145,7 +145,7 @@ def _command_line(args: argparse.Namespace) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tools.identify.drive import command as drive_cmd
+    from vecu.tools.identify.drive import command as drive_cmd
 
     if args.sheet_template:
         return drive_cmd.run_template(args)
@@ -154,10 +154,10 @@ def run(args: argparse.Namespace) -> int:
     for opt in ("sheet", "dbc", "mapping"):
         if getattr(args, opt) is not None:
             raise UserError(f"--{opt} goes with --drive (calibration from a drive)")
-    from tools.tirefit import require_scipy
+    from vecu.tools.tirefit import require_scipy
 
     require_scipy()  # before any simulation: one sentence naming the extra
-    from plant.scenarios import VEHICLES
+    from vecu.plant.scenarios import VEHICLES
 
     if args.vehicle is not None and args.vehicle not in VEHICLES:
         known = ", ".join(map(str, VEHICLES))
@@ -169,10 +169,10 @@ def run(args: argparse.Namespace) -> int:
     if args.vehicle is not None and args.test_log:
         raise UserError("--test-log goes with --log; --vehicle simulates the test scenarios")
 
-    from ecu.observer import load_params
-    from tools.identify import report, sets, write
-    from tools.identify.pipeline import identify
-    from tools.identify.section import estimator_section, section_text
+    from vecu.ecu.observer import load_params
+    from vecu.tools.identify import report, sets, write
+    from vecu.tools.identify.pipeline import identify
+    from vecu.tools.identify.section import estimator_section, section_text
 
     base_name = args.base or f"cr_vehicle{args.vehicle}"
     base_file = write.base_path(base_name)
@@ -238,7 +238,7 @@ def run(args: argparse.Namespace) -> int:
 def _tables(args: argparse.Namespace, base_file: Path, sets) -> tuple[list, list]:
     """(training tables, test tables) from the simulations or the logs."""
     if args.vehicle is not None:
-        from tools.identify.simulate import simulate
+        from vecu.tools.identify.simulate import simulate
 
         names = list(sets.TRAINING) + ([] if args.no_test else list(sets.TEST))
         tables = []
@@ -256,7 +256,7 @@ def _tables(args: argparse.Namespace, base_file: Path, sets) -> tuple[list, list
             )
         n = len(sets.TRAINING)
         return tables[:n], tables[n:]
-    from tools.identify.logsource import read_log_table
+    from vecu.tools.identify.logsource import read_log_table
 
     train = [read_log_table(p, args.duration).cut(args.duration) for p in args.log]
     test = [read_log_table(p, args.duration).cut(args.duration) for p in args.test_log]

@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from tools.errors import UserError
-from tools.fileio import check_output_file, read_text, write_text
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import check_output_file, read_text, write_text
 
 NAME = "mapping"
 HELP = "check another car's mapping against its log (signs, scales), or draft one from its DBC"
@@ -73,9 +73,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _suggest(args) -> int:
-    from tools.identify.drive.sheet import TEMPLATE
-    from tools.replay.dbcload import load_foreign_dbc
-    from tools.replay.suggest import draft, sheet_path, suggest
+    from vecu.tools.identify.drive.sheet import TEMPLATE
+    from vecu.tools.replay.dbcload import load_foreign_dbc
+    from vecu.tools.replay.suggest import draft, sheet_path, suggest
 
     sheet = None
     if args.out is not None:  # before the work: never over the DBC or an existing mapping
@@ -98,13 +98,13 @@ def _suggest(args) -> int:
 def _check(args) -> int:
     import numpy as np
 
-    import dbc as ours
-    from ecu.com.codec import Codec
-    from ecu.runtime.iomap import REQUIRED_INPUTS
-    from tools.inspect.logio import check_readable, read_log
-    from tools.replay.check import V_MOVING, check, speed_references
-    from tools.replay.series import input_series
-    from tools.replay.setup import load_foreign
+    from vecu import dbc as ours
+    from vecu.ecu.com.codec import Codec
+    from vecu.ecu.runtime.iomap import REQUIRED_INPUTS
+    from vecu.tools.inspect.logio import check_readable, read_log
+    from vecu.tools.replay.check import V_MOVING, check, speed_references
+    from vecu.tools.replay.series import input_series
+    from vecu.tools.replay.setup import load_foreign
 
     check_readable(args.log)
     foreign = load_foreign(args.mapping, args.dbc, args.params)

@@ -16,17 +16,17 @@ import sys
 import time
 from typing import TYPE_CHECKING
 
-import dbc
-from plant import scenarios
-from tools import rtsetup
-from tools.argtypes import run_seconds
-from tools.busopts import HELP_EPILOG, add_bus_arguments, describe_bus, open_bus
-from tools.plantopts import add_plant_arguments, load_scenario, make_simulation, sensor_config
-from tools.progress import compile_notice, plant_kernels
-from tools.shutdown import StopFlag
+from vecu import dbc
+from vecu.plant import scenarios
+from vecu.tools import rtsetup
+from vecu.tools.argtypes import run_seconds
+from vecu.tools.busopts import HELP_EPILOG, add_bus_arguments, describe_bus, open_bus
+from vecu.tools.plantopts import add_plant_arguments, load_scenario, make_simulation, sensor_config
+from vecu.tools.progress import compile_notice, plant_kernels
+from vecu.tools.shutdown import StopFlag
 
 if TYPE_CHECKING:  # the plant's models, sensors and encoders (numba, cantools) load in ``run``
-    from plant.broadcaster import Broadcaster
+    from vecu.plant.broadcaster import Broadcaster
 
 log = logging.getLogger(__name__)
 
@@ -91,9 +91,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from plant.broadcaster import Broadcaster
-    from plant.contract.encoder import Encoder
-    from plant.sensors import SensorSuite
+    from vecu.plant.broadcaster import Broadcaster
+    from vecu.plant.contract.encoder import Encoder
+    from vecu.plant.sensors import SensorSuite
 
     # cheap checks first, so a typo fails before the vehicle model compiles
     scen = load_scenario(args.scenario)
@@ -141,8 +141,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _warm_up(scen, model: str, cfg, seed: int) -> None:
-    from plant.contract.encoder import Encoder
-    from plant.sensors import SensorSuite
+    from vecu.plant.contract.encoder import Encoder
+    from vecu.plant.sensors import SensorSuite
 
     """Compile (or load from numba's cache) every kernel of the loop before its first
     deadline: a throw-away plant, sensors and codecs run 20 ms. Without it a cold start
@@ -168,7 +168,7 @@ def _run_lockstep(sim, bcast: Broadcaster, end_ns: int, stop=lambda: False) -> i
 
 
 def _run_realtime(sim, bcast: Broadcaster, end_ns: int, stop=lambda: False) -> int:
-    from ecu.runtime.clock import RateKeeper
+    from vecu.ecu.runtime.clock import RateKeeper
 
     keeper = RateKeeper(bcast.tick_ns)
     k = 0

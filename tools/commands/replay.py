@@ -8,21 +8,21 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from tools.argtypes import SECONDS_MAX
-from tools.busopts import HELP_EPILOG, add_bus_arguments
-from tools.errors import UserError
-from tools.modes import CHOICES
-from tools.modes import HELP as MODE_HELP
-from tools.replay.timeline import DEFAULT_MAX_GAP_S
+from vecu.tools.argtypes import SECONDS_MAX
+from vecu.tools.busopts import HELP_EPILOG, add_bus_arguments
+from vecu.tools.errors import UserError
+from vecu.tools.modes import CHOICES
+from vecu.tools.modes import HELP as MODE_HELP
+from vecu.tools.replay.timeline import DEFAULT_MAX_GAP_S
 
 if TYPE_CHECKING:  # the work's modules (numba, python-can, the ECU) are imported by ``run``
     import can
 
-    from ecu.runtime.ecu import ObserverEcu
-    from tools.outdir import OutputDir
-    from tools.replay import runner
-    from tools.replay.logsource import LogSource
-    from tools.replay.runner import ReplayResult
+    from vecu.ecu.runtime.ecu import ObserverEcu
+    from vecu.tools.outdir import OutputDir
+    from vecu.tools.replay import runner
+    from vecu.tools.replay.logsource import LogSource
+    from vecu.tools.replay.runner import ReplayResult
 
 NAME = "replay"
 HELP = "run the observer ECU on a recorded log (ours, or another car's with a mapping)"
@@ -113,7 +113,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def Replayer(*args, **kwargs) -> runner.Replayer:  # stands for the class (a test patches it)
     """``tools.replay.runner.Replayer``, imported when a replay starts (not for ``--help``)."""
-    from tools.replay.runner import Replayer as replayer
+    from vecu.tools.replay.runner import Replayer as replayer
 
     return replayer(*args, **kwargs)
 
@@ -135,7 +135,7 @@ def _inputs(args: argparse.Namespace, mapping, params_file) -> list:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tools.replay.exitgc import freeze_at_exit
+    from vecu.tools.replay.exitgc import freeze_at_exit
 
     freeze_at_exit()  # the process ends without walking numba's objects (exitgc)
     return replay_log(args)
@@ -144,11 +144,11 @@ def run(args: argparse.Namespace) -> int:
 def replay_log(args: argparse.Namespace) -> int:
     """The replay ``run`` does, without the exit handler (``vecu warmup`` runs it in its
     own process: ``tools.replay.warm``)."""
-    from tools.fileio import check_output_file, spec_file
-    from tools.inspect.logio import check_readable, check_writable_format
-    from tools.outdir import OutputDir
-    from tools.progress import KERNELS_CODEC, KERNELS_ECU, KERNELS_REPLAY, compile_notice
-    from tools.replay.setup import load_foreign
+    from vecu.tools.fileio import check_output_file, spec_file
+    from vecu.tools.inspect.logio import check_readable, check_writable_format
+    from vecu.tools.outdir import OutputDir
+    from vecu.tools.progress import KERNELS_CODEC, KERNELS_ECU, KERNELS_REPLAY, compile_notice
+    from vecu.tools.replay.setup import load_foreign
 
     check_readable(args.log)
     given = [o for o in BUS_OPTIONS if getattr(args, o.lstrip("-").replace("-", "_"), None)]
@@ -183,17 +183,17 @@ def default_out(log: Path) -> Path:
 
 
 def _replay(args: argparse.Namespace, foreign, od: OutputDir, warnings: list[str]) -> int:
-    from tools.busopts import open_bus
-    from tools.fileio import PendingFile, json_text
-    from tools.inspect.logio import open_writer
-    from tools.replay.candump import CandumpWriter
-    from tools.replay.columns import UNITS_NAME, units_doc
-    from tools.replay.convert import ForeignConverter
-    from tools.replay.logsource import LogSource
-    from tools.replay.runner import EST_KEYS
-    from tools.replay.sinks import CsvSink
-    from tools.replay.truth import TruthScore
-    from tools.shutdown import StopFlag
+    from vecu.tools.busopts import open_bus
+    from vecu.tools.fileio import PendingFile, json_text
+    from vecu.tools.inspect.logio import open_writer
+    from vecu.tools.replay.candump import CandumpWriter
+    from vecu.tools.replay.columns import UNITS_NAME, units_doc
+    from vecu.tools.replay.convert import ForeignConverter
+    from vecu.tools.replay.logsource import LogSource
+    from vecu.tools.replay.runner import EST_KEYS
+    from vecu.tools.replay.sinks import CsvSink
+    from vecu.tools.replay.truth import TruthScore
+    from vecu.tools.shutdown import StopFlag
 
     mapping = foreign.mapping if foreign else None
     out = od.path
@@ -259,8 +259,8 @@ def _recorded_mode(frames: LogSource) -> str:
     first ``SCAN_FRAMES``), else ``auto``."""
     import numpy as np
 
-    from ecu.observer import MODE_NAMES
-    from tools.replay.frameblock import EXTENDED
+    from vecu.ecu.observer import MODE_NAMES
+    from vecu.tools.replay.frameblock import EXTENDED
 
     b = frames.head(SCAN_FRAMES)
     hit = np.flatnonzero((b.fid == STATUS_ID) & ((b.flags & EXTENDED) == 0) & (b.length >= 2))
@@ -271,8 +271,8 @@ def _recorded_mode(frames: LogSource) -> str:
 
 
 def _ecu(args, mapping, bus: can.BusABC | None, frames: LogSource) -> ObserverEcu:
-    from ecu.runtime.ecu import ObserverEcu
-    from tools.modes import resolve_mode
+    from vecu.ecu.runtime.ecu import ObserverEcu
+    from vecu.tools.modes import resolve_mode
 
     mode_name = args.mode or (mapping.mode if mapping else _recorded_mode(frames))
     config = {}
@@ -284,11 +284,11 @@ def _ecu(args, mapping, bus: can.BusABC | None, frames: LogSource) -> ObserverEc
 
 
 def _check_and_summarise(args, rep: runner.Replayer, res: ReplayResult, warnings, stopped_by, ecu):
-    from ecu.observer import MODE_NAMES
-    from tools.replay import counters as cnt
-    from tools.replay.convert import OUR_MESSAGES
-    from tools.replay.coverage import judge
-    from tools.replay.phase import describe as describe_phase
+    from vecu.ecu.observer import MODE_NAMES
+    from vecu.tools.replay import counters as cnt
+    from vecu.tools.replay.convert import OUR_MESSAGES
+    from vecu.tools.replay.coverage import judge
+    from vecu.tools.replay.phase import describe as describe_phase
 
     tl, conv = res.timeline, rep.converter
     if res.frames_in == 0:
@@ -362,8 +362,8 @@ def _check_and_summarise(args, rep: runner.Replayer, res: ReplayResult, warnings
 
 
 def _print(args, doc: dict, res: ReplayResult) -> None:
-    from tools import summary
-    from tools.replay.consistency import line as consistency_line
+    from vecu.tools import summary
+    from vecu.tools.replay.consistency import line as consistency_line
 
     c = res.counters
     segs = doc["segments"]["count"]

@@ -49,8 +49,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def _check_run(run: Path) -> None:
     """The run folder's files (or the log) readable text, summary.json a JSON object: one
     sentence naming the file otherwise (a missing file is load_run's sentence)."""
-    from tools.errors import UserError
-    from tools.fileio import check_input, read_text
+    from vecu.tools.errors import UserError
+    from vecu.tools.fileio import check_input, read_text
 
     if not run.is_dir():
         check_input(run, "RUN", text=run.suffix.lower() in (".log", ".asc", ".csv", ".trc"))
@@ -74,7 +74,7 @@ def _warn_truncated(run: Path) -> None:
     """A warning when the log read (RUN, or a run folder's traffic.log) was cut short."""
     import sys
 
-    from tools.inspect.logcheck import truncation
+    from vecu.tools.inspect.logcheck import truncation
 
     log = run / "traffic.log" if run.is_dir() else run
     why = truncation(log) if log.is_file() else None
@@ -84,8 +84,8 @@ def _warn_truncated(run: Path) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tools.fileio import spec_file
-    from tools.report.build import build_report  # matplotlib only when asked for
+    from vecu.tools.fileio import spec_file
+    from vecu.tools.report.build import build_report  # matplotlib only when asked for
 
     _check_run(args.run)
     spec_file(args.params, "--params")

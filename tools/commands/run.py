@@ -11,18 +11,18 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from plant import scenarios
-from tools.argtypes import run_seconds
-from tools.fileio import json_text, refuse_inputs, spec_file
-from tools.modes import add_mode_argument, resolve_mode
-from tools.plantopts import add_plant_arguments, load_scenario, sensor_config
-from tools.progress import KERNELS_ECU, Progress, compile_notice, plant_kernels
-from tools.shutdown import StopFlag
-from tools.verdict import run_verdict
+from vecu.plant import scenarios
+from vecu.tools.argtypes import run_seconds
+from vecu.tools.fileio import json_text, refuse_inputs, spec_file
+from vecu.tools.modes import add_mode_argument, resolve_mode
+from vecu.tools.plantopts import add_plant_arguments, load_scenario, sensor_config
+from vecu.tools.progress import KERNELS_ECU, Progress, compile_notice, plant_kernels
+from vecu.tools.shutdown import StopFlag
+from vecu.tools.verdict import run_verdict
 
 if TYPE_CHECKING:  # the plant, the ECU (numba) and python-can are imported by ``run``
-    from tools import embedded
-    from tools.outdir import OutputDir
+    from vecu.tools import embedded
+    from vecu.tools.outdir import OutputDir
 
 NAME = "run"
 HELP = "run a scenario: plant + observer ECU on the embedded virtual bus, then score it"
@@ -45,7 +45,7 @@ Examples:
   vecu run --mode paper                      # the paper's observer, as published
   vecu run --sensors offsets                 # a gyro and an ay offset (0.5 deg/s, 0.1 m/s^2)
   vecu run --realtime --duration 3           # paced at 100 Hz on the monotonic clock
-  vecu run --faults "seed=1; drop=0.01; corrupt=0.01"   # fault injection (tools.faults)
+  vecu run --faults "seed=1; drop=0.01; corrupt=0.01"   # fault injection (vecu.tools.faults)
   vecu run --vary "mass=1.08; friction=0.9"  # a heavier car on a slipperier road
 The default --out is runs/<scenario>-<model>-seed<N>, followed by whatever else makes the
 run differ from `vecu run`'s defaults: the mode (when not the one auto picks), the sensors
@@ -148,7 +148,7 @@ LEGACY_KEYS = ("scenario", "model", "seed", "sensors", "mode", "vary")
 
 def EmbeddedRun(*args, **kwargs) -> embedded.EmbeddedRun:  # stands for the class
     """``tools.embedded.EmbeddedRun``, imported when a run starts (not for ``--help``)."""
-    from tools.embedded import EmbeddedRun as embedded_run
+    from vecu.tools.embedded import EmbeddedRun as embedded_run
 
     return embedded_run(*args, **kwargs)
 
@@ -156,8 +156,8 @@ def EmbeddedRun(*args, **kwargs) -> embedded.EmbeddedRun:  # stands for the clas
 def run_identity(args: argparse.Namespace, scenario, mode: int) -> dict:
     """What makes the results of this command line what they are (summary.json's "run"):
     the same again replaces them, another one is refused (``OutputDir.refuse_other_results``)."""
-    from ecu.observer import MODE_NAMES
-    from tools.embedded import observer_params_for
+    from vecu.ecu.observer import MODE_NAMES
+    from vecu.tools.embedded import observer_params_for
 
     short = args.duration is not None and args.duration < scenario.duration
     own_file = spec_file(args.scenario, "--scenario")
@@ -193,7 +193,7 @@ def _stem(spec: str) -> str:
 
 def default_out(args: argparse.Namespace, scenario, mode: int, auto_mode: int) -> Path:
     """runs/<scenario>-<model>-seed<N>, then what else differs from the defaults (the help)."""
-    from ecu.observer import MODE_NAMES
+    from vecu.ecu.observer import MODE_NAMES
 
     parts = [scenario.name, args.model, f"seed{args.seed}"]
     if mode != auto_mode:
@@ -217,7 +217,7 @@ def default_out(args: argparse.Namespace, scenario, mode: int, auto_mode: int) -
 
 
 def write_estimates_csv(path: Path, result) -> None:
-    from tools.embedded import ESTIMATES
+    from vecu.tools.embedded import ESTIMATES
 
     keys = [*ESTIMATES, "yaw"]
     sigma = result.sigma  # the ekf's stated 1-sigma ("nan" in the other modes)
@@ -238,12 +238,12 @@ def write_estimates_csv(path: Path, result) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ecu.observer import load_params
-    from plant.sensors.config import PRESETS
-    from tools.embedded import observer_params_for
-    from tools.faults import load_faults
-    from tools.outdir import OutputDir
-    from tools.vary import parse_vary
+    from vecu.ecu.observer import load_params
+    from vecu.plant.sensors.config import PRESETS
+    from vecu.tools.embedded import observer_params_for
+    from vecu.tools.faults import load_faults
+    from vecu.tools.outdir import OutputDir
+    from vecu.tools.vary import parse_vary
 
     # cheap checks first: a bad file fails with one sentence before any bus is opened
     inputs = [
@@ -278,12 +278,12 @@ def run(args: argparse.Namespace) -> int:
 def _run(
     args: argparse.Namespace, scenario, sensors, faults, outdir: OutputDir, mode, vary, identity
 ) -> int:
-    from ecu.observer import MODE_NAMES
-    from tools import summary
-    from tools.faults import bus_wrapper
-    from tools.faults.report import reaction_lines
-    from tools.replay.consistency import line as consistency_line
-    from tools.replay.consistency import of_run as consistency_of_run
+    from vecu.ecu.observer import MODE_NAMES
+    from vecu.tools import summary
+    from vecu.tools.faults import bus_wrapper
+    from vecu.tools.faults.report import reaction_lines
+    from vecu.tools.replay.consistency import line as consistency_line
+    from vecu.tools.replay.consistency import of_run as consistency_of_run
 
     out = outdir.path
     wrap = bus_wrapper(faults) if faults else None
@@ -354,7 +354,7 @@ def _run(
             print("no report: the run was interrupted (vecu report DIR draws it)")
         return stop.exit_status
     if not args.no_report:
-        from tools.report.build import build_report  # matplotlib only when a report is made
+        from vecu.tools.report.build import build_report  # matplotlib only when a report is made
 
         rep = build_report(out, progress=not args.no_progress)
         if not args.json:

@@ -19,14 +19,14 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from tools.argtypes import float_range, int_range
-from tools.errors import UserError
-from tools.fileio import read_text
+from vecu.tools.argtypes import float_range, int_range
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import read_text
 
 if TYPE_CHECKING:  # numpy and the fit are imported by the functions that use them
     import numpy as np
 
-    from tools.tirefit import BurckhardtFit
+    from vecu.tools.tirefit import BurckhardtFit
 
 NAME = "tirefit"
 HELP = "fit Burckhardt c1 c2 c3 to a tire curve (CSV or CommonRoad Magic Formula)"
@@ -162,7 +162,7 @@ def report_lines(fit: BurckhardtFit, source: str) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tools.tirefit import fit_burckhardt, fit_burckhardt_combined, require_scipy
+    from vecu.tools.tirefit import fit_burckhardt, fit_burckhardt_combined, require_scipy
 
     require_scipy()  # before any sampling: one sentence naming the extra
     source = str(args.csv) if args.csv is not None else "the Magic Formula samples"

@@ -28,8 +28,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from tools import progress
-from tools.errors import UserError
+from vecu.tools import progress
+from vecu.tools.errors import UserError
 
 NAME = "warmup"
 HELP = "compile the numba kernels now: after an install, before a campaign, in an image build"
@@ -126,7 +126,7 @@ def _parts(text: str) -> tuple[str, ...]:
 # --- the cache and its marker -------------------------------------------------------------
 def cache_dir() -> Path:
     """This source tree's kernel folder (``common.jit.numba_cache_dir``; imports numba)."""
-    from common.jit import numba_cache_dir
+    from vecu.common.jit import numba_cache_dir
 
     return numba_cache_dir()
 
@@ -211,15 +211,15 @@ def _check_writable(root: Path) -> None:
 
 # --- the parts ----------------------------------------------------------------------------
 def _plant_run(model: str) -> None:
-    from tools.embedded import EmbeddedRun
+    from vecu.tools.embedded import EmbeddedRun
 
     # the lockstep bus (campaign) and the virtual bus (vecu run) call the same kernels
     EmbeddedRun(model=model, duration=DURATION_S, bus="lockstep").run()
 
 
 def _report() -> None:
-    from ecu import observer
-    from tools.report.openloop import OpenLoop
+    from vecu.ecu import observer
+    from vecu.tools.report.openloop import OpenLoop
 
     bo = OpenLoop()  # the report's parameters, with its RK4 integrator
     observer.observer_init(bo.x, bo.p, 20.0)
@@ -230,8 +230,8 @@ def _report() -> None:
 def _decoder() -> None:
     import numpy as np
 
-    import dbc
-    from ecu.com.codec import Codec
+    from vecu import dbc
+    from vecu.ecu.com.codec import Codec
 
     # the ECU's cycle decodes inside its own kernel; the tools call the codec from Python
     # with the frame as their readers give it, one compiled signature each
@@ -243,7 +243,7 @@ def _decoder() -> None:
 
 
 def _replay() -> None:
-    from tools.replay.warm import warm_replay
+    from vecu.tools.replay.warm import warm_replay
 
     warm_replay()  # a synthetic log replayed as ours and as another car's (tools.replay.warm)
 
@@ -317,7 +317,7 @@ def compile_watch(prefix: str, where: str) -> Iterator[Any]:
     last time, a line every 10 s while the block runs and "compiled in N s" at its end (N
     recorded for the next notice: ``tools.compilewatch``), all on stderr; an exception, or
     ``stop()`` on the watch the block gets, ends it without that line."""
-    from tools import compilewatch
+    from vecu.tools import compilewatch
 
     print(f"{prefix}: compiling the numerical kernels {where} "
           f"({compilewatch.estimate_text(prefix)})", file=sys.stderr, flush=True)  # fmt: skip

@@ -34,8 +34,8 @@ from collections.abc import Callable
 
 import can
 
-from ecu.runtime.clock import ECU_CYCLE_NS
-from tools.faults.config import KINDS, Fault, FaultConfig, load_faults
+from vecu.ecu.runtime.clock import ECU_CYCLE_NS
+from vecu.tools.faults.config import KINDS, Fault, FaultConfig, load_faults
 
 
 def _copy(msg: can.Message, data: bytes | bytearray | None = None) -> can.Message:

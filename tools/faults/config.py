@@ -52,10 +52,10 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from common.errors import ConfigError
-from common.tomlread import read_toml
-from tools.errors import UserError
-from tools.fileio import read_text
+from vecu.common.errors import ConfigError
+from vecu.common.tomlread import read_toml
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import read_text
 
 FRAME_FAULTS = ("drop", "delay", "duplicate", "reorder", "corrupt", "truncate", "timestamp")
 INJECTIONS = ("flood", "spoof", "error")

@@ -1,7 +1,7 @@
 """Soak in lockstep: plant + ECU for >= 1e6 input frames through the fault bus.
 
-    python -m tools.faults.soak --frames 1e6 --workers 2 --out soak.json   # CI size
-    python -m tools.faults.soak --frames 2e7 --out nightly.json             # nightly
+    python -m vecu.tools.faults.soak --frames 1e6 --workers 2 --out soak.json   # CI size
+    python -m vecu.tools.faults.soak --frames 2e7 --out nightly.json             # nightly
 
 Each worker process drives ``EmbeddedRun`` (two-track plant, realistic sensors, no truth
 frames) through every shipped scenario in turn, a new sensor seed per round, with the
@@ -24,7 +24,7 @@ from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
 
-from ecu.com import e2e
+from vecu.ecu.com import e2e
 
 INPUT_IDS = (0x0A0, 0x0A1, 0x0B0, 0x0C0)
 FRAMES_PER_CYCLE = 4  # input frames per 10 ms cycle (truth frames off)
@@ -69,9 +69,9 @@ def rss_bytes() -> int:
 
 def soak_worker(frames: int, seed0: int, loss: float, corruption: float) -> dict:
     """One worker's share (module docstring); returns its sums."""
-    from plant import scenarios
-    from tools.embedded import EmbeddedRun
-    from tools.faults.bus import FaultBus, pipe
+    from vecu.plant import scenarios
+    from vecu.tools.embedded import EmbeddedRun
+    from vecu.tools.faults.bus import FaultBus, pipe
 
     names = scenarios.names()
     out: dict = {

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from tools.errors import UserError
+from vecu.tools.errors import UserError
 
 FMU_EXTRA = 'pip install "vecu[fmu]"'
 CONFIG_FILE = "vecu_fmu.json"  # in the FMU's resources/: the build's defaults (params, mode)

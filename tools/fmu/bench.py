@@ -1,6 +1,6 @@
 """The FMU's step cost: wall time of one 10 ms step through FMPy beside ``ecu.cycle``.
 
-    python -m tools.fmu.bench --out docs/fmu_bench.json
+    python -m vecu.tools.fmu.bench --out docs/fmu_bench.json
 
 Over the same recorded input (the plant's frames of a two-track run, recorded first):
     ecu.cycle        ``ObserverEcu.step`` on a ``MemoryBus`` with the cycle's frames queued
@@ -21,13 +21,13 @@ from pathlib import Path
 import can
 import numpy as np
 
-from ecu.runtime.clock import ECU_CYCLE_NS
-from ecu.runtime.ecu import ObserverEcu
-from tools.fileio import write_json
-from tools.fmu.build import build_fmu
-from tools.fmu.cosim import FmuInstance, PlantFeed
-from tools.fmu.memorybus import MemoryBus
-from tools.modes import resolve_mode
+from vecu.ecu.runtime.clock import ECU_CYCLE_NS
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.tools.fileio import write_json
+from vecu.tools.fmu.build import build_fmu
+from vecu.tools.fmu.cosim import FmuInstance, PlantFeed
+from vecu.tools.fmu.memorybus import MemoryBus
+from vecu.tools.modes import resolve_mode
 
 
 def _stats(ns: list[int]) -> dict[str, float]:

@@ -20,20 +20,20 @@ import sys
 import tempfile
 from pathlib import Path
 
-from common.errors import ConfigError
-from ecu.observer import load_params
-from ecu.observer.params import PARAMS_DIR
-from tools.errors import UserError
-from tools.fileio import PendingFile
-from tools.fmu import CONFIG_FILE, require_pythonfmu
-from tools.fmu import PARAMS_DIR as PACKED_PARAMS
-from tools.modes import CHOICES
+from vecu.common.errors import ConfigError
+from vecu.ecu.observer import load_params
+from vecu.ecu.observer.params import PARAMS_DIR
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import PendingFile
+from vecu.tools.fmu import CONFIG_FILE, require_pythonfmu
+from vecu.tools.fmu import PARAMS_DIR as PACKED_PARAMS
+from vecu.tools.modes import CHOICES
 
 MODULE = "vecu_ecu"  # the slave script's module name (resources/vecu_ecu.py)
 MODEL_IDENTIFIER = "VecuEcu"  # its class: the FMU's model identifier
 SCRIPT = f'''"""The vecu observer ECU as an FMI 2.0 slave (the code: tools.fmu.slave)."""
 
-from tools.fmu.slave import EcuSlave, pin_namespace
+from vecu.tools.fmu.slave import EcuSlave, pin_namespace
 
 pin_namespace(globals())  # on each run of this script: see tools.fmu.slave.pin_namespace
 

@@ -23,13 +23,13 @@ from typing import Any
 
 import numpy as np
 
-import dbc
-from ecu.runtime.clock import ECU_CYCLE_NS
-from plant.broadcaster import Broadcaster
-from plant.sensors.config import PRESETS
-from plant.sensors.suite import SensorSuite
-from plant.simulator import Simulation
-from tools.fmu.memorybus import MemoryBus
+from vecu import dbc
+from vecu.ecu.runtime.clock import ECU_CYCLE_NS
+from vecu.plant.broadcaster import Broadcaster
+from vecu.plant.sensors.config import PRESETS
+from vecu.plant.sensors.suite import SensorSuite
+from vecu.plant.simulator import Simulation
+from vecu.tools.fmu.memorybus import MemoryBus
 
 STEP_S = ECU_CYCLE_NS / 1e9
 

@@ -83,7 +83,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
-from tools.fmu import require_pythonfmu
+from vecu.tools.fmu import require_pythonfmu
 
 pythonfmu = require_pythonfmu()
 Fmi2Causality = pythonfmu.Fmi2Causality

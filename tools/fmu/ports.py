@@ -24,10 +24,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import dbc
-from ecu.com.codec import Codec
-from ecu.com.layout import F_OFFSET, F_SCALE, KIND_DATA, S_HAS_INVALID, S_INVALID, S_KIND
-from ecu.runtime.iomap import REQUIRED_INPUTS, REQUIRED_OUTPUTS
+from vecu import dbc
+from vecu.ecu.com.codec import Codec
+from vecu.ecu.com.layout import F_OFFSET, F_SCALE, KIND_DATA, S_HAS_INVALID, S_INVALID, S_KIND
+from vecu.ecu.runtime.iomap import REQUIRED_INPUTS, REQUIRED_OUTPUTS
 
 REAL, INTEGER, BOOLEAN = "Real", "Integer", "Boolean"
 INPUT, OUTPUT = "input", "output"

@@ -43,18 +43,18 @@ from xml.etree.ElementTree import Element, SubElement
 import can
 import numpy as np
 
-import dbc
-from common import dbcfiles
-from common.errors import ConfigError
-from ecu.com.layout import F_OFFSET, F_SCALE, S_HAS_INVALID, S_INVALID, S_RAW_MAX, S_RAW_MIN
-from ecu.observer import load_params
-from ecu.runtime.clock import ECU_CYCLE_NS
-from ecu.runtime.ecu import ObserverEcu
-from plant.contract import dbcfile
-from plant.contract.encoder import Encoder
-from tools.fmu import CONFIG_FILE, PARAMS_DIR, require_pythonfmu
-from tools.fmu import ports as P
-from tools.fmu.hostsafety import (  # noqa: F401  (pin_namespace: the slave script's import)
+from vecu import dbc
+from vecu.common import dbcfiles
+from vecu.common.errors import ConfigError
+from vecu.ecu.com.layout import F_OFFSET, F_SCALE, S_HAS_INVALID, S_INVALID, S_RAW_MAX, S_RAW_MIN
+from vecu.ecu.observer import load_params
+from vecu.ecu.runtime.clock import ECU_CYCLE_NS
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.plant.contract import dbcfile
+from vecu.plant.contract.encoder import Encoder
+from vecu.tools.fmu import CONFIG_FILE, PARAMS_DIR, require_pythonfmu
+from vecu.tools.fmu import ports as P
+from vecu.tools.fmu.hostsafety import (  # noqa: F401  (pin_namespace: the slave script's import)
     Boolean,
     FmuError,
     GuardedSlave,
@@ -65,8 +65,8 @@ from tools.fmu.hostsafety import (  # noqa: F401  (pin_namespace: the slave scri
     guard_library_exit,
     pin_namespace,
 )
-from tools.fmu.memorybus import MemoryBus
-from tools.modes import CHOICES, resolve_mode
+from vecu.tools.fmu.memorybus import MemoryBus
+from vecu.tools.modes import CHOICES, resolve_mode
 
 pythonfmu = require_pythonfmu()  # the slave's base class: needed when this module loads
 Fmi2Causality, Fmi2Variability = pythonfmu.Fmi2Causality, pythonfmu.Fmi2Variability

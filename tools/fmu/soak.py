@@ -1,9 +1,9 @@
 """Fresh-process co-simulations of the FMU: the exit status of every process that hosted it.
 
-    python -m tools.fmu.soak --runs 100 --out docs/fmu_soak.json    # fmpy.simulate_fmu
-    python -m tools.fmu.soak --host slave --runs 20
+    python -m vecu.tools.fmu.soak --runs 100 --out docs/fmu_soak.json    # fmpy.simulate_fmu
+    python -m vecu.tools.fmu.soak --host slave --runs 20
 
-Each run is a new Python process (``python -m tools.fmu.soak --child HOST FMU``) that loads
+Each run is a new Python process (``python -m vecu.tools.fmu.soak --child HOST FMU``) that loads
 the FMU, co-simulates, frees it and exits; the parent waits for it (a timeout kills it) and
 keeps its exit status: 0, or the signal that ended it (-6 SIGABRT, -11 SIGSEGV, as
 ``subprocess`` reports one). The child prints one JSON line of what it saw. Hosts:
@@ -99,7 +99,7 @@ def child_slave(fmu: str, steps: int = 100) -> dict[str, Any]:
 
 
 def child_cosim(fmu: str, duration: float = 0.5) -> dict[str, Any]:
-    from tools.fmu.cosim import FmuInstance, cosimulate
+    from vecu.tools.fmu.cosim import FmuInstance, cosimulate
 
     with FmuInstance(fmu) as inst:
         got = cosimulate(inst, "paper_braking_in_turn", model="twotrack", duration=duration)
@@ -107,7 +107,7 @@ def child_cosim(fmu: str, duration: float = 0.5) -> dict[str, Any]:
 
 
 def child_bad_reference(fmu: str, steps: int = 100) -> dict[str, Any]:
-    from tools.fmu.cosim import FmuInstance
+    from vecu.tools.fmu.cosim import FmuInstance
 
     calls: list[dict[str, Any]] = []
     with FmuInstance(fmu, log=True) as inst:
@@ -180,7 +180,7 @@ def last_json(out: str) -> dict[str, Any] | None:
 
 def run_host(host: str, fmu: str | Path, timeout: float = TIMEOUT_S) -> dict[str, Any]:
     """One child process hosting the FMU; always waited for, killed past ``timeout``."""
-    cmd = [sys.executable, "-m", "tools.fmu.soak", "--child", host, str(fmu)]
+    cmd = [sys.executable, "-m", "vecu.tools.fmu.soak", "--child", host, str(fmu)]
     t0 = time.monotonic()
     code, out, err = run_child(cmd, timeout)
     seen = last_json(out)
@@ -221,8 +221,8 @@ def main() -> None:
         host, fmu = args.child
         print(json.dumps(CHILDREN[host](fmu)), flush=True)
         return
-    from tools.fileio import write_json
-    from tools.fmu.build import build_fmu
+    from vecu.tools.fileio import write_json
+    from vecu.tools.fmu.build import build_fmu
 
     with tempfile.TemporaryDirectory(prefix="vecu-soak-") as tmp:
         fmu = args.fmu or build_fmu(Path(tmp) / "vecu_ecu.fmu")

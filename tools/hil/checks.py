@@ -29,11 +29,11 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from plant import truth as T
-from plant.contract import e2e
-from tools.hil.contract import OutputContract
-from tools.hil.rig import PERIOD_NS, STATUS_MESSAGE, Recording
-from tools.hil.tolerances import Tolerances
+from vecu.plant import truth as T
+from vecu.plant.contract import e2e
+from vecu.tools.hil.contract import OutputContract
+from vecu.tools.hil.rig import PERIOD_NS, STATUS_MESSAGE, Recording
+from vecu.tools.hil.tolerances import Tolerances
 
 WHEELS = T.WHEELS
 # quantity -> [(message, signal, truth name)]

@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.errors import ConfigError
-from plant.contract import e2e
-from plant.contract.dbcfile import attribute, load
-from plant.contract.encoder import e2e_header, raw_range
+from vecu.common.errors import ConfigError
+from vecu.plant.contract import e2e
+from vecu.plant.contract.dbcfile import attribute, load
+from vecu.plant.contract.encoder import e2e_header, raw_range
 
 
 class OutputContract:

@@ -12,7 +12,7 @@
 
 Run it as its own process with the options of ``vecu ecu`` plus ``--fault``:
 
-    python -m tools.hil.faulty_ecu --fault bad_crc --interface udp_multicast --channel G
+    python -m vecu.tools.hil.faulty_ecu --fault bad_crc --interface udp_multicast --channel G
 """
 
 from __future__ import annotations
@@ -22,14 +22,14 @@ import logging
 import sys
 import time
 
-from ecu.observer import MODE_EXTENDED, MODE_PAPER
-from ecu.runtime.clock import ECU_CYCLE_NS, NS_PER_MS
-from ecu.runtime.ecu import ObserverEcu
-from ecu.runtime.loop import run_realtime
-from tools.busopts import open_bus
-from tools.commands import ecu as ecu_command
-from tools.errors import UserError
-from tools.shutdown import StopFlag
+from vecu.ecu.observer import MODE_EXTENDED, MODE_PAPER
+from vecu.ecu.runtime.clock import ECU_CYCLE_NS, NS_PER_MS
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.ecu.runtime.loop import run_realtime
+from vecu.tools.busopts import open_bus
+from vecu.tools.commands import ecu as ecu_command
+from vecu.tools.errors import UserError
+from vecu.tools.shutdown import StopFlag
 
 FAULTS = {"wrong_period": 12.0, "bad_crc": 5.0, "late": 6.0, "no_timeout": 0.0}
 
@@ -65,7 +65,7 @@ class FaultyEcu(ObserverEcu):
 
 def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING)
-    ap = argparse.ArgumentParser(prog="python -m tools.hil.faulty_ecu", description=__doc__)
+    ap = argparse.ArgumentParser(prog="python -m vecu.tools.hil.faulty_ecu", description=__doc__)
     ecu_command.add_arguments(ap)
     ap.add_argument("--fault", choices=sorted(FAULTS), required=True)
     ap.add_argument("--fault-arg", type=float, help="the fault's parameter (see above)")

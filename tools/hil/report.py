@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from tools.fileio import json_text, write_text
-from tools.hil.checks import CheckResult
+from vecu.tools.fileio import json_text, write_text
+from vecu.tools.hil.checks import CheckResult
 
 
 def _clean(v):

@@ -32,14 +32,14 @@ from dataclasses import dataclass, field
 import can
 import numpy as np
 
-import dbc
-from plant.broadcaster import Broadcaster
-from plant.contract.encoder import Encoder
-from plant.sensors import SensorSuite
-from plant.sensors import slots as S
-from tools import rtsetup
-from tools.hil.contract import OutputContract
-from tools.plantopts import load_scenario, make_simulation, sensor_config
+from vecu import dbc
+from vecu.plant.broadcaster import Broadcaster
+from vecu.plant.contract.encoder import Encoder
+from vecu.plant.sensors import SensorSuite
+from vecu.plant.sensors import slots as S
+from vecu.tools import rtsetup
+from vecu.tools.hil.contract import OutputContract
+from vecu.tools.plantopts import load_scenario, make_simulation, sensor_config
 
 log = logging.getLogger(__name__)
 

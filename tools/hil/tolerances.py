@@ -15,8 +15,8 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from common.errors import ConfigError
-from common.tomlread import read_toml
+from vecu.common.errors import ConfigError
+from vecu.common.tomlread import read_toml
 
 DEFAULT_PATH = Path(__file__).with_name("tolerances") / "default.toml"
 SECTIONS = ("cycle_time", "e2e", "latency", "timeout", "values")

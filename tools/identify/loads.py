@@ -32,11 +32,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from plant import truth as T
-from tools.errors import UserError
-from tools.identify.filters import second_order
-from tools.identify.suspension import WARMUP, SuspensionFit
-from tools.identify.table import RunTable, held
+from vecu.plant import truth as T
+from vecu.tools.errors import UserError
+from vecu.tools.identify.filters import second_order
+from vecu.tools.identify.suspension import WARMUP, SuspensionFit
+from vecu.tools.identify.table import RunTable, held
 
 N_LOAD = 11
 LEAD = 1  # [cycles] the load model's features at cycle k predict the truth at k + LEAD

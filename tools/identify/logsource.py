@@ -27,11 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
-from plant import truth as T
-from tools.errors import UserError
-from tools.identify.table import CYCLE_S, N_MEAS, CycleDecoder, RunTable
-from tools.inspect.logio import read_log
-from tools.replay.cycles import RowBlocks, continuous_cycles
+from vecu.plant import truth as T
+from vecu.tools.errors import UserError
+from vecu.tools.identify.table import CYCLE_S, N_MEAS, CycleDecoder, RunTable
+from vecu.tools.inspect.logio import read_log
+from vecu.tools.replay.cycles import RowBlocks, continuous_cycles
 
 log = logging.getLogger(__name__)
 MAX_LOG_S = 600.0  # [s] of a log read for identification (the rest is left, with a warning)

@@ -12,17 +12,17 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from ecu.observer import VehicleParams
-from tools.errors import UserError
-from tools.identify.evaluate import score, score_runs
-from tools.identify.loads import LoadFit, fit_loads
-from tools.identify.radius import RadiusFit, fit_radius
-from tools.identify.sensors import SensorFit, fit_sensors
-from tools.identify.split import SplitFit, fit_split
-from tools.identify.static import StaticReport, static_report
-from tools.identify.suspension import SuspensionFit, fit_suspension
-from tools.identify.table import CYCLE_S, RunTable
-from tools.identify.tire import TireFit, fit_tire
+from vecu.ecu.observer import VehicleParams
+from vecu.tools.errors import UserError
+from vecu.tools.identify.evaluate import score, score_runs
+from vecu.tools.identify.loads import LoadFit, fit_loads
+from vecu.tools.identify.radius import RadiusFit, fit_radius
+from vecu.tools.identify.sensors import SensorFit, fit_sensors
+from vecu.tools.identify.split import SplitFit, fit_split
+from vecu.tools.identify.static import StaticReport, static_report
+from vecu.tools.identify.suspension import SuspensionFit, fit_suspension
+from vecu.tools.identify.table import CYCLE_S, RunTable
+from vecu.tools.identify.tire import TireFit, fit_tire
 
 MIN_SECONDS = 3.0  # [s] of complete rows over the training set, at least
 

@@ -17,11 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ecu.observer import VehicleParams
-from plant import truth as T
-from tools.identify.loads import scored_rows
-from tools.identify.table import RunTable
-from tools.identify.tire import wheel_positions
+from vecu.ecu.observer import VehicleParams
+from vecu.plant import truth as T
+from vecu.tools.identify.loads import scored_rows
+from vecu.tools.identify.table import RunTable
+from vecu.tools.identify.tire import wheel_positions
 
 FREE_SHARE = 0.02  # [-] |Fx| / Fz below: free rolling
 MAX_DELTA = 0.01  # [rad]

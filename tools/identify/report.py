@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from ecu.observer import VehicleParams
-from tools.identify.pipeline import Identification
-from tools.identify.radius import WARN_SHARE
+from vecu.ecu.observer import VehicleParams
+from vecu.tools.identify.pipeline import Identification
+from vecu.tools.identify.radius import WARN_SHARE
 
 # (model part, label, score key, scale, format)
 ROWS = (

@@ -9,9 +9,9 @@ a user can see and edit them.
 
 from __future__ import annotations
 
-from ecu.observer.ekf_params import LEARNING, NOISE, TIRE_KEYS, WHEELS
-from tools.identify.pipeline import Identification
-from tools.identify.tomlout import format_section
+from vecu.ecu.observer.ekf_params import LEARNING, NOISE, TIRE_KEYS, WHEELS
+from vecu.tools.identify.pipeline import Identification
+from vecu.tools.identify.tomlout import format_section
 
 # used when the data cannot give it (no measured wheel speeds): the prototype's tuned value
 DEFAULT_ABS_AGE = 0.006  # [s]

@@ -21,10 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ecu.observer import VehicleParams
-from plant import truth as T
-from tools.identify.loads import scored_rows
-from tools.identify.table import M_AX, M_AY, M_WS, RunTable
+from vecu.ecu.observer import VehicleParams
+from vecu.plant import truth as T
+from vecu.tools.identify.loads import scored_rows
+from vecu.tools.identify.table import M_AX, M_AY, M_WS, RunTable
 
 MIN_SPEED = 3.0  # [m/s]
 MIN_ROWS = 50

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from tools.embedded import EmbeddedRun
-from tools.identify.table import CycleDecoder, RunTable
-from tools.plantopts import load_scenario, sensor_config
+from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.identify.table import CycleDecoder, RunTable
+from vecu.tools.plantopts import load_scenario, sensor_config
 
 
 class _Recorder(EmbeddedRun):

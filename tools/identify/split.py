@@ -33,10 +33,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from plant import truth as T
-from tools.errors import UserError
-from tools.identify.loads import scored_rows
-from tools.identify.table import CYCLE_S, RunTable
+from vecu.plant import truth as T
+from vecu.tools.errors import UserError
+from vecu.tools.identify.loads import scored_rows
+from vecu.tools.identify.table import CYCLE_S, RunTable
 
 TORQUE_MIN = 200.0  # [N m] |total| above which a row is braking or drive
 RATE_MAX = 1000.0  # [N m/s] steady rows only

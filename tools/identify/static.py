@@ -27,11 +27,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ecu.observer import VehicleParams
-from plant import truth as T
-from tools.identify.loads import LoadFit, features, scored_rows
-from tools.identify.suspension import SuspensionFit
-from tools.identify.table import RunTable
+from vecu.ecu.observer import VehicleParams
+from vecu.plant import truth as T
+from vecu.tools.identify.loads import LoadFit, features, scored_rows
+from vecu.tools.identify.suspension import SuspensionFit
+from vecu.tools.identify.table import RunTable
 
 QUIET = 0.15  # [m/s^2]
 MIN_QUIET = 20  # rows

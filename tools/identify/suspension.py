@@ -22,10 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from plant import truth as T
-from tools.errors import UserError
-from tools.identify.filters import filtered
-from tools.identify.table import RunTable, held
+from vecu.plant import truth as T
+from vecu.tools.errors import UserError
+from vecu.tools.identify.filters import filtered
+from vecu.tools.identify.table import RunTable, held
 
 WARMUP = 0.5  # [s] not scored at the start of each run
 W_GRID = (4.0, 30.0, 0.5)  # [rad/s] first, last (excl.), step

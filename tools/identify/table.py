@@ -27,11 +27,11 @@ from dataclasses import dataclass
 import can
 import numpy as np
 
-import dbc
-from ecu.com.codec import Codec
-from plant import truth as T
-from plant.broadcaster import INPUT_SIGNALS, TRUTH_SIGNALS, TRUTH_YAW
-from plant.sensors import slots as PS
+from vecu import dbc
+from vecu.ecu.com.codec import Codec
+from vecu.plant import truth as T
+from vecu.plant.broadcaster import INPUT_SIGNALS, TRUTH_SIGNALS, TRUTH_YAW
+from vecu.plant.sensors import slots as PS
 
 MEASURED = ("ws_FL", "ws_FR", "ws_RL", "ws_RR", "ax", "ay", "yaw_rate", "swa")
 M_WS, M_AX, M_AY, M_YAW_RATE, M_SWA = 0, 4, 5, 6, 7

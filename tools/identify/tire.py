@@ -25,13 +25,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ecu.observer import VehicleParams
-from ecu.observer.ekf_params import TIRE_KEYS
-from plant import truth as T
-from tools.errors import UserError
-from tools.identify.loads import scored_rows
-from tools.identify.table import RunTable
-from tools.tirefit import require_scipy
+from vecu.ecu.observer import VehicleParams
+from vecu.ecu.observer.ekf_params import TIRE_KEYS
+from vecu.plant import truth as T
+from vecu.tools.errors import UserError
+from vecu.tools.identify.loads import scored_rows
+from vecu.tools.identify.table import RunTable
+from vecu.tools.tirefit import require_scipy
 
 KEYS = tuple(k for k, *_ in TIRE_KEYS)  # the 17 keys, the kernel's order
 FREE = KEYS[:16]  # all but nominal_load

@@ -11,11 +11,11 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-from common.errors import ConfigError
-from common.tomlread import read_toml
-from ecu.observer.params import PARAMS_DIR, params_from_dict
-from tools.errors import UserError
-from tools.identify.tomlout import replace_section
+from vecu.common.errors import ConfigError
+from vecu.common.tomlread import read_toml
+from vecu.ecu.observer.params import PARAMS_DIR, params_from_dict
+from vecu.tools.errors import UserError
+from vecu.tools.identify.tomlout import replace_section
 
 
 def base_path(name_or_path: str) -> Path:

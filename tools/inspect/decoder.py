@@ -26,12 +26,12 @@ from pathlib import Path
 import can
 import numpy as np
 
-import dbc
-from common.errors import ConfigError
-from ecu.com import e2e
-from ecu.com.codec import Codec, load_database
-from ecu.com.kernels import RESULT_NAMES
-from ecu.com.layout import KIND_CRC, M_E2E, S_HAS_INVALID, S_INVALID, S_KIND
+from vecu import dbc
+from vecu.common.errors import ConfigError
+from vecu.ecu.com import e2e
+from vecu.ecu.com.codec import Codec, load_database
+from vecu.ecu.com.kernels import RESULT_NAMES
+from vecu.ecu.com.layout import KIND_CRC, M_E2E, S_HAS_INVALID, S_INVALID, S_KIND
 
 
 @dataclass

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import can
 
-from tools.inspect.decoder import Decoded
+from vecu.tools.inspect.decoder import Decoded
 
 CAN_ERR_FLAG = 0x20000000
 DEFAULT_CHANNEL = "vcan0"  # python-can's CanutilsLogWriter default

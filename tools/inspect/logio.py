@@ -21,10 +21,10 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from tools.errors import UserError
-from tools.fileio import check_input
-from tools.inspect.logcheck import truncation
-from tools.inspect.mf4gate import lift, mf4_ready
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import check_input
+from vecu.tools.inspect.logcheck import truncation
+from vecu.tools.inspect.mf4gate import lift, mf4_ready
 
 if TYPE_CHECKING:
     import can
@@ -139,7 +139,7 @@ class _FastReader:
     """``candumpread.read_candump`` with the reader interface ``LogFrames`` uses."""
 
     def __init__(self, path: Path) -> None:
-        from tools.inspect.candumpread import read_candump
+        from vecu.tools.inspect.candumpread import read_candump
 
         self._frames = read_candump(path)
 

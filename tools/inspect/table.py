@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 
 import can
 
-from tools.inspect.decoder import Decoded
-from tools.inspect.lines import format_value
+from vecu.tools.inspect.decoder import Decoded
+from vecu.tools.inspect.lines import format_value
 
 CLEAR = "\x1b[2J\x1b[H"
 RATE_WINDOW_S = 2.0

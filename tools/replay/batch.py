@@ -22,17 +22,17 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ecu.com.crc import CRC8_TABLE
-from ecu.runtime.clock import ECU_CYCLE_NS
-from tools.replay import feed
-from tools.replay.blocktime import BlockTimeline, Piece
-from tools.replay.frameblock import ERROR, EXTENDED, REMOTE, FrameBlock
-from tools.replay.phase import LOOKAHEAD, phase_of_block
-from tools.replay.timeline import Timeline
+from vecu.ecu.com.crc import CRC8_TABLE
+from vecu.ecu.runtime.clock import ECU_CYCLE_NS
+from vecu.tools.replay import feed
+from vecu.tools.replay.blocktime import BlockTimeline, Piece
+from vecu.tools.replay.frameblock import ERROR, EXTENDED, REMOTE, FrameBlock
+from vecu.tools.replay.phase import LOOKAHEAD, phase_of_block
+from vecu.tools.replay.timeline import Timeline
 
 if TYPE_CHECKING:
-    from tools.replay.convert import Stream
-    from tools.replay.runner import Replayer
+    from vecu.tools.replay.convert import Stream
+    from vecu.tools.replay.runner import Replayer
 
 P = ECU_CYCLE_NS
 

@@ -1,8 +1,8 @@
 """Replay speed, as JSON: whole processes with their start-up, or one long log in-process.
 
-    python3 -m tools.replay.bench --startup [--subaru LOG --subaru-dbc DBC] [--own-log LOG]
+    python3 -m vecu.tools.replay.bench --startup [--subaru LOG --subaru-dbc DBC] [--own-log LOG]
                                   [--repeat N] [--out OUT.json]
-    python3 -m tools.replay.bench LOG [--dbc DBC --mapping M] [--copies N] [--out OUT.json]
+    python3 -m vecu.tools.replay.bench LOG [--dbc DBC --mapping M] [--copies N] [--out OUT.json]
 
 ``--startup``: ``vecu replay`` as a user runs it, a fresh process each time (``python3 -m
 tools.cli replay ...``; the console script adds only its launcher), on another car's log
@@ -56,7 +56,7 @@ def retime(src: Path, dst: Path, copies: int) -> tuple[int, float]:
 
 
 def long_log(a: argparse.Namespace) -> dict:
-    from tools.cli import main as vecu
+    from vecu.tools.cli import main as vecu
 
     with tempfile.TemporaryDirectory() as d:
         log = Path(d) / "long.log"
@@ -98,22 +98,32 @@ def _own_log(d: Path) -> Path:
              for x in scen.splitlines()]  # fmt: skip
     (d / "long_drive.toml").write_text("\n".join(lines) + "\n")
     out = d / "own"
-    _timed([sys.executable, "-m", "tools.cli", "run", "--scenario", str(d / "long_drive.toml"),
+    _timed([sys.executable, "-m", "vecu.tools.cli", "run", "--scenario", str(d / "long_drive.toml"),
             "--out", str(out), "--no-report", "--no-progress"])  # fmt: skip
     return out / "traffic.log"
 
 
 def _case(name: str, replay: list[str], out: Path, repeat: int) -> dict:
     """The ``repeat`` runs of one case (after a warm-up run)."""
-    plain = [sys.executable, "-m", "tools.cli", "replay", *replay, "--out", str(out)]
+    plain = [sys.executable, "-m", "vecu.tools.cli", "replay", *replay, "--out", str(out)]
     warm, rc = _timed(plain)
     log_s = json.loads((out / "summary.json").read_text())["duration_s"] if rc == 0 else 0.0
     walls, splits = [], []
     for _ in range(repeat):
         walls.append(_timed(plain)[0])
         doc = out.parent / f"{name}-split.json"
-        wall, _rc = _timed([sys.executable, "-m", "tools.replay.benchsplit", str(doc), "replay",
-                            *replay, "--out", str(out)])  # fmt: skip
+        wall, _rc = _timed(
+            [
+                sys.executable,
+                "-m",
+                "vecu.tools.replay.benchsplit",
+                str(doc),
+                "replay",
+                *replay,
+                "--out",
+                str(out),
+            ]
+        )
         split = json.loads(doc.read_text())
         split["python_start"] = wall - split.pop("inner_s")
         split["wall_s"] = wall
@@ -147,7 +157,7 @@ def startup(a: argparse.Namespace) -> dict:
             "own_60s": [str(own)],
         }
         doc = {name: _case(name, argv, d / name, a.repeat) for name, argv in cases.items()}
-        helps = [_timed([sys.executable, "-m", "tools.cli", "replay", "--help"])[0]
+        helps = [_timed([sys.executable, "-m", "vecu.tools.cli", "replay", "--help"])[0]
                  for _ in range(a.repeat)]  # fmt: skip
     doc["help_wall_median_s"] = round(statistics.median(helps), 3)
     doc["host"] = {"cpus": os.cpu_count(), "load_avg_1min": round(os.getloadavg()[0], 2)}

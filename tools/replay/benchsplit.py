@@ -1,6 +1,6 @@
 """Where a ``vecu replay`` process spends its time: a child of ``bench`` (not a command).
 
-    python3 -m tools.replay.benchsplit SPLIT.json replay LOG [options of vecu replay]
+    python3 -m vecu.tools.replay.benchsplit SPLIT.json replay LOG [options of vecu replay]
 
 runs ``vecu replay`` in this process with clocks around its parts and writes their wall
 times [s] as JSON: ``imports`` (every module imported, wherever), ``kernels`` (numba
@@ -65,17 +65,17 @@ def _patch(clocks: Clocks) -> None:
     from numba.core.dispatcher import Dispatcher
 
     Dispatcher.compile = clocks.wrap("kernels", Dispatcher.compile)
-    from ecu.runtime.ecu import ObserverEcu
-    from tools.fileio import PendingFile
-    from tools.outdir import OutputDir
-    from tools.replay import runner
-    from tools.replay.candump import CandumpWriter
-    from tools.replay.sinks import CsvSink
+    from vecu.ecu.runtime.ecu import ObserverEcu
+    from vecu.tools.fileio import PendingFile
+    from vecu.tools.outdir import OutputDir
+    from vecu.tools.replay import runner
+    from vecu.tools.replay.candump import CandumpWriter
+    from vecu.tools.replay.sinks import CsvSink
 
     runner.Replayer.run = clocks.wrap("decode", runner.Replayer.run)
     ObserverEcu.compute = clocks.wrap("ecu_loop", ObserverEcu.compute)  # a cycle from Python
     try:  # the compiled loops of cycles (``feed``, absent before them: a bench of old code)
-        from tools.replay import feed
+        from vecu.tools.replay import feed
     except ImportError:
         feed = None
     for name in ("own_cycles", "foreign_cycles") if feed else ():
@@ -91,11 +91,11 @@ def main(argv: list[str]) -> int:
     out, args = argv[0], argv[1:]
     clocks = Clocks()
     _boot._find_and_load = clocks.wrap("imports", _boot._find_and_load)
-    from tools.inspect.mf4gate import defer_asammdf
+    from vecu.tools.inspect.mf4gate import defer_asammdf
 
     lift = defer_asammdf()  # as the CLI does, before python-can is imported
     _patch(clocks)
-    from tools.cli import main as vecu
+    from vecu.tools.cli import main as vecu
 
     try:
         rc = vecu(args)

@@ -18,10 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tools.errors import UserError
-from tools.replay import timescan as ts_
-from tools.replay.frameblock import FrameBlock
-from tools.replay.timeline import (
+from vecu.tools.errors import UserError
+from vecu.tools.replay import timescan as ts_
+from vecu.tools.replay.frameblock import FrameBlock
+from vecu.tools.replay.timeline import (
     MAX_BACKWARD_FRACTION,
     ORDER_CHECK_FRAMES,
     STILL_FRAMES,

@@ -16,7 +16,7 @@ from pathlib import Path
 import can
 import numpy as np
 
-from common.jit import kernel
+from vecu.common.jit import kernel
 
 _HEX = np.frombuffer(b"0123456789ABCDEF", np.uint8)
 

@@ -18,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from tools.errors import UserError
-from tools.inspect.logcheck import truncation
-from tools.replay.candumpparse import CHANNEL_BYTES, MAX_CHANNELS, POW10, parse_lines
-from tools.replay.frameblock import BLOCK_ROWS, Channels, FrameBlock, put_message
+from vecu.tools.errors import UserError
+from vecu.tools.inspect.logcheck import truncation
+from vecu.tools.replay.candumpparse import CHANNEL_BYTES, MAX_CHANNELS, POW10, parse_lines
+from vecu.tools.replay.frameblock import BLOCK_ROWS, Channels, FrameBlock, put_message
 
 BLOCK_BYTES = 1 << 20  # [bytes] read at a time
 
@@ -98,7 +98,7 @@ class CandumpBlocks:
         where = np.flatnonzero(odd[:n])
         if where.size == 0:
             return None, None
-        from tools.inspect.candumpread import parse_line
+        from vecu.tools.inspect.candumpread import parse_line
 
         drop = []
         for r in where.tolist():

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.jit import kernel
+from vecu.common.jit import kernel
 
 MAX_CHANNELS = 32  # distinct channel names the table holds
 CHANNEL_BYTES = 32  # [bytes] of one channel name in the table

@@ -29,10 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tools.replay.evidence import C_SCALE, MIN_SAMPLES, Relation, relate, smooth
-from tools.replay.mapping import INPUTS, WHEEL_INPUTS, Mapping, Source
-from tools.replay.series import Series
-from tools.replay.units import G0, speed_factor_name
+from vecu.tools.replay.evidence import C_SCALE, MIN_SAMPLES, Relation, relate, smooth
+from vecu.tools.replay.mapping import INPUTS, WHEEL_INPUTS, Mapping, Source
+from vecu.tools.replay.series import Series
+from vecu.tools.replay.units import G0, speed_factor_name
 
 V_MOVING = 5.0  # [m/s]
 REF_TOL = 0.1  # a speed reference may read up to 10 % off the wheels (a speedometer's)

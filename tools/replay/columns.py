@@ -23,8 +23,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ecu.runtime import iomap as io
-from tools.run_recorder import ESTIMATES, SIGMAS
+from vecu.ecu.runtime import iomap as io
+from vecu.tools.run_recorder import ESTIMATES, SIGMAS
 
 EST_KEYS = (*ESTIMATES, "yaw")  # the replay's estimates: what the ECU sends, and the yaw angle
 UNITS_NAME = "estimates.units.json"

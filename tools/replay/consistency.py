@@ -37,9 +37,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ecu.observer import VehicleParams
-from ecu.observer.ekf_params import P_K_GRAV, P_KS_PITCH_GRAD, P_KS_ROLL_GRAD
-from ecu.runtime.consistency import LIMIT_XY, LIMIT_Z
+from vecu.ecu.observer import VehicleParams
+from vecu.ecu.observer.ekf_params import P_K_GRAV, P_KS_PITCH_GRAD, P_KS_ROLL_GRAD
+from vecu.ecu.runtime.consistency import LIMIT_XY, LIMIT_Z
 
 AX_SIGN = 1.0  # [m/s^2] |ax| beyond which the torques' sign is judged
 V_MIN = 3.0  # [m/s] the wheels' yaw rate below is too coarse
@@ -180,8 +180,8 @@ def of_run(params: VehicleParams, res) -> dict:
     """``Consistency.result()`` of a ``vecu run`` (``tools.embedded.RunResult``): its
     estimates and qualities as sent and the inputs the ECU decoded, the figures a replay of
     its log gives, from the run itself (no truth used)."""
-    from ecu.runtime.iomap import QUALITY_ORDER
-    from tools.replay.columns import QUALITY_OF
+    from vecu.ecu.runtime.iomap import QUALITY_ORDER
+    from vecu.tools.replay.columns import QUALITY_OF
 
     keys = list(res.est)
     c = Consistency(params, keys)

@@ -27,10 +27,10 @@ from dataclasses import dataclass
 import can
 import numpy as np
 
-from ecu.com.codec import Codec
-from tools.errors import UserError
-from tools.replay.decode import SignalField, field_table, words
-from tools.replay.mapping import Mapping, Source
+from vecu.ecu.com.codec import Codec
+from vecu.tools.errors import UserError
+from vecu.tools.replay.decode import SignalField, field_table, words
+from vecu.tools.replay.mapping import Mapping, Source
 
 # our input message -> (observer inputs it carries, signal of each), quality signals set to 0
 OUR_MESSAGES = {

@@ -15,7 +15,7 @@ instead of parts per million of an LSB.
 
 from __future__ import annotations
 
-from ecu.com import e2e
+from vecu.ecu.com import e2e
 
 _LAST = {
     "foreign_until",

@@ -19,7 +19,7 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass, field
 
-from ecu.runtime.clock import ECU_CYCLE_NS
+from vecu.ecu.runtime.clock import ECU_CYCLE_NS
 
 PARTIAL_S = 1.0  # [s] missing at the start, the end or in one gap: a partial stretch
 MIN_JUDGE_S = 1.0  # [s] a shorter log cannot tell a rate

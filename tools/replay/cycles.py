@@ -22,8 +22,8 @@ from collections.abc import Iterable, Iterator
 import can
 import numpy as np
 
-from ecu.runtime.clock import ECU_CYCLE_NS
-from tools.replay.timeline import Timeline
+from vecu.ecu.runtime.clock import ECU_CYCLE_NS
+from vecu.tools.replay.timeline import Timeline
 
 ROW_BLOCK = 4096  # rows per block of ``RowBlocks``
 

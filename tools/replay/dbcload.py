@@ -14,9 +14,9 @@ from pathlib import Path
 
 import cantools
 
-from common.dbcfiles import add_files
-from common.errors import ConfigError, excerpt
-from tools.fileio import check_dbc, require_messages
+from vecu.common.dbcfiles import add_files
+from vecu.common.errors import ConfigError, excerpt
+from vecu.tools.fileio import check_dbc, require_messages
 
 
 def load_foreign_dbc(path: str | Path, option: str = "--dbc") -> cantools.database.can.Database:

@@ -30,10 +30,10 @@ import math
 
 import numpy as np
 
-from common.jit import kernel
-from ecu.com.kernels import decode_frame, encode_frame, extract_raw
-from ecu.runtime.cycle import ecu_cycle
-from ecu.runtime.slots import C_ERROR_FRAMES, C_OUTPUTS_VALID, C_STAGE_OVERFLOW
+from vecu.common.jit import kernel
+from vecu.ecu.com.kernels import decode_frame, encode_frame, extract_raw
+from vecu.ecu.runtime.cycle import ecu_cycle
+from vecu.ecu.runtime.slots import C_ERROR_FRAMES, C_OUTPUTS_VALID, C_STAGE_OVERFLOW
 
 P = 10_000_000  # [ns] the ECU's cycle (ecu.runtime.clock.ECU_CYCLE_NS)
 EXTENDED, ERROR, REMOTE, FD = 1, 2, 4, 8  # frameblock's flags

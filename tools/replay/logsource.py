@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 from pathlib import Path
 
-from tools.replay.frameblock import Channels, FrameBlock, message_blocks
+from vecu.tools.replay.frameblock import Channels, FrameBlock, message_blocks
 
 
 class LogSource:
@@ -38,17 +38,17 @@ class LogSource:
         return bool(self._reader is not None and self._reader.ended)
 
     def truncated(self) -> str | None:
-        from tools.inspect.logcheck import truncation
+        from vecu.tools.inspect.logcheck import truncation
 
         return truncation(self.path)
 
     def _blocks(self) -> Iterator[FrameBlock]:
         if self._candump:
-            from tools.replay.candumpblocks import CandumpBlocks
+            from vecu.tools.replay.candumpblocks import CandumpBlocks
 
             self._reader = CandumpBlocks(self.path, channels=self.channels)
             return iter(self._reader)
-        from tools.inspect.logio import read_log
+        from vecu.tools.inspect.logio import read_log
 
         self._reader = read_log(self.path)
         return message_blocks(self._reader, self.channels)
@@ -76,7 +76,7 @@ class LogSource:
 
     def messages(self) -> Iterator:
         """Every frame in file order, one by one (python-can's values)."""
-        from tools.inspect.logio import read_log
+        from vecu.tools.inspect.logio import read_log
 
         if self._it is not None:  # a look at the head read before: its file closed
             self._it.close()

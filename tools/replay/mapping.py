@@ -49,13 +49,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from common.errors import ConfigError
-from common.tomlread import read_toml
-from ecu.observer import load_params
-from ecu.observer.params import VehicleParams
-from tools.fileio import read_text, spec_file
-from tools.replay import units
-from tools.replay.dbcload import check_used
+from vecu.common.errors import ConfigError
+from vecu.common.tomlread import read_toml
+from vecu.ecu.observer import load_params
+from vecu.ecu.observer.params import VehicleParams
+from vecu.tools.fileio import read_text, spec_file
+from vecu.tools.replay import units
+from vecu.tools.replay.dbcload import check_used
 
 MAPPINGS_DIR = Path(__file__).resolve().parent.parent / "mappings"
 WHEEL_INPUTS = ("ws_fl", "ws_fr", "ws_rl", "ws_rr")

@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from common.jit import kernel
+from vecu.common.jit import kernel
 
 K_INT, K_FIXED, K_GENERAL = range(3)
 TIE = 1e-6  # [last digit] a discarded part closer than this to 1/2 is Python's to round

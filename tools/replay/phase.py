@@ -30,8 +30,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ecu.runtime.clock import ECU_CYCLE_NS
-from tools.replay.frameblock import EXTENDED, FrameBlock
+from vecu.ecu.runtime.clock import ECU_CYCLE_NS
+from vecu.tools.replay.frameblock import EXTENDED, FrameBlock
 
 if TYPE_CHECKING:
     import can

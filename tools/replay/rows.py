@@ -15,8 +15,8 @@ import math
 import can
 import numpy as np
 
-from ecu.runtime.clock import ECU_CYCLE_NS
-from tools.run_recorder import SIGMAS
+from vecu.ecu.runtime.clock import ECU_CYCLE_NS
+from vecu.tools.run_recorder import SIGMAS
 
 P = ECU_CYCLE_NS
 

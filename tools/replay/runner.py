@@ -41,20 +41,20 @@ from dataclasses import dataclass, field
 import can
 import numpy as np
 
-from ecu.runtime import slots as rs
-from ecu.runtime.clock import ECU_CYCLE_NS, RateKeeper
-from ecu.runtime.ecu import ObserverEcu
-from ecu.runtime.iomap import I_AX, I_AY, I_WS, I_YAW
-from tools.replay import counters as cnt
-from tools.replay.columns import EST_KEYS, quality_slots
-from tools.replay.consistency import Consistency
-from tools.replay.convert import ForeignConverter, Stream
-from tools.replay.frameblock import Channels, FrameBlock, message_blocks
-from tools.replay.phase import LOOKAHEAD, CyclePhase, phase_of
-from tools.replay.rows import OutputRows
-from tools.replay.sinks import MemorySink
-from tools.replay.timeline import DEFAULT_MAX_GAP_S, DEFAULT_REORDER_S, Timeline
-from tools.run_recorder import ESTIMATES, sigma_slots
+from vecu.ecu.runtime import slots as rs
+from vecu.ecu.runtime.clock import ECU_CYCLE_NS, RateKeeper
+from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.ecu.runtime.iomap import I_AX, I_AY, I_WS, I_YAW
+from vecu.tools.replay import counters as cnt
+from vecu.tools.replay.columns import EST_KEYS, quality_slots
+from vecu.tools.replay.consistency import Consistency
+from vecu.tools.replay.convert import ForeignConverter, Stream
+from vecu.tools.replay.frameblock import Channels, FrameBlock, message_blocks
+from vecu.tools.replay.phase import LOOKAHEAD, CyclePhase, phase_of
+from vecu.tools.replay.rows import OutputRows
+from vecu.tools.replay.sinks import MemorySink
+from vecu.tools.replay.timeline import DEFAULT_MAX_GAP_S, DEFAULT_REORDER_S, Timeline
+from vecu.tools.run_recorder import ESTIMATES, sigma_slots
 
 P = ECU_CYCLE_NS
 
@@ -165,7 +165,7 @@ class Replayer(OutputRows):
                 frames = frames.messages()
             tl, ids, t0 = self._run_frames(frames, streams)
         else:
-            from tools.replay.batch import BatchLoop
+            from vecu.tools.replay.batch import BatchLoop
 
             if hasattr(frames, "blocks"):
                 channels, blocks = frames.channels, frames.blocks()

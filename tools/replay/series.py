@@ -17,10 +17,10 @@ from dataclasses import dataclass, field
 import can
 import numpy as np
 
-from ecu.com.codec import Codec
-from ecu.runtime.clock import ECU_CYCLE_NS
-from tools.replay.convert import ForeignConverter, Stream
-from tools.replay.timeline import Timeline
+from vecu.ecu.com.codec import Codec
+from vecu.ecu.runtime.clock import ECU_CYCLE_NS
+from vecu.tools.replay.convert import ForeignConverter, Stream
+from vecu.tools.replay.timeline import Timeline
 
 P = ECU_CYCLE_NS
 

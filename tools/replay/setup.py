@@ -13,10 +13,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from tools.errors import UserError
-from tools.replay.dbcload import broken_messages, load_foreign_dbc
-from tools.replay.mapping import Mapping, load_mapping
-from tools.replay.units import scale_as_unit, to_si
+from vecu.tools.errors import UserError
+from vecu.tools.replay.dbcload import broken_messages, load_foreign_dbc
+from vecu.tools.replay.mapping import Mapping, load_mapping
+from vecu.tools.replay.units import scale_as_unit, to_si
 
 BROKEN_LISTED = 8
 

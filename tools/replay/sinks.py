@@ -16,9 +16,9 @@ from typing import TextIO
 
 import numpy as np
 
-from tools.replay.columns import EST_KEYS, header
-from tools.replay.numtext import conversions, write_rows
-from tools.run_recorder import SIGMAS
+from vecu.tools.replay.columns import EST_KEYS, header
+from vecu.tools.replay.numtext import conversions, write_rows
+from vecu.tools.run_recorder import SIGMAS
 
 
 class MemorySink:

@@ -18,7 +18,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from tools.replay import units
+from vecu.tools.replay import units
 
 WHEEL = {"ws_fl": ("FL", "LF", "FRONT_LEFT", "FRONTLEFT", "VL"),
          "ws_fr": ("FR", "RF", "FRONT_RIGHT", "FRONTRIGHT", "VR"),

@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from common.jit import kernel
+from vecu.common.jit import kernel
 
 (S_OPEN, S_NEWEST, S_BROKEN, S_STILL, S_STILL_TS, S_NSEG, S_LIMIT, S_BACKWARD, S_GAPS,
  S_NONFINITE, S_REORDERED, S_READ) = range(12)  # fmt: skip

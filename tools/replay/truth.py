@@ -22,9 +22,9 @@ import math
 
 import numpy as np
 
-import dbc
-from ecu.com.codec import Codec
-from tools.run_recorder import ALIGN_CYCLES, ESTIMATES, SCORED_TRUTH
+from vecu import dbc
+from vecu.ecu.com.codec import Codec
+from vecu.tools.run_recorder import ALIGN_CYCLES, ESTIMATES, SCORED_TRUTH
 
 # truth key -> (truth message, signal): the truth DBC mirrors the estimates' (EST_* -> TRUTH_*)
 TRUTH_SIGNALS = {
@@ -37,7 +37,7 @@ class TruthScore:
     """Held truth and replayed estimates, scored as they come; ``metrics()`` at the end."""
 
     def __init__(self, est_keys: tuple[str, ...]) -> None:
-        from tools.report.score import Scorer
+        from vecu.tools.report.score import Scorer
 
         self.codec = Codec.from_dbc([dbc.path(dbc.TRUTH)], require_cycle_time=False)
         c = self.codec

@@ -20,7 +20,7 @@ import io
 import tempfile
 from pathlib import Path
 
-import dbc
+from vecu import dbc
 
 SECONDS = 0.3  # [s] of synthetic log: 30 cycles
 INPUT_IDS = (0x0A0, 0x0A1, 0x0B0, 0x0C0)  # the ECU's inputs, 100 Hz each
@@ -54,7 +54,7 @@ def write_log(path: Path) -> None:
 
 
 def _replay(argv: list[str]) -> None:
-    from tools.commands import replay
+    from vecu.tools.commands import replay
 
     p = argparse.ArgumentParser()
     replay.add_arguments(p)

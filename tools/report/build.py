@@ -25,20 +25,20 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from plant import scenarios
-from tools.embedded import observer_params_for
-from tools.errors import UserError
-from tools.outdir import OutputDir
-from tools.progress import KERNELS_CODEC, KERNELS_OPEN_LOOP, Progress, compile_notice
-from tools.report import replaypage
-from tools.report.figures import Traces, make_figures
-from tools.report.openloop import OpenLoop
-from tools.report.page import observer_name, table_rows, write_html, write_markdown
-from tools.report.replaydata import is_replay_folder, load_replay
-from tools.report.replayfigs import make_figures as replay_figures
-from tools.report.replayfigs import quality_shares
-from tools.report.rundata import check_run_folder, stream_run
-from tools.report.score import Scorer
+from vecu.plant import scenarios
+from vecu.tools.embedded import observer_params_for
+from vecu.tools.errors import UserError
+from vecu.tools.outdir import OutputDir
+from vecu.tools.progress import KERNELS_CODEC, KERNELS_OPEN_LOOP, Progress, compile_notice
+from vecu.tools.report import replaypage
+from vecu.tools.report.figures import Traces, make_figures
+from vecu.tools.report.openloop import OpenLoop
+from vecu.tools.report.page import observer_name, table_rows, write_html, write_markdown
+from vecu.tools.report.replaydata import is_replay_folder, load_replay
+from vecu.tools.report.replayfigs import make_figures as replay_figures
+from vecu.tools.report.replayfigs import quality_shares
+from vecu.tools.report.rundata import check_run_folder, stream_run
+from vecu.tools.report.score import Scorer
 
 
 @dataclass

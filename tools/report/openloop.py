@@ -23,10 +23,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ecu import observer
-from ecu.observer import slots as S
-from ecu.observer.params import P_INTEGRATOR
-from tools.report.rundata import KEYS, WHEELS, RunData
+from vecu.ecu import observer
+from vecu.ecu.observer import slots as S
+from vecu.ecu.observer.params import P_INTEGRATOR
+from vecu.tools.report.rundata import KEYS, WHEELS, RunData
 
 RK4 = 1.0
 SUBSTEPS = 10

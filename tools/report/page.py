@@ -14,7 +14,7 @@ import base64
 import html
 from pathlib import Path
 
-from tools.metrics import PAPER_TARGETS
+from vecu.tools.metrics import PAPER_TARGETS
 
 # metric key -> (label, unit)
 ROWS: dict[str, tuple[str, str]] = {

@@ -30,16 +30,16 @@ from pathlib import Path
 
 import numpy as np
 
-import dbc
-from ecu.com.codec import load_database
-from plant.contract.dbcfile import attribute
-from tools.errors import UserError
-from tools.fileio import read_text
-from tools.inspect.logio import line_count, read_log
-from tools.replay.columns import UNITS_NAME
-from tools.report import envelope
-from tools.report.envelope import Envelope
-from tools.report.table import csv_blocks, csv_rows, whole_column
+from vecu import dbc
+from vecu.ecu.com.codec import load_database
+from vecu.plant.contract.dbcfile import attribute
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import read_text
+from vecu.tools.inspect.logio import line_count, read_log
+from vecu.tools.replay.columns import UNITS_NAME
+from vecu.tools.report import envelope
+from vecu.tools.report.envelope import Envelope
+from vecu.tools.report.table import csv_blocks, csv_rows, whole_column
 
 # input signals shown, by message of our input DBC (the frames the replay fed to the ECU)
 INPUT_SIGNALS: dict[str, tuple[str, ...]] = {
@@ -115,8 +115,8 @@ def _units(path: Path, head: list[str], ref_units: dict) -> dict[str, str]:
             return {k: str(v.get("unit", "")) for k, v in cols.items() if isinstance(v, dict)}
         except (json.JSONDecodeError, AttributeError):
             pass  # a broken sidecar: the units below, as the replay writes them
-    from tools.replay.columns import units_doc
-    from tools.replay.runner import EST_KEYS
+    from vecu.tools.replay.columns import units_doc
+    from vecu.tools.replay.runner import EST_KEYS
 
     db = load_database([dbc.path(dbc.OUTPUTS)])
     cols = units_doc(EST_KEYS, ref_units, db)["columns"]

@@ -25,7 +25,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import ListedColormap
 
-from tools.report.replaydata import ReplayData
+from vecu.tools.report.replaydata import ReplayData
 
 DEG = 180.0 / math.pi
 WHEELS = ("FL", "FR", "RL", "RR")

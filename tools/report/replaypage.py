@@ -14,8 +14,8 @@ import base64
 import html
 from pathlib import Path
 
-from tools.report.page import ROWS, fmt
-from tools.report.replaydata import ReplayData
+from vecu.tools.report.page import ROWS, fmt
+from vecu.tools.report.replaydata import ReplayData
 
 NO_TRUTH = (
     "No truth comparison: a replay folder holds no ground truth (another car's log has none). "

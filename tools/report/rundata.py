@@ -33,15 +33,15 @@ from pathlib import Path
 
 import numpy as np
 
-import dbc
-from ecu.com.codec import Codec
-from tools.embedded import ALIGN_CYCLES, ESTIMATES
-from tools.errors import UserError
-from tools.fileio import read_text
-from tools.inspect.logio import line_count, read_log
-from tools.replay.cycles import continuous_cycles
-from tools.report import table
-from tools.report.table import MAX_CELL, csv_blocks, csv_rows, read_table, whole_column
+from vecu import dbc
+from vecu.ecu.com.codec import Codec
+from vecu.tools.embedded import ALIGN_CYCLES, ESTIMATES
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import read_text
+from vecu.tools.inspect.logio import line_count, read_log
+from vecu.tools.replay.cycles import continuous_cycles
+from vecu.tools.report import table
+from vecu.tools.report.table import MAX_CELL, csv_blocks, csv_rows, read_table, whole_column
 
 __all__ = ["MAX_CELL", "RunData", "csv_rows", "read_table", "stream_run", "whole_column"]
 

@@ -17,8 +17,8 @@ import math
 
 import numpy as np
 
-from tools.embedded import SCORED_TRUTH
-from tools.metrics import FORCE_FLOOR, WHEELS, paper_metrics
+from vecu.tools.embedded import SCORED_TRUTH
+from vecu.tools.metrics import FORCE_FLOOR, WHEELS, paper_metrics
 
 _MAX_ERR = (  # key, scale, metric
     ("vx", 1.0, "vx_max_abs_err"),

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import can
 
-import dbc
-from ecu.com.codec import Codec
+from vecu import dbc
+from vecu.ecu.com.codec import Codec
 
 HERE = Path(__file__).resolve().parent
 
@@ -77,7 +77,7 @@ def main() -> int:
     for m in frames():
         writer.on_message_received(m)
     writer.stop()
-    from tools.cli import main as vecu
+    from vecu.tools.cli import main as vecu
 
     with (HERE / "expected_dump.txt").open("w") as f:
         old, sys.stdout = sys.stdout, f

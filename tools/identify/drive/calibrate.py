@@ -17,15 +17,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tools.errors import UserError
-from tools.identify.drive import priors
-from tools.identify.drive.curve import MU_FIRM, PRIOR_SIGMA, UNITS, CurveFit, fit_curve
-from tools.identify.drive.kinematics import StraightFit, fit_straight, prepare
-from tools.identify.drive.lateral import MIN_AY, LateralFit, fit_lateral
-from tools.identify.drive.sheet import Sheet
-from tools.identify.drive.slip import A_LINEAR, A_MIN, AxleRows, SlipFit, axle_rows, fit_slip
-from tools.identify.drive.source import CYCLE_S, DriveTable
-from tools.identify.drive.tilt import TiltFit, fit_tilt
+from vecu.tools.errors import UserError
+from vecu.tools.identify.drive import priors
+from vecu.tools.identify.drive.curve import MU_FIRM, PRIOR_SIGMA, UNITS, CurveFit, fit_curve
+from vecu.tools.identify.drive.kinematics import StraightFit, fit_straight, prepare
+from vecu.tools.identify.drive.lateral import MIN_AY, LateralFit, fit_lateral
+from vecu.tools.identify.drive.sheet import Sheet
+from vecu.tools.identify.drive.slip import A_LINEAR, A_MIN, AxleRows, SlipFit, axle_rows, fit_slip
+from vecu.tools.identify.drive.source import CYCLE_S, DriveTable
+from vecu.tools.identify.drive.tilt import TiltFit, fit_tilt
 
 MIN_SECONDS = 5.0  # [s] of moving rows over all drives
 DEFAULT_ABS_AGE = 0.006  # [s] (tools.identify.section's default)

@@ -35,10 +35,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tools.identify.drive import priors
-from tools.identify.drive.calibrate import Calibration
-from tools.identify.drive.kinematics import prepare, smooth
-from tools.identify.drive.source import DriveTable
+from vecu.tools.identify.drive import priors
+from vecu.tools.identify.drive.calibrate import Calibration
+from vecu.tools.identify.drive.kinematics import prepare, smooth
+from vecu.tools.identify.drive.source import DriveTable
 
 GAIN_TOL = 0.12  # [-] (the plant: 1.03 on vehicle 2, 0.93 on vehicle 1 with the right tracks)
 RADIUS_TOL = 0.03  # [-]

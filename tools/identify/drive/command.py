@@ -16,8 +16,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from tools.errors import UserError
-from tools.fileio import check_output_file, write_text
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import check_output_file, write_text
 
 HELP_TEXT = """\
 Calibration from a drive without truth (a real car):
@@ -90,7 +90,7 @@ def add_arguments(p: argparse.ArgumentParser, src) -> None:
 
 
 def run_template(args: argparse.Namespace) -> int:
-    from tools.identify.drive.sheet import TEMPLATE
+    from vecu.tools.identify.drive.sheet import TEMPLATE
 
     check_output_file(args.out, "-o", new=not args.force)  # never over a file unless --force
     write_text(args.out, TEMPLATE)
@@ -102,7 +102,7 @@ def run_template(args: argparse.Namespace) -> int:
 
 def _base_file(sheet, folder: Path) -> Path:
     """A vehicle file of the sheet alone (for a mapping's m/s wheel speeds: its radius)."""
-    from tools.identify.drive import priors
+    from vecu.tools.identify.drive import priors
 
     text = (
         f'name = "{sheet.name}"\n[vehicle]\nmass = {sheet.mass}\nizz = '
@@ -121,8 +121,8 @@ def _base_file(sheet, folder: Path) -> Path:
 def _read_drives(args: argparse.Namespace, sheet) -> tuple[list, list[str]]:
     """The drives' tables and the warnings about the other car's DBC and mapping (said by
     the caller once the drives are read and calibrated: a refused one is one sentence)."""
-    from tools.identify.drive.source import read_foreign_log, read_own_log
-    from tools.inspect.logio import check_readable
+    from vecu.tools.identify.drive.source import read_foreign_log, read_own_log
+    from vecu.tools.inspect.logio import check_readable
 
     for p in args.drive:
         check_readable(p)
@@ -133,7 +133,7 @@ def _read_drives(args: argparse.Namespace, sheet) -> tuple[list, list[str]]:
                 "bus has none: remove it, or give --dbc and --mapping"
             )
         return [read_own_log(p, args.duration).cut(args.duration) for p in args.drive], []
-    from tools.replay.setup import load_foreign
+    from vecu.tools.replay.setup import load_foreign
 
     with tempfile.TemporaryDirectory() as tmp:
         foreign = load_foreign(args.mapping, args.dbc, str(_base_file(sheet, Path(tmp))))
@@ -142,7 +142,7 @@ def _read_drives(args: argparse.Namespace, sheet) -> tuple[list, list[str]]:
 
 
 def run_drive(args: argparse.Namespace) -> int:
-    from tools.tirefit import require_scipy
+    from vecu.tools.tirefit import require_scipy
 
     require_scipy()
     if args.sheet is None:
@@ -152,11 +152,11 @@ def run_drive(args: argparse.Namespace) -> int:
         )
     if (args.dbc is None) != (args.mapping is None):
         raise UserError("--dbc and --mapping go together (another car's log)")
-    from tools.identify.drive.calibrate import calibrate
-    from tools.identify.drive.checks import mismatches
-    from tools.identify.drive.output import summary_lines, to_json, vehicle_text
-    from tools.identify.drive.sheet import load_sheet
-    from tools.identify.write import check_targets, json_path
+    from vecu.tools.identify.drive.calibrate import calibrate
+    from vecu.tools.identify.drive.checks import mismatches
+    from vecu.tools.identify.drive.output import summary_lines, to_json, vehicle_text
+    from vecu.tools.identify.drive.sheet import load_sheet
+    from vecu.tools.identify.write import check_targets, json_path
 
     sheet = load_sheet(args.sheet)
     check_targets(args.out, args.sheet, args.force)

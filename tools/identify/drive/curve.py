@@ -35,9 +35,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tools.identify.drive import priors
-from tools.identify.drive.slip import AxleRows
-from tools.identify.tire import BOUNDS, mf
+from vecu.tools.identify.drive import priors
+from vecu.tools.identify.drive.slip import AxleRows
+from vecu.tools.identify.tire import BOUNDS, mf
 
 KEYS = ("peak_x", "shape_x", "curvature_x", "stiffness_x")
 UNITS = {"peak_x": "[-]", "shape_x": "[-]", "curvature_x": "[-]", "stiffness_x": "[1/unit slip]"}
@@ -75,7 +75,7 @@ def samples(rows: AxleRows, balance: float) -> tuple[np.ndarray, np.ndarray, np.
 
 def fit_curve(rows: AxleRows, balance: float, nominal_load: float) -> CurveFit:
     """The MAP fit of the KEYS (module docstring)."""
-    from tools.tirefit import require_scipy
+    from vecu.tools.tirefit import require_scipy
 
     kappa, mu, fz = samples(rows, balance)
     firm = np.abs(mu) > MU_FIRM

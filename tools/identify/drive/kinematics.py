@@ -32,9 +32,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tools.identify.drive.sheet import Sheet
-from tools.identify.drive.source import CYCLE_S, DriveTable
-from tools.identify.table import held
+from vecu.tools.identify.drive.sheet import Sheet
+from vecu.tools.identify.drive.source import CYCLE_S, DriveTable
+from vecu.tools.identify.table import held
 
 V_MIN = 3.0  # [m/s]
 SWA_STRAIGHT = 0.03  # [rad] steering-wheel angle

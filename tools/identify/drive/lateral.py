@@ -32,10 +32,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tools.identify.drive import priors
-from tools.identify.drive.kinematics import V_MIN, Prepared
-from tools.identify.drive.sheet import Sheet
-from tools.identify.drive.source import CYCLE_S
+from vecu.tools.identify.drive import priors
+from vecu.tools.identify.drive.kinematics import V_MIN, Prepared
+from vecu.tools.identify.drive.sheet import Sheet
+from vecu.tools.identify.drive.source import CYCLE_S
 
 H = 0.002  # [s] Euler step
 K_RANGE = (4.0, 60.0)  # [1/rad] search interval of K_y

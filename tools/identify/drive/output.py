@@ -16,15 +16,15 @@ import tomllib
 
 import numpy as np
 
-from common.errors import ConfigError
-from common.tomlread import read_toml
-from ecu.observer.ekf_params import LEARNING, NOISE, TIRE_KEYS, WHEELS
-from ecu.observer.params import params_from_dict
-from tools.errors import UserError
-from tools.identify.drive import priors
-from tools.identify.drive.calibrate import Calibration, Param
-from tools.identify.drive.checks import Mismatch
-from tools.identify.tomlout import _value, format_section
+from vecu.common.errors import ConfigError
+from vecu.common.tomlread import read_toml
+from vecu.ecu.observer.ekf_params import LEARNING, NOISE, TIRE_KEYS, WHEELS
+from vecu.ecu.observer.params import params_from_dict
+from vecu.tools.errors import UserError
+from vecu.tools.identify.drive import priors
+from vecu.tools.identify.drive.calibrate import Calibration, Param
+from vecu.tools.identify.drive.checks import Mismatch
+from vecu.tools.identify.tomlout import _value, format_section
 
 # Burckhardt dry asphalt (Burckhardt & Reimpell 1993) for the paper and extended modes
 BURCKHARDT_DRY = (1.2801, 23.99, 0.52)

@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tools.identify.drive.sheet import WHEEL_MASS_PRIOR, G, Sheet
+from vecu.tools.identify.drive.sheet import WHEEL_MASS_PRIOR, G, Sheet
 
 ROLL_SHARE_FRONT = 0.55  # [-]
 ROLL_CENTRE = 0.15  # [m]

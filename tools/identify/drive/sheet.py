@@ -36,9 +36,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from common.tomlread import read_toml
-from tools.errors import UserError
-from tools.fileio import read_text
+from vecu.common.tomlread import read_toml
+from vecu.tools.errors import UserError
+from vecu.tools.fileio import read_text
 
 G = 9.81  # [m/s^2] the ECU's default gravity (ecu.observer.params)
 AXLE_SUM_TOL = 0.02  # [-] axle masses against the mass

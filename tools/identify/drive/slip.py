@@ -30,12 +30,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tools.identify.drive.kinematics import Prepared
-from tools.identify.drive.priors import static_loads
-from tools.identify.drive.sheet import G, Sheet
-from tools.identify.drive.source import CYCLE_S
-from tools.identify.drive.tilt import TiltFit
-from tools.identify.filters import filtered
+from vecu.tools.identify.drive.kinematics import Prepared
+from vecu.tools.identify.drive.priors import static_loads
+from vecu.tools.identify.drive.sheet import G, Sheet
+from vecu.tools.identify.drive.source import CYCLE_S
+from vecu.tools.identify.drive.tilt import TiltFit
+from vecu.tools.identify.filters import filtered
 
 A_MIN = 0.8  # [m/s^2]
 # [m/s^2] |a| below which the slip fits take a row: a passenger tire's force is within ~3 %

@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tools.errors import UserError
+from vecu.tools.errors import UserError
 
 CYCLE_S = 0.01  # [s]
 MAX_SEGMENTS = 1000  # a drive log split into more is refused (a break every 0.6 s of 10 min)
@@ -88,8 +88,8 @@ class DriveTable:
 
 def input_ids() -> set[int]:
     """Frame IDs of our input contract (``dbc/vecu_inputs.dbc``): all a drive may use."""
-    import dbc
-    from ecu.com.codec import Codec
+    from vecu import dbc
+    from vecu.ecu.com.codec import Codec
 
     codec = Codec.from_dbc([dbc.path(dbc.INPUTS)])
     return {int(i) for i in codec.frame_id}
@@ -98,9 +98,9 @@ def input_ids() -> set[int]:
 def read_own_log(path: str | Path, duration: float | None = None) -> DriveTable:
     """The first ``duration`` seconds (at most ``MAX_LOG_S``) of a drive from a log of our
     bus; truth frames are not decoded (module docstring)."""
-    from tools.identify.table import M_AX, M_AY, M_SWA, M_WS, M_YAW_RATE, N_MEAS, CycleDecoder
-    from tools.inspect.logio import read_log
-    from tools.replay.cycles import RowBlocks, continuous_cycles
+    from vecu.tools.identify.table import M_AX, M_AY, M_SWA, M_WS, M_YAW_RATE, N_MEAS, CycleDecoder
+    from vecu.tools.inspect.logio import read_log
+    from vecu.tools.replay.cycles import RowBlocks, continuous_cycles
 
     path = Path(path)
     limit_s = _limit(duration)
@@ -149,11 +149,11 @@ def read_foreign_log(
     """The first ``duration`` seconds of recording (at most ``MAX_LOG_S``) of a drive from
     another car's log through ``foreign`` (``tools.replay.setup.Foreign``: its DBC and
     mapping); ``reference`` names a speed reference of the mapping or None."""
-    import dbc as ours
-    from ecu.com.codec import Codec
-    from ecu.runtime.iomap import REQUIRED_INPUTS
-    from tools.inspect.logio import read_log
-    from tools.replay.series import input_series
+    from vecu import dbc as ours
+    from vecu.ecu.com.codec import Codec
+    from vecu.ecu.runtime.iomap import REQUIRED_INPUTS
+    from vecu.tools.inspect.logio import read_log
+    from vecu.tools.replay.series import input_series
 
     path = Path(path)
     m = foreign.mapping
@@ -203,7 +203,7 @@ def read_foreign_log(
 
 def _limit(duration: float | None) -> float:
     """[s] of a drive read: ``duration``, at most ``MAX_LOG_S`` (as ``identify --log``)."""
-    from tools.identify.logsource import MAX_LOG_S
+    from vecu.tools.identify.logsource import MAX_LOG_S
 
     return MAX_LOG_S if duration is None else min(float(duration), MAX_LOG_S)
 
@@ -211,7 +211,7 @@ def _limit(duration: float | None) -> float:
 def _said_cut(path: Path, duration: float | None, where: str) -> None:
     """The warning that a drive log is read only up to ``where`` (unless ``--duration``
     asked for less)."""
-    from tools.identify.logsource import MAX_LOG_S
+    from vecu.tools.identify.logsource import MAX_LOG_S
 
     if duration is None or duration > MAX_LOG_S:
         log.warning("the log %s is longer than %g s: the drive calibration reads its first %g s "
@@ -234,7 +234,7 @@ class Bounded:
     segments is a ``UserError`` (not a drive: a break every few cycles)."""
 
     def __init__(self, frames: Iterable, limit_s: float, label: str) -> None:
-        from tools.replay.timeline import Timeline
+        from vecu.tools.replay.timeline import Timeline
 
         self.frames, self.limit_s, self.label = frames, limit_s, label
         self.timeline = Timeline(label=label)

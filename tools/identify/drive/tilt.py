@@ -40,10 +40,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tools.identify.drive.kinematics import Prepared
-from tools.identify.drive.sheet import G
-from tools.identify.drive.source import CYCLE_S
-from tools.identify.filters import filtered
+from vecu.tools.identify.drive.kinematics import Prepared
+from vecu.tools.identify.drive.sheet import G
+from vecu.tools.identify.drive.source import CYCLE_S
+from vecu.tools.identify.filters import filtered
 
 AGE_GRID = np.arange(0.0, 0.0301, 0.002)  # [s]
 W_GRID = np.arange(4.0, 30.01, 2.0)  # [rad/s]
