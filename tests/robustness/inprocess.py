@@ -16,7 +16,7 @@ import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from robust_helpers import NOTICE
+from robust_helpers import WATCH
 
 from vecu.tools.cli import main
 
@@ -132,7 +132,7 @@ def call(argv: list[str], cwd: Path, timeout: float = CALL_TIMEOUT_S) -> Outcome
         s.flush()
     box.out = out.buffer.getvalue().decode("utf-8", "replace")
     box.err = err.buffer.getvalue().decode("utf-8", "replace")
-    lines = [ln for ln in box.err.splitlines() if ln.strip() and NOTICE not in ln]
+    lines = [ln for ln in box.err.splitlines() if ln.strip() and not any(w in ln for w in WATCH)]
     shown_lines = [f"{w.category.__name__}: {w.message} ({w.filename}:{w.lineno})" for w in shown]
     box.lines = lines + records.lines + shown_lines
     box.foreign = shown_lines + records.foreign

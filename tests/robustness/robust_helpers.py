@@ -29,13 +29,16 @@ class Call:
 
 
 NOTICE = ": compiling the numerical kernels"
+# the compile watch's lines (tools.compilewatch): alive every 10 s, and the compile's end
+WATCH = (NOTICE, ": still compiling (", ": compiled in ")
 
 
 def one_sentence(err: str, *needles: str) -> str:
     """The single line of ``err`` (no traceback), holding every needle."""
     assert "Traceback" not in err, err
-    # the compile notice of a cold numba cache (tools.progress) is information, not the error
-    lines = [ln for ln in err.strip().splitlines() if NOTICE not in ln]
+    # the compile notice of a cold numba cache (tools.progress) and its watch's lines are
+    # information, not the error
+    lines = [ln for ln in err.strip().splitlines() if not any(w in ln for w in WATCH)]
     assert len(lines) == 1, err
     for n in needles:
         assert n in lines[0], (n, lines[0])

@@ -67,7 +67,7 @@ from hypothesis import strategies as st
 sys.path.insert(0, os.path.dirname(__file__))
 import propcases as pc
 from inprocess import AS_HEADROOM, CALL_TIMEOUT_S, Outcome, WorkReached, call
-from robust_helpers import NOTICE
+from robust_helpers import WATCH
 
 with warnings.catch_warnings():  # imported by hypothesis's report of a failure: libcst
     warnings.simplefilter("ignore", DeprecationWarning)  # warns (an internal error then)
@@ -326,7 +326,7 @@ def test_a_real_process_starts_and_ends_under_2_gb(case, tmp_path):
     )  # fmt: skip
     assert res.returncode in codes, res.stderr[-2000:]
     assert "Traceback" not in res.stderr, res.stderr[-2000:]
-    lines = [ln for ln in res.stderr.splitlines() if ln.strip() and NOTICE not in ln]
+    lines = [ln for ln in res.stderr.splitlines() if ln.strip() and not any(w in ln for w in WATCH)]
     assert res.returncode != 2 or len(lines) == 1, lines
     assert (tmp_path / "bin.toml").read_bytes() == b"\x89PNG\x00\x9c\xff"
     assert resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024 < AS_HEADROOM
