@@ -23,7 +23,7 @@ from vecu.tools.identify.drive.curve import MU_FIRM, PRIOR_SIGMA, UNITS, CurveFi
 from vecu.tools.identify.drive.kinematics import StraightFit, fit_straight, prepare
 from vecu.tools.identify.drive.lateral import MIN_AY, LateralFit, fit_lateral
 from vecu.tools.identify.drive.sheet import Sheet
-from vecu.tools.identify.drive.slip import A_LINEAR, A_MIN, AxleRows, SlipFit, axle_rows, fit_slip
+from vecu.tools.identify.drive.slip import A_LINEAR, A_MIN, SlipFit, axle_rows, fit_slip
 from vecu.tools.identify.drive.source import CYCLE_S, DriveTable
 from vecu.tools.identify.drive.tilt import TiltFit, fit_tilt
 
@@ -49,7 +49,6 @@ class Calibration:
     lateral: LateralFit
     tilt: TiltFit
     slip: SlipFit
-    rows: AxleRows  # the straight braking and drive rows the slip and curve fits read
     curve: CurveFit
     seconds: float  # [s] moving rows
     lacks: list[str] = field(default_factory=list)
@@ -73,7 +72,7 @@ def calibrate(drives: Sequence[DriveTable], sheet: Sheet) -> Calibration:
     balance = slip.balance.value if slip.balance.value is not None else PRIOR_BALANCE
     curve = fit_curve(rows, balance, float(priors.static_loads(sheet).mean()))
     cal = Calibration(
-        sheet, {}, st, lat, tilt, slip, rows, curve, seconds, drives=[d.name for d in drives]
+        sheet, {}, st, lat, tilt, slip, curve, seconds, drives=[d.name for d in drives]
     )
     _sheet_params(cal)
     _drive_params(cal)

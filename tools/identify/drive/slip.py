@@ -123,7 +123,7 @@ def axle_rows(preps: Sequence[Prepared], sheet: Sheet, tilt: TiltFit) -> AxleRow
     f0, r0 = st[0] + st[1], st[2] + st[3]
     mh_l = sheet.mass * sheet.cg_height / sheet.wheelbase
     age = tilt.abs_age if tilt.abs_age is not None else 0.0
-    keys = ("kf", "kr", "fzf", "fzr", "bf", "dk", "dfz", "df", "dec", "acc")
+    keys = ("kf", "kr", "fzf", "fzr", "ba", "dk", "dfz", "da", "dec", "acc")
     parts: dict[str, list[np.ndarray]] = {k: [] for k in keys}
     for p in preps:
         a = kinematic_ax(p, tilt)
@@ -142,7 +142,7 @@ def axle_rows(preps: Sequence[Prepared], sheet: Sheet, tilt: TiltFit) -> AxleRow
                 kappa, fz = vf / np.where(vr > 0, vr, np.nan) - 1.0, fzf
             parts["dk"].append(kappa[drive])
             parts["dfz"].append(fz[drive])
-            parts["df"].append(a[drive])
+            parts["da"].append(a[drive])
         for i0, i1 in _events(straight & (a < -A_MIN)):
             s0, s1 = max(i0 - PAD, 0), min(i1 + PAD, a.size - 1)
             if not (p.ok[s0] and p.ok[s1]):
@@ -156,12 +156,12 @@ def axle_rows(preps: Sequence[Prepared], sheet: Sheet, tilt: TiltFit) -> AxleRow
             parts["kr"].append(vr[sl] / ref - 1.0)
             parts["fzf"].append(fzf[sl])
             parts["fzr"].append(fzr[sl])
-            parts["bf"].append(a[sl])
+            parts["ba"].append(a[sl])
     cat = {k: np.concatenate(v) if v else np.zeros(0) for k, v in parts.items()}
     d, acc = cat["dec"], cat["acc"]
     return AxleRows(
         brake_kf=cat["kf"], brake_kr=cat["kr"], brake_fzf=cat["fzf"], brake_fzr=cat["fzr"],
-        brake_a=cat["bf"], drive_kappa=cat["dk"], drive_fz=cat["dfz"], drive_a=cat["df"],
+        brake_a=cat["ba"], drive_kappa=cat["dk"], drive_fz=cat["dfz"], drive_a=cat["da"],
         mass=sheet.mass,
         max_decel=float(np.percentile(d, 95)) if d.size else 0.0,
         max_accel=float(np.percentile(acc, 95)) if acc.size else 0.0,
