@@ -65,6 +65,7 @@ from vecu.ecu.observer import slots as ob
 from vecu.ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_KS_ROLL_GRAD
 from vecu.ecu.observer.params import P_EF, P_ER, P_G, P_RR
 from vecu.ecu.runtime.aysteady import ay_steady
+from vecu.ecu.runtime.gyrovote import VOTE_FLOOR, VOTE_REL, outvoted
 from vecu.ecu.runtime.integrity_slots import (
     I_AX_OPPOSITE,
     I_AX_SUB,
@@ -86,7 +87,8 @@ from vecu.ecu.runtime.integrity_slots import (
     I_X_PRIMED,
     I_X_V_PREV,
 )
-from vecu.ecu.runtime.residual import DT, judge, rate
+from vecu.ecu.runtime.pending import PEND_AX, PEND_AY, PEND_GYRO, PENDING_SHARE, mark
+from vecu.ecu.runtime.residual import DT, judge, rate, share
 from vecu.ecu.runtime.slots import (
     C_CYCLES,
     C_GYRO_SCALE,
@@ -95,6 +97,7 @@ from vecu.ecu.runtime.slots import (
     C_GYRO_SPIKES,
     C_HELD,
     C_INCONSISTENT,
+    C_PENDING,
     C_XFLAGS,
     G_AX_LIMIT,
     G_AY_LIMIT,
@@ -168,39 +171,11 @@ AX_OPPOSITE_CYCLES = 10  # [cycles]
 EVIDENCE_AX = 1.0  # [m/s^2] |dv/dt| that shows the same for ax: a speed change
 AX_WHEELS_CLEAR = 0.3  # [m/s^2] ax - dv/dt less the learnt offset that clears an ax the
 # wheels' consistency named (its own limit's half, 0.75-1 m/s^2, let a 1 m/s^2 offset back in)
-# The gyro outvoted (``_outvoted``): the gyro and the wheels' yaw rate r_w apart by more than a
-# limit, ay against r_g v as far, and ay agreeing with r_w v within this share of that gap: the
-# gyro is out, not ay. Judged in steady turning with its own limit VOTE_FLOOR + VOTE_REL |r_w|
-# (no slip allowance: two witnesses agree; not while ay is out or held), and with
-# G_GYRO_LIMIT when ay's own check trips (measured: a gyro offset of 5 deg/s in a braking turn,
-# vehicle 1, was named ACCEL_FAULT after 1.2 s, the gyro after 3.1 s, its yaw angle 15 deg off
-# sent VALID meanwhile). The limit: on every shipped scenario x vehicles 1, 2 x realistic and
-# offsets presets, the vote fired on no fault-free cycle down to 0.02 + 0.03 |r_w|, on 7 at
-# 0.015 + 0.04 |r_w|; but a calibration that does not fit the car (the two-track plant, whose
-# IMU reads no roll gravity and whose track differs, driven with the multi-body car's file)
-# makes ay and the wheels both off the gyro in proportion to r, and at 0.05 |r_w| the gyro
-# was named in a braking turn and a calibration drive: VOTE_REL leaves disagreements in
-# proportion to r below 15 % to the speed-scale check. A 5 deg/s offset is out after
-# 0.4-0.55 s in a steady turn
-VOTE_SHARE = 0.5  # [-]
-VOTE_FLOOR = 0.02  # [rad/s]
-VOTE_REL = 0.15  # [-]
 LIMIT_HANDLING = 0.8  # [g] |r v| or |dv/dt| beyond: the accelerometers' checks hold (measured:
 # sine with dwell, vehicle 2, Monte Carlo cars: at |r v| 0.9 g the inside front wheel spun up
 # 11 % in 0.1 s, the wheels' dv/dt read +4.7 m/s^2 and ax, then ay, were flagged on 6 of 24 runs)
 DVDT_MAX = 12.0  # [m/s^2] a per-cycle change of the median speed beyond: a step, not taken
 DVDT_TAU = 0.1  # [s] low-pass of dv/dt (the ax substitute: ABS ripple differentiated)
-
-
-@kernel
-def _outvoted(x, g: int, v: float, lim: float) -> bool:
-    """Two out of three: the gyro and the wheels' yaw rate r_w apart by more than ``lim``
-    [rad/s], ay against the gyro as far, and ay agreeing with r_w within VOTE_SHARE of that
-    (low-passed residuals: r_g - r_w, and ay / tilt - r_g v over v; ``v`` [m/s] > 0)."""
-    a_w = 0.5 * (x[g + I_GF] + x[g + I_GR])  # r_g - r_w
-    b_v = x[g + I_AYR] / v  # ay / (tilt v) - r_g
-    c_w = b_v + a_w  # ay / (tilt v) - r_w: ay against the wheels
-    return abs(a_w) > lim and abs(b_v) > lim and abs(c_w) < VOTE_SHARE * abs(a_w)
 
 
 @kernel
@@ -286,12 +261,16 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         wheels_agree = not judge(x, g + I_GFR, r_f - r_r, a, lim_g, False, True)
         same_way = x[g + I_GF] * x[g + I_GR] > 0.0
         gyro_bad = (bf and br and same_way and wheels_agree) if not was else (bf or br)
+        if not gyro_bad and same_way and wheels_agree:  # both axles on the way (``pending``)
+            near = min(share(x, g + I_GF, lim_g), share(x, g + I_GR, lim_g))
+            if near > PENDING_SHARE:
+                c[C_PENDING] |= PEND_GYRO
         ay_witness = not flags_prev & XF_AY and not c[C_HELD] & HELD_AY  # (ay out: no vote)
         steady = drdt < EVIDENCE_DRDT and v > 5.0
         if not gyro_bad and wheels_agree and same_way and steady and ay_witness:
             # outvoted: ay (last cycle's residual) agrees with the wheels, both against it
             lim_v = VOTE_FLOOR + VOTE_REL * abs(r_f + r_r) * 0.5
-            gyro_bad = _outvoted(x, g, v, lim_v)
+            gyro_bad = outvoted(x, g, v, lim_v)
     if frozen_gyro(x, x[g + I_RAW], 0.5 * (r_f + r_r), judged):
         gyro_bad = True  # its reading froze while the wheels' yaw rate moved (``steps``)
     if c[C_GYRO_SCALE] > 0:
@@ -336,10 +315,12 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
             # (a gyro out since this cycle: ay's residual restarts from the wheels' yaw rate)
             seed_residual(x, g + I_AYR, u[ob.AY] / tilt - rv)
         ay_bad = judge(x, g + I_AYR, u[ob.AY] / tilt - rv, a, lim_ay, ay_bad, steady_turn)
+        if not ay_bad:
+            mark(c, PEND_AY, x, g + I_AYR, lim_ay)
         newly_ay = ay_bad and not flags_prev & XF_AY
         # ay found off against the gyro: the wheels' yaw rate is the third vote
         voted = newly_ay and judged and not gyro_bad and v > 1.0
-        if voted and _outvoted(x, g, v, cfg[G_GYRO_LIMIT]):
+        if voted and outvoted(x, g, v, cfg[G_GYRO_LIMIT]):
             gyro_bad = True  # the gyro it is: ay agrees with the wheels
             r_ref, flags, out = _take_gyro_out(u, r_f, r_r, flags, out)
             rv = r_ref * v
@@ -352,6 +333,8 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         if seed & SEED_AX:
             seed_residual(x, g + I_AXR, u[ob.AX] - dvdt)
         ax_bad = judge(x, g + I_AXR, u[ob.AX] - dvdt, a, lim_ax, ax_bad, abs(dvdt) > EVIDENCE_AX)
+        if not ax_bad:
+            mark(c, PEND_AX, x, g + I_AXR, lim_ax)
         if x[g + I_AX_WHEELS] != 0.0:  # named by the wheels' consistency (``integrity``): out
             # until a speed change shows ax, less the offset learnt straight, on dv/dt
             ofs_ax = x[g + I_AXR] - x[g + I_GYRO_OFS + 2]

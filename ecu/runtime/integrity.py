@@ -99,6 +99,8 @@ from vecu.ecu.runtime.integrity_slots import (
     I_VREF_SET,
     I_X_PRIMED,
 )
+from vecu.ecu.runtime.pending import PEND_AXLE, PENDING_SHARE
+from vecu.ecu.runtime.pending import clear as clear_pending
 from vecu.ecu.runtime.residual import DT, lowpass, mean_wheel_speed
 from vecu.ecu.runtime.slips import expected_slips
 from vecu.ecu.runtime.slots import (
@@ -108,6 +110,7 @@ from vecu.ecu.runtime.slots import (
     C_INCONSISTENT_CYCLES,
     C_OFFSET_CYCLES,
     C_OFFSET_FLAGS,
+    C_PENDING,
     C_SETTLE_UNTIL,
     C_SPIKE_RUN,
     C_SPIKE_UNTIL,
@@ -187,6 +190,7 @@ def check_wheels(u, x, p, c, cfg) -> None:
     left/right consistency (module docstring); replaces bad samples in u and tells the ekf
     mode which inputs are out of its filter (``ekf_slots.A_OUT``)."""
     g = ob.X_INTEG
+    clear_pending(c)  # the checks below set what is on its way this cycle (``pending``)
     frozen = frozen_wheels(u, x, p, c)  # on the readings as decoded (``frozenwheel``)
     spiked = _spikes(u, x, c, cfg)
     slips = x[g + I_SLIPS : g + I_SLIPS + 4]
@@ -280,6 +284,10 @@ def check_wheels(u, x, p, c, cfg) -> None:
             ):
                 bad = False  # the second hypothesis explains it: ax, not a wheel
                 ax_explains = True
+        if not bad and not flagged and not held:
+            near = max(abs(dl) / cfg[G_CONS_LIMIT], abs(dm) / cfg[G_CONS_MILD])
+            if near > PENDING_SHARE:
+                c[C_PENDING] |= PEND_AXLE << axle  # on its way (``pending``)
         if bad:
             if not flagged:
                 # the wheel further from the other axle's speed (both at the CG) is the bad one

@@ -30,6 +30,12 @@ start VALID and are lowered by these rules (the worst wins):
     a step of ay held (``steps``, this cycle)        VY, SIDESLIP, FY_*, FZ_*     DEGRADED
     a step of ax held                                VX, FX_*, T_*, FZ_*          DEGRADED
     a step of the steering held                      VY, SIDESLIP, FY_*           DEGRADED
+    a check on its way to a verdict (``pending``):
+      the gyro's                                     YAW_RATE, YAW_ANGLE, VY,     DEGRADED
+                                                     SIDESLIP, FY_*
+      ay's                                           VY, SIDESLIP, FY_*, FZ_*     DEGRADED
+      ax's                                           VX, FX_*, T_*, FZ_*          DEGRADED
+      an axle's left/right                           VX, the axle's FX, T         DEGRADED
     an axle out (both its wheels INCONSISTENT)       VX, every FX_*, T_*          DEGRADED
     front/rear axles disagree, which unknown         VX, FX_*, T_*                INVALID
                                                      VY, SIDESLIP                 DEGRADED
@@ -96,12 +102,14 @@ from vecu.ecu.runtime.iomap import (
     QI_YAW,
     QUALITY_ORDER,
 )
+from vecu.ecu.runtime.pending import PEND_AX, PEND_AXLE, PEND_AY, PEND_GYRO
 from vecu.ecu.runtime.slots import (
     C_AXLE_FLAG,
     C_CYCLES,
     C_HELD,
     C_INCONSISTENT,
     C_OFFSET_FLAGS,
+    C_PENDING,
     C_QUALITY_CYCLES,
     C_SCALE_UNSURE,
     C_SETTLE_UNTIL,
@@ -173,6 +181,26 @@ def _longitudinal_degraded(q) -> None:
 
 
 @kernel
+def _pending(c, q) -> None:
+    """Checks on their way to a verdict (``pending``): what rests on the sensor DEGRADED."""
+    pend = c[C_PENDING]
+    if pend & PEND_GYRO:
+        _lower(q, QI_R, Q_DEGRADED)
+        _lower(q, QI_YAW, Q_DEGRADED)
+        _lateral_degraded(q, False)
+    if pend & PEND_AY:
+        _lateral_degraded(q, True)
+    if pend & PEND_AX:
+        _longitudinal_degraded(q)
+    for axle in range(2):
+        if pend & (PEND_AXLE << axle):
+            _lower(q, QI_VX, Q_DEGRADED)
+            for k in (2 * axle, 2 * axle + 1):
+                _lower(q, QI_FX + k, Q_DEGRADED)
+                _lower(q, QI_T + k, Q_DEGRADED)
+
+
+@kernel
 def _cross_checks(io, c, out_val, q, mode: int) -> bool:
     """The cross-checks' rules (module docstring) and their ECU_DIAG signals."""
     xf = c[C_XFLAGS]
@@ -202,6 +230,7 @@ def _cross_checks(io, c, out_val, q, mode: int) -> bool:
         _longitudinal_degraded(q)
     if held & HELD_STEER:
         _lateral_degraded(q, False)
+    _pending(c, q)
     if xf & XF_STEER:
         for i in (QI_VY, QI_BETA):
             _lower(q, i, Q_INVALID)

@@ -51,6 +51,13 @@ def rate(x, i_smooth: int, i_rate: int, value: float) -> float:
 
 
 @kernel
+def share(x, i: int, lim: float) -> float:
+    """How far residual i is towards ``judge``'s verdict: the larger of its slow stage x[i]
+    over ``lim`` and its fast stage x[i + 1] over FAST_FACTOR ``lim`` (beyond 1: judged so)."""
+    return max(abs(x[i]) / lim, abs(x[i + 1]) / (FAST_FACTOR * lim))
+
+
+@kernel
 def judge(x, i: int, value: float, a: float, lim: float, was: bool, evidence: bool) -> bool:
     """One residual, slow (x[i], low-pass factor ``a``) and fast (x[i + 1], FAST_TAU,
     FAST_FACTOR x the limit): True when it is beyond; once so, until evidence shows it below

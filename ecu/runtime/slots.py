@@ -178,6 +178,12 @@ C_SUM_FAULT = _c.add(
     "-",
     "bits (consistency.SUM_*): the forces' sums off M ax, M ay, the loads' off M g",
 )
+C_PENDING = _c.add(
+    "C_PENDING",
+    1,
+    "-",
+    "bits (pending.PEND_*): checks beyond a share of their limit this cycle, not yet judged",
+)
 N_COUNTERS = _c.close(globals())
 
 # --- configuration (float64) ------------------------------------------------------------

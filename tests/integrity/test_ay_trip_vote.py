@@ -1,5 +1,5 @@
 """The ay-trip vote of the sensors' cross-checks (``crosscheck.check_sensors``): when ay's own
-check newly trips against the gyro and ay agrees with the wheels' yaw rate (``_outvoted`` at
+check newly trips against the gyro and ay agrees with the wheels' yaw rate (``gyrovote.outvoted`` at
 G_GYRO_LIMIT), the gyro is taken out instead of ay.
 
 No run of the CLI reaches this path: in a steady turn the steady-turn vote, with its tighter
@@ -24,7 +24,8 @@ import numpy as np
 from vecu.ecu.observer import slots as ob
 from vecu.ecu.observer.ekf_params import P_K_GRAV, P_KS_ROLL_GRAD
 from vecu.ecu.observer.params import P_EF, P_ER, P_G, P_LF, P_LR, P_RR, load_params
-from vecu.ecu.runtime.crosscheck import OUT_AY, OUT_GYRO, VOTE_SHARE, XF_AY, XF_GYRO, check_sensors
+from vecu.ecu.runtime.crosscheck import OUT_AY, OUT_GYRO, XF_AY, XF_GYRO, check_sensors
+from vecu.ecu.runtime.gyrovote import VOTE_SHARE
 from vecu.ecu.runtime.integrity_slots import I_AYR, I_DRDT, I_GF, I_GR
 from vecu.ecu.runtime.residual import DT
 from vecu.ecu.runtime.slots import C_CYCLES, C_XFLAGS, G_GYRO_LIMIT, new_config, new_counters

@@ -1,7 +1,7 @@
 """Two out of three for the gyro, a frozen wheel named at once, and the three-wheel mode's
 quality, on the multi-body plant in the ekf mode (the default) and the paper mode.
 
-Guards ``crosscheck._outvoted`` (the gyro against the wheels' yaw rate and ay), the gyro flag
+Guards ``gyrovote.outvoted`` (the gyro against the wheels' yaw rate and ay), the gyro flag
 that clears only in mild driving, ``frozenwheel.frozen_wheels`` and its freshness rule, and the
 quality rule that a wheel out leaves no other wheel's Fx or torque VALID (``quality``).
 """

@@ -1,0 +1,57 @@
+"""Checks on their way to a verdict: the estimates resting on the sensor are DEGRADED meanwhile.
+
+A cross-check (``crosscheck``: the gyro, ay, ax) or an axle's left/right consistency
+(``integrity``) names a sensor only when its low-passed residual crosses its limit, which takes
+0.05-1.5 s for a fault of the catalogue's sizes (``docs/INTEGRITY.md``). What the filter sends
+meanwhile rests on that sensor: a 1 m/s^2 ay offset moves the loads by 30-40 daN within 0.1 s
+and is named after 0.4-2 s (measured, accel_in_turn, vehicle 1, ekf). So a residual beyond
+PENDING_SHARE of its limit (``residual.share``: its slow stage over the limit or its fast stage
+over FAST_FACTOR times it), and not yet judged beyond, is *pending*, one bit of C_PENDING per
+check, set afresh every cycle:
+
+    PEND_GYRO    both axles' yaw rates off the gyro the same way   YAW_RATE, YAW_ANGLE, VY,
+                                                                     SIDESLIP, FY_*
+    PEND_AY      ay - r v                                           VY, SIDESLIP, FY_*, FZ_*
+    PEND_AX      ax - dv/dt                                         VX, FX_*, T_*, FZ_*
+    PEND_AXLE    bit 3 + axle: that axle's left/right residual      VX, the axle's FX, T
+
+all DEGRADED (``quality``): usable, not within the stated accuracy. A pending check is not a
+fault: it sets no SENSOR_FAULT and no ECU_DIAG reason, and the input stays in the filter.
+PENDING_SHARE, measured (multi-body plant, realistic sensors; ekf unless named):
+    share   integrity bench MISS cells   fault-free not VALID   false-alarm campaign DEGRADED
+    none    160                          0.89 % of cycles       ekf 4.8 %, paper 10.7 %
+    0.5     144                          0.98 %                 ekf 6.2 %, paper 12.0 %
+    0.35    129                          2.3 % (worst 21 %)
+    0.25    118                          6.6 % (worst 65 %)
+(the integrity bench: the fault catalogue x the test set x vehicles 1, 2; the campaign: 192
+fault-free runs over seeds and Monte Carlo cars; flags and INVALID stay 0 in every case). What
+is sent VALID before a check is half-way is not caught: a 1 m/s^2 ay offset moves the loads by
+30-40 daN within 0.1 s, while ay's residual took 0.5 s to reach half of its limit in a
+double lane change and 1.5 s in a sine with dwell (vehicle 1).
+"""
+
+from __future__ import annotations
+
+from vecu.common.jit import kernel
+from vecu.ecu.runtime.residual import share
+from vecu.ecu.runtime.slots import C_PENDING
+
+PENDING_SHARE = 0.5  # [-] of a check's limit (module docstring)
+PEND_GYRO = 1
+PEND_AY = 2
+PEND_AX = 4
+PEND_AXLE = 8  # bit of the front axle; the rear's is PEND_AXLE << 1
+
+
+@kernel
+def mark(c, bit: int, x, i: int, lim: float) -> None:
+    """Set ``bit`` of C_PENDING when residual i (``residual.judge``'s slow and fast stages at
+    x[i], x[i + 1]) is beyond PENDING_SHARE of its limit ``lim``."""
+    if lim > 0.0 and share(x, i, lim) > PENDING_SHARE:
+        c[C_PENDING] |= bit
+
+
+@kernel
+def clear(c) -> None:
+    """A new cycle: no check pending yet."""
+    c[C_PENDING] = 0
