@@ -7,7 +7,7 @@ caller's one-sentence handling of bad TOML covers it.
 
 ``read_toml_file(path)`` reads the file first, the same way: a file that is not UTF-8 text (a
 binary file, another encoding) or larger than ``MAX_TOML_BYTES`` is a ``TOMLDecodeError``
-too, never a UnicodeDecodeError (``tools.fileio.read_text`` is the tools' reader; ``ecu/``
+too, never a UnicodeDecodeError (``tools.cli.fileio.read_text`` is the tools' reader; ``ecu/``
 and ``plant/`` do not import ``tools/``).
 """
 
@@ -18,7 +18,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-MAX_TOML_BYTES = 64 * 1024 * 1024  # [bytes] largest TOML file read (tools.fileio's limit)
+MAX_TOML_BYTES = 64 * 1024 * 1024  # [bytes] largest TOML file read (tools.cli.fileio's limit)
 
 
 def read_toml(text: str) -> dict[str, Any]:

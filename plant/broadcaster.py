@@ -255,7 +255,7 @@ class Broadcaster:
         self.holds = self.hold.active  # False: no frame is ever held (the old path)
         # a held frame leaves as a copy, from a ring of two messages of its own: its slot's
         # next encoding refills the encoder's bytes (the message sent at once) while a
-        # receiver that drains once per cycle, possibly after that (``tools.lockstep_bus``
+        # receiver that drains once per cycle, possibly after that (``tools.buses.lockstep``
         # hands frames by reference), may still hold the held one
         self._ring = [[self._copy_of(e) for _ in range(2)] if d else [] for e, d in
                       enumerate(self.hold.delay_ns)]  # fmt: skip

@@ -13,7 +13,7 @@ on the nominal value (1.0 = the vehicle as shipped):
     tire_stiffness  the tires' slip stiffness (multi-body: ``p_kx1``, ``p_ky1``; two-track:
                     Burckhardt ``c2``, the initial slope over the peak)
 
-``variation_from({"mass": 1.05})`` builds one (``tools.vary`` parses ``--vary``);
+``variation_from({"mass": 1.05})`` builds one (``tools.cli.vary`` parses ``--vary``);
 ``key()`` is hashable (the multi-body model caches its settled start state per vehicle).
 """
 

@@ -1,1 +1,3 @@
-"""The user's commands: the ``vecu`` entry point and one module per subcommand."""
+"""Everything around the ECU and the plant: the ``vecu`` command, the rig that runs them, the
+buses, replay, the foreign-car mapping, calibration, checks, reports and benchmarks
+(``ARCHITECTURE.md``: the data flow and where each kind of change goes)."""

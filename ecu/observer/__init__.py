@@ -14,8 +14,8 @@ Modules: ``slots`` (x, u, y slots with units), ``params`` (TOML loading, ``P_*``
 (eq. 47/48, integrators, guards, the open-loop BO step); the ekf mode beyond the paper:
 ``ekf`` (the filter), ``ekf_update`` (its measurement updates), ``ekf_model`` (process, loads,
 suspension, tire), ``ekf_params`` (its [estimator] parameters), ``ekf_slots`` (its layout).
-Calibration tools: the Burckhardt fit ``tools.tirefit`` (``vecu tirefit``), the estimator's
-parameters ``vecu identify``.
+Calibration tools: the Burckhardt fit ``tools.identify.tire_burckhardt`` (``vecu tirefit``),
+the estimator's parameters ``vecu identify``.
 """
 
 from vecu.ecu.observer.params import VehicleParams, available_params, load_params

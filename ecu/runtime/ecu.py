@@ -9,7 +9,7 @@
 Receive stamps and the cycle's deadline: ``receive(now_ns)`` stages what is waiting on the
 bus with the time of the call as each frame's arrival [ns on the caller's clock] (an RX
 interrupt would stamp it so; a caller that wants the senders' phases calls it as frames
-come, ``tools.embedded`` at each of the plant's send instants, ``loop.run_realtime`` every
+come, ``tools.rig.embedded`` at each of the plant's send instants, ``loop.run_realtime`` every
 ``POLL_NS`` while learning); ``step(now_ns)`` receives the rest and runs the cycle on every
 frame staged since the last step (the next receive empties the stage). Over the first
 frames ``rx_phase`` (``clock.BurstPhase``) learns each input stream's arrival phase, and

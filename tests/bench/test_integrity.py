@@ -22,8 +22,8 @@ from vecu.tools.bench.valid_metrics import (
     not_valid_share,
     valid_metrics,
 )
-from vecu.tools.embedded import DIAG_NAMES
-from vecu.tools.metrics import GOALS
+from vecu.tools.rig.embedded import DIAG_NAMES
+from vecu.tools.rig.metrics import GOALS
 
 DT = 0.01  # [s] one ECU cycle
 

@@ -11,7 +11,7 @@ import pytest
 @pytest.fixture(scope="package")
 def client():
     from vecu.tools.campaign.engine import close_client, open_client
-    from vecu.tools.embedded import EmbeddedRun
+    from vecu.tools.rig.embedded import EmbeddedRun
 
     # fill the numba cache here first: two workers compiling at once would only be slower
     EmbeddedRun(model="twotrack", duration=0.05, bus="lockstep").run()

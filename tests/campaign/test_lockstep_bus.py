@@ -6,9 +6,9 @@ import can
 import numpy as np
 import pytest
 
-from vecu.tools.embedded import EmbeddedRun
-from vecu.tools.faults import bus_wrapper
-from vecu.tools.lockstep_bus import lockstep_pair
+from vecu.tools.buses.fault import bus_wrapper
+from vecu.tools.buses.lockstep import lockstep_pair
+from vecu.tools.rig.embedded import EmbeddedRun
 
 
 def test_pair_hands_frames_by_reference_in_order():

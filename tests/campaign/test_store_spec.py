@@ -13,8 +13,8 @@ from vecu.plant.models.multibody import mb_parameters
 from vecu.plant.variation import Variation
 from vecu.tools.campaign.spec import load_spec
 from vecu.tools.campaign.store import ResultStore, read_rows
-from vecu.tools.errors import UserError
-from vecu.tools.vary import parse_vary
+from vecu.tools.cli.errors import UserError
+from vecu.tools.cli.vary import parse_vary
 
 SPREAD = """
 duration = 1.0

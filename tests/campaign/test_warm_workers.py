@@ -20,7 +20,7 @@ from tests.campaign.conftest import by_value, write_spec
 from vecu.tools.campaign.engine import Warm, warm_workers
 from vecu.tools.campaign.spec import Cell
 from vecu.tools.cli import main
-from vecu.tools.commands.campaign import compile_note, kernel_parts
+from vecu.tools.cli.commands.campaign import compile_note, kernel_parts
 
 
 def _by_value():

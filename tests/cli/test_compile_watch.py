@@ -1,5 +1,5 @@
-"""The compile notice on a cold numba cache (``tools.progress.compile_notice``,
-``tools.compilewatch``): alive lines while it lasts, its end seen by the cache, the measured
+"""The compile notice on a cold numba cache (``tools.cli.progress.compile_notice``,
+``tools.cli.compilewatch``): alive lines while it lasts, its end seen by the cache, the measured
 duration told the next time. No timing is asserted: waits are bounded polls."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import json
 import time
 
 from vecu.common.jit import cache_root, numba_cache_dir
-from vecu.tools import compilewatch, progress
+from vecu.tools.cli import compilewatch, progress
 
 KERNELS = ("ecu/runtime/cycle.ecu_cycle",)
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import can
 
-from vecu.tools.commands import COMMANDS
+from vecu.tools.cli.commands import COMMANDS
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "tests" / "data"
@@ -55,7 +55,7 @@ def test_every_commands_help_imports_nothing_heavy():
 
 def test_the_modes_written_out_are_the_ecus():
     from vecu.ecu.observer import MODE_NAMES
-    from vecu.tools import modes
+    from vecu.tools.cli import modes
 
     assert modes.MODE_NAMES == MODE_NAMES
 

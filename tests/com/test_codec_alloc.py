@@ -28,7 +28,7 @@ from vecu.ecu.com.codec import Codec
 from vecu.ecu.com.crc import CRC8_TABLE
 from vecu.ecu.com.rxstage import RxStage
 from vecu.tools.bench.allocs import nrt_allocations
-from vecu.tools.inputframes import InputFrames
+from vecu.tools.rig.inputframes import InputFrames
 
 NRT_DECODE_STAGED = 24  # 12 arrays, each wrapped in a MemInfo (two NRT allocator calls)
 NRT_ENCODE = 16  # 8 arrays

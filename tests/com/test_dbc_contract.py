@@ -81,7 +81,7 @@ def test_ids_do_not_collide(dbc_paths):
 
 
 def test_layout_table_is_current():
-    from vecu.tools.commands.dbc_doc import render_layout
+    from vecu.tools.cli.commands.dbc_doc import render_layout
 
     committed = (dbc.path(dbc.INPUTS).parent / "LAYOUT.md").read_text()
     assert committed == render_layout(ALL), "dbc/LAYOUT.md is stale: run `vecu dbc-doc`"

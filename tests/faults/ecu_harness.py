@@ -12,7 +12,7 @@ import numpy as np
 
 from vecu.ecu.runtime import slots as s
 from vecu.ecu.runtime.ecu import ObserverEcu
-from vecu.tools.inputframes import InputFrames
+from vecu.tools.rig.inputframes import InputFrames
 
 PERIOD_NS = 10_000_000
 INPUT_NAMES = s.INPUT_MESSAGES

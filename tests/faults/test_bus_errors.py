@@ -26,8 +26,8 @@ from vecu import dbc
 from vecu.ecu.runtime import slots as s
 from vecu.ecu.runtime.ecu import ObserverEcu
 from vecu.ecu.runtime.loop import run_realtime
-from vecu.tools.embedded import EmbeddedRun
-from vecu.tools.faults import FaultBus, bus_wrapper
+from vecu.tools.buses.fault import FaultBus, bus_wrapper
+from vecu.tools.rig.embedded import EmbeddedRun
 
 sys.path.insert(0, os.path.dirname(__file__))
 from ecu_harness import PERIOD_NS, Inputs, ListBus

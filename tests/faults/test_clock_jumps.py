@@ -27,8 +27,9 @@ from vecu import dbc
 from vecu.ecu.runtime import slots as s
 from vecu.ecu.runtime.clock import LockstepClock
 from vecu.ecu.runtime.ecu import ObserverEcu
-from vecu.tools.embedded import EmbeddedRun
-from vecu.tools.faults import JumpingClock, bus_wrapper
+from vecu.tools.buses.fault import bus_wrapper
+from vecu.tools.faults import JumpingClock
+from vecu.tools.rig.embedded import EmbeddedRun
 
 sys.path.insert(0, os.path.dirname(__file__))
 from ecu_harness import ESTIMATE_MESSAGES, PERIOD_NS, Inputs, ListBus

@@ -22,7 +22,7 @@ import pytest
 
 from vecu.ecu.com import e2e
 from vecu.ecu.runtime import slots as s
-from vecu.tools.faults import FaultBus
+from vecu.tools.buses.fault import FaultBus
 
 sys.path.insert(0, os.path.dirname(__file__))
 from ecu_harness import (

@@ -13,7 +13,8 @@ import sys
 
 import can
 
-from vecu.tools.faults import FaultBus, load_faults, parse_spec
+from vecu.tools.buses.fault import FaultBus
+from vecu.tools.faults import load_faults, parse_spec
 
 sys.path.insert(0, os.path.dirname(__file__))
 from ecu_harness import ListBus

@@ -29,8 +29,8 @@ import pytest
 from vecu import dbc
 from vecu.ecu.runtime import slots as s
 from vecu.ecu.runtime.clock import ECU_CYCLE_NS
-from vecu.tools.embedded import EmbeddedRun
-from vecu.tools.faults import bus_wrapper
+from vecu.tools.buses.fault import bus_wrapper
+from vecu.tools.rig.embedded import EmbeddedRun
 
 # output frames per ECU cycle: one per message of the output DBC
 N_OUT = len(cantools.database.load_file(str(dbc.path(dbc.OUTPUTS))).messages)

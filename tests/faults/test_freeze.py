@@ -18,8 +18,8 @@ import math
 import numpy as np
 import pytest
 
-from vecu.tools.embedded import EmbeddedRun
-from vecu.tools.faults import bus_wrapper
+from vecu.tools.buses.fault import bus_wrapper
+from vecu.tools.rig.embedded import EmbeddedRun
 
 OUTAGE = "drop:ids=0xA1,start=3.0,stop=3.5"
 T0, T1 = 3.0, 3.5  # [s]

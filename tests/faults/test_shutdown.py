@@ -28,7 +28,7 @@ import pytest
 
 from tests.runtime.procgroup import end, start
 from vecu import dbc
-from vecu.tools.embedded import LOG_EPOCH_S
+from vecu.tools.rig.embedded import LOG_EPOCH_S
 
 ROOT = Path(__file__).resolve().parents[2]
 VECU = [sys.executable, "-m", "vecu.tools.cli"]
@@ -110,7 +110,7 @@ def test_vecu_run_stopped_keeps_everything_recorded(tmp_path, sig):
         ["run", "--model", "twotrack", "--realtime", "--no-progress", "--no-report",
          "--out", str(out)]
     )  # fmt: skip
-    # the log is written under a temporary name until the run ends (tools.fileio)
+    # the log is written under a temporary name until the run ends (tools.cli.fileio)
     proc.wait_for(lambda: any(p.stat().st_size > 0 for p in _pending(log)))
     time.sleep(0.5)
     rc, stdout, stderr = proc.stop(sig)

@@ -1,6 +1,6 @@
 """Soak in lockstep: >= 1e6 input frames with 1 % loss and 1 % corruption (SPEC 6).
 
-``tools.faults.soak.run_soak``: two worker processes drive the two-track plant and the
+``tools.bench.fault_soak.run_soak``: two worker processes drive the two-track plant and the
 ECU through every shipped scenario, round after round (new sensor seeds), each with its
 own fault bus (1 % of the frames dropped, 1 % with one bit flipped). CI size is 1e6
 input frames (~2500 s of driving); set VECU_SOAK_FRAMES=2e7 for a nightly run.
@@ -24,7 +24,7 @@ import os
 
 import pytest
 
-from vecu.tools.faults.soak import run_soak
+from vecu.tools.bench.fault_soak import run_soak
 
 FRAMES = int(float(os.environ.get("VECU_SOAK_FRAMES", "1e6")))
 RATE = 0.01

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from vecu.ecu.com.layout import F_SCALE, S_HAS_INVALID, S_INVALID
-from vecu.tools.embedded import ESTIMATES, EmbeddedRun
+from vecu.tools.cli.modes import resolve_mode
 from vecu.tools.fmu.cosim import FmuInstance, cosimulate
 from vecu.tools.fmu.ports import VALID_SUFFIX, output_codec
-from vecu.tools.modes import resolve_mode
+from vecu.tools.rig.embedded import ESTIMATES, EmbeddedRun
 
 SCENARIO, SEED, DURATION = "paper_braking_in_turn", 3, 2.0
 

@@ -1,7 +1,7 @@
 """The FMU never crashes the process that hosts it, and refuses a bad step or input with an
 FMI status and one sentence in its log (issue 23, part 3).
 
-A host run is a fresh process (``tools.fmu.soak.run_host``: started and waited for by the
+A host run is a fresh process (``tools.bench.fmu_soak.run_host``: started and waited for by the
 test, killed past its timeout) that loads the FMU, co-simulates, frees it and exits, through
 ``fmpy.simulate_fmu``, a plain ``FMU2Slave`` and our cosim master, ``RUNS`` times each, two at
 a time. Before the fix such processes died at exit (SIGABRT, ``corrupted double-linked
@@ -27,8 +27,8 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Discard, fmi2Error, fmi2Fatal, fmi2OK
 
+from vecu.tools.bench.fmu_soak import last_json, run_child, run_host
 from vecu.tools.fmu.cosim import FmuInstance
-from vecu.tools.fmu.soak import last_json, run_child, run_host
 
 pytestmark = pytest.mark.filterwarnings("ignore::ResourceWarning")
 

@@ -1,5 +1,5 @@
 """``vecu hil-check`` against ``vecu ecu`` in its own process on udp_multicast (network namespace),
-and against the deliberately faulty ECU (``tools.hil.faulty_ecu``): each fault is caught by name.
+and against the deliberately faulty ECU (``tests/hil/faulty_ecu.py``): each fault is caught by name.
 
 Both processes run with a SCHED_FIFO priority where the OS allows it (``chrt``), as a HIL rig
 would, each in a process group of its own that the test ends whatever happens
@@ -31,16 +31,16 @@ from pathlib import Path
 import cantools
 import pytest
 
+from tests.hil.faulty_ecu import FAULTS
 from tests.runtime.procgroup import Child
 from vecu import dbc
+from vecu.tools.buses.netns import NetNs, rt_prefix
 from vecu.tools.hil.checks import BENCH_LATE_FRACTION
-from vecu.tools.hil.faulty_ecu import FAULTS
-from vecu.tools.netns import NetNs, rt_prefix
 
 GROUP = "239.74.163.11"
 BUS = ["--interface", "udp_multicast", "--channel", GROUP]
 VECU = [sys.executable, "-m", "vecu.tools.cli"]
-FAULTY = [sys.executable, "-m", "vecu.tools.hil.faulty_ecu"]
+FAULTY = [sys.executable, str(Path(__file__).with_name("faulty_ecu.py"))]
 VM_TOLERANCES = Path(__file__).resolve().parents[1] / "data" / "hil" / "vm_tolerances.toml"
 HIL = ["hil-check", *BUS, "--model", "twotrack", "--duration", "5", "--gap-at", "1.5",
        "--wait", "60", "--tolerances", str(VM_TOLERANCES)]  # fmt: skip

@@ -2,7 +2,7 @@
 
 No namespace or second process needed (this runs where the udp_multicast tests skip): the
 ECU's real-time loop runs in a thread of the test process. Every fault of
-``tools.hil.faulty_ecu`` is caught here by name, and the clean ECU passes every check that
+``tests/hil/faulty_ecu.py`` is caught here by name, and the clean ECU passes every check that
 does not judge timing. No timing is asserted as a pass: the GIL makes both sides' timing
 noisy, so the timing checks (cycle_time, response/processing latency, bench_realtime) are
 judged only in tests/hil/test_hil_check.py; here they must only fail where a fault makes the
@@ -24,13 +24,13 @@ import can
 import cantools
 import pytest
 
+from tests.hil.faulty_ecu import FaultyEcu
 from vecu import dbc
 from vecu.ecu.runtime.clock import ECU_CYCLE_NS
 from vecu.ecu.runtime.ecu import ObserverEcu
 from vecu.ecu.runtime.loop import run_realtime
 from vecu.tools.hil import tolerances
 from vecu.tools.hil.checks import run_checks
-from vecu.tools.hil.faulty_ecu import FaultyEcu
 from vecu.tools.hil.rig import HilRig
 
 # output frames per ECU cycle: one per message of the output DBC

@@ -9,6 +9,7 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
+from tests.hil.faulty_ecu import FaultyEcu
 from vecu import dbc
 from vecu.common.errors import ConfigError
 from vecu.plant.contract.encoder import Encoder
@@ -16,7 +17,6 @@ from vecu.tools.cli import main
 from vecu.tools.hil import report, tolerances
 from vecu.tools.hil.checks import CheckResult, Decoded, check_cycle_time, check_e2e, check_latency
 from vecu.tools.hil.contract import OutputContract
-from vecu.tools.hil.faulty_ecu import FaultyEcu
 from vecu.tools.hil.rig import N_PROBES, STATUS_MESSAGE, Recording, Timeline
 
 

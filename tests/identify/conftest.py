@@ -29,7 +29,7 @@ from vecu.ecu.observer.ekf_slots import A_AXF, A_AYF, A_HF
 from vecu.plant import truth as T
 from vecu.tools.identify.suspension import FilterFit, SuspensionFit
 from vecu.tools.identify.table import M_AX, M_AY, M_SWA, M_WS, M_YAW_RATE, N_MEAS, RunTable
-from vecu.tools.identify.tire import wheel_positions
+from vecu.tools.identify.tire_ekf import wheel_positions
 
 BASE = load_params("cr_vehicle2")
 ROLL = FilterFit(frequency=13.0, damping=0.42, gradient=0.015, rms=0.0, at_edge=False)

@@ -21,9 +21,9 @@ import pytest
 
 from vecu.ecu.observer import MODE_EKF, load_params
 from vecu.tools.cli import main
-from vecu.tools.embedded import EmbeddedRun
 from vecu.tools.identify.sets import TEST, TRAINING
 from vecu.tools.identify.write import base_path
+from vecu.tools.rig.embedded import EmbeddedRun
 
 
 def _run_ekf(params) -> dict:

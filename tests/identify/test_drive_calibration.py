@@ -30,8 +30,8 @@ import pytest
 from vecu.ecu.observer import MODE_EKF, load_params
 from vecu.plant.sensors.config import load_toml
 from vecu.tools.cli import main
-from vecu.tools.embedded import EmbeddedRun
 from vecu.tools.identify.drive.source import input_ids
+from vecu.tools.rig.embedded import EmbeddedRun
 
 SHEET = """\
 name = "cr2_sheet"

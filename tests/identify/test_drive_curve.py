@@ -22,7 +22,7 @@ import pytest
 from vecu.tools.identify.drive import priors
 from vecu.tools.identify.drive.curve import MIN_FIRM, fit_curve
 from vecu.tools.identify.drive.slip import AxleRows
-from vecu.tools.identify.tire import mf
+from vecu.tools.identify.tire_ekf import mf
 
 pytest.importorskip("scipy")
 

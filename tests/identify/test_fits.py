@@ -45,7 +45,7 @@ from vecu.tools.identify.sensors import fit_sensors
 from vecu.tools.identify.split import fit_split
 from vecu.tools.identify.static import static_report
 from vecu.tools.identify.suspension import fit_suspension
-from vecu.tools.identify.tire import KEYS, fit_tire, force_errors, mf, samples
+from vecu.tools.identify.tire_ekf import KEYS, fit_tire, force_errors, mf, samples
 
 
 def test_cycle_filter_is_the_ecu_kernel():

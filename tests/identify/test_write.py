@@ -17,8 +17,8 @@ import tomllib
 
 import pytest
 
-from vecu.tools.errors import UserError
-from vecu.tools.fileio import write_text
+from vecu.tools.cli.errors import UserError
+from vecu.tools.cli.fileio import write_text
 from vecu.tools.identify.section import with_header
 from vecu.tools.identify.tomlout import format_section
 from vecu.tools.identify.write import base_path, check_targets, compose, json_path

@@ -128,6 +128,6 @@ def test_the_scan_sees_the_known_imports():
     found = third_party_imports()
     assert {"numpy", "can", "cantools", "numba"} <= set(found["eager"])
     assert "scipy" in found["lazy"] and "scipy" not in found["eager"]
-    assert "tools/tirefit.py" in found["lazy"]["scipy"]
+    assert "tools/identify/__init__.py" in found["lazy"]["scipy"]
     deps, extras = declared()
     assert "scipy" not in deps and "scipy" in extras["fit"] and "scipy" in extras["test"]

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import pytest
 
-from vecu.tools.commands import COMMANDS
+from vecu.tools.cli.commands import COMMANDS
 
 sys.path.insert(0, os.path.dirname(__file__))
 from readme_cmds import readme_lines

@@ -11,7 +11,7 @@ from collections.abc import Callable
 import numpy as np
 
 from vecu.plant.scenarios import LateralProgram, LongitudinalSegment, Scenario
-from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.rig.embedded import EmbeddedRun
 
 
 def faulty(run: EmbeddedRun, fn: Callable[[float, np.ndarray], None]) -> None:

@@ -23,8 +23,8 @@ from vecu.ecu.runtime.iomap import O_Q, QI_R, QI_VY
 from vecu.ecu.runtime.quality import Q_VALID
 from vecu.ecu.runtime.slots import C_HELD, C_XFLAGS
 from vecu.plant.scenarios import LateralProgram, Scenario
-from vecu.tools.embedded import EmbeddedRun
-from vecu.tools.faults import bus_wrapper
+from vecu.tools.buses.fault import bus_wrapper
+from vecu.tools.rig.embedded import EmbeddedRun
 
 MODES = {"ekf": MODE_EKF, "paper": MODE_PAPER}
 T0, T1 = 0.95, 1.6  # [s] both wheel-speed frames lost (the steering step is at 1 s)

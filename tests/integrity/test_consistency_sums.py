@@ -23,7 +23,7 @@ from vecu.ecu.runtime import consistency as cs
 from vecu.ecu.runtime import iomap as io
 from vecu.ecu.runtime.slots import C_SUM_FAULT, new_counters
 from vecu.plant.scenarios import load
-from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.rig.embedded import EmbeddedRun
 
 
 def _run(mode: str):

@@ -18,7 +18,7 @@ from vecu.ecu.observer import MODE_EKF, MODE_PAPER, load_params
 from vecu.ecu.observer import slots as S
 from vecu.ecu.observer.ekf_slots import KVX, XK
 from vecu.ecu.runtime import slots as rs
-from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.rig.embedded import EmbeddedRun
 
 KICK_T = 2.0  # [s]
 DT = 0.01  # [s] one ECU cycle

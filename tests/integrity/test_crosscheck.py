@@ -37,8 +37,8 @@ from vecu.ecu.runtime.quality import Q_DEGRADED, Q_INVALID, Q_VALID
 from vecu.ecu.runtime.slots import C_GYRO_SCALE, C_XFLAGS
 from vecu.plant.sensors.config import PRESETS, SensorConfig
 from vecu.plant.sensors.faults import SensorFault
-from vecu.tools.embedded import EmbeddedRun
-from vecu.tools.faults import FaultBus
+from vecu.tools.buses.fault import FaultBus
+from vecu.tools.rig.embedded import EmbeddedRun
 
 MODES = {"ekf": MODE_EKF, "paper": MODE_PAPER}
 ONSET = 2.0
@@ -245,8 +245,8 @@ def test_a_car_loaded_off_its_calibration_is_no_sensor_fault():
     from dataclasses import replace
 
     from vecu.plant.scenarios import load as load_scenario
-    from vecu.tools.plantopts import sensor_config
-    from vecu.tools.vary import parse_vary
+    from vecu.tools.cli.plantopts import sensor_config
+    from vecu.tools.cli.vary import parse_vary
 
     vary = parse_vary("mass=1.095007; cg_height=1.003194; friction=0.973197; gyro_offset=0.0925")
     run = EmbeddedRun(

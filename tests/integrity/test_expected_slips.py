@@ -17,7 +17,7 @@ from vecu.ecu.observer.ekf_model import tire_forces
 from vecu.ecu.observer.params import load_params
 from vecu.ecu.runtime import slots as rs
 from vecu.ecu.runtime.slips import slip_of_force, slip_stiffness
-from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.rig.embedded import EmbeddedRun
 
 
 def _peak(p: np.ndarray, fz: float, sign: float) -> float:

@@ -27,7 +27,7 @@ from vecu.plant.scenarios import LateralProgram, Scenario
 from vecu.plant.sensors.config import PRESETS
 from vecu.plant.sensors.faults import SensorFault
 from vecu.tools.bench.valid_metrics import estimate_key
-from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.rig.embedded import EmbeddedRun
 
 WHEELS = ("FL", "FR", "RL", "RR")
 V = 12.0  # [m/s]

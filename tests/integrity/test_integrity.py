@@ -18,7 +18,7 @@ from vecu.ecu.runtime.iomap import O_OFS_FLAG, O_Q, O_WS_FAULT, QI_FX, QI_R, QI_
 from vecu.ecu.runtime.quality import Q_DEGRADED, Q_INVALID, Q_VALID
 from vecu.plant.sensors import slots as S
 from vecu.plant.sensors.config import SensorConfig
-from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.rig.embedded import EmbeddedRun
 
 MODES = {"paper": MODE_PAPER, "ekf": MODE_EKF}
 FL, RR = 0, 3

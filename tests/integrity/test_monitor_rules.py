@@ -22,7 +22,7 @@ from vecu.ecu.observer import slots as ob
 from vecu.ecu.runtime.iomap import I_WS, O_OFS_FLAG, O_WS_FAULT
 from vecu.ecu.runtime.slots import G_SPIKE_MAX
 from vecu.plant.sensors import slots as S
-from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.rig.embedded import EmbeddedRun
 
 MODES = {"paper": MODE_PAPER, "ekf": MODE_EKF}
 WHEELS = ("FL", "FR", "RL", "RR")

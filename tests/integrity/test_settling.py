@@ -33,7 +33,7 @@ from vecu.ecu.runtime.quality import Q_DEGRADED, Q_VALID, WS_INCONSISTENT
 from vecu.ecu.runtime.slots import DEFAULTS, G_SETTLE_CYCLES
 from vecu.plant.sensors.config import PRESETS
 from vecu.plant.sensors.faults import SensorFault
-from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.rig.embedded import EmbeddedRun
 
 MODES = {"ekf": MODE_EKF, "paper": MODE_PAPER}
 RR = 3

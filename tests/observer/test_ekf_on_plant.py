@@ -27,8 +27,8 @@ from vecu.ecu.observer.ekf_slots import KW, XP
 from vecu.ecu.runtime import slots as rs
 from vecu.ecu.runtime.crosscheck import XF_AX, XF_AY
 from vecu.plant.sensors import slots as SS
-from vecu.tools.embedded import EmbeddedRun
-from vecu.tools.faults import bus_wrapper
+from vecu.tools.buses.fault import bus_wrapper
+from vecu.tools.rig.embedded import EmbeddedRun
 
 NK = S.NK
 TURN = "paper_braking_in_turn"  # straight 1 s, into a 100 m radius by 3 s, brakes from 4 s

@@ -18,7 +18,7 @@ from vecu.ecu.observer import MODE_EKF, ekf
 from vecu.ecu.observer import slots as S
 from vecu.ecu.observer.ekf_model import process_step, wheel_trig
 from vecu.ecu.observer.ekf_slots import KDT, KT, KVX, KW, XK, XP, XPHI
-from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.rig.embedded import EmbeddedRun
 
 NK = S.NK
 

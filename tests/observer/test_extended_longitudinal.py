@@ -1,7 +1,7 @@
 """The extended mode's longitudinal channel: slips from w^, own relaxation, ax force balance.
 
 Its claims (the wheel-speed ripple filtered, an accelerometer offset estimated) on the
-CommonRoad multi-body plant (``tools.embedded``, the paper's braking in turn), not the
+CommonRoad multi-body plant (``tools.rig.embedded``, the paper's braking in turn), not the
 observer's own model; its parameters and equations on the BO oracle (``conftest``). In both,
 the extended load model is set to eq. 16's so that only the longitudinal additions differ
 from the paper mode. Bounds: the figures measured when they were set (given beside each) with
@@ -16,8 +16,8 @@ from vecu.ecu.observer import MODE_EXTENDED, MODE_PAPER, load_params, new_input,
 from vecu.ecu.observer import params as P
 from vecu.ecu.observer import slots as S
 from vecu.ecu.observer.model import tilt_compensated, tilt_compensated_lagged
-from vecu.tools.embedded import EmbeddedRun
-from vecu.tools.plantopts import sensor_config
+from vecu.tools.cli.plantopts import sensor_config
+from vecu.tools.rig.embedded import EmbeddedRun
 
 CYCLE = 0.01  # [s] one ECU cycle on the plant
 

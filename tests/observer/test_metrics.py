@@ -1,4 +1,4 @@
-"""tools.metrics.paper_metrics on hand-made series with known errors (SPEC section 5)."""
+"""tools.rig.metrics.paper_metrics on hand-made series with known errors (SPEC section 5)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from vecu.tools.metrics import (
+from vecu.tools.rig.metrics import (
     FORCE_FLOOR,
     GOALS,
     PAPER_FIGURES,

@@ -1,6 +1,6 @@
 """The UIO (eq. 47/48): its claims on the multi-body plant, and its equations on its own model.
 
-On the CommonRoad multi-body plant (``tools.embedded``, the paper's braking in turn, ideal
+On the CommonRoad multi-body plant (``tools.rig.embedded``, the paper's braking in turn, ideal
 sensors: the DBC's quantization only, so that what is judged is the observer, not the
 sensors), which is not the observer's model: the paper mode recovers the torques and states,
 converges from a wrong state, the extended mode pulls a wrong yaw rate in faster, RK4 and
@@ -23,7 +23,7 @@ from vecu.ecu.observer import params as P
 from vecu.ecu.observer import slots as S
 from vecu.ecu.observer.params import P_INTEGRATOR
 from vecu.ecu.runtime import slots as rs
-from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.rig.embedded import EmbeddedRun
 
 MS = 1000  # samples per second (1 ms steps)
 CYCLE = 0.01  # [s] one ECU cycle on the plant

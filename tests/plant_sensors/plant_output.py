@@ -56,7 +56,7 @@ def _faulty() -> SensorConfig:
 
 
 # name: (scenario, vehicle, model, sensors, seed, attach: suite.attach (else
-# add_step_listener, as tools.embedded), truth frames on)
+# add_step_listener, as tools.rig.embedded), truth frames on)
 CASES = {
     "paper_v2_realistic": ("paper_braking_in_turn", 2, "mb", "realistic", 0, True, True),
     "sine_v1_offsets": ("sine_with_dwell", 1, "mb", "offsets", 0, False, True),

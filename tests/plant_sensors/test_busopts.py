@@ -1,4 +1,4 @@
-"""tools.busopts: where the bus settings come from, and one sentence for every failure."""
+"""tools.cli.busopts: where the bus settings come from, and one sentence for every failure."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import socket
 import can
 import pytest
 
-from vecu.tools import busopts
-from vecu.tools.busopts import add_bus_arguments, open_bus, resolve_bus_config
-from vecu.tools.errors import UserError
+from vecu.tools.cli import busopts
+from vecu.tools.cli.busopts import add_bus_arguments, open_bus, resolve_bus_config
+from vecu.tools.cli.errors import UserError
 
 
 @pytest.fixture(autouse=True)

@@ -15,7 +15,7 @@ from vecu.ecu.com.codec import Codec
 from vecu.plant import simulator  # noqa: F401  (the real plant: a broken import fails, never skips)
 from vecu.plant import truth as T
 from vecu.tools.cli import main
-from vecu.tools.commands import plant as plant_cmd
+from vecu.tools.cli.commands import plant as plant_cmd
 
 # plant frames per cycle: one per message of the input and the truth DBC
 N_PLANT = sum(

@@ -31,7 +31,7 @@ from vecu.plant import truth as T
 from vecu.plant.broadcaster import INPUT_SIGNALS, TRUTH_SIGNALS, TRUTH_YAW, Broadcaster, wrap_yaw
 from vecu.plant.sensors import SensorSuite
 from vecu.plant.sensors import slots as S
-from vecu.tools.plantopts import load_scenario, make_simulation, sensor_config
+from vecu.tools.cli.plantopts import load_scenario, make_simulation, sensor_config
 
 PERIOD_NS = 10_000_000
 # plant frames per cycle: one per message of the input and the truth DBC

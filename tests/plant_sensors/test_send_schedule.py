@@ -24,7 +24,7 @@ from vecu.plant.broadcaster import Broadcaster
 from vecu.plant.sensors.config import SensorConfig, load_toml
 from vecu.plant.sensors.suite import SensorSuite
 from vecu.plant.simulator import Simulation
-from vecu.tools.lockstep_bus import lockstep_pair
+from vecu.tools.buses.lockstep import lockstep_pair
 
 MS = 1_000_000  # [ns]
 WS_F, WS_R, IMU, SAS = 0x0A0, 0x0A1, 0x0B0, 0x0C0

@@ -392,8 +392,8 @@ def test_vecu_run_with_a_bad_fault_file_exits_2_with_one_line(tmp_path):
 
 def test_the_sensor_file_of_vecu_plant_help_loads_with_its_fault(tmp_path):
     """The [[fault]] example `vecu plant --help` teaches is a file the plant takes as it is."""
-    from vecu.tools.commands.plant import DESCRIPTION
-    from vecu.tools.plantopts import sensor_config
+    from vecu.tools.cli.commands.plant import DESCRIPTION
+    from vecu.tools.cli.plantopts import sensor_config
 
     text = DESCRIPTION.split("a sensor file with a fault", 1)[1].split("\n\n", 1)[0]
     body = [ln[2:] for ln in text.splitlines()[2:] if ln.startswith("  ")]

@@ -13,12 +13,12 @@ import pytest
 
 from vecu import dbc
 from vecu.ecu.com.codec import Codec
+from vecu.tools.mapping.convert import ForeignConverter
+from vecu.tools.mapping.decode import SignalField, field_table, words
+from vecu.tools.mapping.file import load_mapping
 from vecu.tools.replay import feed
 from vecu.tools.replay.candumpblocks import CandumpBlocks
-from vecu.tools.replay.convert import ForeignConverter
-from vecu.tools.replay.decode import SignalField, field_table, words
 from vecu.tools.replay.frameblock import EXTENDED, FrameBlock
-from vecu.tools.replay.mapping import load_mapping
 
 SUBARU = Path(__file__).resolve().parents[1] / "data" / "subaru-motec"
 INSPECT = Path(__file__).resolve().parents[1] / "data" / "inspect" / "frames.log"

@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 from vecu.ecu.runtime.ecu import ObserverEcu
-from vecu.tools.replay.convert import ForeignConverter
+from vecu.tools.mapping.convert import ForeignConverter
+from vecu.tools.mapping.setup import load_foreign
 from vecu.tools.replay.logsource import LogSource
 from vecu.tools.replay.runner import EST_KEYS, Replayer
-from vecu.tools.replay.setup import load_foreign
 from vecu.tools.replay.truth import TruthScore
 
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -134,7 +134,7 @@ def test_the_subaru_log_read_in_blocks(tmp_path):
 
 @pytest.fixture(scope="module")
 def own_log(tmp_path_factory) -> Path:
-    from vecu.tools.embedded import EmbeddedRun
+    from vecu.tools.rig.embedded import EmbeddedRun
 
     log = tmp_path_factory.mktemp("own") / "traffic.log"
     EmbeddedRun("sine_with_dwell", model="twotrack", seed=1, log_path=log, duration=1.5).run()

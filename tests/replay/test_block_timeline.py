@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 from vecu.tools.replay.blocktime import BlockTimeline
 from vecu.tools.replay.frameblock import Channels, message_blocks
 from vecu.tools.replay.timeline import Timeline

@@ -11,7 +11,7 @@ import can
 import numpy as np
 import pytest
 
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 from vecu.tools.replay import candumpblocks
 from vecu.tools.replay.candumpblocks import CandumpBlocks
 from vecu.tools.replay.frameblock import ERROR, EXTENDED, FD, REMOTE, FrameBlock

@@ -17,9 +17,9 @@ import pytest
 
 from vecu.ecu.observer import load_params
 from vecu.tools.cli import main
-from vecu.tools.embedded import EmbeddedRun
 from vecu.tools.replay.consistency import INPUTS, Consistency, line
 from vecu.tools.replay.runner import EST_KEYS
+from vecu.tools.rig.embedded import EmbeddedRun
 
 PARAMS = Path(__file__).resolve().parents[2] / "ecu" / "observer" / "params" / "cr_vehicle2.toml"
 WHEELS = ("FL", "FR", "RL", "RR")

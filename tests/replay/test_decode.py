@@ -10,9 +10,9 @@ import cantools
 import numpy as np
 import pytest
 
+from vecu.tools.mapping.decode import SignalField, words
 from vecu.tools.replay import counters as cnt
 from vecu.tools.replay.candump import CandumpWriter
-from vecu.tools.replay.decode import SignalField, words
 
 
 def _layouts(rng, n: int):

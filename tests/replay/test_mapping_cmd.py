@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 
 from vecu.tools.cli import main
-from vecu.tools.replay.dbcload import load_foreign_dbc
-from vecu.tools.replay.mapping import MAPPINGS_DIR, load_mapping
+from vecu.tools.mapping.dbcload import load_foreign_dbc
+from vecu.tools.mapping.file import MAPPINGS_DIR, load_mapping
 
 SUBARU = Path(__file__).resolve().parents[1] / "data" / "subaru-motec"
 

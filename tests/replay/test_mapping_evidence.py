@@ -21,10 +21,10 @@ import numpy as np
 import pytest
 
 from vecu.tools.cli import main
-from vecu.tools.commands.mapping import verdict
-from vecu.tools.replay.check import Finding
-from vecu.tools.replay.evidence import relate
-from vecu.tools.replay.mapping import MAPPINGS_DIR
+from vecu.tools.cli.commands.mapping import verdict
+from vecu.tools.mapping.check import Finding
+from vecu.tools.mapping.evidence import relate
+from vecu.tools.mapping.file import MAPPINGS_DIR
 
 SUBARU = Path(__file__).resolve().parents[1] / "data" / "subaru-motec"
 

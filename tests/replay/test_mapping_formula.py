@@ -1,4 +1,4 @@
-"""A mapping entry gives the value its docstring's formula gives (``tools.replay.mapping``):
+"""A mapping entry gives the value its docstring's formula gives (``tools.mapping.file``):
 
     value = sign * unit_factor * (scale * (x_1 + ... + x_n) + offset)
 
@@ -14,8 +14,8 @@ import math
 import pytest
 
 from vecu.ecu.observer import load_params
-from vecu.tools.replay.dbcload import load_foreign_dbc
-from vecu.tools.replay.mapping import load_mapping
+from vecu.tools.mapping.dbcload import load_foreign_dbc
+from vecu.tools.mapping.file import load_mapping
 
 DEG = math.pi / 180.0
 

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from vecu.common.errors import ConfigError
-from vecu.tools.replay.dbcload import load_foreign_dbc
-from vecu.tools.replay.mapping import load_mapping
+from vecu.tools.mapping.dbcload import load_foreign_dbc
+from vecu.tools.mapping.file import load_mapping
 
 
 def _load(fixcar, path=None, params=None):
@@ -116,7 +116,7 @@ def _series(fixcar, log=None):
     from vecu.ecu.com.codec import Codec
     from vecu.ecu.runtime.iomap import REQUIRED_INPUTS
     from vecu.tools.inspect.logio import read_log
-    from vecu.tools.replay.series import input_series
+    from vecu.tools.mapping.series import input_series
 
     codec = Codec.from_dbc(ours.path(ours.INPUTS), required=REQUIRED_INPUTS)
     db = load_foreign_dbc(fixcar.dbc)

@@ -15,8 +15,8 @@ from vecu import dbc
 from vecu.ecu.com import e2e
 from vecu.ecu.runtime.ecu import ObserverEcu
 from vecu.tools.cli import main
-from vecu.tools.embedded import ESTIMATES, EmbeddedRun
 from vecu.tools.replay.runner import Replayer
+from vecu.tools.rig.embedded import ESTIMATES, EmbeddedRun
 
 # output frames per ECU cycle: one per message of the output DBC
 N_OUT = len(cantools.database.load_file(str(dbc.path(dbc.OUTPUTS))).messages)
@@ -156,7 +156,7 @@ def test_a_cold_cache_is_announced(tmp_path, capsys, monkeypatch):
     """The first replay after an install compiles its kernels (the ECU's, the codec's and the
     block replay's own, about 30 s): it says so, as every command that compiles does; a user
     error before it is still one sentence without the notice."""
-    from vecu.tools import progress
+    from vecu.tools.cli import progress
 
     seen: list[tuple[str, tuple[str, ...]]] = []
     monkeypatch.setattr(

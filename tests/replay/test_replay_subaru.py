@@ -35,7 +35,7 @@ from vecu.common.errors import ConfigError
 from vecu.ecu.com.codec import load_database
 from vecu.ecu.observer import load_params
 from vecu.tools.cli import main
-from vecu.tools.replay.mapping import load_mapping
+from vecu.tools.mapping.file import load_mapping
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "subaru-motec"
 LOG_GZ, DBC = DATA / "can_sample.log.gz", DATA / "sample_can_spec.dbc"
@@ -118,7 +118,7 @@ def test_mapping_converts_units_and_signs():
 
 
 def _mapping(tmp_path: Path, old: str, new: str) -> Path:
-    text = (Path(load_mapping.__code__.co_filename).parents[1] / "mappings" /
+    text = (Path(load_mapping.__code__.co_filename).parent / "cars" /
             "subaru_motec.toml").read_text()  # fmt: skip
     assert old in text
     p = tmp_path / "bad.toml"

@@ -9,7 +9,7 @@ import can
 import numpy as np
 import pytest
 
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 from vecu.tools.replay.timeline import Timeline
 
 

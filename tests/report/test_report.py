@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 from vecu.tools.cli import main
-from vecu.tools.metrics import paper_metrics
 from vecu.tools.report.build import build_report
 from vecu.tools.report.figures import FIGURES
 from vecu.tools.report.openloop import open_loop
 from vecu.tools.report.page import ROWS
 from vecu.tools.report.rundata import load_run
+from vecu.tools.rig.metrics import paper_metrics
 
 WHEELS = ("FL", "FR", "RL", "RR")
 SCORED = (

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from vecu.tools.cli import main
-from vecu.tools.embedded import SCORED_TRUTH
 from vecu.tools.report import table
 from vecu.tools.report.envelope import Envelope
 from vecu.tools.report.openloop import OpenLoop, open_loop
 from vecu.tools.report.rundata import KEYS, RunData, load_run, stream_run
 from vecu.tools.report.score import Scorer, score
+from vecu.tools.rig.embedded import SCORED_TRUTH
 
 
 @pytest.fixture(scope="module")

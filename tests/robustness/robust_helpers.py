@@ -29,14 +29,14 @@ class Call:
 
 
 NOTICE = ": compiling the numerical kernels"
-# the compile watch's lines (tools.compilewatch): alive every 10 s, and the compile's end
+# the compile watch's lines (tools.cli.compilewatch): alive every 10 s, and the compile's end
 WATCH = (NOTICE, ": still compiling (", ": compiled in ")
 
 
 def one_sentence(err: str, *needles: str) -> str:
     """The single line of ``err`` (no traceback), holding every needle."""
     assert "Traceback" not in err, err
-    # the compile notice of a cold numba cache (tools.progress) and its watch's lines are
+    # the compile notice of a cold numba cache (tools.cli.progress) and its watch's lines are
     # information, not the error
     lines = [ln for ln in err.strip().splitlines() if not any(w in ln for w in WATCH)]
     assert len(lines) == 1, err
@@ -50,5 +50,5 @@ def digest(path: Path) -> str:
 
 
 def leftovers(folder: Path) -> list[str]:
-    """Temporary files of ``tools.fileio`` (``.NAME.tmp-...``) or lock files left behind."""
+    """Temporary files of ``tools.cli.fileio`` (``.NAME.tmp-...``) or lock files left behind."""
     return sorted(p.name for p in Path(folder).rglob(".*") if ".tmp-" in p.name or "lock" in p.name)

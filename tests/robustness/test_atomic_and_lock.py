@@ -16,8 +16,8 @@ sys.path.insert(0, os.path.dirname(__file__))
 from robust_helpers import LOG, digest, leftovers, one_sentence
 
 from tests.runtime.procgroup import end, start
-from vecu.tools import fileio, outdir
-from vecu.tools.errors import UserError
+from vecu.tools.cli import fileio, outdir
+from vecu.tools.cli.errors import UserError
 
 # 2 s: long enough to reach the turn, so every figure is finite and the run exits 0
 RUN_WITH_REPORT = ["run", "--model", "twotrack", "--duration", "2", "--no-progress"]
@@ -71,7 +71,7 @@ def test_a_second_writer_of_a_folder_is_refused(tmp_path):
 HOLDER = textwrap.dedent(
     """
     import sys
-    from vecu.tools.outdir import OutputDir
+    from vecu.tools.cli.outdir import OutputDir
     with OutputDir(sys.argv[1], "--out"):
         print("locked", flush=True)
         sys.stdin.readline()
@@ -109,7 +109,7 @@ def test_a_run_that_crashes_leaves_the_old_results_whole(vecu, tmp_path, monkeyp
     def crash(*_a, **_k):
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr("vecu.tools.commands.run.write_estimates_csv", crash)
+    monkeypatch.setattr("vecu.tools.cli.commands.run.write_estimates_csv", crash)
     with pytest.raises(RuntimeError, match="disk full"):
         vecu([*RUN, "--seed", "5", "--out", str(out), "--force"])  # another run: replace it
     assert {p.name: digest(p) for p in out.iterdir()} == before
@@ -128,7 +128,7 @@ def test_a_dump_that_fails_leaves_the_old_log_whole(vecu, tmp_path, monkeypatch)
             raise RuntimeError("broken terminal")
         return "line"
 
-    monkeypatch.setattr("vecu.tools.commands.dump.format_line", fail_late)
+    monkeypatch.setattr("vecu.tools.cli.commands.dump.format_line", fail_late)
     with pytest.raises(RuntimeError):
         vecu(["dump", str(LOG), "--log", str(out)])
     assert digest(out) == before and not leftovers(tmp_path)

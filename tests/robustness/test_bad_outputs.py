@@ -21,17 +21,17 @@ from robust_helpers import LOG, digest, leftovers, one_sentence
 # name -> (command line with OUT for the output, option, "file"|"dir", the work it must not start)
 COMMANDS = {
     "dump --log": (["dump", str(LOG), "-q", "--log", "OUT.log"], "--log", "file",
-                   "vecu.tools.commands.dump.dump"),
+                   "vecu.tools.cli.commands.dump.dump"),
     "ecu --summary-json": (["ecu", "--duration", "0.1", "--summary-json", "OUT.json"],
-                           "--summary-json", "file", "vecu.tools.commands.ecu.open_bus"),
+                           "--summary-json", "file", "vecu.tools.cli.commands.ecu.open_bus"),
     "bench --out": (["bench", "--quick", "--only", "codec", "--out", "OUT.json"], "--out",
                     "file", "vecu.tools.bench.suite.run_all"),
     "hil-check --junit": (["hil-check", "--junit", "OUT.xml"], "--junit", "file",
-                          "vecu.tools.commands.hil_check.open_bus"),
+                          "vecu.tools.cli.commands.hil_check.open_bus"),
     "hil-check --json": (["hil-check", "--json", "OUT.json"], "--json", "file",
-                         "vecu.tools.commands.hil_check.open_bus"),
+                         "vecu.tools.cli.commands.hil_check.open_bus"),
     "run --out": (["run", "--model", "twotrack", "--duration", "0.5", "--no-report", "--out",
-                   "OUT"], "--out", "dir", "vecu.tools.commands.run.EmbeddedRun"),
+                   "OUT"], "--out", "dir", "vecu.tools.cli.commands.run.EmbeddedRun"),
     "report --out": (["report", "RUN", "--out", "OUT"], "--out", "dir",
                      "vecu.tools.report.build.stream_run"),
 }  # fmt: skip
@@ -102,7 +102,7 @@ def test_output_that_is_an_input_is_refused(vecu, tmp_path, no_work, case):
             ["dump", src, "--log", out],
             "--log",
             "LOG",
-            "vecu.tools.commands.dump.dump",
+            "vecu.tools.cli.commands.dump.dump",
         )
     elif case == "bench":
         src = out = tmp_path / "old.json"
@@ -112,12 +112,13 @@ def test_output_that_is_an_input_is_refused(vecu, tmp_path, no_work, case):
     elif case == "ecu":
         src = out = _params_copy(tmp_path)
         argv = ["ecu", "--params", src, "--summary-json", out, "--duration", "0.1"]
-        option, needle, work = "--summary-json", "--params", "vecu.tools.commands.ecu.open_bus"
+        option, needle, work = "--summary-json", "--params", "vecu.tools.cli.commands.ecu.open_bus"
     elif case == "hil-check":
         src = out = tmp_path / "tol.toml"
         src.write_text("")
         argv = ["hil-check", "--tolerances", src, "--json", out]
-        option, needle, work = "--json", "--tolerances", "vecu.tools.commands.hil_check.open_bus"
+        work = "vecu.tools.cli.commands.hil_check.open_bus"
+        option, needle = "--json", "--tolerances"
     else:
         src = out = tmp_path / "run"
         src.mkdir()
@@ -147,7 +148,7 @@ def test_a_failed_report_leaves_no_folder_behind(vecu, tmp_path):
 
 
 def test_junit_and_json_on_one_path_are_refused(vecu, tmp_path, no_work):
-    no_work("vecu.tools.commands.hil_check.open_bus")
+    no_work("vecu.tools.cli.commands.hil_check.open_bus")
     out = tmp_path / "report.txt"
     rc, _, err = vecu(["hil-check", "--junit", out, "--json", out])
     assert rc == 2

@@ -1,6 +1,6 @@
 """What a user's mistake puts on stderr is one printable line of bounded length (issue 23): a
 DBC of control bytes or with a line of 50 MB is quoted as an excerpt (``common.dbcfiles.
-parse_error``), any message is made one line at the command's boundary (``tools.cli.
+parse_error``), any message is made one line at the command's boundary (``tools.cli.entry.
 one_line``); cantools' "Overwriting message" lines and numpy's RuntimeWarnings do not reach
 stderr; a parameter file that is not UTF-8 is a ConfigError for every caller of
 ``load_params``."""
@@ -21,7 +21,7 @@ from robust_helpers import DATA, LOG, digest, one_sentence
 from vecu.common.errors import ConfigError
 from vecu.ecu.observer import load_params
 
-MAX_MESSAGE_CHARS = 1000  # tools.cli.MAX_MESSAGE_CHARS: an error line is at most this long
+MAX_MESSAGE_CHARS = 1000  # tools.cli.entry.MAX_MESSAGE_CHARS: an error line is at most this long
 
 ROOT = Path(__file__).resolve().parents[2]
 FIXCAR = DATA / "replay"
@@ -74,7 +74,7 @@ def test_a_dbc_line_of_50_mb_is_quoted_as_an_excerpt(vecu, long_line_dbc, cmd):
 
 def test_one_line_escapes_and_bounds_any_message():
     from vecu.common.errors import excerpt
-    from vecu.tools.cli import MAX_MESSAGE_CHARS, one_line
+    from vecu.tools.cli.entry import MAX_MESSAGE_CHARS, one_line
 
     assert one_line("a\nb\x1b[2J") == "a\\nb\\x1b[2J"
     long = one_line("--x: " + "y" * 100_000 + "; fix it")

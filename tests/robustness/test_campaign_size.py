@@ -76,7 +76,7 @@ def test_a_spec_at_the_limit_is_expanded(tmp_path):
 
 
 def test_the_help_states_the_limit_of_the_spec_module():
-    from vecu.tools.commands import campaign
+    from vecu.tools.cli.commands import campaign
 
     assert campaign.MAX_RUNS == campaign_spec.MAX_RUNS
     assert f"{MAX_RUNS:,}" in campaign.DESCRIPTION

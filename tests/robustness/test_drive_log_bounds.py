@@ -26,7 +26,7 @@ from badlogs import edit_times, frames_in
 from memprobe import peak, tiled
 from robust_helpers import DATA, one_sentence
 
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 from vecu.tools.identify import logsource
 from vecu.tools.identify.drive import source
 from vecu.tools.inspect import logio
@@ -64,7 +64,7 @@ def counted(monkeypatch) -> list:
 
 
 def _foreign():
-    from vecu.tools.replay.setup import load_foreign
+    from vecu.tools.mapping.setup import load_foreign
 
     return load_foreign(str(FIX / "fixcar.toml"), FIX / "fixcar.dbc", "cr_vehicle2")
 

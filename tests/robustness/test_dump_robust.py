@@ -13,9 +13,9 @@ import pytest
 
 from vecu import dbc
 from vecu.ecu.runtime.ecu import ObserverEcu
+from vecu.tools.cli.summary import counters_table
 from vecu.tools.inspect.decoder import FD_NOTE
 from vecu.tools.inspect.lines import candump_field
-from vecu.tools.summary import counters_table
 
 sys.path.insert(0, os.path.dirname(__file__))
 from robust_helpers import LOG, digest, one_sentence

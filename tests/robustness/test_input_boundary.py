@@ -1,6 +1,6 @@
 """Every reader of a user's file through one boundary (issue 23, "one boundary for user
-input"): a DBC given to any command (``tools.fileio.check_dbc`` / ``require_messages``, in
-``tools.replay.dbcload.load_foreign_dbc`` for another car's DBC) and the plant's TOML
+input"): a DBC given to any command (``tools.cli.fileio.check_dbc`` / ``require_messages``, in
+``tools.mapping.dbcload.load_foreign_dbc`` for another car's DBC) and the plant's TOML
 readers (``common.tomlread.read_toml_file``: the plant does not import ``tools``) give one
 sentence naming the file for a missing file, a folder, a binary file, text that is not
 UTF-8, and a file that is not what the option reads."""

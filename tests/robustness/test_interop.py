@@ -12,7 +12,7 @@ import subprocess
 
 import pytest
 
-from vecu.tools.embedded import LOG_CHANNEL, LOG_EPOCH_S, EmbeddedRun
+from vecu.tools.rig.embedded import LOG_CHANNEL, LOG_EPOCH_S, EmbeddedRun
 
 pytestmark = pytest.mark.skipif(
     shutil.which("log2asc") is None,

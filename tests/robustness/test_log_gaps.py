@@ -198,7 +198,7 @@ def test_flipped_bytes_in_a_blf_are_one_sentence(vecu, binary_logs, tmp_path, cm
 def test_cycles_never_span_a_gap(run_log, tmp_path):
     """The grouping itself: a gap in the middle of a cycle stream is refused before any
     cycle of it is made (the old grouping made 10^8 empty cycles of a 1e6 s gap)."""
-    from vecu.tools.errors import UserError
+    from vecu.tools.cli.errors import UserError
     from vecu.tools.inspect.logio import read_log
     from vecu.tools.replay.cycles import continuous_cycles
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from vecu.ecu.observer.params import PARAMS_DIR
-from vecu.tools import fileio, outdir
+from vecu.tools.cli import fileio, outdir
 from vecu.tools.fmu import doc
 
 sys.path.insert(0, os.path.dirname(__file__))
@@ -80,7 +80,7 @@ def test_mapping_suggest_keeps_an_existing_mapping(vecu, tmp_path, no_work):
     mine = tmp_path / "fixcar.toml"
     shutil.copy(FIXCAR / "fixcar.toml", mine)
     before = digest(mine)
-    no_work("vecu.tools.replay.dbcload.load_foreign_dbc")
+    no_work("vecu.tools.mapping.dbcload.load_foreign_dbc")
     rc, _, err = vecu(["mapping", "suggest", "--dbc", FIXCAR / "fixcar.dbc", "--out", mine])
     assert rc == 2
     one_sentence(err, "--out", "exists", "another name", "--force")
@@ -113,7 +113,7 @@ def test_run_out_folder_never_holds_an_input(vecu, tmp_path, no_work, option):
     src = d / name
     shutil.copy(source, src)
     before = digest(src)
-    no_work("vecu.tools.commands.run.EmbeddedRun")
+    no_work("vecu.tools.cli.commands.run.EmbeddedRun")
     argv = ["run", "--model", "twotrack", "--duration", "0.5", "--no-report", "--out", d]
     rc, _, err = vecu([*argv, option, src])
     assert rc == 2
@@ -140,7 +140,7 @@ def _replay_inputs(tmp_path: Path) -> dict[str, Path]:
 def test_replay_log_is_never_an_input(vecu, tmp_path, no_work, which, needle):
     f = _replay_inputs(tmp_path)
     before = {p: digest(p) for p in f.values()}
-    no_work("vecu.tools.commands.replay.Replayer")
+    no_work("vecu.tools.cli.commands.replay.Replayer")
     rc, _, err = vecu(["replay", f["fixcar.log"], "--dbc", f["fixcar.dbc"], "--mapping",
                        f["fixcar.toml"], "--params", f["params"], "--out", tmp_path / "o",
                        "--log", f[which]])  # fmt: skip
@@ -158,7 +158,7 @@ def test_replay_out_folder_never_holds_an_input(vecu, tmp_path, no_work):
     mapping = out / "summary.json"
     shutil.copy(f["fixcar.toml"], mapping)
     before = digest(mapping)
-    no_work("vecu.tools.commands.replay.Replayer")
+    no_work("vecu.tools.cli.commands.replay.Replayer")
     rc, _, err = vecu(["replay", f["fixcar.log"], "--dbc", f["fixcar.dbc"], "--mapping",
                        mapping, "--out", out])  # fmt: skip
     assert rc == 2

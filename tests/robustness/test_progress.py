@@ -11,9 +11,9 @@ from argparse import Namespace
 import pytest
 
 from vecu.common.jit import numba_cache_dir
-from vecu.tools import progress
-from vecu.tools.busopts import describe_bus
-from vecu.tools.progress import KERNELS_ECU, Progress, compile_notice, kernels_cold
+from vecu.tools.cli import progress
+from vecu.tools.cli.busopts import describe_bus
+from vecu.tools.cli.progress import KERNELS_ECU, Progress, compile_notice, kernels_cold
 
 sys.path.insert(0, os.path.dirname(__file__))
 from robust_helpers import LOG

@@ -12,7 +12,7 @@ import pytest
 sys.path.insert(0, os.path.dirname(__file__))
 from robust_helpers import one_sentence
 
-from vecu.tools.verdict import run_verdict, why_no_valid
+from vecu.tools.cli.verdict import run_verdict, why_no_valid
 
 RUN = ["run", "--model", "twotrack", "--no-report", "--no-progress"]
 

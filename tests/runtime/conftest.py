@@ -5,7 +5,7 @@ from __future__ import annotations
 import can
 import pytest
 
-from vecu.tools.inputframes import InputFrames
+from vecu.tools.rig.inputframes import InputFrames
 
 
 class ScriptedBus(can.BusABC):

@@ -32,8 +32,8 @@ import pytest
 
 from tests.runtime.procgroup import Child
 from vecu import dbc
-from vecu.tools.embedded import EmbeddedRun
-from vecu.tools.netns import NetNs, rt_prefix
+from vecu.tools.buses.netns import NetNs, rt_prefix
+from vecu.tools.rig.embedded import EmbeddedRun
 
 GROUP = "239.74.163.7"
 DURATION = 6.0

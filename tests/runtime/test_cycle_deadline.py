@@ -2,7 +2,7 @@
 
 Guards: frames that other senders put on the bus 1-9 ms after the wheel speeds (their own
 phase, with jitter) meet the wheel speeds of their instant in one ECU cycle, in lockstep
-(``tools.embedded``: the same decoded inputs and nearly the same estimates as the run with
+(``tools.rig.embedded``: the same decoded inputs and nearly the same estimates as the run with
 every frame at once, where a cycle at the wheel frames took them a cycle late and the yaw
 angle went off) and in real time (``loop.run_realtime`` on a simulated clock: the rate
 keeper's grid moves after the burst, a stream whose frames wrap past the 10 ms included);
@@ -27,8 +27,8 @@ from vecu.ecu.runtime.iomap import I_MSG
 from vecu.ecu.runtime.loop import run_realtime
 from vecu.plant.broadcast_schedule import Schedule, SendTiming
 from vecu.plant.sensors.config import SensorConfig
-from vecu.tools.embedded import EmbeddedRun
-from vecu.tools.inputframes import InputFrames
+from vecu.tools.rig.embedded import EmbeddedRun
+from vecu.tools.rig.inputframes import InputFrames
 
 MS = 1_000_000  # [ns]
 P = 10 * MS

@@ -29,7 +29,7 @@ from vecu.ecu.runtime import slots as s
 from vecu.ecu.runtime.cycle import run_cycle
 from vecu.ecu.runtime.ecu import ObserverEcu
 from vecu.tools.bench.allocs import net_growth, nrt_allocations
-from vecu.tools.bench.ringbus import RingBus
+from vecu.tools.buses.ring import RingBus
 
 # output frames per ECU cycle: one per message of the output DBC
 N_OUT = len(cantools.database.load_file(str(dbc.path(dbc.OUTPUTS))).messages)
@@ -122,9 +122,9 @@ STEP_CALLS = textwrap.dedent(
     from vecu.ecu.runtime import slots as s
     from vecu.ecu.runtime.ecu import ObserverEcu
     from vecu.tools.bench.allocs import allocator_calls_per_call
-    from vecu.tools.bench.ringbus import RingBus
+    from vecu.tools.buses.ring import RingBus
     from vecu.tools.bench.virtual_rig import virtual_rig
-    from vecu.tools.inputframes import InputFrames
+    from vecu.tools.rig.inputframes import InputFrames
 
     t = [0]
     def stepper(ecu):

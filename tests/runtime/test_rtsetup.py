@@ -1,4 +1,4 @@
-"""Every real-time entry point applies the process set-up of ``tools.rtsetup``; lockstep never.
+"""Every real-time entry point applies the process set-up of ``tools.rig.rtsetup``; lockstep never.
 
 The set-up itself: the heap is frozen (``gc.get_freeze_count() > 0``) while the loop runs
 and unfrozen after it; SCHED_FIFO and the CPU affinity are applied or refused gracefully
@@ -16,10 +16,10 @@ import uuid
 import can
 import pytest
 
-from vecu.tools import rtsetup
 from vecu.tools.cli import main
-from vecu.tools.embedded import EmbeddedRun
 from vecu.tools.hil.rig import HilRig
+from vecu.tools.rig import rtsetup
+from vecu.tools.rig.embedded import EmbeddedRun
 
 
 @pytest.fixture

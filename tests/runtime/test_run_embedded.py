@@ -12,7 +12,7 @@ import pytest
 
 from vecu import dbc
 from vecu.tools.cli import main
-from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.rig.embedded import EmbeddedRun
 
 # output frames per ECU cycle: one per message of the output DBC
 N_OUT = len(cantools.database.load_file(str(dbc.path(dbc.OUTPUTS))).messages)

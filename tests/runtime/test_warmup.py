@@ -17,8 +17,8 @@ from pathlib import Path
 
 import pytest
 
-from vecu.tools import progress
-from vecu.tools.commands import warmup
+from vecu.tools.cli import progress
+from vecu.tools.cli.commands import warmup
 
 ROOT = Path(__file__).resolve().parents[2]
 PART = "decoder"
@@ -75,7 +75,7 @@ def test_check_on_an_empty_cache_compiles_nothing(tmp_path):
 
 
 def test_every_commands_kernels_have_a_part():
-    """Each kernel list the commands' compile notices look at (``tools.progress.KERNELS_*``,
+    """Each kernel list the commands' compile notices look at (``tools.cli.progress.KERNELS_*``,
     the plant models' own) is an entry of some warmup part that is run."""
     lists = {k: v for k, v in vars(progress).items() if k.startswith("KERNELS_")}
     lists |= {f"plant {m}": progress.plant_kernels(m) for m in ("mb", "twotrack")}
@@ -89,7 +89,7 @@ PROBE = """
 import json, sys
 from numba.core.dispatcher import Dispatcher
 from vecu.tools.cli import main
-from vecu.tools.commands import warmup
+from vecu.tools.cli.commands import warmup
 
 def compiled():
     # every kernel of the project's modules imported so far: its signatures (compiled or
@@ -113,7 +113,7 @@ def test_the_replay_part_runs_every_kernel_a_replay_runs(tmp_path):
     """After the replay part's work, replays of our own log (blocks, and frame by frame with
     --with-inputs) and of another car's (both phases) compile or load no kernel and no
     signature more in that process: whatever a replay runs, ``vecu warmup`` cached."""
-    from vecu.tools.embedded import EmbeddedRun
+    from vecu.tools.rig.embedded import EmbeddedRun
 
     own = tmp_path / "traffic.log"
     EmbeddedRun("sine_with_dwell", model="twotrack", seed=1, log_path=own, duration=1.0).run()

@@ -24,8 +24,8 @@ from pathlib import Path
 
 import pytest
 
-from vecu.tools import cli
-from vecu.tools.commands import COMMANDS
+from vecu.tools.cli import entry
+from vecu.tools.cli.commands import COMMANDS
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -78,7 +78,7 @@ def _top(modules: set[str]) -> set[str]:
 
 
 def _commands(modules: set[str]) -> set[str]:
-    return {m for m in modules if m.startswith("vecu.tools.commands.")}
+    return {m for m in modules if m.startswith("vecu.tools.cli.commands.")}
 
 
 def test_top_level_help_imports_no_command_and_nothing_heavy():
@@ -93,12 +93,12 @@ def test_top_level_help_imports_no_command_and_nothing_heavy():
 @pytest.mark.parametrize("name", list(COMMANDS))
 def test_table_matches_each_module_and_full_help(name, capsys):
     row = COMMANDS[name]
-    mod = importlib.import_module(f"vecu.tools.commands.{row.module}")
+    mod = importlib.import_module(f"vecu.tools.cli.commands.{row.module}")
     declared = (mod.NAME, mod.HELP)
     assert declared == (name, row.help)
     assert callable(mod.add_arguments) and callable(mod.run)
     with pytest.raises(SystemExit) as exc:
-        cli.main([name, "--help"])
+        entry.main([name, "--help"])
     assert exc.value.code == 0
     out = capsys.readouterr().out
     assert out.startswith(f"usage: vecu {name}")
@@ -109,7 +109,7 @@ def test_table_matches_each_module_and_full_help(name, capsys):
 def test_a_command_imports_only_its_own_module():
     out, modules, _ = _probe(["dbc-doc", "--help"])
     assert "usage: vecu dbc-doc" in out
-    assert _commands(modules) == {"vecu.tools.commands.dbc_doc"}
+    assert _commands(modules) == {"vecu.tools.cli.commands.dbc_doc"}
 
 
 @pytest.mark.slow  # compiles the ECU's kernels where the cache is cold
@@ -123,7 +123,7 @@ def test_vecu_ecu_loads_nothing_of_the_plant_matplotlib_or_scipy(virtual_channel
     )
     assert "20 cycles" in runs[0]  # it really ran
     for _, mods, tried in ((out, modules, attempts), runs):
-        assert _commands(mods) == {"vecu.tools.commands.ecu"}
+        assert _commands(mods) == {"vecu.tools.cli.commands.ecu"}
         assert _top(mods) & set(blocked) == set()
         numba_dir = str(Path(importlib.util.find_spec("numba").origin).parent)
         ours = [a for a in tried if not a[1].startswith(numba_dir)]
@@ -134,14 +134,14 @@ def test_ctrl_c_while_importing_a_command(monkeypatch, capsys):
     def interrupted(name):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(cli.importlib, "import_module", interrupted)
-    assert cli.main(["run", "--duration", "1"]) == 130
+    monkeypatch.setattr(entry.importlib, "import_module", interrupted)
+    assert entry.main(["run", "--duration", "1"]) == 130
     captured = capsys.readouterr()
     assert captured.err == "vecu run: interrupted\n" and captured.out == ""
 
 
 def test_command_word_and_verbosity_are_found_before_parsing():
-    assert cli.command_in(["-vv", "run", "--seed", "1"]) == "run"
-    assert cli.command_in(["--verbose", "--help"]) is None
-    assert cli.verbosity_in(["-v", "--verbose", "ecu", "-v"]) == 2
-    assert cli.verbosity_in(["-vv", "run"]) == 2
+    assert entry.command_in(["-vv", "run", "--seed", "1"]) == "run"
+    assert entry.command_in(["--verbose", "--help"]) is None
+    assert entry.verbosity_in(["-v", "--verbose", "ecu", "-v"]) == 2
+    assert entry.verbosity_in(["-vv", "run"]) == 2

@@ -10,8 +10,8 @@ import pytest
 from vecu.ecu.runtime.iomap import N_QUALITY, QUALITY_ORDER
 from vecu.ecu.runtime.quality import Q_INVALID, Q_VALID
 from vecu.tools.bench.valid_metrics import KEYS
-from vecu.tools.embedded import DIAG_NAMES, EmbeddedRun
-from vecu.tools.plantopts import sensor_config
+from vecu.tools.cli.plantopts import sensor_config
+from vecu.tools.rig.embedded import DIAG_NAMES, EmbeddedRun
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""``catalogue:NAME[@ONSET]`` as a sensor spec (``tools.plantopts.sensor_config``): the
+"""``catalogue:NAME[@ONSET]`` as a sensor spec (``tools.cli.plantopts.sensor_config``): the
 realistic preset plus that case of ``plant.sensors.faults.catalogue()``, its onset moved when
 given; an unknown NAME or a bad ONSET is one sentence, exit status 2; ``--help`` says so."""
 
@@ -11,8 +11,8 @@ import pytest
 from vecu.plant.sensors.config import SensorConfig
 from vecu.plant.sensors.faults import catalogue
 from vecu.tools.cli import main
-from vecu.tools.errors import UserError
-from vecu.tools.plantopts import sensor_config
+from vecu.tools.cli.errors import UserError
+from vecu.tools.cli.plantopts import sensor_config
 
 
 def test_catalogue_name_is_realistic_plus_that_case():

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from vecu.tools.cli import main
-from vecu.tools.tirefit import burckhardt, fit_burckhardt
+from vecu.tools.identify.tire_burckhardt import burckhardt, fit_burckhardt
 
 
 @pytest.mark.parametrize(

@@ -4,7 +4,7 @@ The evaluation that cannot be tuned to by accident: the scenarios are split into
 training set (what ``vecu identify`` and any tuning may see) and a test set (never tuned or
 identified on), reported separately (``TRAINING``, ``TEST``). Each cell is one multi-body plant
 run (lockstep, seed 0 unless told) seen by one ECU per mode on the same frames
-(``tools.bench.multimode``), scored with ``tools.metrics.paper_metrics`` over the valid cycles
+(``tools.bench.multimode``), scored with ``tools.rig.metrics.paper_metrics`` over the valid cycles
 (the same figures ``vecu run`` prints). Not a test: figures, no pass/fail.
 
 Sensor presets: ``realistic``, ``ideal``, ``offsets`` (``plant.sensors.config``) and
@@ -41,9 +41,9 @@ from vecu.ecu.observer import MODE_NAMES
 from vecu.plant.broadcast_schedule import Schedule, SendTiming
 from vecu.plant.sensors.config import PRESETS, SensorConfig
 from vecu.tools.bench.multimode import run_modes, scenario_for
-from vecu.tools.embedded import EmbeddedRun, observer_params_for
 from vecu.tools.identify.sets import TEST, TRAINING, VEHICLES
-from vecu.tools.metrics import GOALS, PAPER_FIGURES, STUDY_FIGURES
+from vecu.tools.rig.embedded import EmbeddedRun, observer_params_for
+from vecu.tools.rig.metrics import GOALS, PAPER_FIGURES, STUDY_FIGURES
 
 log = logging.getLogger(__name__)
 

@@ -2,7 +2,7 @@
 
 Per run: the paper's scenario (10 s), plant + sensors + ECU (the vehicle's default mode) in
 lockstep, no log, as a campaign runs it, on python-can's ``virtual`` bus (what ``vecu run``
-uses) and on the copy-free lockstep bus (``tools.lockstep_bus``, what ``vecu campaign``
+uses) and on the copy-free lockstep bus (``tools.buses.lockstep``, what ``vecu campaign``
 uses); simulated seconds per wall second (and per CPU second), median of ``repeats``.
 Targets (issue 15): >= 50x on the two-track plant, >= 5x on the multi-body plant, ECU
 included.
@@ -41,9 +41,9 @@ from pathlib import Path
 from vecu.tools.campaign.engine import close_client, execute, open_client
 from vecu.tools.campaign.spec import Cell
 from vecu.tools.campaign.store import ResultStore
-from vecu.tools.embedded import EmbeddedRun
-from vecu.tools.fileio import json_text
-from vecu.tools.modes import resolve_mode
+from vecu.tools.cli.fileio import json_text
+from vecu.tools.cli.modes import resolve_mode
+from vecu.tools.rig.embedded import EmbeddedRun
 
 SCENARIO = "paper_braking_in_turn"
 TARGETS = {"twotrack": 50.0, "mb": 5.0}

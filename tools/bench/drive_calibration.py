@@ -34,8 +34,8 @@ from pathlib import Path
 
 from vecu.tools.bench.accuracy import COLUMNS
 from vecu.tools.bench.multimode import run_modes
-from vecu.tools.embedded import EmbeddedRun, observer_params_for
 from vecu.tools.identify.sets import TEST
+from vecu.tools.rig.embedded import EmbeddedRun, observer_params_for
 
 MASS_ERROR = 0.02  # [-] the weighbridge's mass and axle loads this much high (within 3 %)
 CG_ERROR = 0.10  # [-] the CG height estimate this much high

@@ -30,10 +30,10 @@ from vecu.ecu.runtime.clock import NS_PER_MS, RateKeeper
 from vecu.ecu.runtime.ecu import ObserverEcu
 from vecu.ecu.runtime.slots import INPUT_MESSAGES
 from vecu.tools.bench.allocs import allocator_calls_per_call, net_growth
-from vecu.tools.bench.ringbus import RingBus
 from vecu.tools.bench.timing import stats
 from vecu.tools.bench.virtual_rig import virtual_rig
-from vecu.tools.inputframes import InputFrames
+from vecu.tools.buses.ring import RingBus
+from vecu.tools.rig.inputframes import InputFrames
 
 
 def ecu_cycle(cycles: int = 3000) -> dict:
@@ -59,7 +59,7 @@ def ecu_cycle(cycles: int = 3000) -> dict:
 
 
 def _rt_child(ticks: int, priority: int | None, q) -> None:
-    from vecu.tools.rtsetup import prepare_realtime
+    from vecu.tools.rig.rtsetup import prepare_realtime
 
     setup = prepare_realtime(priority=priority)
     x, u, y = new_state(), new_input(), new_output()

@@ -29,8 +29,8 @@ from pathlib import Path
 from typing import Any
 
 from vecu.ecu.runtime.slots import DEFAULTS, G_RECOVERY_CYCLES
-from vecu.tools.errors import UserError
-from vecu.tools.fileio import check_output_file, write_json, write_text
+from vecu.tools.cli.errors import UserError
+from vecu.tools.cli.fileio import check_output_file, write_json, write_text
 
 FLAG_PREFIXES = ("c_xflag_cycles_", "c_inconsistent_cycles_", "c_offset_cycles_")
 STARTUP_CYCLES = int(DEFAULTS[G_RECOVERY_CYCLES])  # sent INVALID by design at the start

@@ -8,7 +8,7 @@ independent, one per worker task (at most 2 worker processes). Figures of a faul
 
     detect_s       [s]  first cycle at or after the onset with SENSOR_FAULT = 1, minus the
                         onset; None: never flagged
-    blamed              ECU_DIAG reasons (``tools.embedded.DIAG_NAMES``) set in the
+    blamed              ECU_DIAG reasons (``tools.rig.embedded.DIAG_NAMES``) set in the
                         ``BLAME_WINDOW_S`` (1 s) from that cycle on (``valid_metrics.detection``)
     expected            the reasons that name the faulty sensor (``expected_reasons``)
     blame_right         some expected reason is among those blamed (None: not detected);
@@ -19,7 +19,7 @@ independent, one per worker task (at most 2 worker processes). Figures of a faul
     ratio          [-]  per figure of ``FIGURES``: faulty / fault-free (inf if the reference
                         is 0 and the faulty run is not; JSON null)
     verdict             per figure: OK if faulty <= ``TOLERANCE`` (1.5) x fault-free or
-                        <= the SPEC goal (``tools.metrics.GOALS``), MISS otherwise, "-" if
+                        <= the SPEC goal (``tools.rig.metrics.GOALS``), MISS otherwise, "-" if
                         nothing of that figure was sent VALID
     misses              the MISS figures
 Every row (the references too): ``false_alarm_share`` [-] share of cycles with SENSOR_FAULT
@@ -58,11 +58,11 @@ from vecu.tools.bench.valid_metrics import (
     sensor_fault_share,
     valid_metrics,
 )
-from vecu.tools.embedded import DIAG_NAMES
-from vecu.tools.errors import UserError
-from vecu.tools.fileio import check_output_file, write_json, write_text
+from vecu.tools.cli.errors import UserError
+from vecu.tools.cli.fileio import check_output_file, write_json, write_text
 from vecu.tools.identify.sets import TEST
-from vecu.tools.metrics import GOALS
+from vecu.tools.rig.embedded import DIAG_NAMES
+from vecu.tools.rig.metrics import GOALS
 
 NONE = "none"  # the fault-free reference
 MODES = ("ekf", "paper", "extended")
@@ -136,7 +136,7 @@ def measure(
     """One run (in a worker process): its row without the comparison with the reference."""
     from vecu.ecu.observer import MODE_NAMES
     from vecu.plant.sensors.config import SensorConfig
-    from vecu.tools.embedded import EmbeddedRun
+    from vecu.tools.rig.embedded import EmbeddedRun
 
     faults = () if fault == NONE else catalogue()[fault]
     t0 = time.perf_counter()

@@ -46,8 +46,8 @@ from vecu.ecu.runtime.clock import ECU_CYCLE_NS
 from vecu.ecu.runtime.ecu import ObserverEcu
 from vecu.tools.bench.timing import stats
 from vecu.tools.bench.virtual_rig import virtual_rig
-from vecu.tools.inputframes import InputFrames
-from vecu.tools.netns import NetNs, rt_prefix
+from vecu.tools.buses.netns import NetNs, rt_prefix
+from vecu.tools.rig.inputframes import InputFrames
 
 GROUP = "239.74.163.21"
 STATUS_ID = 0x320
@@ -96,7 +96,7 @@ def _open(channel: str) -> can.BusABC:
 def _ecu_child(channel: str, duration_s: float, out: str) -> None:
     from vecu.ecu.runtime import slots as s
     from vecu.ecu.runtime.loop import run_realtime
-    from vecu.tools.rtsetup import prepare_realtime
+    from vecu.tools.rig.rtsetup import prepare_realtime
 
     bus = _open(channel)
     ecu = ObserverEcu(bus)

@@ -1,10 +1,10 @@
 """One plant run, several ECUs: every observer mode scored on the very same frames.
 
 ``run_modes(scenario, vehicle, sensors, seed, modes)`` simulates the plant once
-(``tools.embedded.EmbeddedRun`` with the first mode) and feeds every frame the plant puts on
+(``tools.rig.embedded.EmbeddedRun`` with the first mode) and feeds every frame the plant puts on
 the bus to a shadow ECU per further mode, each on a queue bus of its own (it receives exactly
 what the main ECU receives, in the same cycles; what it sends is dropped). Each ECU is recorded
-and scored by ``tools.embedded.EstimateRecorder``, so the figures of a mode here equal those of
+and scored by ``tools.rig.embedded.EstimateRecorder``, so the figures of a mode here equal those of
 ``vecu run --mode M`` on the same scenario, vehicle, sensors and seed (a test checks it).
 """
 
@@ -19,8 +19,8 @@ import can
 from vecu.ecu.observer import MODE_NAMES
 from vecu.ecu.runtime.ecu import ObserverEcu
 from vecu.plant.scenarios import Scenario
-from vecu.tools.embedded import EmbeddedRun, EstimateRecorder, observer_params_for
-from vecu.tools.plantopts import load_scenario
+from vecu.tools.cli.plantopts import load_scenario
+from vecu.tools.rig.embedded import EmbeddedRun, EstimateRecorder, observer_params_for
 
 
 class QueueBus(can.BusABC):

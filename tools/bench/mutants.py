@@ -52,7 +52,7 @@ from pathlib import Path
 from typing import Any
 
 from vecu.common.tomlread import read_toml
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 
 ROOT = Path(__file__).resolve().parents[2]
 LIST = Path(__file__).with_name("mutants.toml")
@@ -317,7 +317,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--list", action="store_true", help="print the ids and exit")
     args = ap.parse_args(argv)
     try:
-        from vecu.tools.fileio import check_output_file, write_json
+        from vecu.tools.cli.fileio import check_output_file, write_json
 
         if not (args.timeout > 0 and args.timeout < 1e6):
             raise UserError(f"--timeout must be in (0, 1e6) seconds, got {args.timeout:g}")

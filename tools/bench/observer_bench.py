@@ -16,7 +16,7 @@ as ``clock_overhead_ns`` and subtracted); medians and p99 in microseconds.
 
 ``accuracy(...)`` (``--accuracy``) also runs the observer offline (no CAN) against the plant's
 multi-body model (``plant.simulator.Simulation``) and its sensor models, 100 Hz input frames
-held for 10 x 1 ms substeps as the ECU runs them, and reports ``tools.metrics.paper_metrics``
+held for 10 x 1 ms substeps as the ECU runs them, and reports ``tools.rig.metrics.paper_metrics``
 next to the SPEC targets.
 """
 
@@ -140,7 +140,7 @@ def accuracy(
     from vecu.plant.sensors.config import SensorConfig
     from vecu.plant.sensors.suite import SensorSuite
     from vecu.plant.simulator import Simulation
-    from vecu.tools.metrics import compare_to_targets, paper_metrics
+    from vecu.tools.rig.metrics import compare_to_targets, paper_metrics
 
     p = load_params(params).to_array()
     if sensors != "realistic":

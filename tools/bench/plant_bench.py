@@ -14,7 +14,7 @@ each at three levels, so that the ratio and what is left of the plant's time can
     plant    the whole plant of a lockstep run: sim, the realistic sensor suite at every step
              (toothed-wheel ABS edges), its 100 Hz samples and the broadcaster encoding every
              input and truth frame (onto a bus that drops them)
-and, for mb only, plant and ECU together (``tools.embedded.EmbeddedRun`` in lockstep, the
+and, for mb only, plant and ECU together (``tools.rig.embedded.EmbeddedRun`` in lockstep, the
 realistic sensors, truth frames on, no log): ``embedded`` on the copy-free lockstep bus (what
 campaigns use), ``embedded_virtual`` on python-can's virtual bus (what ``vecu run`` uses).
 Each level gives ``*_us_per_step`` (wall per 1 ms plant step), so the cost of each part is the
@@ -110,7 +110,7 @@ def _plant_loop(model: str, end_s: float | None = None):
 
 def _embedded_loop(model: str, bus: str, end_s: float | None = None):
     """(run, simulated ns): plant and ECU of ``vecu run`` in lockstep on ``bus``, no log."""
-    from vecu.tools.embedded import EmbeddedRun
+    from vecu.tools.rig.embedded import EmbeddedRun
 
     er = EmbeddedRun(SCENARIO, model=model, bus=bus, duration=end_s)
     return (lambda: er.run()), er.sim.duration_ns

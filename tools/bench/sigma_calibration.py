@@ -32,8 +32,8 @@ import numpy as np
 from vecu.ecu.observer import MODE_NAMES
 from vecu.ecu.observer import sigma as sg
 from vecu.ecu.observer import slots as ob
-from vecu.tools.embedded import EmbeddedRun
 from vecu.tools.identify.sets import TEST, TRAINING
+from vecu.tools.rig.embedded import EmbeddedRun
 
 WHEELS = ("FL", "FR", "RL", "RR")
 TARGET = 0.683  # the share of a normal distribution within 1 sigma

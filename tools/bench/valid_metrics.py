@@ -1,12 +1,12 @@
 """Scores of one run's quality codes: accuracy over what was sent VALID, shares, detection.
 
-Input: a ``tools.embedded.RunResult`` (or anything with its fields): ``t`` [s] the time of each
+Input: a ``tools.rig.embedded.RunResult`` (or anything with its fields): ``t`` [s] the time of each
 ECU cycle, ``truth`` and ``est`` (dicts of arrays keyed like ``plant.truth.NAMES``, aligned:
 ``est[k][i]`` was sent at ``t[i]`` and is scored against ``truth[k][i]``), ``quality`` (m x 21
 int8, the code sent for each estimate, columns ``ecu.runtime.iomap.QUALITY_ORDER``; 0 VALID,
 1 DEGRADED, 2 INVALID) and ``sensor_fault`` (m, 0/1 as sent in EST_QUALITY).
 
-    valid_metrics(res)          ``tools.metrics.paper_metrics`` over, for each estimate, only
+    valid_metrics(res)          ``tools.rig.metrics.paper_metrics`` over, for each estimate, only
                                 the samples it was sent VALID (quality 0); the yaw angle is
                                 re-referenced at its own first VALID sample (an open-loop
                                 integral, as ``EstimateRecorder.result`` does). Same keys and
@@ -23,7 +23,7 @@ int8, the code sent for each estimate, columns ``ecu.runtime.iomap.QUALITY_ORDER
                                 ``detect_s`` [s]: the first cycle at or after ``onset`` [s]
                                 with SENSOR_FAULT = 1, minus the onset (None: never);
                                 ``blamed``: the ECU_DIAG reasons (``diag`` columns,
-                                ``tools.embedded.DIAG_NAMES``) nonzero in the
+                                ``tools.rig.embedded.DIAG_NAMES``) nonzero in the
                                 ``BLAME_WINDOW_S`` from that cycle; ``blame_right``: one of
                                 ``expected`` among them (None if not detected);
                                 ``blamed_other``: those blamed not expected.
@@ -38,8 +38,8 @@ import numpy as np
 
 from vecu.ecu.runtime.iomap import QUALITY_ORDER
 from vecu.ecu.runtime.quality import Q_VALID
-from vecu.tools.embedded import DIAG_NAMES
-from vecu.tools.metrics import paper_metrics
+from vecu.tools.rig.embedded import DIAG_NAMES
+from vecu.tools.rig.metrics import paper_metrics
 
 BLAME_WINDOW_S = 1.0  # [s] from the detection: the reasons read as the blame
 EPS_S = 1e-6  # [s] cycle times are k * 10 ms in floating point

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import can
 
 from vecu.ecu.runtime.ecu import ObserverEcu
-from vecu.tools.inputframes import InputFrames
+from vecu.tools.rig.inputframes import InputFrames
 
 
 @dataclass

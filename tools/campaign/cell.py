@@ -3,8 +3,8 @@
 A sweep run is exactly what ``vecu run`` builds from the same options (``rerun_line`` is
 that command line): ``EmbeddedRun`` with the scenario, vehicle, model, seed, sensors (plus
 the draw's offsets), observer parameters, mode, faults, duration and the draw's car; truth
-frames on the bus as ``vecu run`` has them; scored by ``tools.metrics`` inside
-``EmbeddedRun``. Only the bus differs: the copy-free lockstep bus (``tools.lockstep_bus``),
+frames on the bus as ``vecu run`` has them; scored by ``tools.rig.metrics`` inside
+``EmbeddedRun``. Only the bus differs: the copy-free lockstep bus (``tools.buses.lockstep``),
 which delivers the same frames in the same order, so the estimates are bit-identical; and
 no log, CSV or report is written (the row is the result).
 
@@ -15,7 +15,7 @@ car's log has none, its metrics are null), valid fraction, counters, the mode th
 ``wall_s`` and ``cpu_s`` (the worker process's CPU time over the run) tell a slow run from a
 starved one: on a busy machine wall_s grows, cpu_s does not.
 
-The row: the cell's inputs, the metrics (every key of ``tools.metrics.paper_metrics`` the
+The row: the cell's inputs, the metrics (every key of ``tools.rig.metrics.paper_metrics`` the
 run has, and ``valid_fraction``), the ECU's scalar counters as ``c_<name>``, frames, simulated
 and wall time, the worker, and ``error`` (a user-facing sentence) when the run could not be
 done: a run that fails the same way every time is a finished run, not one to retry.
@@ -37,7 +37,7 @@ from typing import Any
 
 from vecu.common.errors import ConfigError
 from vecu.tools.campaign.spec import Cell
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 
 
 def _replay_options(cell: Cell) -> list[str]:
@@ -80,10 +80,11 @@ def _scalars(prefix: str, d: dict[str, Any]) -> dict[str, Any]:
 
 def _sweep_row(cell: Cell) -> dict[str, Any]:
     from vecu.ecu.observer import MODE_NAMES
-    from vecu.tools.embedded import EmbeddedRun
-    from vecu.tools.faults import bus_wrapper, load_faults
-    from vecu.tools.plantopts import load_scenario, sensor_config
-    from vecu.tools.vary import parse_vary
+    from vecu.tools.buses.fault import bus_wrapper
+    from vecu.tools.cli.plantopts import load_scenario, sensor_config
+    from vecu.tools.cli.vary import parse_vary
+    from vecu.tools.faults import load_faults
+    from vecu.tools.rig.embedded import EmbeddedRun
 
     scenario = load_scenario(cell.scenario)
     if cell.vehicle:

@@ -15,7 +15,7 @@ another reason (a bug, or the same worker death more than the scheduler allows) 
 row: it is counted in ``Outcome.failed`` and runs again when the campaign is resumed.
 
 Kernels: ``warm_workers(client, parts)``, before ``execute``, has every worker connected
-then run ``tools.commands.warmup.warm(parts)`` once, as a task pinned to it (a task, not
+then run ``tools.cli.commands.warmup.warm(parts)`` once, as a task pinned to it (a task, not
 ``client.run``: a compile of minutes would block the worker's event loop and its
 heartbeats): each compiles the numba kernels or loads them from the cache before the
 campaign's clock (``Outcome.wall_s``) starts, so that clock counts runs only; ``Warm``
@@ -64,14 +64,14 @@ class Warm:
 
 def _warm_worker(parts: tuple[str, ...]) -> int:
     """On a worker: load or compile the kernels of ``parts``; the kernels compiled."""
-    from vecu.tools.commands.warmup import warm
+    from vecu.tools.cli.commands.warmup import warm
 
     return sum(r.compiled for r in warm(parts))
 
 
 def _worker_cold(parts: tuple[str, ...]) -> bool:
     """On a worker: whether some of ``parts`` has no cached kernels there."""
-    from vecu.tools.commands.warmup import parts_cold
+    from vecu.tools.cli.commands.warmup import parts_cold
 
     return parts_cold(parts)
 

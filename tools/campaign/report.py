@@ -3,8 +3,8 @@
 The page (``DIR/report/index.html``, figures embedded as PNG, so it is one file to send):
     - the runs: how many, how many could not run (with their error), wall time;
     - the table against the paper's figures: per mode, the median, 95th percentile and worst
-      of each metric the paper publishes (``tools.metrics.PAPER_FIGURES``), beside them;
-    - for each headline metric (``tools.metrics.HEADLINE``) box plots of its distribution
+      of each metric the paper publishes (``tools.rig.metrics.PAPER_FIGURES``), beside them;
+    - for each headline metric (``tools.rig.metrics.HEADLINE``) box plots of its distribution
       per mode, per scenario and per vehicle;
     - the worst runs of each headline metric, each with the ``vecu run ...`` line that redoes
       it alone (bit for bit the same estimates).
@@ -23,10 +23,10 @@ from typing import Any
 import numpy as np
 
 from vecu.tools.campaign.store import RESULTS, read_rows
-from vecu.tools.errors import UserError
-from vecu.tools.metrics import HEADLINE, PAPER_FIGURES
-from vecu.tools.outdir import OutputDir
-from vecu.tools.summary import LABELS
+from vecu.tools.cli.errors import UserError
+from vecu.tools.cli.outdir import OutputDir
+from vecu.tools.cli.summary import LABELS
+from vecu.tools.rig.metrics import HEADLINE, PAPER_FIGURES
 
 GROUPS = (("mode", "mode"), ("scenario", "scenario"), ("vehicle_run", "vehicle"))
 CSS = """body{font-family:sans-serif;margin:2em;max-width:80em}

@@ -56,14 +56,14 @@ from vecu.common.tomlread import read_toml
 from vecu.ecu.observer import MODE_NAMES
 from vecu.plant import scenarios
 from vecu.plant.sensors.config import PRESETS
-from vecu.tools.embedded import observer_params_for
-from vecu.tools.errors import UserError
-from vecu.tools.fileio import read_text
-from vecu.tools.modes import CHOICES as MODE_CHOICES
-from vecu.tools.modes import resolve_mode
-from vecu.tools.plantopts import CATALOGUE, MODELS, load_scenario, sensor_config
-from vecu.tools.vary import KEYS as VARY_KEYS
-from vecu.tools.vary import OFFSETS, format_vary, make_vary
+from vecu.tools.cli.errors import UserError
+from vecu.tools.cli.fileio import read_text
+from vecu.tools.cli.modes import CHOICES as MODE_CHOICES
+from vecu.tools.cli.modes import resolve_mode
+from vecu.tools.cli.plantopts import CATALOGUE, MODELS, load_scenario, sensor_config
+from vecu.tools.cli.vary import KEYS as VARY_KEYS
+from vecu.tools.cli.vary import OFFSETS, format_vary, make_vary
+from vecu.tools.rig.embedded import observer_params_for
 
 TOP_KEYS = ("name", "description", "duration", "sweep", "spread", "fleet")
 SWEEP_KEYS = ("scenarios", "vehicles", "models", "modes", "sensors", "seeds", "faults", "params")
@@ -155,7 +155,7 @@ def _file_or_name(base: Path, value: str, names: tuple[str, ...] | list[str]) ->
 def _checked_sensors(path: Path, value: str) -> str:
     """A ``catalogue:NAME[@ONSET]`` sensor spec, a preset or a sensor file, kept as it is once
     loaded here (a worker and the row's ``vecu run`` line resolve it with
-    ``tools.plantopts.sensor_config``): a bad one fails the spec, not each of its runs."""
+    ``tools.cli.plantopts.sensor_config``): a bad one fails the spec, not each of its runs."""
     try:
         sensor_config(value, "sweep.sensors")
     except (UserError, ConfigError) as exc:

@@ -54,8 +54,8 @@ from typing import Any
 
 from vecu.common.errors import ConfigError
 from vecu.common.tomlread import read_toml
-from vecu.tools.errors import UserError
-from vecu.tools.fileio import read_text
+from vecu.tools.cli.errors import UserError
+from vecu.tools.cli.fileio import read_text
 
 FRAME_FAULTS = ("drop", "delay", "duplicate", "reorder", "corrupt", "truncate", "timestamp")
 INJECTIONS = ("flood", "spoof", "error")

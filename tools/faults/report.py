@@ -4,7 +4,7 @@ from __future__ import annotations
 
 
 def reaction_lines(counters: dict, faults: dict | None = None) -> list[str]:
-    """Lines for the ECU's fault reactions not in ``tools.summary.counters_table``."""
+    """Lines for the ECU's fault reactions not in ``tools.cli.summary.counters_table``."""
     babbling = sum(v for k, v in counters.items() if k.startswith("babbling_") and k[9:].isupper())
     lines = [
         f"babbling inputs: {babbling} frames ignored in {counters.get('babbling_cycles', 0)} "

@@ -1,13 +1,13 @@
 """The observer ECU as an FMI 2.0 co-simulation FMU (``vecu fmu``), built with pythonfmu.
 
 - ``ports``: the FMU's variables, read from the DBC files (signal level and bus level).
-- ``memorybus``: the in-memory ``can.BusABC`` between the FMU's ports and the ECU.
-- ``slave``: the ``Fmi2Slave`` that drives ``ecu.runtime.ecu.ObserverEcu`` one cycle per step.
+- ``slave``: the ``Fmi2Slave`` that drives ``ecu.runtime.ecu.ObserverEcu`` one cycle per step
+  (on ``tools.buses.memory.MemoryBus``, the in-memory bus between the ports and the ECU).
 - ``hostsafety``: what keeps pythonfmu 0.7's FMI layer from crashing the process hosting the FMU.
 - ``build``: packs the slave into an ``.fmu`` with pythonfmu (``vecu fmu build``).
 - ``doc``: ``docs/FMU.md``, the variables table generated from ``modelDescription.xml``.
-- ``bench``: the wall time of one 10 ms step through FMPy beside ``ecu.cycle``.
-- ``soak``: fresh-process co-simulations (fmpy, a plain slave, ``cosim``): their exit codes.
+- ``cosim``: co-simulation of the FMU with FMPy against our plant.
+Its benchmarks are ``tools.bench.fmu_bench`` (step cost) and ``tools.bench.fmu_soak``.
 
 pythonfmu and FMPy are the optional extra ``vecu[fmu]``, imported through
 ``require_pythonfmu`` (one sentence naming the extra when missing) or inside functions.
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 
 FMU_EXTRA = 'pip install "vecu[fmu]"'
 CONFIG_FILE = "vecu_fmu.json"  # in the FMU's resources/: the build's defaults (params, mode)

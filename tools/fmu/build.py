@@ -23,11 +23,11 @@ from pathlib import Path
 from vecu.common.errors import ConfigError
 from vecu.ecu.observer import load_params
 from vecu.ecu.observer.params import PARAMS_DIR
-from vecu.tools.errors import UserError
-from vecu.tools.fileio import PendingFile
+from vecu.tools.cli.errors import UserError
+from vecu.tools.cli.fileio import PendingFile
+from vecu.tools.cli.modes import CHOICES
 from vecu.tools.fmu import CONFIG_FILE, require_pythonfmu
 from vecu.tools.fmu import PARAMS_DIR as PACKED_PARAMS
-from vecu.tools.modes import CHOICES
 
 MODULE = "vecu_ecu"  # the slave script's module name (resources/vecu_ecu.py)
 MODEL_IDENTIFIER = "VecuEcu"  # its class: the FMU's model identifier

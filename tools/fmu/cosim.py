@@ -3,7 +3,7 @@
     with FmuInstance("vecu_ecu.fmu", port_set="bus") as fmu:
         result = cosimulate(fmu, "paper_braking_in_turn", model="twotrack", duration=2.0)
 
-Per 10 ms cycle k at t = k * 10 ms, as ``tools.embedded.EmbeddedRun`` orders it:
+Per 10 ms cycle k at t = k * 10 ms, as ``tools.rig.embedded.EmbeddedRun`` orders it:
     plant.advance_to(t); broadcaster.send_due(t) -> the input frames of t (the plant's
     Broadcaster on a ``MemoryBus``: the plant's encoder, its schedule, its sensor samples)
     signal port set: the physical values the broadcaster encoded -> the FMU's signal inputs
@@ -29,7 +29,7 @@ from vecu.plant.broadcaster import Broadcaster
 from vecu.plant.sensors.config import PRESETS
 from vecu.plant.sensors.suite import SensorSuite
 from vecu.plant.simulator import Simulation
-from vecu.tools.fmu.memorybus import MemoryBus
+from vecu.tools.buses.memory import MemoryBus
 
 STEP_S = ECU_CYCLE_NS / 1e9
 

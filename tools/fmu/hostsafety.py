@@ -16,7 +16,7 @@ from the Python side, without touching the binary.
    ``bk`` link or tcache key). Whether glibc notices (``corrupted double-linked list``,
    ``corrupted unsorted chunks``, a SIGSEGV through the freed vtable) depends on the heap at
    exit: fresh processes running this ECU through ``simulate_fmu`` or a plain ``FMU2Slave``
-   aborted in about half the runs (``tools.fmu.soak``), a trivial pythonfmu FMU almost never.
+   aborted in about half the runs (``tools.bench.fmu_soak``), a trivial pythonfmu FMU almost never.
    ``guard_library_exit`` calls the library's own ``finalizePythonInterpreter`` from a
    Python ``atexit`` handler, which runs in ``Py_FinalizeEx``, before the C exit handlers: the
    pointer is then empty when its destructor and the library's reset run, and both do nothing.

@@ -12,7 +12,7 @@
 The signal inputs are encoded with the plant's encoder, the one that makes the input
 frames of ``vecu run``: the ECU then sees the same bytes on either port set, and no part
 of the ECU is bypassed or written twice. What the ECU sends at t is its estimate for
-t + 10 ms (``tools.embedded.ALIGN_CYCLES``): the outputs after ``doStep(t, h)`` belong to
+t + 10 ms (``tools.rig.embedded.ALIGN_CYCLES``): the outputs after ``doStep(t, h)`` belong to
 t + h, the FMI meaning.
 
 Bad use is one sentence in the FMU's log with an FMI error status (pythonfmu 0.7 turns a
@@ -52,6 +52,8 @@ from vecu.ecu.runtime.clock import ECU_CYCLE_NS
 from vecu.ecu.runtime.ecu import ObserverEcu
 from vecu.plant.contract import dbcfile
 from vecu.plant.contract.encoder import Encoder
+from vecu.tools.buses.memory import MemoryBus
+from vecu.tools.cli.modes import CHOICES, resolve_mode
 from vecu.tools.fmu import CONFIG_FILE, PARAMS_DIR, require_pythonfmu
 from vecu.tools.fmu import ports as P
 from vecu.tools.fmu.hostsafety import (  # noqa: F401  (pin_namespace: the slave script's import)
@@ -65,8 +67,6 @@ from vecu.tools.fmu.hostsafety import (  # noqa: F401  (pin_namespace: the slave
     guard_library_exit,
     pin_namespace,
 )
-from vecu.tools.fmu.memorybus import MemoryBus
-from vecu.tools.modes import CHOICES, resolve_mode
 
 pythonfmu = require_pythonfmu()  # the slave's base class: needed when this module loads
 Fmi2Causality, Fmi2Variability = pythonfmu.Fmi2Causality, pythonfmu.Fmi2Variability

@@ -5,9 +5,9 @@
 ``contract``    the ECU's frames read by the contract alone (cantools + the plant's CRC)
 ``tolerances``  the limits (TOML; shipped default in ``tolerances/default.toml``)
 ``report``      JUnit XML and JSON writers
-``faulty_ecu``  an ECU with one injected fault, to test the checks themselves
 
 The bench (rig, checks, contract) shares no code with our ECU (``ecu.com``): its stimuli go
 through the plant's encoder and it reads the ECU's answers by the DBC, so a misreading of
-the contract by our ECU fails hil-check. Only ``faulty_ecu``, an ECU itself, uses ``ecu``.
+the contract by our ECU fails hil-check. The checks themselves are tested against an ECU
+with one injected fault, a test double kept out of the wheel (``tests/hil/faulty_ecu.py``).
 """

@@ -20,7 +20,7 @@ Frames are read by the contract alone (``tools.hil.contract``: cantools and the 
 CRC), never by our ECU's codec. Times come from ``time.monotonic_ns`` on the bench. An
 estimate arriving at t is the ECU's answer to the last input period sent before t, which
 integrates 10 ms ahead: it is compared with the truth one period later (as
-``tools.embedded.ALIGN_CYCLES``).
+``tools.rig.embedded.ALIGN_CYCLES``).
 """
 
 from __future__ import annotations

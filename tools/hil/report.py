@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vecu.tools.fileio import json_text, write_text
+from vecu.tools.cli.fileio import json_text, write_text
 from vecu.tools.hil.checks import CheckResult
 
 

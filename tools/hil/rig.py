@@ -37,9 +37,9 @@ from vecu.plant.broadcaster import Broadcaster
 from vecu.plant.contract.encoder import Encoder
 from vecu.plant.sensors import SensorSuite
 from vecu.plant.sensors import slots as S
-from vecu.tools import rtsetup
+from vecu.tools.cli.plantopts import load_scenario, make_simulation, sensor_config
 from vecu.tools.hil.contract import OutputContract
-from vecu.tools.plantopts import load_scenario, make_simulation, sensor_config
+from vecu.tools.rig import rtsetup
 
 log = logging.getLogger(__name__)
 
@@ -282,7 +282,7 @@ class HilRig:
 
     # --- the session ------------------------------------------------------------------
     def run(self, should_stop=lambda: False) -> Recording:
-        """Play the session in real time (with the process set-up of ``tools.rtsetup``)."""
+        """Play the session in real time (with the process set-up of ``tools.rig.rtsetup``)."""
         with rtsetup.realtime():
             return self._play(should_stop)
 

@@ -19,7 +19,7 @@ from vecu.ecu.observer import VehicleParams
 from vecu.tools.identify.loads import LoadFit, ahead, predict, scored_rows
 from vecu.tools.identify.suspension import SuspensionFit, tilt_error
 from vecu.tools.identify.table import RunTable
-from vecu.tools.identify.tire import force_errors, samples
+from vecu.tools.identify.tire_ekf import force_errors, samples
 
 KEYS = ("roll_rms", "pitch_rms", "fz_rms", "fz_max", "fx_rms", "fx_rel", "fy_rms", "fy_rel")
 

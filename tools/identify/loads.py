@@ -17,7 +17,7 @@ Method: for each node of a grid over the heave filter's (w_h, zeta_h) (``HEAVE_W
 scored row of the training runs (the first ``WARMUP`` s of each run skipped); the node with the
 smallest RMS residual (pooled over the wheels) wins. The truth is
 the one of the NEXT cycle (``LEAD``): the ECU's cycle at t runs on the inputs sampled at t
-and what it sends is its estimate for t + 10 ms (``tools.embedded``, ALIGN_CYCLES), so the
+and what it sends is its estimate for t + 10 ms (``tools.rig.embedded``, ALIGN_CYCLES), so the
 model is fitted to predict the load of that instant. (Fitted on the same instant instead, the
 ECU's loads lagged by one cycle: 12 daN of the worst error on a sine with dwell, where the
 load of the outer front wheel moves 12 kN/s.) The intercept c0
@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vecu.plant import truth as T
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 from vecu.tools.identify.filters import second_order
 from vecu.tools.identify.suspension import WARMUP, SuspensionFit
 from vecu.tools.identify.table import RunTable, held

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from vecu.plant import truth as T
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 from vecu.tools.identify.table import CYCLE_S, N_MEAS, CycleDecoder, RunTable
 from vecu.tools.inspect.logio import read_log
 from vecu.tools.replay.cycles import RowBlocks, continuous_cycles

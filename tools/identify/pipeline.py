@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from vecu.ecu.observer import VehicleParams
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 from vecu.tools.identify.evaluate import score, score_runs
 from vecu.tools.identify.loads import LoadFit, fit_loads
 from vecu.tools.identify.radius import RadiusFit, fit_radius
@@ -22,7 +22,7 @@ from vecu.tools.identify.split import SplitFit, fit_split
 from vecu.tools.identify.static import StaticReport, static_report
 from vecu.tools.identify.suspension import SuspensionFit, fit_suspension
 from vecu.tools.identify.table import CYCLE_S, RunTable
-from vecu.tools.identify.tire import TireFit, fit_tire
+from vecu.tools.identify.tire_ekf import TireFit, fit_tire
 
 MIN_SECONDS = 3.0  # [s] of complete rows over the training set, at least
 

@@ -21,7 +21,7 @@ from vecu.ecu.observer import VehicleParams
 from vecu.plant import truth as T
 from vecu.tools.identify.loads import scored_rows
 from vecu.tools.identify.table import RunTable
-from vecu.tools.identify.tire import wheel_positions
+from vecu.tools.identify.tire_ekf import wheel_positions
 
 FREE_SHARE = 0.02  # [-] |Fx| / Fz below: free rolling
 MAX_DELTA = 0.01  # [rad]

@@ -3,7 +3,7 @@
 Identification (``vecu identify``) and tuning use the ``TRAINING`` scenarios only; the
 accuracy figures (``tools/bench/accuracy.py``, the SPEC 5 goal "on scenarios and vehicles no
 tuning has seen") are reported on ``TEST``. Both run on every CommonRoad vehicle of
-``VEHICLES`` (a scenario's own vehicle is replaced, ``tools.embedded.EmbeddedRun(vehicle=)``).
+``VEHICLES`` (a scenario's own vehicle is replaced, ``tools.rig.embedded.EmbeddedRun(vehicle=)``).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Source (a) of the identification data: a scenario simulated on the multi-body plant.
 
-``simulate(scenario, vehicle)`` runs ``tools.embedded.EmbeddedRun`` (plant, sensor models, the
+``simulate(scenario, vehicle)`` runs ``tools.rig.embedded.EmbeddedRun`` (plant, sensor models, the
 bus and an ECU in lockstep) with the scenario's vehicle replaced by CommonRoad set ``vehicle``
 and records, per 10 ms cycle, the input frames as the ECU decodes them (through the same
 ``CycleDecoder`` as a log) and the plant's exact truth vector of that instant. No truth frames
@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.cli.plantopts import load_scenario, sensor_config
 from vecu.tools.identify.table import CycleDecoder, RunTable
-from vecu.tools.plantopts import load_scenario, sensor_config
+from vecu.tools.rig.embedded import EmbeddedRun
 
 
 class _Recorder(EmbeddedRun):

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vecu.plant import truth as T
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 from vecu.tools.identify.loads import scored_rows
 from vecu.tools.identify.table import CYCLE_S, RunTable
 

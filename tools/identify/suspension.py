@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vecu.plant import truth as T
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 from vecu.tools.identify.filters import filtered
 from vecu.tools.identify.table import RunTable, held
 

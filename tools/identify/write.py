@@ -2,7 +2,7 @@
 
 Rules: the output never overwrites the base file or an existing file unless ``force``; the
 new text is validated as the ECU will read it (``ecu.observer.params.params_from_dict``)
-before anything is written; the command writes each file with ``tools.fileio.write_text``
+before anything is written; the command writes each file with ``tools.cli.fileio.write_text``
 (a temporary file in its folder renamed over the target: a reader never sees half a file).
 """
 
@@ -14,7 +14,7 @@ from pathlib import Path
 from vecu.common.errors import ConfigError
 from vecu.common.tomlread import read_toml
 from vecu.ecu.observer.params import PARAMS_DIR, params_from_dict
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 from vecu.tools.identify.tomlout import replace_section
 
 

@@ -2,7 +2,7 @@
 
 Readable: ``.log`` (candump -L), ``.asc``, ``.blf``, ``.csv``, ``.mf4``, ``.trc``; writable:
 ``.log``, ``.asc``, ``.blf``, ``.mf4``. MF4 needs asammdf (``pip install vecu[mf4]``). An unknown
-suffix, a missing, unreadable or binary-instead-of-text file (``tools.fileio.check_input``)
+suffix, a missing, unreadable or binary-instead-of-text file (``tools.cli.fileio.check_input``)
 or a missing asammdf is a ``UserError`` of one sentence. ``line_count`` gives the length of a
 text log cheaply (a progress total).
 
@@ -21,8 +21,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from vecu.tools.errors import UserError
-from vecu.tools.fileio import check_input
+from vecu.tools.cli.errors import UserError
+from vecu.tools.cli.fileio import check_input
 from vecu.tools.inspect.logcheck import truncation
 from vecu.tools.inspect.mf4gate import lift, mf4_ready
 
@@ -171,7 +171,7 @@ def check_writable_format(path: str | Path, option: str = "--log") -> None:
 
 def open_writer(path: str | Path) -> can.Listener:
     """A python-can writer for ``path`` by suffix (check the path first with
-    ``tools.fileio.check_output_file``); call ``.stop()`` to flush and close it."""
+    ``tools.cli.fileio.check_output_file``); call ``.stop()`` to flush and close it."""
     path = Path(path)
     suffix = _suffix(path)
     if suffix not in WRITE_SUFFIXES:

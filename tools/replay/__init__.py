@@ -1,3 +1,6 @@
-"""Running the ECU on recorded logs: cycle grouping (``cycles``), the mapping of another car's
-signals onto the observer's inputs (``mapping``, ``convert``) and the replay loop (``runner``;
-offline on blocks of frames: ``logsource``, ``blocktime``, ``batch``, ``feed``)."""
+"""Running the ECU on recorded logs: reading the log (``logsource``, ``candumpblocks``,
+``frameblock``), its time line (``timeline``, ``blocktime``, ``phase``, ``cycles``) and the
+replay loop (``runner``; offline on blocks of frames: ``batch``, ``feed``), its outputs
+(``columns``, ``rows``, ``sinks``, ``numtext``, ``candump``) and what is judged from them
+(``truth``, ``consistency``, ``coverage``, ``counters``). Another car's signals are mapped
+onto the observer's inputs by ``tools.mapping``."""

@@ -31,7 +31,7 @@ from vecu.tools.replay.phase import LOOKAHEAD, phase_of_block
 from vecu.tools.replay.timeline import Timeline
 
 if TYPE_CHECKING:
-    from vecu.tools.replay.convert import Stream
+    from vecu.tools.mapping.convert import Stream
     from vecu.tools.replay.runner import Replayer
 
 P = ECU_CYCLE_NS

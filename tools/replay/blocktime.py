@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 from vecu.tools.replay import timescan as ts_
 from vecu.tools.replay.frameblock import FrameBlock
 from vecu.tools.replay.timeline import (

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 from vecu.tools.inspect.logcheck import truncation
 from vecu.tools.replay.candumpparse import CHANNEL_BYTES, MAX_CHANNELS, POW10, parse_lines
 from vecu.tools.replay.frameblock import BLOCK_ROWS, Channels, FrameBlock, put_message

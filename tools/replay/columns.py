@@ -24,7 +24,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from vecu.ecu.runtime import iomap as io
-from vecu.tools.run_recorder import ESTIMATES, SIGMAS
+from vecu.tools.rig.run_recorder import ESTIMATES, SIGMAS
 
 EST_KEYS = (*ESTIMATES, "yaw")  # the replay's estimates: what the ECU sends, and the yaw angle
 UNITS_NAME = "estimates.units.json"

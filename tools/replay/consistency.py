@@ -177,7 +177,7 @@ class Consistency:
 
 
 def of_run(params: VehicleParams, res) -> dict:
-    """``Consistency.result()`` of a ``vecu run`` (``tools.embedded.RunResult``): its
+    """``Consistency.result()`` of a ``vecu run`` (``tools.rig.embedded.RunResult``): its
     estimates and qualities as sent and the inputs the ECU decoded, the figures a replay of
     its log gives, from the run itself (no truth used)."""
     from vecu.ecu.runtime.iomap import QUALITY_ORDER

@@ -16,7 +16,7 @@ before the command returns (``CandumpWriter.stop``, ``CsvSink.close``, ``OutputD
 after a failure ``OutputDir``'s ``with`` removes what was staged, and its lock), the bus is
 shut down in a ``finally`` (``--realtime``), numba writes its cache when it compiles, not at
 exit, and ``logging``'s own exit handler (registered earlier, so called later) flushes its
-handlers by explicit calls. Only ``tools.commands.replay.run``, the command of a process of
+handlers by explicit calls. Only ``tools.cli.commands.replay.run``, the command of a process of
 its own, registers it (``vecu warmup`` replays through ``replay_log``, without it).
 """
 

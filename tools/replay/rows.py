@@ -16,7 +16,7 @@ import can
 import numpy as np
 
 from vecu.ecu.runtime.clock import ECU_CYCLE_NS
-from vecu.tools.run_recorder import SIGMAS
+from vecu.tools.rig.run_recorder import SIGMAS
 
 P = ECU_CYCLE_NS
 

@@ -45,16 +45,16 @@ from vecu.ecu.runtime import slots as rs
 from vecu.ecu.runtime.clock import ECU_CYCLE_NS, RateKeeper
 from vecu.ecu.runtime.ecu import ObserverEcu
 from vecu.ecu.runtime.iomap import I_AX, I_AY, I_WS, I_YAW
+from vecu.tools.mapping.convert import ForeignConverter, Stream
 from vecu.tools.replay import counters as cnt
 from vecu.tools.replay.columns import EST_KEYS, quality_slots
 from vecu.tools.replay.consistency import Consistency
-from vecu.tools.replay.convert import ForeignConverter, Stream
 from vecu.tools.replay.frameblock import Channels, FrameBlock, message_blocks
 from vecu.tools.replay.phase import LOOKAHEAD, CyclePhase, phase_of
 from vecu.tools.replay.rows import OutputRows
 from vecu.tools.replay.sinks import MemorySink
 from vecu.tools.replay.timeline import DEFAULT_MAX_GAP_S, DEFAULT_REORDER_S, Timeline
-from vecu.tools.run_recorder import ESTIMATES, sigma_slots
+from vecu.tools.rig.run_recorder import ESTIMATES, sigma_slots
 
 P = ECU_CYCLE_NS
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from vecu.tools.replay.columns import EST_KEYS, header
 from vecu.tools.replay.numtext import conversions, write_rows
-from vecu.tools.run_recorder import SIGMAS
+from vecu.tools.rig.run_recorder import SIGMAS
 
 
 class MemorySink:

@@ -34,7 +34,7 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 
 if TYPE_CHECKING:
     import can

@@ -24,7 +24,7 @@ import numpy as np
 
 from vecu import dbc
 from vecu.ecu.com.codec import Codec
-from vecu.tools.run_recorder import ALIGN_CYCLES, ESTIMATES, SCORED_TRUTH
+from vecu.tools.rig.run_recorder import ALIGN_CYCLES, ESTIMATES, SCORED_TRUTH
 
 # truth key -> (truth message, signal): the truth DBC mirrors the estimates' (EST_* -> TRUTH_*)
 TRUTH_SIGNALS = {

@@ -3,8 +3,8 @@
 ``warm_replay()`` writes a synthetic log of a third of a second into a temporary folder (the
 ECU's four input messages at 100 Hz, a truth frame, an ECU frame, an error frame: zero data,
 so the ECU rejects the inputs' E2E, which is no matter here) and replays it as a user does
-(``tools.commands.replay.replay_log``, its output swallowed), four times: as a log of our own bus
-(the block loop: ``candumpparse``, ``timescan``, ``feed.own_cycles``, ``numtext``,
+(``tools.cli.commands.replay.replay_log``, its output swallowed), four times: as a log of our
+own bus (the block loop: ``candumpparse``, ``timescan``, ``feed.own_cycles``, ``numtext``,
 ``candump``; the truth's decoder), the same with ``--with-inputs`` (the loop over single
 frames: the ECU's compiled cycle called from Python) and as another car's log: our own input
 DBC read through a mapping of its signals (``feed.foreign_cycles``), also with
@@ -54,7 +54,7 @@ def write_log(path: Path) -> None:
 
 
 def _replay(argv: list[str]) -> None:
-    from vecu.tools.commands import replay
+    from vecu.tools.cli.commands import replay
 
     p = argparse.ArgumentParser()
     replay.add_arguments(p)

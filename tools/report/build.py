@@ -5,7 +5,7 @@ next to a log): ``figures/*.png`` (``figures.FIGURES``), ``report.md``, ``report
 and ``metrics.json`` (``{"uio": {...}, "bo": {...}}``, the numbers of the table; standard
 JSON, a figure that cannot be computed is null).
 
-Writing is safe (``tools.fileio``): the output folder is checked before the work and locked
+Writing is safe (``tools.cli.fileio``): the output folder is checked before the work and locked
 while it is written; the figures are drawn into a temporary folder beside ``figures/`` and the
 pages into temporary files, and all of them replace the old ones only when everything was
 drawn, so a failure leaves the previous report whole.
@@ -26,10 +26,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from vecu.plant import scenarios
-from vecu.tools.embedded import observer_params_for
-from vecu.tools.errors import UserError
-from vecu.tools.outdir import OutputDir
-from vecu.tools.progress import KERNELS_CODEC, KERNELS_OPEN_LOOP, Progress, compile_notice
+from vecu.tools.cli.errors import UserError
+from vecu.tools.cli.outdir import OutputDir
+from vecu.tools.cli.progress import KERNELS_CODEC, KERNELS_OPEN_LOOP, Progress, compile_notice
 from vecu.tools.report import replaypage
 from vecu.tools.report.figures import Traces, make_figures
 from vecu.tools.report.openloop import OpenLoop
@@ -39,6 +38,7 @@ from vecu.tools.report.replayfigs import make_figures as replay_figures
 from vecu.tools.report.replayfigs import quality_shares
 from vecu.tools.report.rundata import check_run_folder, stream_run
 from vecu.tools.report.score import Scorer
+from vecu.tools.rig.embedded import observer_params_for
 
 
 @dataclass
@@ -72,7 +72,7 @@ def build_report(
     option: str | None = "--out",
 ):
     """Draw and write the report of ``run`` into ``out_dir`` (default ``default_out``);
-    ``progress``: show its four steps on stderr (``tools.progress``)."""
+    ``progress``: show its four steps on stderr (``tools.cli.progress``)."""
     run = Path(run)
     out = Path(out_dir) if out_dir else default_out(run)
     with OutputDir(out, option if out_dir else None, [(run, "RUN")]) as od:

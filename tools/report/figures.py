@@ -27,10 +27,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from vecu.tools.embedded import ALIGN_CYCLES
 from vecu.tools.report import envelope
 from vecu.tools.report.envelope import Envelope
 from vecu.tools.report.rundata import RunData
+from vecu.tools.rig.embedded import ALIGN_CYCLES
 
 DEG = 180.0 / math.pi
 # file stem -> (title, key or per-wheel prefix, unit, scale, per wheel)

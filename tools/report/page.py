@@ -4,7 +4,7 @@
 self-contained (the PNGs embedded as base64 data URIs). The table has one row per metric:
 this run's observer (named after its mode, ``observer_name``: EKF, UIO), the open-loop
 model on the same rows (BO), the paper's figure (SPEC section 5,
-``tools.metrics.PAPER_TARGETS``) and whether the observer meets it. Numbers are printed with
+``tools.rig.metrics.PAPER_TARGETS``) and whether the observer meets it. Numbers are printed with
 4 significant digits (``fmt``).
 """
 
@@ -14,7 +14,7 @@ import base64
 import html
 from pathlib import Path
 
-from vecu.tools.metrics import PAPER_TARGETS
+from vecu.tools.rig.metrics import PAPER_TARGETS
 
 # metric key -> (label, unit)
 ROWS: dict[str, tuple[str, str]] = {

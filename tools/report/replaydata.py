@@ -33,8 +33,8 @@ import numpy as np
 from vecu import dbc
 from vecu.ecu.com.codec import load_database
 from vecu.plant.contract.dbcfile import attribute
-from vecu.tools.errors import UserError
-from vecu.tools.fileio import read_text
+from vecu.tools.cli.errors import UserError
+from vecu.tools.cli.fileio import read_text
 from vecu.tools.inspect.logio import line_count, read_log
 from vecu.tools.replay.columns import UNITS_NAME
 from vecu.tools.report import envelope

@@ -2,7 +2,7 @@
 
 Rows i = 0..n-1 follow the ECU's cycles: ``t[i]`` is the cycle time t_i [s], ``est`` what the
 ECU sent at t_i (its estimate for t_i + 10 ms, NaN where sent invalid) and ``truth`` the plant
-at t_(i+1) (``tools.embedded.ALIGN_CYCLES``), keys as ``tools.embedded.ESTIMATES`` plus
+at t_(i+1) (``tools.rig.embedded.ALIGN_CYCLES``), keys as ``tools.rig.embedded.ESTIMATES`` plus
 ``yaw`` (unwrapped). ``valid[i]`` is 1 where the dependent estimates were valid.
 ``swa[i]`` and ``ws[i]`` are the steering-wheel angle [rad] and the four wheel speeds [rad/s]
 the sensors sent at t_i (input frames of the log), for the open-loop model.
@@ -35,13 +35,13 @@ import numpy as np
 
 from vecu import dbc
 from vecu.ecu.com.codec import Codec
-from vecu.tools.embedded import ALIGN_CYCLES, ESTIMATES
-from vecu.tools.errors import UserError
-from vecu.tools.fileio import read_text
+from vecu.tools.cli.errors import UserError
+from vecu.tools.cli.fileio import read_text
 from vecu.tools.inspect.logio import line_count, read_log
 from vecu.tools.replay.cycles import continuous_cycles
 from vecu.tools.report import table
 from vecu.tools.report.table import MAX_CELL, csv_blocks, csv_rows, read_table, whole_column
+from vecu.tools.rig.embedded import ALIGN_CYCLES, ESTIMATES
 
 __all__ = ["MAX_CELL", "RunData", "csv_rows", "read_table", "stream_run", "whole_column"]
 

@@ -1,8 +1,8 @@
-"""Scoring of a run for the report, exactly as ``tools.embedded`` scores it.
+"""Scoring of a run for the report, exactly as ``tools.rig.embedded`` scores it.
 
 Only rows where the dependent estimates were sent valid count; the yaw angle (an open-loop
 integral, erratum 8) is scored from the first valid row, both series shifted to start at 0
-there, as the paper's figure does. The metrics are ``tools.metrics.paper_metrics``; the
+there, as the paper's figure does. The metrics are ``tools.rig.metrics.paper_metrics``; the
 open-loop model (BO) is scored on the same rows, so the two columns of the report compare.
 
 ``score`` takes whole arrays; ``Scorer`` takes a run block by block (``add``) and keeps
@@ -17,8 +17,8 @@ import math
 
 import numpy as np
 
-from vecu.tools.embedded import SCORED_TRUTH
-from vecu.tools.metrics import FORCE_FLOOR, WHEELS, paper_metrics
+from vecu.tools.rig.embedded import SCORED_TRUTH
+from vecu.tools.rig.metrics import FORCE_FLOOR, WHEELS, paper_metrics
 
 _MAX_ERR = (  # key, scale, metric
     ("vx", 1.0, "vx_max_abs_err"),
@@ -118,7 +118,7 @@ class Scorer:
         return out
 
     def _forces(self, q: str, out: dict[str, float]) -> None:
-        """As ``tools.metrics._force_metrics`` from the running sums."""
+        """As ``tools.rig.metrics._force_metrics`` from the running sums."""
         stats = [(w, self.keys[f"{q}_{w}"]) for w in WHEELS if self.keys[f"{q}_{w}"].n]
         if not stats:
             return

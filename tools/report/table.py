@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 
 MAX_CELL = 1e12  # largest magnitude of a run table's value (times from 1e9 s, forces in N)
 BLOCK_ROWS = 4096  # rows per block (41 s of 10 ms cycles)

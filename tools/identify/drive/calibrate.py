@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 from vecu.tools.identify.drive import priors
 from vecu.tools.identify.drive.curve import MU_FIRM, PRIOR_SIGMA, UNITS, CurveFit, fit_curve
 from vecu.tools.identify.drive.kinematics import StraightFit, fit_straight, prepare

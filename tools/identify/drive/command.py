@@ -16,8 +16,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from vecu.tools.errors import UserError
-from vecu.tools.fileio import check_output_file, write_text
+from vecu.tools.cli.errors import UserError
+from vecu.tools.cli.fileio import check_output_file, write_text
 
 HELP_TEXT = """\
 Calibration from a drive without truth (a real car):
@@ -133,7 +133,7 @@ def _read_drives(args: argparse.Namespace, sheet) -> tuple[list, list[str]]:
                 "bus has none: remove it, or give --dbc and --mapping"
             )
         return [read_own_log(p, args.duration).cut(args.duration) for p in args.drive], []
-    from vecu.tools.replay.setup import load_foreign
+    from vecu.tools.mapping.setup import load_foreign
 
     with tempfile.TemporaryDirectory() as tmp:
         foreign = load_foreign(args.mapping, args.dbc, str(_base_file(sheet, Path(tmp))))
@@ -142,7 +142,7 @@ def _read_drives(args: argparse.Namespace, sheet) -> tuple[list, list[str]]:
 
 
 def run_drive(args: argparse.Namespace) -> int:
-    from vecu.tools.tirefit import require_scipy
+    from vecu.tools.identify import require_scipy
 
     require_scipy()
     if args.sheet is None:

@@ -11,13 +11,13 @@ of the prior load model, against each axle's slip to the IMU's speed reference; 
 driven axle's force M a against its slip to the free axle. Each row gives mu = F / Fz at
 kappa, for one wheel of the axle (F / 2, Fz / 2: straight, left and right alike).
 
-Model: the ekf's own tire model in pure slip (``tools.identify.tire.mf``, alpha = 0), with
+Model: the ekf's own tire model in pure slip (``tools.identify.tire_ekf.mf``, alpha = 0), with
 the prior's load sensitivity. Free: peak_x D, shape_x C, curvature_x E and stiffness_x K
 (B = K / (C D)). Fit: the maximum a posteriori of
 
     sum_rows ((mu_model - mu_obs) / SIGMA_MU)^2 / EFFECTIVE + sum_keys ((p - p0) / s0)^2
 
-(bounded least squares, ``tools.identify.tire.BOUNDS``): the rows' scatter ``SIGMA_MU``,
+(bounded least squares, ``tools.identify.tire_ekf.BOUNDS``): the rows' scatter ``SIGMA_MU``,
 ``EFFECTIVE`` consecutive rows counted as one (they share the reference's drift and the
 filters), and the prior ``PRIOR_SIGMA`` around ``priors.TIRE_PRIOR``. Where the drive has
 rows to the curve's knee the data win; beyond the hardest row the shape is the prior's
@@ -37,7 +37,7 @@ import numpy as np
 
 from vecu.tools.identify.drive import priors
 from vecu.tools.identify.drive.slip import AxleRows
-from vecu.tools.identify.tire import BOUNDS, mf
+from vecu.tools.identify.tire_ekf import BOUNDS, mf
 
 KEYS = ("peak_x", "shape_x", "curvature_x", "stiffness_x")
 UNITS = {"peak_x": "[-]", "shape_x": "[-]", "curvature_x": "[-]", "stiffness_x": "[1/unit slip]"}
@@ -75,7 +75,7 @@ def samples(rows: AxleRows, balance: float) -> tuple[np.ndarray, np.ndarray, np.
 
 def fit_curve(rows: AxleRows, balance: float, nominal_load: float) -> CurveFit:
     """The MAP fit of the KEYS (module docstring)."""
-    from vecu.tools.tirefit import require_scipy
+    from vecu.tools.identify import require_scipy
 
     kappa, mu, fz = samples(rows, balance)
     firm = np.abs(mu) > MU_FIRM

@@ -20,7 +20,7 @@ from vecu.common.errors import ConfigError
 from vecu.common.tomlread import read_toml
 from vecu.ecu.observer.ekf_params import LEARNING, NOISE, TIRE_KEYS, WHEELS
 from vecu.ecu.observer.params import params_from_dict
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 from vecu.tools.identify.drive import priors
 from vecu.tools.identify.drive.calibrate import Calibration, Param
 from vecu.tools.identify.drive.checks import Mismatch

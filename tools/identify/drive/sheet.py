@@ -37,8 +37,8 @@ from pathlib import Path
 from typing import Any
 
 from vecu.common.tomlread import read_toml
-from vecu.tools.errors import UserError
-from vecu.tools.fileio import read_text
+from vecu.tools.cli.errors import UserError
+from vecu.tools.cli.fileio import read_text
 
 G = 9.81  # [m/s^2] the ECU's default gravity (ecu.observer.params)
 AXLE_SUM_TOL = 0.02  # [-] axle masses against the mass

@@ -7,7 +7,7 @@ Two sources, one ``DriveTable``:
   ``tools.identify.table.CycleDecoder`` (E2E checked, invalid raws NaN), grouped into the
   ECU's cycles by ``tools.replay.cycles``. The plant's truth frames (``TRUTH_*``) are never
   decoded: the result cannot depend on their payloads (a test changes them and compares);
-- another car's log through its DBC and a mapping: ``tools.replay.series.input_series``,
+- another car's log through its DBC and a mapping: ``tools.mapping.series.input_series``,
   the machinery of ``vecu replay --dbc --mapping`` (units, signs, wheel speeds in m/s over
   the parameter file's radius), plus the sheet's ``speed_reference`` if mapped.
 
@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vecu.tools.errors import UserError
+from vecu.tools.cli.errors import UserError
 
 CYCLE_S = 0.01  # [s]
 MAX_SEGMENTS = 1000  # a drive log split into more is refused (a break every 0.6 s of 10 min)
@@ -147,13 +147,13 @@ def read_foreign_log(
     path: str | Path, foreign, reference: str | None, duration: float | None = None
 ) -> DriveTable:
     """The first ``duration`` seconds of recording (at most ``MAX_LOG_S``) of a drive from
-    another car's log through ``foreign`` (``tools.replay.setup.Foreign``: its DBC and
+    another car's log through ``foreign`` (``tools.mapping.setup.Foreign``: its DBC and
     mapping); ``reference`` names a speed reference of the mapping or None."""
     from vecu import dbc as ours
     from vecu.ecu.com.codec import Codec
     from vecu.ecu.runtime.iomap import REQUIRED_INPUTS
     from vecu.tools.inspect.logio import read_log
-    from vecu.tools.replay.series import input_series
+    from vecu.tools.mapping.series import input_series
 
     path = Path(path)
     m = foreign.mapping
