@@ -70,7 +70,8 @@ def rss_bytes() -> int:
 def soak_worker(frames: int, seed0: int, loss: float, corruption: float) -> dict:
     """One worker's share (module docstring); returns its sums."""
     from vecu.plant import scenarios
-    from vecu.tools.buses.fault import FaultBus, pipe
+    from vecu.tools.buses.fault import FaultBus
+    from vecu.tools.buses.pipe import pipe
     from vecu.tools.rig.embedded import EmbeddedRun
 
     names = scenarios.names()

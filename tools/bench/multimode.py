@@ -10,38 +10,14 @@ and scored by ``tools.rig.embedded.EstimateRecorder``, so the figures of a mode 
 
 from __future__ import annotations
 
-import collections
-import copy
 import dataclasses
-
-import can
 
 from vecu.ecu.observer import MODE_NAMES
 from vecu.ecu.runtime.ecu import ObserverEcu
 from vecu.plant.scenarios import Scenario
+from vecu.tools.buses.queue import QueueBus
 from vecu.tools.cli.plantopts import load_scenario
 from vecu.tools.rig.embedded import EmbeddedRun, EstimateRecorder, observer_params_for
-
-
-class QueueBus(can.BusABC):
-    """Frames fed by the plant side wait here for the ECU's drain; sent frames are dropped."""
-
-    def __init__(self) -> None:
-        self.queue: collections.deque[can.Message] = collections.deque()
-        self.channel_info = "queue"
-        super().__init__(channel="queue")
-
-    def feed(self, msg: can.Message) -> None:
-        self.queue.append(copy.copy(msg))
-
-    def recv(self, timeout=None):
-        return self.queue.popleft() if self.queue else None
-
-    def _recv_internal(self, timeout):
-        return None, False
-
-    def send(self, msg, timeout=None):
-        return None
 
 
 def scenario_for(name: str, vehicle: int | None) -> Scenario:

@@ -40,13 +40,13 @@ import sys
 import time
 from pathlib import Path
 
-import can
 import numpy as np
 
 from vecu.plant import scenarios
 from vecu.plant import truth as T
 from vecu.plant.models.base import Command, ModelRangeError
 from vecu.plant.simulator import Simulation
+from vecu.tools.buses.drop import DropBus
 
 SCENARIO = "paper_braking_in_turn"
 # [sim s / wall s] mb: issue 25's goal for the multi-body plant (SPEC's lockstep figure, with
@@ -62,20 +62,6 @@ TRUTH_TOLERANCES = {
     "omega": 1e-5, "delta": 1e-9,  # rad/s, rad
     "fx": 1e-3, "fy": 1e-3, "fz": 1e-3, "torque": 1e-3,  # N, N m
 }  # fmt: skip
-
-
-class _DropBus(can.BusABC):
-    """A bus that accepts every frame and keeps none (the broadcaster's cost, no bus's)."""
-
-    def __init__(self) -> None:
-        self.channel_info = "drop"
-        super().__init__(channel="drop")
-
-    def send(self, msg: can.Message, timeout: float | None = None) -> None:
-        pass
-
-    def _recv_internal(self, timeout: float | None):
-        return None, False
 
 
 def _median(v: list[float]) -> float:
@@ -95,7 +81,7 @@ def _plant_loop(model: str, end_s: float | None = None):
     suite.attach(sim)
     inputs = Encoder.from_dbc(dbc.path(dbc.INPUTS))
     truth = Encoder.from_dbc(dbc.path(dbc.TRUTH))
-    bus = _DropBus()
+    bus = DropBus()
     bcast = Broadcaster(bus, suite, inputs, truth)
     end = sim.duration_ns if end_s is None else round(end_s * 1e9)
 

@@ -289,35 +289,3 @@ def bus_wrapper(faults: str | FaultConfig, **kwargs) -> Callable[[can.BusABC], F
 
     wrap.last = None  # type: ignore[attr-defined]
     return wrap
-
-
-class _PipeEnd(can.BusABC):
-    def __init__(self, queue: deque, rx: bool) -> None:
-        self._q = queue
-        self._rx = rx
-        self.sent = 0
-        self.channel_info = "pipe"
-        super().__init__(channel="pipe")
-        self._is_shutdown = True  # owns nothing
-
-    def _recv_internal(self, timeout):
-        if self._rx and self._q:
-            return self._q.popleft(), False
-        return None, False
-
-    def send(self, msg: can.Message, timeout: float | None = None) -> None:
-        self.sent += 1
-        if not self._rx:
-            self._q.append(msg)
-
-
-def pipe() -> tuple[can.BusABC, can.BusABC]:
-    """A copy-free one-way bus for lockstep soaks: (sender end, receiver end).
-
-    The sender's frames are queued by reference (python-can's virtual bus deep-copies
-    every frame for every receiver, most of a soak's time); the receiver end's own
-    sends are counted and discarded. Only for a reader that drains every cycle, before
-    the sender reuses its messages (``FaultBus`` copies what it holds longer).
-    """
-    q: deque = deque()
-    return _PipeEnd(q, rx=False), _PipeEnd(q, rx=True)
