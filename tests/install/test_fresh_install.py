@@ -71,7 +71,9 @@ for name in names:
     assert "site-packages" in (mod.__file__ or ""), (name, mod.__file__)
 print(len(names), "modules")
 assert not failed, failed
-assert extra_only == ["vecu.tools.fmu.hostsafety", "vecu.tools.fmu.slave"], extra_only
+assert extra_only == [
+    "vecu.tools.fmu.hostsafety", "vecu.tools.fmu.slave", "vecu.tools.fmu.variables"
+], extra_only
 """
 
 INSTALLED_FILES = """\

@@ -1,6 +1,7 @@
 """The observer ECU as an FMI 2.0 co-simulation FMU (``vecu fmu``), built with pythonfmu.
 
 - ``ports``: the FMU's variables, read from the DBC files (signal level and bus level).
+- ``variables``: the slave's FMI variables registered, their range checks, the model description.
 - ``slave``: the ``Fmi2Slave`` that drives ``ecu.runtime.ecu.ObserverEcu`` one cycle per step
   (on ``tools.buses.memory.MemoryBus``, the in-memory bus between the ports and the ECU).
 - ``hostsafety``: what keeps pythonfmu 0.7's FMI layer from crashing the process hosting the FMU.

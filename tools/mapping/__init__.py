@@ -1,7 +1,7 @@
 """Another car's log read as ours: the mapping of its DBC's signals onto the observer's inputs.
 
-    file       the mapping file (TOML) read and checked against the car's DBC:
-               ``load_mapping`` -> ``Mapping`` of linear maps (``Source``)
+    file       the mapping file (TOML) read and checked: ``load_mapping`` -> ``Mapping``
+    entry      one entry of it checked against the car's DBC: a linear map (``Source``)
     units      the units an entry (or a DBC) may give, their dimension and factor to SI
     dbcload    another car's DBC, loaded leniently (only the messages used must be sound)
     setup      the foreign side of a replay from the command line: DBC, mapping, parameters

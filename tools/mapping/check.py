@@ -29,8 +29,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vecu.tools.mapping.entry import WHEEL_INPUTS, Source
 from vecu.tools.mapping.evidence import C_SCALE, MIN_SAMPLES, Relation, relate, smooth
-from vecu.tools.mapping.file import INPUTS, WHEEL_INPUTS, Mapping, Source
+from vecu.tools.mapping.file import INPUTS, Mapping
 from vecu.tools.mapping.series import Series
 from vecu.tools.mapping.units import G0, speed_factor_name
 

@@ -4,7 +4,7 @@
 channel, not an error or remote frame) in a chunk: its cycle ``k``, its bytes, its length;
 every other frame costs one dictionary look-up. ``take(k_end)`` decodes the chunk's frames
 of cycles before ``k_end`` in one vectorised pass per mapped signal (``decode.SignalField``;
-no cantools call per frame), converts them (``file.Source``: sums, scale, offset, sign,
+no cantools call per frame), converts them (``entry.Source``: sums, scale, offset, sign,
 unit) and returns a ``Block``: for each cycle, the held value of every observer input and
 reference (the latest frame's value at or before the cycle) and which of our four input
 messages to send. ``encode_cycle(block, j)`` encodes those with our ``Codec`` (quantised,
@@ -30,7 +30,8 @@ import numpy as np
 from vecu.ecu.com.codec import Codec
 from vecu.tools.cli.errors import UserError
 from vecu.tools.mapping.decode import SignalField, field_table, words
-from vecu.tools.mapping.file import Mapping, Source
+from vecu.tools.mapping.entry import Source
+from vecu.tools.mapping.file import Mapping
 
 # our input message -> (observer inputs it carries, signal of each), quality signals set to 0
 OUR_MESSAGES = {
@@ -107,7 +108,7 @@ class ForeignTables:
     """``ForeignConverter.tables()``: the rows ``tools.replay.feed.foreign_cycles`` reads."""
 
     src: np.ndarray  # int64 [source, 4]: stream, bytes needed, first field, fields
-    sff: np.ndarray  # float64 [source, 2]: factor, bias (``file.Source``)
+    sff: np.ndarray  # float64 [source, 2]: factor, bias (``entry.Source``)
     ft: np.ndarray  # int64 [field, 5] (``decode.field_table``)
     ff: np.ndarray  # float64 [field, 2]: scale, offset
     msgs: np.ndarray  # int64 [message, 6]: codec index, ID, first slot, slots, first q, qs
