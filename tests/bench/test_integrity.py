@@ -14,6 +14,8 @@ import pytest
 from vecu.ecu.runtime.iomap import N_QUALITY, QUALITY_ORDER
 from vecu.plant.sensors.faults import catalogue
 from vecu.tools.bench import integrity as ib
+from vecu.tools.bench import integrity_tables as it
+from vecu.tools.bench import integrity_verdict as iv
 from vecu.tools.bench.valid_metrics import (
     GROUPS,
     KEYS,
@@ -66,15 +68,15 @@ def test_detection_blames_wrong_and_never():
 
 def test_every_catalogue_case_has_expected_reasons_in_ecu_diag():
     for name, faults in catalogue().items():
-        exp = ib.expected_reasons(faults)
+        exp = iv.expected_reasons(faults)
         assert exp and set(exp) <= set(DIAG_NAMES), name
     cat = catalogue()
-    assert ib.expected_reasons(cat["wheel_scale_RR_3pct"]) == ("WS_FAULT_RR",)
-    assert ib.expected_reasons(cat["wheel_swap_FL_RL"]) == ("WS_FAULT_FL", "WS_FAULT_RL")
-    assert ib.expected_reasons(cat["delay_sas_1"]) == ("STEER_FAULT",)
-    assert "GYRO_FAULT" in ib.expected_reasons(cat["gyro_stuck"])
-    assert "AY_OFFSET_RANGE" in ib.expected_reasons(cat["ay_offset_1"])
-    assert "AX_OFFSET_RANGE" not in ib.expected_reasons(cat["ay_sign"])
+    assert iv.expected_reasons(cat["wheel_scale_RR_3pct"]) == ("WS_FAULT_RR",)
+    assert iv.expected_reasons(cat["wheel_swap_FL_RL"]) == ("WS_FAULT_FL", "WS_FAULT_RL")
+    assert iv.expected_reasons(cat["delay_sas_1"]) == ("STEER_FAULT",)
+    assert "GYRO_FAULT" in iv.expected_reasons(cat["gyro_stuck"])
+    assert "AY_OFFSET_RANGE" in iv.expected_reasons(cat["ay_offset_1"])
+    assert "AX_OFFSET_RANGE" not in iv.expected_reasons(cat["ay_sign"])
 
 
 def _result(n: int, est: dict, truth: dict, quality: np.ndarray) -> SimpleNamespace:
@@ -125,15 +127,15 @@ def test_availability_and_not_valid_share():
 )  # fmt: skip
 def test_verdict_is_ok_within_tolerance_or_goal(faulty, free, want):
     assert GOALS["vy_max_abs_err"] == 0.10  # 0.05 is under the goal, 0.16 and 0.5 above it
-    assert ib.verdict("vy_max_abs_err", faulty, free) == want
+    assert iv.verdict("vy_max_abs_err", faulty, free) == want
 
 
 def test_ratio_and_compare():
-    assert ib.ratio(3.0, 2.0) == 1.5 and ib.ratio(None, 1.0) is None
-    assert ib.ratio(0.0, 0.0) == 1.0 and math.isinf(ib.ratio(1.0, 0.0))
+    assert iv.ratio(3.0, 2.0) == 1.5 and iv.ratio(None, 1.0) is None
+    assert iv.ratio(0.0, 0.0) == 1.0 and math.isinf(iv.ratio(1.0, 0.0))
     row = {"valid": {"vy_max_abs_err": 0.3, "vx_max_abs_err": 0.01}}
     ref = {"valid": {"vy_max_abs_err": 0.1, "vx_max_abs_err": 0.01}}
-    got = ib.compare(row, ref)
+    got = iv.compare(row, ref)
     assert got["misses"] == ["vy_max_abs_err"] and got["ratio"]["vy_max_abs_err"] == pytest.approx(
         3.0
     )
@@ -141,7 +143,7 @@ def test_ratio_and_compare():
 
 
 def _row(fault, scenario, vehicle, mode, detect=None, right=None, ratios=None, misses=()):
-    ratios = {k: 1.0 for k, _ in ib.FIGURES} | (ratios or {})
+    ratios = {k: 1.0 for k, _ in iv.FIGURES} | (ratios or {})
     return {"fault": fault, "scenario": scenario, "vehicle": vehicle, "mode": mode,
             "detect_s": detect, "blame_right": right, "blamed": [], "ratio": ratios,
             "misses": list(misses), "availability": {"VX": 1.0}, "error": None,
@@ -165,38 +167,38 @@ def _synthetic() -> dict:
 
 
 def test_summary_table_is_worst_over_cells_per_fault_and_mode():
-    lines = ib.summary_table(_synthetic()).splitlines()
+    lines = it.summary_table(_synthetic()).splitlines()
     assert len(lines) == 2 + 2  # header, rule, one row per (fault, mode) that ran
     cells = {ln.split(" | ")[0].strip("| "): ln.strip("|").split("|") for ln in lines[2:]}
     gs = [c.strip() for c in cells["gyro_stuck"]]
-    yaw = 5 + [k for k, _ in ib.FIGURES].index("yaw_max_abs_err_deg")
+    yaw = 5 + [k for k, _ in iv.FIGURES].index("yaw_max_abs_err_deg")
     assert gs[1:5] == ["ekf", "2/2", "0.80", "1/2"]
     assert gs[yaw] == "**4.00**" and gs[-1] == "yaw 1/2"
     ss = [c.strip() for c in cells["steer_sign"]]
     assert ss[2:5] == ["1/2", "0.10", "1/1"] and ss[-1] == "-"
-    ref = ib.reference_table(_synthetic()).splitlines()
+    ref = it.reference_table(_synthetic()).splitlines()
     assert "| ekf | 2 | 2.0e-03 | 1.0e-01 (vy) |" in ref
     assert "| paper |" not in "".join(ref)  # no fault-free run of that mode: no row
     quiet = _synthetic()
     quiet["rows"] = [_row("none", "a", 1, "ekf")]
-    assert ib.reference_table(quiet).splitlines()[-1] == "| ekf | 1 | 0 | 0 |"
+    assert it.reference_table(quiet).splitlines()[-1] == "| ekf | 1 | 0 | 0 |"
 
 
 def test_readme_block_is_replaced_between_the_markers(tmp_path):
     readme = tmp_path / "README.md"
-    readme.write_text(f"# top\n\nbefore\n{ib.BEGIN}\nold table\n{ib.END}\nafter\n")
+    readme.write_text(f"# top\n\nbefore\n{it.BEGIN}\nold table\n{it.END}\nafter\n")
     result = _synthetic()
-    ib.update_readme(readme, result)
+    it.update_readme(readme, result)
     text = readme.read_text()
-    assert text.startswith("# top\n\nbefore\n") and text.endswith(f"{ib.END}\nafter\n")
-    assert "old table" not in text and ib.summary_table(result) in text
-    block = ib.BEGIN + text.split(ib.BEGIN, 1)[1].split(ib.END, 1)[0] + ib.END
-    assert block == ib.render_readme(result)
-    ib.update_readme(readme, result)  # again: the same text, nothing doubled
+    assert text.startswith("# top\n\nbefore\n") and text.endswith(f"{it.END}\nafter\n")
+    assert "old table" not in text and it.summary_table(result) in text
+    block = it.BEGIN + text.split(it.BEGIN, 1)[1].split(it.END, 1)[0] + it.END
+    assert block == it.render_readme(result)
+    it.update_readme(readme, result)  # again: the same text, nothing doubled
     assert readme.read_text() == text
     readme.write_text("no markers\n")
     with pytest.raises(ValueError, match="integrity:begin"):
-        ib.update_readme(readme, result)
+        it.update_readme(readme, result)
 
 
 def test_main_refuses_bad_options_before_any_run(tmp_path, monkeypatch, capsys):

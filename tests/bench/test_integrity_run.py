@@ -9,6 +9,8 @@ import json
 import pytest
 
 from vecu.tools.bench import integrity as ib
+from vecu.tools.bench import integrity_tables as it
+from vecu.tools.bench import integrity_verdict as iv
 
 COMMON = {"fault", "scenario", "vehicle", "mode", "seed", "kinds", "cycles", "sim_s", "valid",
           "false_alarm_share", "not_valid_share", "error", "wall_s"}  # fmt: skip
@@ -28,7 +30,7 @@ def test_one_fault_one_scenario_gives_complete_rows(tmp_path):
     assert set(rows["none"]) == COMMON and set(rows["gyro_stuck"]) == FAULTY
     row = rows["gyro_stuck"]
     assert row["error"] is None and row["cycles"] == 300
-    assert set(row["ratio"]) == set(row["verdict"]) == {k for k, _ in ib.FIGURES}
+    assert set(row["ratio"]) == set(row["verdict"]) == {k for k, _ in iv.FIGURES}
     assert set(row["verdict"].values()) <= {"OK", "MISS", "-"}
     assert row["ref_valid"] == rows["none"]["valid"]
     assert res["settings"]["commit"] and res["settings"]["duration"] == 3.0
@@ -50,4 +52,4 @@ def test_each_seed_is_scored_against_its_own_fault_free_run(tmp_path):
     for seed in (0, 1):
         assert rows[("gyro_stuck", seed)]["ref_valid"] == rows[("none", seed)]["valid"]
     assert res["settings"]["seeds"] == [0, 1]
-    assert "seeds 0, 1" in ib.markdown(res)
+    assert "seeds 0, 1" in it.markdown(res)

@@ -7,7 +7,7 @@ residuals named them 50-660 ms late and what was sent VALID meanwhile carried th
 (ay: Fy 1020 N, Fz 510 N; steering: Vy 0.25 m/s, Fy 550 N; stuck gyro: yaw 1.0 deg; ax: Fx
 990 N). Here every estimate sent VALID after the onset stays within 1.5x the largest error
 the fault-free run sent VALID (or the SPEC goal where that is larger): the figures of SPEC 5,
-as the integrity bench judges them (tools/bench/integrity.py).
+as the integrity bench judges them (tools/bench/integrity_verdict.py).
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from vecu.ecu.runtime import steps
 from vecu.ecu.runtime.iomap import QI_YAW
 from vecu.ecu.runtime.quality import Q_VALID
 from vecu.ecu.runtime.slots import C_HELD, C_INPUT_STEPS, new_counters
-from vecu.tools.bench.integrity import FIGURES, verdict
+from vecu.tools.bench.integrity_verdict import FIGURES, verdict
 from vecu.tools.bench.valid_metrics import valid_metrics
 
 
