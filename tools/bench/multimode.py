@@ -1,47 +1,23 @@
 """One plant run, several ECUs: every observer mode scored on the very same frames.
 
 ``run_modes(scenario, vehicle, sensors, seed, modes)`` simulates the plant once
-(``tools.embedded.EmbeddedRun`` with the first mode) and feeds every frame the plant puts on
+(``tools.rig.embedded.EmbeddedRun`` with the first mode) and feeds every frame the plant puts on
 the bus to a shadow ECU per further mode, each on a queue bus of its own (it receives exactly
 what the main ECU receives, in the same cycles; what it sends is dropped). Each ECU is recorded
-and scored by ``tools.embedded.EstimateRecorder``, so the figures of a mode here equal those of
+and scored by ``tools.rig.embedded.EstimateRecorder``, so the figures of a mode here equal those of
 ``vecu run --mode M`` on the same scenario, vehicle, sensors and seed (a test checks it).
 """
 
 from __future__ import annotations
 
-import collections
-import copy
 import dataclasses
-
-import can
 
 from vecu.ecu.observer import MODE_NAMES
 from vecu.ecu.runtime.ecu import ObserverEcu
 from vecu.plant.scenarios import Scenario
-from vecu.tools.embedded import EmbeddedRun, EstimateRecorder, observer_params_for
-from vecu.tools.plantopts import load_scenario
-
-
-class QueueBus(can.BusABC):
-    """Frames fed by the plant side wait here for the ECU's drain; sent frames are dropped."""
-
-    def __init__(self) -> None:
-        self.queue: collections.deque[can.Message] = collections.deque()
-        self.channel_info = "queue"
-        super().__init__(channel="queue")
-
-    def feed(self, msg: can.Message) -> None:
-        self.queue.append(copy.copy(msg))
-
-    def recv(self, timeout=None):
-        return self.queue.popleft() if self.queue else None
-
-    def _recv_internal(self, timeout):
-        return None, False
-
-    def send(self, msg, timeout=None):
-        return None
+from vecu.tools.buses.queue import QueueBus
+from vecu.tools.cli.plantopts import load_scenario
+from vecu.tools.rig.embedded import EmbeddedRun, EstimateRecorder, observer_params_for
 
 
 def scenario_for(name: str, vehicle: int | None) -> Scenario:
