@@ -22,7 +22,7 @@ from vecu.ecu.runtime.slots import C_PENDING
 from vecu.plant.sensors.config import SensorConfig
 from vecu.plant.sensors.faults import SensorFault
 from vecu.tools.bench.valid_metrics import KEYS
-from vecu.tools.embedded import EmbeddedRun
+from vecu.tools.rig.embedded import EmbeddedRun
 
 ONSET = 2.0
 SCENARIO = "double_lane_change"
