@@ -99,7 +99,7 @@ from vecu.ecu.runtime.integrity_slots import (
     I_VREF_SET,
     I_X_PRIMED,
 )
-from vecu.ecu.runtime.pending import PEND_AXLE, PENDING_SHARE
+from vecu.ecu.runtime.pending import MILD_PENDING, PEND_AXLE, PENDING_SHARE
 from vecu.ecu.runtime.pending import clear as clear_pending
 from vecu.ecu.runtime.residual import DT, lowpass, mean_wheel_speed
 from vecu.ecu.runtime.slips import expected_slips
@@ -285,7 +285,7 @@ def check_wheels(u, x, p, c, cfg) -> None:
                 bad = False  # the second hypothesis explains it: ax, not a wheel
                 ax_explains = True
         if not bad and not flagged and not held:
-            near = max(abs(dl) / cfg[G_CONS_LIMIT], abs(dm) / cfg[G_CONS_MILD])
+            near = max(abs(dl) / cfg[G_CONS_LIMIT], MILD_PENDING * abs(dm) / cfg[G_CONS_MILD])
             if near > PENDING_SHARE:
                 c[C_PENDING] |= PEND_AXLE << axle  # on its way (``pending``)
         if bad:

@@ -18,11 +18,13 @@ check, set afresh every cycle:
 all DEGRADED (``quality``): usable, not within the stated accuracy. A pending check is not a
 fault: it sets no SENSOR_FAULT and no ECU_DIAG reason, and the input stays in the filter.
 PENDING_SHARE, measured (multi-body plant, realistic sensors; ekf unless named):
-    share   integrity bench MISS cells   fault-free not VALID   false-alarm campaign DEGRADED
-    none    160                          0.89 % of cycles       ekf 4.8 %, paper 10.7 %
-    0.5     144                          0.98 %                 ekf 6.2 %, paper 12.0 %
-    0.35    129                          2.3 % (worst 21 %)
-    0.25    118                          6.6 % (worst 65 %)
+    share                 integrity bench MISS    fault-free not VALID   false-alarm campaign
+                          cells                   (integrity bench)      DEGRADED
+    none                  160                     0.89 % of cycles       ekf 4.8 %, paper 10.7 %
+    0.5 (mild axle 0.8)   148                     0.98 %                 ekf 4.9 %, paper 10.7 %
+    0.5 (mild axle 0.5)   144                     0.98 %                 ekf 6.2 %, paper 12.0 %
+    0.35                  129                     2.3 % (worst 21 %)
+    0.25                  118                     6.6 % (worst 65 %)
 (the integrity bench: the fault catalogue x the test set x vehicles 1, 2; the campaign: 192
 fault-free runs over seeds and Monte Carlo cars; flags and INVALID stay 0 in every case). What
 is sent VALID before a check is half-way is not caught: a 1 m/s^2 ay offset moves the loads by
@@ -37,6 +39,10 @@ from vecu.ecu.runtime.residual import share
 from vecu.ecu.runtime.slots import C_PENDING
 
 PENDING_SHARE = 0.5  # [-] of a check's limit (module docstring)
+# the axles' mild-driving residual (0.45 % limit) pends only beyond 0.8 of it, not half:
+# vehicle 3's front axle reads 0.60 of it fault-free (paper_braking_in_turn, realistic), and at
+# half it was DEGRADED on 64 % of that run's cycles
+MILD_PENDING = PENDING_SHARE / 0.8
 PEND_GYRO = 1
 PEND_AY = 2
 PEND_AX = 4

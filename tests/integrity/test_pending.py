@@ -1,11 +1,12 @@
 """Checks on their way to a verdict (ecu/runtime/pending.py) on the multi-body plant.
 
-A wheel frozen in a double lane change (vehicle 2, realistic sensors, onset 2 s) is named by
-the front axle's left/right consistency about 0.5-0.8 s after its residual passed half of its
-limit. Meanwhile the front axle's check is *pending*: the estimates resting on that axle (Vx,
-its Fx and torques) are sent DEGRADED, SENSOR_FAULT stays 0, and what is still sent VALID
-stays within the issue's 1.5x of the fault-free run. Without the pending stage the ekf sent
-FL's torque 51 N m off VALID (fault-free worst 24), its Fx 168 N (62) and Vx 0.06 m/s (0.02).
+The rear right wheel reading 1.5 % fast from 2 s into the hard braking with release (vehicle 2,
+realistic sensors) is named by the rear axle's left/right consistency 0.73 s after the onset;
+its residual passed half of its limit after 0.2 s. Meanwhile the rear axle's check is
+*pending*: the estimates resting on that axle (Vx, its Fx and torques) are sent DEGRADED,
+SENSOR_FAULT stays 0, and in the ekf mode what is still sent VALID of RR's Fx and torque stays
+within the issue's 1.5x of the fault-free run. Without the pending stage the ekf sent RR's Fx
+379 N off VALID (fault-free worst 181); the paper mode's figures do not move in this run.
 """
 
 from __future__ import annotations
@@ -25,11 +26,10 @@ from vecu.tools.bench.valid_metrics import KEYS
 from vecu.tools.rig.embedded import EmbeddedRun
 
 ONSET = 2.0
-SCENARIO = "double_lane_change"
+SCENARIO = "hard_braking_release"
 MODES = {"ekf": MODE_EKF, "paper": MODE_PAPER}
-# what rests on the front axle's left/right check, by mode: the paper mode's FL torque is
-# 1.6x its fault-free worst with the stage too (127 against 81 N m), so it is not claimed there
-RESTING = {"ekf": ("torque_FL", "fx_FL", "vx"), "paper": ("fx_FL", "vx")}
+FAULT = (SensorFault("wheel_scale", wheels=("RR",), size=0.015, onset=ONSET),)
+REAR = PEND_AXLE << 1  # the rear axle's bit of C_PENDING
 
 
 class Run:
@@ -62,26 +62,26 @@ class Run:
 
 @pytest.fixture(scope="module", params=list(MODES))
 def runs(request) -> tuple[str, Run, Run]:
-    stuck = (SensorFault("wheel_stuck", wheels=("FL",), onset=ONSET),)
-    return request.param, Run(request.param), Run(request.param, stuck)
+    return request.param, Run(request.param), Run(request.param, FAULT)
 
 
-def test_the_front_axle_is_pending_well_before_the_verdict_and_flags_nothing(runs):
+def test_the_rear_axle_is_pending_well_before_the_verdict_and_flags_nothing(runs):
     _, _, rec = runs
     after = rec.t >= ONSET
     verdict = np.flatnonzero(after & (rec.fault == 1))
-    assert verdict.size, "the frozen wheel is named"
+    assert verdict.size, "the wheel is named"
     before = after & (rec.t < rec.t[verdict[0]])
-    front = before & ((rec.pending & PEND_AXLE) != 0)
-    assert front.sum() >= 20, "the front axle's check is pending 0.2 s or more before its verdict"
-    assert (rec.fault[front] == 0).all(), "a pending check is no fault"
-    for qi in (QI_VX, QI_FX + 0, QI_FX + 1, QI_T + 0, QI_T + 1):
-        assert (rec.q[front, qi] != Q_VALID).all(), "what rests on a pending axle is not VALID"
+    rear = before & ((rec.pending & REAR) != 0)
+    assert rear.sum() >= 20, "the rear axle's check is pending 0.2 s or more before its verdict"
+    assert (rec.fault[rear] == 0).all(), "a pending check is no fault"
+    for qi in (QI_VX, QI_FX + 2, QI_FX + 3, QI_T + 2, QI_T + 3):
+        assert (rec.q[rear, qi] != Q_VALID).all(), "what rests on a pending axle is not VALID"
 
 
-def test_what_is_still_sent_valid_stays_within_one_and_a_half_fault_free(runs):
-    mode, clean, rec = runs
-    for key in RESTING[mode]:
+@pytest.mark.parametrize("runs", ["ekf"], indirect=True)  # (paper: no change, docstring)
+def test_what_the_ekf_still_sends_valid_stays_within_one_and_a_half_fault_free(runs):
+    _, clean, rec = runs
+    for key in ("fx_RR", "torque_RR"):
         assert rec.valid_max(key) <= 1.5 * clean.valid_max(key), key
 
 
