@@ -41,7 +41,9 @@ Runs inside the compiled cycle (``ecu.runtime.cycle``), on the held inputs u of 
                  a wheel is near lifting (quasi-static load < LIFT_SHARE of its static load).
     settling     an input newly taken out (or the steering found wrong) fed the estimates
                  until it was found: G_SETTLE_CYCLES of every estimate DEGRADED, and the ekf
-                 mode opens its covariance (``ekf._open_after_take_out``)
+                 mode opens its covariance (``ekf._open_after_take_out``); an input taken
+                 back in starts the same period (it may still be off: the estimates follow
+                 it until it is out again)
   ``check_offsets`` (after the observer step)
     While driving straight and steady (from the rear wheels' kinematic yaw rate and the
     steering angle, not the gyro), low-passed (G_OFS_TAU): gyro minus the wheels' yaw rate,
@@ -317,10 +319,12 @@ def check_wheels(u, x, p, c, cfg) -> None:
     if x[g + I_AX_EXPLAINS] >= AX_EXPLAINS_TIME:
         flags |= XF_AX  # out from the next cycle, until crosscheck's evidence clears it
         x[g + I_AX_WHEELS] = 1.0
-    # a new input out (or the steering): the estimates it fed until it was found are settling
-    if (out & ~int(x[XAUX + A_OUT]) & OUT_INPUTS) != 0 or (
-        flags & ~c[C_XFLAGS_PREV] & SETTLE_FLAGS
-    ) != 0:
+    # a new input out (or the steering): the estimates it fed until it was found are settling;
+    # an input taken back in too (measured: a rear axle 3 % off, cleared in a sine with dwell
+    # while still off, sent Vx 0.26 m/s and RL's torque 380 N m off VALID before it was out
+    # again as FRONT_REAR)
+    was_out = int(x[XAUX + A_OUT])
+    if ((out ^ was_out) & OUT_INPUTS) != 0 or (flags & ~c[C_XFLAGS_PREV] & SETTLE_FLAGS) != 0:
         c[C_SETTLE_UNTIL] = c[C_CYCLES] + np.int64(cfg[G_SETTLE_CYCLES])
     c[C_XFLAGS_PREV] = flags
     c[C_XFLAGS] = flags
