@@ -29,12 +29,11 @@ YAW_RATE. One call of ``ekf_cycle`` per 10 ms ECU cycle, in this order:
      their covariance stays consistent), because a tire model that is off in a turn would
      otherwise leak into them (measured: the gyro offset drifted by 2.5e-3 rad/s in a turn)
   4. suspension filters advance; predict: the mean with ten 1 ms Euler steps, Phi by
-     differences of that same ten-step map (consistent with the mean's integration),
-     P = Phi P Phi' + Q dt, Q with the brake and drive patterns of the torques (the two
-     wheels of an axle share brake pressure and an open differential, and the brake balance
-     and drive split are fixed: their torques move together; ``q_torque_wheel`` is what one
-     wheel can do alone); Fx's random walk q_fx + q_fx_ramp (Tdot / R)^2: small while the
-     torque is steady (wheel-speed noise is what moves Fx^ then), large while it ramps
+     differences of that same map, P = Phi P Phi' + Q dt, Q with the brake and drive patterns
+     of the torques (an axle's two wheels share brake pressure and an open differential, the
+     brake balance and drive split are fixed: their torques move together; ``q_torque_wheel``
+     is what one wheel can do alone); Fx's random walk q_fx + q_fx_ramp (Tdot / R)^2: small
+     while the torque is steady (wheel-speed noise moves Fx^ then), large while it ramps
   5. yaw angle: the gyro integrated (offset and tilt removed), not r^: a model error in r^
      would otherwise integrate into psi (0.6 deg over 4 s in an accelerating turn)
   6. outputs into the shared slots (W, VX, ..., T of ``slots``) and y (FZ, SIDESLIP, SD_*,
@@ -133,8 +132,7 @@ from vecu.ecu.observer.sigma import stated_sigma
 NK = S.NK
 NIS_CONVERGED = 4.0  # [-] low-passed NIS of every measurement below: the filter is consistent
 V_MAX = 150.0  # [m/s] beyond: a runaway state, re-initialise
-F_MAX = 1.0e5  # [N]
-T_MAX = 5.0e4  # [N m]
+F_MAX, T_MAX = 1.0e5, 5.0e4  # [N], [N m]
 USAGE_PEAK = 0.9  # [-] a tire using this share of its friction peak is flagged Q_PAST_PEAK
 STEPS, STEP_S = 10, 0.001  # the mean's integration over a cycle: Euler steps of 1 ms
 # [cycles] the lateral forces are sent for the estimate instant (t + 10 ms, step 6): the tire
