@@ -37,8 +37,9 @@ Runs inside the compiled cycle (``ecu.runtime.cycle``), on the held inputs u of 
                  not a wheel's fault but ax's: none is flagged, and after AX_EXPLAINS_TIME ax
                  is out (ACCEL_FAULT, ``crosscheck``'s ax stage keeps it). A 1.5 %
                  mis-scaled wheel is flagged within ~0.1 s of mild driving, a 3 % one within
-                 ~0.15 s in any. The check holds (keeps its state) below G_CONS_VMIN and while
-                 a wheel is near lifting (quasi-static load < LIFT_SHARE of its static load).
+                 ~0.15 s in any. The check holds (keeps its state) below G_CONS_VMIN, while
+                 a wheel is near lifting (quasi-static load < LIFT_SHARE of its static load)
+                 and while a wheel's share of M ax is at its tire's peak (``slips``: ABS).
     settling     an input newly taken out (or the steering found wrong) fed the estimates
                  until it was found: G_SETTLE_CYCLES of every estimate DEGRADED, and the ekf
                  mode opens its covariance (``ekf._open_after_take_out``); an input taken

@@ -60,12 +60,19 @@ CURV_MAX = 0.99  # [-] E above: taken as this (a curve with E > 1 is not monoton
 
 
 @kernel
+def peak_force(p, fz: float) -> float:
+    """[N] the vehicle file's longitudinal friction peak at load ``fz`` [N] (``tire_forces``'
+    D times the load)."""
+    fzn = p[P_KT_NOMINAL_LOAD]
+    d = p[P_KT_PEAK_X] * (1.0 + p[P_KT_LOAD_PEAK_X] * (fz - fzn) / fzn)
+    return fz * (d if d > 0.05 else 0.05)  # (the floor as ``tire_forces``)
+
+
+@kernel
 def slip_of_force(p, fx: float, fz: float) -> float:
     """Longitudinal slip [-] at which the vehicle file's tire curve gives ``fx`` [N] at load
     ``fz`` [N] > 0 (module docstring)."""
-    fzn = p[P_KT_NOMINAL_LOAD]
-    d = p[P_KT_PEAK_X] * (1.0 + p[P_KT_LOAD_PEAK_X] * (fz - fzn) / fzn)
-    d = d if d > 0.05 else 0.05  # as ``tire_forces``
+    d = peak_force(p, fz) / fz
     c = p[P_KT_SHAPE_X]
     e = min(p[P_KT_CURV_X], CURV_MAX)
     b = p[P_KT_STIFF_X] / (c * d)
@@ -83,7 +90,11 @@ def slip_of_force(p, fx: float, fz: float) -> float:
 def expected_slips(u, p, out) -> float:
     """Slip of each wheel if the axle's share of M ax is split equally left and right.
 
-    Returns the smallest wheel load as a share of its static load (quasi-static, eq. 16).
+    Returns the smallest wheel load as a share of its static load (quasi-static, eq. 16), or
+    0 when some wheel's share of M ax is beyond USE_MAX of its tire's peak: its slip is then
+    not set by its force (ABS, a spinning wheel), and the checks that rest on the expected
+    slips hold as for a lifting wheel (measured: a fault-free 0.9 g stop, vehicle 1, the rear
+    wheels at the cap, RR named INCONSISTENT for 0.95 s and ax out after it).
     """
     ax, ay = u[ob.AX], u[ob.AY]
     if p[P_K_PRESENT] == 1.0 and p[P_K_GRAV] == 0.0:
@@ -106,6 +117,8 @@ def expected_slips(u, p, out) -> float:
         least = min(least, fz / fz0)
         if p[P_K_PRESENT] == 1.0:
             out[k] = slip_of_force(p, fx, fz) if fz > 1.0 else 0.0
+            if fz > 1.0 and abs(fx) > USE_MAX * peak_force(p, fz):
+                least = 0.0
         else:
             stiff = slip_stiffness(p, k) * fz
             out[k] = fx / stiff if stiff > 1.0 else 0.0

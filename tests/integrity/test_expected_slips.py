@@ -52,3 +52,13 @@ def test_a_hard_working_driven_wheel_is_not_named_faulty():
     named = [int(run.ecu.c[rs.C_INCONSISTENT_CYCLES + k]) for k in range(4)]
     assert named == [0, 0, 0, 0], named
     assert res.sensor_fault.sum() == 0
+
+
+def test_wheels_braked_at_their_friction_peak_are_not_named_faulty():
+    # hard_braking_stop, vehicle 1: at 0.9 g the rear wheels' share of M ax is past 95 % of
+    # their tire's peak (ABS), where the slip is not set by the force: the left/right check
+    # holds (it named RR for 0.95 s of this fault-free stop)
+    run = EmbeddedRun("hard_braking_stop", vehicle=1, truth=False, bus="lockstep")
+    run.run()
+    named = [int(run.ecu.c[rs.C_INCONSISTENT_CYCLES + k]) for k in range(4)]
+    assert named == [0, 0, 0, 0], named
