@@ -87,7 +87,7 @@ from vecu.ecu.runtime.integrity_slots import (
     I_X_PRIMED,
     I_X_V_PREV,
 )
-from vecu.ecu.runtime.pending import PEND_AX, PEND_AY, PEND_GYRO, PENDING_SHARE, mark
+from vecu.ecu.runtime.pending import PEND_AX, PEND_AY, PEND_GYRO, mark
 from vecu.ecu.runtime.residual import DT, judge, rate, share
 from vecu.ecu.runtime.slots import (
     C_CYCLES,
@@ -97,7 +97,6 @@ from vecu.ecu.runtime.slots import (
     C_GYRO_SPIKES,
     C_HELD,
     C_INCONSISTENT,
-    C_PENDING,
     C_XFLAGS,
     G_AX_LIMIT,
     G_AY_LIMIT,
@@ -262,9 +261,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         same_way = x[g + I_GF] * x[g + I_GR] > 0.0
         gyro_bad = (bf and br and same_way and wheels_agree) if not was else (bf or br)
         if not gyro_bad and same_way and wheels_agree:  # both axles on the way (``pending``)
-            near = min(share(x, g + I_GF, lim_g), share(x, g + I_GR, lim_g))
-            if near > PENDING_SHARE:
-                c[C_PENDING] |= PEND_GYRO
+            mark(c, PEND_GYRO, min(share(x, g + I_GF, lim_g), share(x, g + I_GR, lim_g)))
         ay_witness = not flags_prev & XF_AY and not c[C_HELD] & HELD_AY  # (ay out: no vote)
         steady = drdt < EVIDENCE_DRDT and v > 5.0
         if not gyro_bad and wheels_agree and same_way and steady and ay_witness:
@@ -316,7 +313,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
             seed_residual(x, g + I_AYR, u[ob.AY] / tilt - rv)
         ay_bad = judge(x, g + I_AYR, u[ob.AY] / tilt - rv, a, lim_ay, ay_bad, steady_turn)
         if not ay_bad:
-            mark(c, PEND_AY, x, g + I_AYR, lim_ay)
+            mark(c, PEND_AY, share(x, g + I_AYR, lim_ay))
         newly_ay = ay_bad and not flags_prev & XF_AY
         # ay found off against the gyro: the wheels' yaw rate is the third vote
         voted = newly_ay and judged and not gyro_bad and v > 1.0
@@ -334,7 +331,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
             seed_residual(x, g + I_AXR, u[ob.AX] - dvdt)
         ax_bad = judge(x, g + I_AXR, u[ob.AX] - dvdt, a, lim_ax, ax_bad, abs(dvdt) > EVIDENCE_AX)
         if not ax_bad:
-            mark(c, PEND_AX, x, g + I_AXR, lim_ax)
+            mark(c, PEND_AX, share(x, g + I_AXR, lim_ax))
         if x[g + I_AX_WHEELS] != 0.0:  # named by the wheels' consistency (``integrity``): out
             # until a speed change shows ax, less the offset learnt straight, on dv/dt
             ofs_ax = x[g + I_AXR] - x[g + I_GYRO_OFS + 2]

@@ -102,7 +102,7 @@ from vecu.ecu.runtime.integrity_slots import (
     I_VREF_SET,
     I_X_PRIMED,
 )
-from vecu.ecu.runtime.pending import MILD_PENDING, PEND_AXLE, PENDING_SHARE
+from vecu.ecu.runtime.pending import MILD_PENDING, PEND_AXLE, mark
 from vecu.ecu.runtime.pending import clear as clear_pending
 from vecu.ecu.runtime.residual import DT, lowpass, mean_wheel_speed
 from vecu.ecu.runtime.slips import expected_slips
@@ -113,7 +113,6 @@ from vecu.ecu.runtime.slots import (
     C_INCONSISTENT_CYCLES,
     C_OFFSET_CYCLES,
     C_OFFSET_FLAGS,
-    C_PENDING,
     C_SETTLE_UNTIL,
     C_SPIKE_RUN,
     C_SPIKE_UNTIL,
@@ -289,8 +288,7 @@ def check_wheels(u, x, p, c, cfg) -> None:
                 ax_explains = True
         if not bad and not flagged and not held:
             near = max(abs(dl) / cfg[G_CONS_LIMIT], MILD_PENDING * abs(dm) / cfg[G_CONS_MILD])
-            if near > PENDING_SHARE:
-                c[C_PENDING] |= PEND_AXLE << axle  # on its way (``pending``)
+            mark(c, PEND_AXLE << axle, near)  # on its way (``pending``)
         if bad:
             if not flagged:
                 # the wheel further from the other axle's speed (both at the CG) is the bad one

@@ -35,7 +35,6 @@ double lane change and 1.5 s in a sine with dwell (vehicle 1).
 from __future__ import annotations
 
 from vecu.common.jit import kernel
-from vecu.ecu.runtime.residual import share
 from vecu.ecu.runtime.slots import C_PENDING
 
 PENDING_SHARE = 0.5  # [-] of a check's limit (module docstring)
@@ -50,10 +49,10 @@ PEND_AXLE = 8  # bit of the front axle; the rear's is PEND_AXLE << 1
 
 
 @kernel
-def mark(c, bit: int, x, i: int, lim: float) -> None:
-    """Set ``bit`` of C_PENDING when residual i (``residual.judge``'s slow and fast stages at
-    x[i], x[i + 1]) is beyond PENDING_SHARE of its limit ``lim``."""
-    if lim > 0.0 and share(x, i, lim) > PENDING_SHARE:
+def mark(c, bit: int, near: float) -> None:
+    """Set ``bit`` of C_PENDING when a check is ``near`` [-] of the way to its verdict
+    (``residual.share``) beyond PENDING_SHARE."""
+    if near > PENDING_SHARE:
         c[C_PENDING] |= bit
 
 
