@@ -25,7 +25,7 @@ sensor is compared with what the others imply, low-passed over G_X_TAU:
                       it would read of r v), flagged ACCEL_FAULT; in steady turns an offset
                       the transient allowance lets through (``aysteady``), the same way
     ax                ax - dv/dt (the wheels' median, low-passed; a step of it is not taken)
-                      beyond G_AX_LIMIT + 0.3 |ax|:
+                      beyond G_AX_LIMIT + 0.3 |ax| (the limit low-passed like the residual):
                       ax is out (u's ax := dv/dt), flagged ACCEL_FAULT; ax and dv/dt of
                       opposite signs (AX_OPPOSITE_*): held out at once, named if it lasts;
                       named by the wheels' consistency too (``integrity``: an axle that only
@@ -67,6 +67,7 @@ from vecu.ecu.observer.params import P_EF, P_ER, P_G, P_RR
 from vecu.ecu.runtime.aysteady import ay_steady
 from vecu.ecu.runtime.gyrovote import VOTE_FLOOR, VOTE_REL, outvoted
 from vecu.ecu.runtime.integrity_slots import (
+    I_AX_LIM,
     I_AX_OPPOSITE,
     I_AX_SUB,
     I_AX_WHEELS,
@@ -327,6 +328,11 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
             res_s = u[ob.AY] - rv * tilt - x[g + I_GYRO_OFS + 1]  # in ay's units
             ay_bad = ay_steady(x, g, res_s, rv, steady_turn, p[P_G]) or ay_bad
         lim_ax = cfg[G_AX_LIMIT] + 0.3 * min(abs(u[ob.AX]), abs(dvdt) + cfg[G_AX_LIMIT])
+        # the residual is low-passed, its limit too (the bound of a low-passed error within its
+        # limit): a braking's allowance fades at the residual's pace, not in a cycle (measured:
+        # a 0.9 g stop, vehicle 1, released: the wheels' slips recovered, dv/dt led ax by
+        # 3 m/s^2 for 0.1 s while the limit fell to its floor, and ax was named for 0.65 s)
+        lim_ax = max(lim_ax, lowpass(x, g + I_AX_LIM, lim_ax, a))
         if seed & SEED_AX:
             seed_residual(x, g + I_AXR, u[ob.AX] - dvdt)
         ax_bad = judge(x, g + I_AXR, u[ob.AX] - dvdt, a, lim_ax, ax_bad, abs(dvdt) > EVIDENCE_AX)

@@ -39,7 +39,9 @@ Runs inside the compiled cycle (``ecu.runtime.cycle``), on the held inputs u of 
                  mis-scaled wheel is flagged within ~0.1 s of mild driving, a 3 % one within
                  ~0.15 s in any. The check holds (keeps its state) below G_CONS_VMIN, while
                  a wheel is near lifting (quasi-static load < LIFT_SHARE of its static load)
-                 and while a wheel's share of M ax is at its tire's peak (``slips``: ABS).
+                 and while a wheel's share of M ax is at its tire's peak (``slips``: beyond
+                 USE_MAX, until below PEAK_RELEASE: ABS, a locking wheel); through that hold
+                 the residual is followed on, not judged, and pends (``peakhold``).
     settling     an input newly taken out (or the steering found wrong) fed the estimates
                  until it was found: G_SETTLE_CYCLES of every estimate DEGRADED, and the ekf
                  mode opens its covariance (``ekf._open_after_take_out``); an input taken
@@ -102,6 +104,8 @@ from vecu.ecu.runtime.integrity_slots import (
     I_VREF_SET,
     I_X_PRIMED,
 )
+from vecu.ecu.runtime.peakhold import at_peak, follow
+from vecu.ecu.runtime.peakhold import close as close_hold
 from vecu.ecu.runtime.pending import MILD_PENDING, PEND_AXLE, mark
 from vecu.ecu.runtime.pending import clear as clear_pending
 from vecu.ecu.runtime.residual import DT, lowpass, mean_wheel_speed
@@ -204,18 +208,23 @@ def check_wheels(u, x, p, c, cfg) -> None:
         u[ob.AY] = x[g + I_AY_SUB]
     if c[C_XFLAGS] & XF_AX:
         u[ob.AX] = x[g + I_AX_SUB]
-    least = expected_slips(u, p, slips)
+    least, use = expected_slips(u, p, slips)
     u[ob.AY], u[ob.AX] = ay_raw, ax_raw
     v = mean_wheel_speed(u, p)
     # held at low speed, and near a wheel lift: an almost unloaded wheel slips as it likes
-    # (measured: the inner wheels at 9 m/s^2, sine with dwell, disagreed by 2-3 %)
-    held = abs(v) < cfg[G_CONS_VMIN] or least < LIFT_SHARE
+    # (measured: the inner wheels at 9 m/s^2, sine with dwell, disagreed by 2-3 %), and near
+    # a tire's peak (``peakhold``)
+    peak = at_peak(x, use)
+    lifting = abs(v) < cfg[G_CONS_VMIN] or least < LIFT_SHARE
+    held = lifting or peak
     out = check_sensors(u, x, p, c, cfg, slips, held) | spiked
     if out & ((1 << OUT_AX) | (1 << OUT_AY)):
         # an accelerometer out: the slips its shares of M ax and the loads gave were wrong too
         # (measured: ay's sign flipped mirrored the loads, and the left/right check blamed FL)
-        least = expected_slips(u, p, slips)
-        held = abs(v) < cfg[G_CONS_VMIN] or least < LIFT_SHARE
+        least, use = expected_slips(u, p, slips)
+        peak = at_peak(x, use)
+        lifting = abs(v) < cfg[G_CONS_VMIN] or least < LIFT_SHARE
+        held = lifting or peak
     mild = not held and abs(u[ob.AX]) < MILD_AX and abs(u[ob.AY]) < MILD_AY
     # the second hypothesis: the slips with ax the wheels' own dv/dt plus the offset (or grade)
     # the straight-driving monitor learnt. An axle that disagrees with the IMU's ax in the
@@ -246,6 +255,7 @@ def check_wheels(u, x, p, c, cfg) -> None:
         cd = math.cos(u[ob.DELTA + kl])
         vl = ground_speed(u, p, slips, kl)
         vr = ground_speed(u, p, slips, kr)
+        flagged = c[C_INCONSISTENT + kl] + c[C_INCONSISTENT + kr] > 0
         if not held:
             d = (vl - vr + 2.0 * e * r * cd) / v
             lowpass(x, g + I_CONS + axle, d, a)
@@ -255,9 +265,10 @@ def check_wheels(u, x, p, c, cfg) -> None:
             if mild:
                 lowpass(x, g + I_CONS_M + axle, d, am)
                 lowpass(x, g + I_CONS_M_ALT + axle, d_alt, am)
+        elif not lifting:  # near the peak: followed on, never judged (``peakhold``)
+            follow(x, c, cfg, axle, (vl - vr + 2.0 * e * r * cd) / v, a, flagged)
         dl = x[g + I_CONS + axle]
         dm = x[g + I_CONS_M + axle]
-        flagged = c[C_INCONSISTENT + kl] + c[C_INCONSISTENT + kr] > 0
         # fast (G_CONS_LIMIT) in any driving, sensitive (G_CONS_MILD) in mild driving; a flag
         # clears only on evidence: below both clear levels, in mild driving
         bad = abs(dl) > cfg[G_CONS_LIMIT] or abs(dm) > cfg[G_CONS_MILD]
@@ -313,6 +324,7 @@ def check_wheels(u, x, p, c, cfg) -> None:
         else:
             c[C_INCONSISTENT + kl] = 0
             c[C_INCONSISTENT + kr] = 0
+    close_hold(x, c, cfg, peak)
     flags = (c[C_XFLAGS] & ~XF_AXLES) | xflags
     x[g + I_AX_EXPLAINS] = x[g + I_AX_EXPLAINS] + DT if ax_explains else 0.0
     if x[g + I_AX_EXPLAINS] >= AX_EXPLAINS_TIME:

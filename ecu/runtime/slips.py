@@ -55,6 +55,12 @@ def slip_stiffness(p, k: int) -> float:
 
 USE_MAX = 0.95  # [-] share of the curve's peak beyond which the slip is taken at it (near the
 # peak the curve is flat: any slip from there to the peak gives about the same force)
+PEAK_RELEASE = 0.80  # [-] a hold begun beyond USE_MAX lasts until every wheel's share is below
+# this: a braked wheel that went past its peak stays in the curve's flat top, or beyond it,
+# while the demand is near the peak (measured: a fault-free 0.86 g stop, vehicle 2, a heavier
+# car than the ECU's calibration: the rear wheels' share went 0.98 -> 0.87-0.94 after the hold,
+# their slips 8 % against the fronts' 4 %, RL and RR 1.8 % apart; the axle's residual reached
+# 0.0247 against the 0.02 limit, and ax, which "explained" it, was named for 1.1-2.1 s)
 NEWTON_STEPS = 6  # on B s (the curvature's term is monotone for E <= 1: converged to 1e-12)
 CURV_MAX = 0.99  # [-] E above: taken as this (a curve with E > 1 is not monotone)
 
@@ -87,14 +93,16 @@ def slip_of_force(p, fx: float, fz: float) -> float:
 
 
 @kernel
-def expected_slips(u, p, out) -> float:
+def expected_slips(u, p, out) -> tuple[float, float]:
     """Slip of each wheel if the axle's share of M ax is split equally left and right.
 
-    Returns the smallest wheel load as a share of its static load (quasi-static, eq. 16), or
-    0 when some wheel's share of M ax is beyond USE_MAX of its tire's peak: its slip is then
-    not set by its force (ABS, a spinning wheel), and the checks that rest on the expected
-    slips hold as for a lifting wheel (measured: a fault-free 0.9 g stop, vehicle 1, the rear
-    wheels at the cap, RR named INCONSISTENT for 0.95 s and ax out after it).
+    Returns the smallest wheel load as a share of its static load (quasi-static, eq. 16), and
+    the largest share of a wheel's tire peak that its share of M ax asks for (0 without an
+    ``[estimator]``): beyond USE_MAX the slip is not set by the force (ABS, a locking or
+    spinning wheel), and ``integrity`` holds the checks that rest on the expected slips until
+    every wheel is below PEAK_RELEASE, as for a lifting wheel (measured: a fault-free 0.9 g
+    stop, vehicle 1, the rear wheels at the cap, RR named INCONSISTENT for 0.95 s and ax out
+    after it).
     """
     ax, ay = u[ob.AX], u[ob.AY]
     if p[P_K_PRESENT] == 1.0 and p[P_K_GRAV] == 0.0:
@@ -109,6 +117,7 @@ def expected_slips(u, p, out) -> float:
         front = 0.6 if ax < 0.0 else 0.5
     share_f = p[P_LR] / (p[P_LF] + p[P_LR])
     least = 1.0
+    use = 0.0
     for k in range(4):
         share = front if k < 2 else 1.0 - front
         fx = 0.5 * share * p[P_M] * ax
@@ -117,9 +126,9 @@ def expected_slips(u, p, out) -> float:
         least = min(least, fz / fz0)
         if p[P_K_PRESENT] == 1.0:
             out[k] = slip_of_force(p, fx, fz) if fz > 1.0 else 0.0
-            if fz > 1.0 and abs(fx) > USE_MAX * peak_force(p, fz):
-                least = 0.0
+            if fz > 1.0:
+                use = max(use, abs(fx) / peak_force(p, fz))
         else:
             stiff = slip_stiffness(p, k) * fz
             out[k] = fx / stiff if stiff > 1.0 else 0.0
-    return least
+    return least, use

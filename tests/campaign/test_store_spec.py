@@ -108,13 +108,13 @@ def test_variation_changes_the_plant_car_only():
 
 def test_every_shipped_example_spec_loads_with_the_runs_it_promises():
     """The examples' headers state their run counts (the false-alarm figures of
-    docs/FALSE_ALARMS.md come from false_alarms.toml's 192)."""
+    docs/FALSE_ALARMS.md come from false_alarms.toml's 288)."""
     from pathlib import Path
 
     examples = Path(__file__).parents[2] / "tools" / "campaign" / "examples"
     specs = [p for p in sorted(examples.glob("*.toml")) if p.stem != "sensor_fault"]  # (sensors)
     counts = {p.stem: len(load_spec(p).cells) for p in specs}
-    assert counts["false_alarms"] == 192 and counts["demo"] == 48
+    assert counts["false_alarms"] == 288 and counts["demo"] == 48
     fa = load_spec(examples / "false_alarms.toml").cells
     assert {c.model for c in fa} == {"mb"} and {c.vehicle for c in fa} == {1, 2}
     assert not any(c.faults for c in fa), "fault-free runs only"
