@@ -25,8 +25,9 @@ PENDING_SHARE, measured (multi-body plant, realistic sensors; ekf unless named):
     0.5 (mild axle 0.5)   144                     0.98 %                 ekf 6.2 %, paper 12.0 %
     0.35                  129                     2.3 % (worst 21 %)
     0.25                  118                     6.6 % (worst 65 %)
-(the integrity bench: the fault catalogue x the test set x vehicles 1, 2; the campaign: 192
-fault-free runs over seeds and Monte Carlo cars; flags and INVALID stay 0 in every case). What
+(the integrity bench: the fault catalogue x the test set x vehicles 1, 2; the campaign: its
+192 fault-free runs of the test set over seeds and Monte Carlo cars, before the hard brakings
+joined it; flags and INVALID stay 0 in every case). What
 is sent VALID before a check is half-way is not caught: a 1 m/s^2 ay offset moves the loads by
 30-40 daN within 0.1 s, while ay's residual took 0.5 s to reach half of its limit in a
 double lane change and 1.5 s in a sine with dwell (vehicle 1).
