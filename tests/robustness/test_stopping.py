@@ -229,12 +229,13 @@ def test_identify_stops_writing_nothing(long_log, tmp_path, sig):
     assert not out.exists() and _leftovers(tmp_path) == []
 
 
-# runs of the multi-body plant of 6 s (about 1.5 s each on a quiet box): when the results file
-# first appears (after the first run and pyarrow's import), most runs are still to do, so the
-# signal has some to cancel; with runs of 0.2 s all had ended before the first write
+# runs of the multi-body plant of 10 s, 32 of them (about 0.35 s each on a quiet box, now
+# that the plant is compiled: ~6 s on two workers): when the results file first appears (the
+# first batch of finished runs), most runs are still to do, so the signal has some to cancel.
+# With 8 runs of 6 s (0.2 s each) all had ended before the signal was seen (CI: 8 of 8 kept)
 CAMPAIGN = """
 name = "stop"
-duration = 6.0
+duration = 10.0
 [sweep]
 scenarios = ["paper_braking_in_turn"]
 models = ["mb"]
@@ -247,7 +248,7 @@ seeds = {{ start = 0, count = {n} }}
 def test_campaign_interrupted_then_resumed_has_every_run_once(tmp_path):
     pq = pytest.importorskip("pyarrow.parquet")
     pytest.importorskip("dask.distributed")
-    n = 8
+    n = 32
     spec = tmp_path / "stop.toml"
     spec.write_text(CAMPAIGN.format(n=n))
     out = tmp_path / "c"
@@ -275,7 +276,8 @@ def test_campaign_interrupted_then_resumed_has_every_run_once(tmp_path):
     assert rc == 143, (cmd.stop_s, cmd.text())
     assert "interrupted" in cmd.text()
     kept = pq.read_table(results).column("run_id").to_pylist()
-    assert 0 < len(kept) < n and len(set(kept)) == len(kept)
+    print(f"SIGTERM: {len(kept)} of {n} runs kept")
+    assert 0 < len(kept) < n and len(set(kept)) == len(kept), f"{len(kept)} of {n} kept"
 
     # 3. resumed: the rest, each run exactly once
     cmd = Command(args, tmp_path)
