@@ -78,7 +78,13 @@ def peak_force(p, fz: float) -> float:
 def slip_of_force(p, fx: float, fz: float) -> float:
     """Longitudinal slip [-] at which the vehicle file's tire curve gives ``fx`` [N] at load
     ``fz`` [N] > 0 (module docstring)."""
-    d = peak_force(p, fz) / fz
+    return slip_under_peak(p, fx, fz, peak_force(p, fz))
+
+
+@kernel
+def slip_under_peak(p, fx: float, fz: float, peak: float) -> float:
+    """``slip_of_force`` with the load's peak [N] (``peak_force``) already known."""
+    d = peak / fz
     c = p[P_KT_SHAPE_X]
     e = min(p[P_KT_CURV_X], CURV_MAX)
     b = p[P_KT_STIFF_X] / (c * d)
@@ -125,9 +131,11 @@ def expected_slips(u, p, out) -> tuple[float, float]:
         fz0 = wheel_load(p, k, 0.0, 0.0, share_f, p[P_H])
         least = min(least, fz / fz0)
         if p[P_K_PRESENT] == 1.0:
-            out[k] = slip_of_force(p, fx, fz) if fz > 1.0 else 0.0
+            out[k] = 0.0
             if fz > 1.0:
-                use = max(use, abs(fx) / peak_force(p, fz))
+                peak = peak_force(p, fz)
+                out[k] = slip_under_peak(p, fx, fz, peak)
+                use = max(use, abs(fx) / peak)
         else:
             stiff = slip_stiffness(p, k) * fz
             out[k] = fx / stiff if stiff > 1.0 else 0.0

@@ -17,10 +17,7 @@ from __future__ import annotations
 import pytest
 
 from vecu.ecu.observer import MODE_EKF, MODE_PAPER
-from vecu.ecu.runtime import slots as rs
-from vecu.ecu.runtime.crosscheck import XF_NAMES
 from vecu.plant.sensors.config import PRESETS
-from vecu.plant.truth import WHEELS
 from vecu.tools.bench.integrity import NONE, measure
 from vecu.tools.bench.integrity_verdict import compare
 from vecu.tools.cli.vary import parse_vary
@@ -30,11 +27,11 @@ from vecu.tools.rig.embedded import EmbeddedRun
 HEAVIER = "mass=1.025019; cg_height=1.014937; friction=1.027569; gyro_offset=-0.109917"
 
 
-def _flags(run: EmbeddedRun) -> dict[str, int]:
-    c = run.ecu.c
-    named = {f"WS_{w}": int(c[rs.C_INCONSISTENT_CYCLES + k]) for k, w in enumerate(WHEELS)}
-    named |= {n: int(c[rs.C_XFLAG_CYCLES + i]) for i, n in enumerate(XF_NAMES)}
-    return {k: v for k, v in named.items() if v}
+NAMED = ("inconsistent_cycles_", "xflag_cycles_")  # the run's counters of a sensor named
+
+
+def _flags(res) -> dict[str, int]:
+    return {k: v for k, v in res.counters.items() if k.startswith(NAMED) and v}
 
 
 @pytest.mark.parametrize("mode", [MODE_EKF, MODE_PAPER], ids=["ekf", "paper"])
@@ -46,7 +43,7 @@ def test_a_heavier_car_braking_at_its_rear_tires_peak_has_nothing_named(mode):
     run = EmbeddedRun("hard_braking_stop", vehicle=2, sensors=vary.sensors(PRESETS["realistic"]()),
                       variation=vary.plant, mode=mode, truth=False, bus="lockstep")  # fmt: skip
     res = run.run()
-    assert _flags(run) == {}
+    assert _flags(res) == {}
     assert res.sensor_fault.sum() == 0
 
 
@@ -55,7 +52,7 @@ def test_a_released_stop_does_not_name_ax():
     # 3 m/s^2 for 0.1 s; with ax's limit falling to its floor in a cycle, ax was named 0.65 s
     run = EmbeddedRun("hard_braking_stop", vehicle=1, mode=MODE_EKF, truth=False, bus="lockstep")
     res = run.run()
-    assert _flags(run) == {}
+    assert _flags(res) == {}
     assert res.sensor_fault.sum() == 0
 
 
