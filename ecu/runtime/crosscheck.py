@@ -7,7 +7,8 @@ sensor is compared with what the others imply, low-passed over G_X_TAU:
                       v_k = w_k R_k / (1 + s_k) with the expected slips s_k of the axles'
                       shares of M ax (``slips.expected_slips``)
     steps             ay, ax and the steering: a change no car makes in a cycle is held, then
-                      its residual below judged at once (``steps``)
+                      its residual below judged at once; a smaller step of the gyro, of
+                      ay - r v or of ax keeps its check pending until explained (``steps``)
     gyro spike        |r_g - r_last| > G_GYRO_JUMP in one cycle (a car's yaw acceleration
                       stays below ~5 rad/s^2: 0.05 rad/s a cycle): replaced by r_last, at most
                       G_SPIKE_MAX samples in a row (a longer step is taken, and judged below)
@@ -118,10 +119,15 @@ from vecu.ecu.runtime.steps import (
     HELD_AY,
     SEED_AX,
     SEED_AY,
+    ay_residual_step,
     frozen_gyro,
+    gyro_step,
     hold_steps,
+    idle_step,
     prime_steps,
     seed_residual,
+    step_pending,
+    step_seen,
 )
 from vecu.ecu.runtime.validate import median4
 
@@ -214,7 +220,8 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         u[ob.OMEGA + 0] * p[P_RR + 0], u[ob.OMEGA + 1] * p[P_RR + 1],
         u[ob.OMEGA + 2] * p[P_RR + 2], u[ob.OMEGA + 3] * p[P_RR + 3],
     )  # fmt: skip
-    if x[g + I_X_PRIMED] == 0.0:
+    first = x[g + I_X_PRIMED] == 0.0
+    if first:
         x[g + I_R_LAST] = u[ob.YAW_RATE]
         x[g + I_R_PREV] = u[ob.YAW_RATE]
         x[g + I_D_PREV] = u[ob.DELTA]
@@ -242,6 +249,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         c[C_GYRO_SPIKE_RUN] = 0
         x[g + I_R_LAST] = rg
     x[g + I_RAW] = rg
+    gyro_step(x, c, rg, not first)  # a step of it: pending until explained (``steps``)
     if cyc < c[C_GYRO_SPIKE_UNTIL]:
         flags |= XF_GYRO_SPIKE
     # --- gyro against the two axles' wheel yaw rates (both must agree with each other)
@@ -256,6 +264,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         # for the slips (measured: a 5 deg/s offset cleared at a brake onset in a turn, where
         # half of lim_g grew beyond it, and its yaw rate went out VALID 0.09 rad/s off)
         mild = acc <= 0.4 and drdt < EVIDENCE_DRDT
+        step_seen(x, 2, g + I_GR, mild, x[g + I_GYRO_OFS])
         bf = judge(x, g + I_GF, rg - r_f, a, lim_g, was, mild)
         br = judge(x, g + I_GR, rg - r_r, a, lim_g, was, mild)
         wheels_agree = not judge(x, g + I_GFR, r_f - r_r, a, lim_g, False, True)
@@ -269,6 +278,9 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
             # outvoted: ay (last cycle's residual) agrees with the wheels, both against it
             lim_v = VOTE_FLOOR + VOTE_REL * abs(r_f + r_r) * 0.5
             gyro_bad = outvoted(x, g, v, lim_v)
+        step_pending(x, c, 2, g + I_GR, gyro_bad, True, mild, PEND_GYRO)
+    else:
+        idle_step(x, c, 2, g + I_GR, moving, PEND_GYRO)
     if frozen_gyro(x, x[g + I_RAW], 0.5 * (r_f + r_r), judged):
         gyro_bad = True  # its reading froze while the wheels' yaw rate moved (``steps``)
     if c[C_GYRO_SCALE] > 0:
@@ -298,6 +310,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     known = p[P_K_PRESENT] == 1.0
     if known:
         tilt = 1.0 + p[P_G] * p[P_KS_ROLL_GRAD] * p[P_K_GRAV]
+    ay_residual_step(x, c, u[ob.AY] / tilt - rv, not first)  # (``steps``)
     # at the friction limit the kinematics these checks rest on do not hold (dVy/dt is large;
     # a spinning or locking wheel moves the wheels' dv/dt): judged only below LIMIT_HANDLING,
     # taken from the kinematics (a stuck ay cannot suspend its own check); flags held meanwhile
@@ -309,12 +322,15 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         else:
             lim_ay = cfg[G_AY_LIMIT] + 0.3 * big + 0.3 * abs(v) * drdt
         steady_turn = abs(rv) > EVIDENCE_AY and drdt < EVIDENCE_DRDT
+        quiet = drdt < EVIDENCE_DRDT  # (ay's residual is dVy/dt in a transient: ``steps``)
+        step_seen(x, 0, g + I_AYR, quiet, x[g + I_GYRO_OFS + 1])  # pending until explained
         if seed & SEED_AY or (gyro_bad and not was):
             # (a gyro out since this cycle: ay's residual restarts from the wheels' yaw rate)
             seed_residual(x, g + I_AYR, u[ob.AY] / tilt - rv)
         ay_bad = judge(x, g + I_AYR, u[ob.AY] / tilt - rv, a, lim_ay, ay_bad, steady_turn)
         if not ay_bad:
             mark(c, PEND_AY, share(x, g + I_AYR, lim_ay))
+        step_pending(x, c, 0, g + I_AYR, ay_bad, True, quiet, PEND_AY)
         newly_ay = ay_bad and not flags_prev & XF_AY
         # ay found off against the gyro: the wheels' yaw rate is the third vote
         voted = newly_ay and judged and not gyro_bad and v > 1.0
@@ -333,11 +349,13 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         # a 0.9 g stop, vehicle 1, released: the wheels' slips recovered, dv/dt led ax by
         # 3 m/s^2 for 0.1 s while the limit fell to its floor, and ax was named for 0.65 s)
         lim_ax = max(lim_ax, lowpass(x, g + I_AX_LIM, lim_ax, a))
+        step_seen(x, 1, g + I_AXR, True, 0.0)
         if seed & SEED_AX:
             seed_residual(x, g + I_AXR, u[ob.AX] - dvdt)
         ax_bad = judge(x, g + I_AXR, u[ob.AX] - dvdt, a, lim_ax, ax_bad, abs(dvdt) > EVIDENCE_AX)
         if not ax_bad:
             mark(c, PEND_AX, share(x, g + I_AXR, lim_ax))
+        step_pending(x, c, 1, g + I_AXR, ax_bad, True, True, PEND_AX)
         if x[g + I_AX_WHEELS] != 0.0:  # named by the wheels' consistency (``integrity``): out
             # until a speed change shows ax, less the offset learnt straight, on dv/dt
             ofs_ax = x[g + I_AXR] - x[g + I_GYRO_OFS + 2]
@@ -359,6 +377,9 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         if opposite and not ax_bad:
             u[ob.AX] = dvdt
             c[C_HELD] |= HELD_AX
+    else:  # not judged: a step stays pending at the limit, goes when the car stops
+        idle_step(x, c, 0, g + I_AYR, moving, PEND_AY)
+        idle_step(x, c, 1, g + I_AXR, moving, PEND_AX)
     if ay_bad:
         flags |= XF_AY
         u[ob.AY] = rv * tilt  # what the accelerometer reads of r v (the modes remove gravity)

@@ -27,10 +27,12 @@ PENDING_SHARE, measured (multi-body plant, realistic sensors; ekf unless named):
     0.25                  118                     6.6 % (worst 65 %)
 (the integrity bench: the fault catalogue x the test set x vehicles 1, 2; the campaign: its
 192 fault-free runs of the test set over seeds and Monte Carlo cars, before the hard brakings
-joined it; flags and INVALID stay 0 in every case). What
-is sent VALID before a check is half-way is not caught: a 1 m/s^2 ay offset moves the loads by
-30-40 daN within 0.1 s, while ay's residual took 0.5 s to reach half of its limit in a
-double lane change and 1.5 s in a sine with dwell (vehicle 1).
+joined it; flags and INVALID stay 0 in every case). A
+fault slow enough to stay under half of a limit for a while is sent VALID meanwhile: a 1 m/s^2
+ay offset moves the loads by 30-40 daN within 0.1 s, while ay's residual took 0.5 s to reach
+half of its limit in a double lane change and 1.5 s in a sine with dwell (vehicle 1). One that
+starts with a step keeps its check pending from the step's cycle (``steps``: STEP_AY_RES,
+STEP_AX); a drift does not.
 """
 
 from __future__ import annotations

@@ -184,6 +184,12 @@ C_PENDING = _c.add(
     "-",
     "bits (pending.PEND_*): checks beyond a share of their limit this cycle, not yet judged",
 )
+C_STEPS_PENDING = _c.add(
+    "C_STEPS_PENDING",
+    1,
+    "-",
+    "steps of ay's residual or of ax that kept their check pending until explained (``steps``)",
+)
 N_COUNTERS = _c.close(globals())
 
 # --- configuration (float64) ------------------------------------------------------------

@@ -19,8 +19,30 @@ For ay, ax and the front road-wheel angles (the gyro has its own spike stage):
 JUMP: about 3x the largest change per cycle measured fault-free (every shipped scenario,
 vehicles 1 and 2, realistic sensors: ay 0.65 m/s^2, ax 0.78 m/s^2, steering wheel 2.3 deg),
 and beyond what a driver or a road does to these signals in 10 ms (a steering wheel at
-1500 deg/s; a jerk of 200 m/s^3). Float states in ``x[X_INTEG + I_*]``
-(``integrity_slots``), counts in C_INPUT_STEPS.
+1500 deg/s; a jerk of 200 m/s^3).
+
+A smaller step is taken at once, as a car could nearly make it, but it is not yet explained:
+its cross-check's residual (ay - r v, ax - dv/dt, the gyro's against the wheels' yaw rate) is
+low-passed and names a 1 m/s^2 offset 0.4-2 s later, while the loads and the torques follow it
+within 0.1 s (measured, ekf, vehicle 1, accelerating in a turn: ay's 1 m/s^2 step at 2 s moved
+the loads 42 daN, sent VALID until ACCEL_FAULT at 2.45 s; the transient allowance of ay's
+limit, 0.4 v |dr/dt|, was 1.2 m/s^2 there). So a step in a cycle
+    of the gyro beyond STEP_GYRO        its check: against the rear axle's yaw rate
+    of ay - r v beyond STEP_AY_RES      (ay moves with r v in a manoeuvre: its residual
+                                        changes less than ay itself, and a step of ay on the
+                                        slope of a sine with dwell is seen whole)
+    of ax beyond STEP_AX
+is remembered with its check's residual before it (``step_seen``) and keeps that check
+pending (``pending``: the estimates resting on the sensor DEGRADED, no flag) until the check
+names the sensor, or the step went back (the signal stepped back by most of it in a cycle: a
+spike), or the residual is back within half the step of where it was, STEP_SETTLE cycles on
+and while quiet (a brake onset that dv/dt caught up with; ay's and the gyro's residuals move
+in a transient, so only with |dr/dt| below EVIDENCE_DRDT, and against their quiet level if
+the step came in a transient: measured, a sine with dwell's 0.8 m/s^2 of transient residual
+fell away under a 1 m/s^2 ay offset, which read as "back"), or the car stops
+(``step_pending``); counted in C_STEPS_PENDING. A smaller step than these, or a drift, is
+left to the residuals' limits. Float states in ``x[X_INTEG + I_*]`` (``integrity_slots``),
+counts in C_INPUT_STEPS.
 """
 
 from __future__ import annotations
@@ -32,18 +54,37 @@ from vecu.ecu.runtime.integrity_slots import (
     I_AX_OPPOSITE,
     I_FROZEN_RUN,
     I_LAST,
+    I_OFS,
     I_RG_RAW,
     I_RUN,
     I_RW_FROZEN,
     I_RW_LP,
+    I_STEP_AGE,
+    I_STEP_DZ,
+    I_STEP_PRE,
+    I_STEP_RES,
 )
+from vecu.ecu.runtime.pending import mark
 from vecu.ecu.runtime.residual import DT, lowpass
-from vecu.ecu.runtime.slots import C_HELD, C_INPUT_STEPS
+from vecu.ecu.runtime.slots import C_HELD, C_INPUT_STEPS, C_STEPS_PENDING
 
 AY_JUMP = 2.0  # [m/s^2] per cycle
 AX_JUMP = 2.5  # [m/s^2] per cycle (a brake onset: 0.78 fault-free)
 SWA_JUMP = 0.26  # [rad] of steering-wheel angle per cycle (15 deg: 1500 deg/s)
 HOLD_CYCLES = 3  # [cycles] a step held at most this long before it is judged
+# the largest change of ax in a cycle measured fault-free while moving (every shipped
+# scenario, vehicles 1-3, realistic sensors): 0.89 m/s^2 (the last cycles of a 0.86 g stop,
+# vehicle 1; 0.78 at a brake onset); vehicle 3's 1.5-2.2 at a hard stop come from its
+# plant's non-physical (negative) loads there
+STEP_AX = 0.9  # [m/s^2] per cycle
+# ay - r v (the gyro's r, the wheels' mean v) changed at most 0.37 m/s^2 in a cycle, fault-free
+# (the same runs, vehicles 1 and 2; vehicle 3's 0.7-2.7 where its plant spins or unloads a wheel)
+STEP_AY_RES = 0.6  # [m/s^2] per cycle
+# the gyro changed at most 0.024 rad/s in a cycle (a sine with dwell's 2.4 rad/s^2, vehicles
+# 1-3): beyond 4 rad/s^2 it is a step of the sensor (its spike stage takes 0.2 rad/s at once)
+STEP_GYRO = 0.04  # [rad/s] per cycle
+STEP_SETTLE = 5  # [cycles] (~2 FAST_TAU: a lasting step's fast residual is 80 % of it)
+STEP_RETURN = 0.75  # [-] of the step, back in a cycle: it went (beyond a transient's 0.37)
 # A gyro frozen (its reading exactly repeated: a sensor that stopped updating, its frames'
 # counter still running) while the wheels' yaw rate moves: out at once, not after the
 # cross-check's residual grew beyond its limit (measured, stuck in a braking turn: named
@@ -68,6 +109,11 @@ def prime_steps(u, x) -> None:
     for k in range(3):
         x[g + I_RUN + k] = 0.0
     x[g + I_AX_OPPOSITE] = 0.0
+    for k in range(3):
+        x[g + I_STEP_DZ + k] = 0.0
+        x[g + I_STEP_AGE + k] = 0.0
+    x[g + I_STEP_RES] = 0.0
+    x[g + I_STEP_RES + 1] = u[ob.YAW_RATE]
     x[g + I_RG_RAW] = u[ob.YAW_RATE]
     x[g + I_FROZEN_RUN] = 0.0
     x[g + I_RW_LP] = u[ob.YAW_RATE]
@@ -110,7 +156,8 @@ def hold_steps(u, x, p, c) -> int:
     swa_jump = SWA_JUMP / max(p[P_STEER_RATIO], 1.0)
     # ay, ax (bits 0, 1 of both masks)
     for k, slot, jump in ((0, ob.AY, AY_JUMP), (1, ob.AX, AX_JUMP)):
-        verdict = _one(x, k, abs(u[slot] - x[g + I_LAST + k]) > jump)
+        dz = u[slot] - x[g + I_LAST + k]
+        verdict = _one(x, k, abs(dz) > jump)
         if verdict == 1:
             u[slot] = x[g + I_LAST + k]
             held |= 1 << k
@@ -118,6 +165,8 @@ def hold_steps(u, x, p, c) -> int:
             x[g + I_LAST + k] = u[slot]
             if verdict == 2:
                 seed |= 1 << k
+            if k == 1 and (verdict == 2 or abs(dz) > STEP_AX):  # (module docstring)
+                _new_step(x, c, 1, dz)
     # the front road-wheel angles (one steering wheel: judged on the left one)
     verdict = _one(x, 2, abs(u[ob.DELTA + 0] - x[g + I_LAST + 2]) > swa_jump)
     if verdict == 1:
@@ -141,3 +190,82 @@ def seed_residual(x, i: int, value: float) -> None:
     slow at x[i], fast at x[i + 1]) start at it, so it is judged in this cycle."""
     x[i] = value
     x[i + 1] = value
+
+
+@kernel
+def _new_step(x, c, k: int, dz: float) -> None:
+    """A step of ``dz`` taken this cycle: ay's residual (k 0) or ax (k 1), not yet explained."""
+    g = ob.X_INTEG
+    if x[g + I_STEP_DZ + k] == 0.0:
+        c[C_STEPS_PENDING] += 1
+    x[g + I_STEP_DZ + k] = dz
+    x[g + I_STEP_AGE + k] = 0.0
+
+
+@kernel
+def _value_step(x, c, k: int, j: int, value: float, primed: bool, limit: float) -> None:
+    """Step k's signal this cycle (its last value at x[g + I_STEP_RES + j]): a change beyond
+    ``limit`` is not yet explained, one back by STEP_RETURN of a step pending went
+    (``primed``: the previous cycle's value is there to compare)."""
+    g = ob.X_INTEG
+    d = value - x[g + I_STEP_RES + j]
+    x[g + I_STEP_RES + j] = value
+    if not primed:
+        return
+    dz = x[g + I_STEP_DZ + k]
+    if dz != 0.0 and d * dz < 0.0 and abs(d) > STEP_RETURN * abs(dz):
+        x[g + I_STEP_DZ + k] = 0.0  # a spike: it went
+    elif abs(d) > limit:
+        _new_step(x, c, k, d)
+
+
+@kernel
+def ay_residual_step(x, c, res: float, primed: bool) -> None:
+    """ay - r v of this cycle [m/s^2] (``_value_step``, STEP_AY_RES)."""
+    _value_step(x, c, 0, 0, res, primed, STEP_AY_RES)
+
+
+@kernel
+def gyro_step(x, c, rg: float, primed: bool) -> None:
+    """The gyro's yaw rate taken this cycle [rad/s] (``_value_step``, STEP_GYRO)."""
+    _value_step(x, c, 2, 1, rg, primed, STEP_GYRO)
+
+
+@kernel
+def step_seen(x, k: int, i: int, quiet: bool, level: float) -> None:
+    """Before ay's (k 0) or ax's (k 1) check updates its residual (slow x[i], fast x[i + 1]):
+    a step taken this cycle remembers where the residual was, if ``quiet``, else its quiet
+    ``level`` (module docstring)."""
+    g = ob.X_INTEG
+    if x[g + I_STEP_DZ + k] != 0.0 and x[g + I_STEP_AGE + k] == 0.0:
+        x[g + I_STEP_PRE + k] = x[i] if quiet else level
+        x[g + I_STEP_AGE + k] = 1.0
+
+
+@kernel
+def step_pending(x, c, k: int, i: int, named: bool, moving: bool, quiet: bool, bit: int) -> None:
+    """After the check: a step not yet explained keeps it pending (``bit`` of C_PENDING) until
+    the sensor is ``named``, the fast residual x[i + 1] is back within half of it STEP_SETTLE
+    cycles on while ``quiet``, or the car is not ``moving`` (module docstring)."""
+    g = ob.X_INTEG
+    dz = x[g + I_STEP_DZ + k]
+    if dz == 0.0:
+        return
+    age = x[g + I_STEP_AGE + k]
+    pre = x[g + I_STEP_PRE + k]
+    back = quiet and age > STEP_SETTLE and abs(x[i + 1] - pre) < 0.5 * abs(dz)
+    if named or back or not moving:
+        x[g + I_STEP_DZ + k] = 0.0
+        return
+    x[g + I_STEP_AGE + k] = age + 1.0
+    mark(c, bit, 1.0)
+
+
+@kernel
+def idle_step(x, c, k: int, i: int, moving: bool, bit: int) -> None:
+    """A cycle in which step k's check is not judged (at the limit, not moving, an axle
+    inconsistent): a step stays pending against its quiet level (the offset the straight
+    driving monitor sees, ``x[g + I_OFS + (k + 1) % 3]``), and goes when the car stops."""
+    g = ob.X_INTEG
+    step_seen(x, k, i, False, x[g + I_OFS + (k + 1) % 3])
+    step_pending(x, c, k, i, False, moving, False, bit)
