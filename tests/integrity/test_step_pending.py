@@ -50,6 +50,19 @@ def test_an_offset_step_is_not_sent_valid_before_it_is_named(mode, kind, clean):
     assert not (bad := _sent_valid_stays_right(rec, clean[mode])), f"{kind} sent VALID: {bad}"
 
 
+def test_an_ay_offset_step_in_a_transient_stays_pending_as_the_transient_fades():
+    """ay 1 m/s^2 off from 2 s in a sine with dwell (ekf, vehicle 1): the step came on 0.8 m/s^2
+    of transient residual (dVy/dt) and the check is suspended at the limit; when the transient
+    fell away the fast residual was back near where it had been, and Vy, Fy and Fz went out
+    VALID (0.18 m/s, 0.11, 49 daN; fault-free 0.057, 0.039, 25) until ACCEL_FAULT at 4.0 s.
+    Only a quiet residual explains a step (``steps.step_pending``)."""
+    kw = {"duration": 5.0, "scenario": "sine_with_dwell", "vehicle": 1}
+    rec, ref = Rec("ekf", _fault("ay_offset", size=1.0), **kw), Rec("ekf", (), **kw)
+    assert rec.res.counters["steps_pending"] >= 1, "the step was seen"
+    bad = [b for b in _sent_valid_stays_right(rec, ref) if b.split("_")[0] in ("vy", "fy", "fz")]
+    assert not bad, f"what rests on ay sent VALID: {bad}"
+
+
 @pytest.mark.parametrize("mode", MODES)
 def test_a_gyro_offset_step_is_not_sent_valid_in_a_sine_with_dwell(mode):
     """5 deg/s from 2 s, at the sine's first peak: the gyro's check is suspended at the limit
