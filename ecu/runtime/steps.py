@@ -233,9 +233,9 @@ def gyro_step(x, c, rg: float, primed: bool) -> None:
 
 @kernel
 def step_seen(x, k: int, i: int, quiet: bool, level: float) -> None:
-    """Before ay's (k 0) or ax's (k 1) check updates its residual (slow x[i], fast x[i + 1]):
-    a step taken this cycle remembers where the residual was, if ``quiet``, else its quiet
-    ``level`` (module docstring)."""
+    """Before ay's (k 0), ax's (k 1) or the gyro's (k 2) check updates its residual (slow x[i],
+    fast x[i + 1]): a step taken this cycle remembers where the residual was, if ``quiet``,
+    else its quiet ``level`` (module docstring)."""
     g = ob.X_INTEG
     if x[g + I_STEP_DZ + k] != 0.0 and x[g + I_STEP_AGE + k] == 0.0:
         x[g + I_STEP_PRE + k] = x[i] if quiet else level
