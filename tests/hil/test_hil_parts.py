@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 
+import numpy as np
 import pytest
 
 from tests.hil.faulty_ecu import FaultyEcu
@@ -15,7 +16,16 @@ from vecu.common.errors import ConfigError
 from vecu.plant.contract.encoder import Encoder
 from vecu.tools.cli import main
 from vecu.tools.hil import report, tolerances
-from vecu.tools.hil.checks import CheckResult, Decoded, check_cycle_time, check_e2e, check_latency
+from vecu.tools.hil.checks import (
+    DEPENDENT,
+    INDEPENDENT,
+    CheckResult,
+    Decoded,
+    check_cycle_time,
+    check_e2e,
+    check_latency,
+    check_timeout,
+)
 from vecu.tools.hil.contract import OutputContract
 from vecu.tools.hil.rig import N_PROBES, STATUS_MESSAGE, Recording, Timeline
 
@@ -171,3 +181,50 @@ def test_e2e_checks_on_a_recorded_sequence():
     jump = frames[:50] + frames[54:]  # four lost: the counter jumps
     r = _check(check_e2e, _recording(jump))[f"e2e_counter.{STATUS_MESSAGE}"]
     assert not r.passed and r.measured["sequence_errors"] == 1
+
+
+def _outage_recording(bad_ms=(), stall_ms=None, quiet_ms=None):
+    """Every dependent and independent message each 10 ms from 0 to 3 s; the wheel speeds
+    stopped from 1.0 s to 1.3 s (the dependent estimates invalid from 1.05 s, valid again from
+    1.4 s), invalid again over ``bad_ms`` [ms]; the bench's input sends each 10 ms but for
+    ``stall_ms`` (start, end) [ms]; the ECU sends nothing over ``quiet_ms`` (start, end)."""
+    enc = Encoder.from_dbc(dbc.path(dbc.OUTPUTS))
+    frames = []
+    for k in range(300):
+        t = k * 10 * MS
+        bad = 1050 <= k * 10 < 1400 or any(a <= k * 10 < b for a, b in bad_ms)
+        if quiet_ms is not None and quiet_ms[0] < k * 10 < quiet_ms[1]:
+            continue
+        for name in (*DEPENDENT, *INDEPENDENT):
+            mi = enc.message_index(name)
+            for slot in enc.message_slots(mi):
+                enc.values[slot] = float("nan") if bad and name in DEPENDENT else 0.0
+            frames.append((t + 100_000, enc.frame_id[mi], bytes(enc.encode(mi))))
+    rec = _recording(frames)
+    sends = np.arange(300) * 10 * MS
+    if stall_ms is not None:
+        cut = (sends > stall_ms[0] * MS) & (sends < stall_ms[1] * MS)
+        sends[cut] = stall_ms[0] * MS  # nothing sent: the last send carried on
+    rec.last_input_ns = sends
+    rec.ws_last_before_gap_ns, rec.ws_first_after_gap_ns = 1000 * MS, 1300 * MS
+    return rec
+
+
+@pytest.mark.parametrize(
+    ("bad_ms", "stall_ms", "quiet_ms", "passed", "why"),
+    [((), None, None, True, "valid again 100 ms"),
+     (((2000, 2040),), None, None, False, "invalid again in 4 frames"),
+     (((2000, 2040),), (1950, 2000), None, True, "not judged after a stall at +650 ms"),
+     (((2000, 2040),), None, (1950, 2000), True, "not judged after a stall at +650 ms"),
+     (((1800, 1820), (2000, 2040)), (1950, 2000), None, False, "invalid again in 2 frames")],
+)  # fmt: skip
+def test_recovery_is_judged_up_to_a_stall_of_either_side(bad_ms, stall_ms, quiet_ms, passed, why):
+    """Invalid again after the wheel speeds came back is a failed recovery, unless the bench's
+    sends or the ECU stalled first (a new outage for the ECU: seen in the in-process rig under
+    load, "invalid again in 4 frames")."""
+    rec = _outage_recording(bad_ms, stall_ms, quiet_ms)
+    res = _check(check_timeout, rec, with_rec=True)
+    for name in DEPENDENT:
+        r = res[f"recovery.{name}"]
+        assert r.passed is passed and why in r.reason, (name, r.reason)
+    assert all(res[f"timeout_independent.{n}"].passed for n in INDEPENDENT)

@@ -52,6 +52,12 @@ INDEPENDENT = ("EST_TIRE_FZ",)
 BENCH_LATE_FRACTION = 0.05  # the bench's own periods may be > 1 ms late this often
 PROBE_WINDOW_NS = 3 * PERIOD_NS  # a probe answered later than this counts as unanswered
 MAX_COUNTER_STEP = 3  # a counter step up to this is frames lost (1-2), beyond it a jump
+# after the wheel speeds came back, a stall of either side this long (the bench's input sends,
+# or the ECU's frames of the message judged) is a new outage for the ECU, whose input timeout
+# it may reach (40 ms): what it sends invalid after one is its reaction, not a failed recovery
+# (the cycle-time and bench_realtime checks judge the stall itself). Seen in the in-process
+# rig with three CPU-bound processes on a 2-core box: "invalid again in 4 frames".
+STALL_NS = 3 * PERIOD_NS
 
 
 @dataclass
@@ -218,6 +224,18 @@ def _all_valid(dec: Decoded, msg: str) -> np.ndarray:
     return np.all(np.isfinite(dec.data_columns(msg)), axis=1)
 
 
+def _first_stall(rec: Recording, t: np.ndarray, since: int, until: int) -> int | None:
+    """Where the first gap of STALL_NS or more in (since, until) [ns] began, between the bench's
+    input sends (``rec.last_input_ns``) or between the frames ``t`` [ns]; None if neither side
+    stalled there (``STALL_NS``)."""
+    starts = []
+    for times in (np.unique(rec.last_input_ns[rec.last_input_ns >= 0]), t):
+        gap = np.flatnonzero((np.diff(times) >= STALL_NS) & (times[:-1] > since))
+        if gap.size and times[gap[0]] < until:
+            starts.append(int(times[gap[0]]))
+    return min(starts) if starts else None
+
+
 def check_timeout(rec: Recording, dec: Decoded, tol: Tolerances) -> list[CheckResult]:
     lim = tol.timeout
     last, first = rec.ws_last_before_gap_ns, rec.ws_first_after_gap_ns
@@ -255,12 +273,19 @@ def check_timeout(rec: Recording, dec: Decoded, tol: Tolerances) -> list[CheckRe
             why = "never valid again after the wheel speeds came back"
             out.append(CheckResult(f"recovery.{msg}", False, why, rm))
             continue
-        bad_after = np.flatnonzero(after & (t > t[good[0]]) & ~_all_valid(dec, msg))
+        judged = after & (t > t[good[0]])
+        stall = _first_stall(rec, t, t[good[0]], probe0)
+        if stall is not None:
+            judged &= t <= stall
+        bad_after = np.flatnonzero(judged & ~_all_valid(dec, msg))
         ok = t[good[0]] - first <= recover_ns and bad_after.size == 0
         why = f"valid again {rm['recover_ms']:.0f} ms after the first new wheel-speed frame"
         why += f" (limit {lim['recover_ms']:.0f} ms)"
         if bad_after.size:
             why += f"; invalid again in {bad_after.size} frames after that"
+        if stall is not None:
+            why += f"; not judged after a stall at +{_ms(stall - first):.0f} ms"
+            rm["stall_ms"] = _ms(stall - first)
         out.append(CheckResult(f"recovery.{msg}", ok, why, rm))
     for msg in INDEPENDENT:
         t = dec.t[msg]
