@@ -249,7 +249,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         c[C_GYRO_SPIKE_RUN] = 0
         x[g + I_R_LAST] = rg
     x[g + I_RAW] = rg
-    gyro_step(x, c, rg, not first)  # a step of it: pending until explained (``steps``)
+    gyro_step(x, c, rg, not first and not flags_prev & XF_GYRO)  # pending until explained
     if cyc < c[C_GYRO_SPIKE_UNTIL]:
         flags |= XF_GYRO_SPIKE
     # --- gyro against the two axles' wheel yaw rates (both must agree with each other)
@@ -310,7 +310,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     known = p[P_K_PRESENT] == 1.0
     if known:
         tilt = 1.0 + p[P_G] * p[P_KS_ROLL_GRAD] * p[P_K_GRAV]
-    ay_residual_step(x, c, u[ob.AY] / tilt - rv, not first)  # (``steps``)
+    ay_residual_step(x, c, u[ob.AY] / tilt - rv, not first, gyro_bad or was)  # (``steps``)
     # at the friction limit the kinematics these checks rest on do not hold (dVy/dt is large;
     # a spinning or locking wheel moves the wheels' dv/dt): judged only below LIMIT_HANDLING,
     # taken from the kinematics (a stuck ay cannot suspend its own check); flags held meanwhile

@@ -220,8 +220,15 @@ def _value_step(x, c, k: int, j: int, value: float, primed: bool, limit: float) 
 
 
 @kernel
-def ay_residual_step(x, c, res: float, primed: bool) -> None:
-    """ay - r v of this cycle [m/s^2] (``_value_step``, STEP_AY_RES)."""
+def ay_residual_step(x, c, res: float, primed: bool, gyro_out: bool) -> None:
+    """ay - r v of this cycle [m/s^2] (``_value_step``, STEP_AY_RES). Not while the gyro is
+    out (or in the cycle it goes out or back): r is then the wheels' yaw rate, whose noise
+    (~0.03 rad/s a sample) times v steps the residual beyond STEP_AY_RES (measured, a 5 deg/s
+    gyro offset named in a braking turn: 73 steps, the loads DEGRADED on 40 % of the cycles)."""
+    if gyro_out:
+        x[ob.X_INTEG + I_STEP_RES] = res
+        x[ob.X_INTEG + I_STEP_DZ] = 0.0
+        return
     _value_step(x, c, 0, 0, res, primed, STEP_AY_RES)
 
 

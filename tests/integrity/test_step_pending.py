@@ -84,11 +84,11 @@ def test_fault_free_runs_have_no_step_pending(clean):
 # --- the kernels ------------------------------------------------------------------------------
 
 
-def _cycle(x, c, res: float, moving=True, named=False, quiet=True) -> bool:
+def _cycle(x, c, res: float, moving=True, named=False, quiet=True, gyro_out=False) -> bool:
     """One cycle of ay's stage as the cross-check runs it; True when ay's check is pending."""
     i = ob.X_INTEG + I_AYR
     pending.clear(c)
-    steps.ay_residual_step(x, c, res, True)
+    steps.ay_residual_step(x, c, res, True, gyro_out)
     steps.step_seen(x, 0, i, quiet, 0.0)  # (a quiet level of 0: no offset)
     judge(x, i, res, DT / 0.5, 100.0, False, False)  # its residual, far below any limit
     steps.step_pending(x, c, 0, i, named, moving, quiet, pending.PEND_AY)
@@ -115,6 +115,17 @@ def test_a_spike_pends_until_it_goes_a_lasting_step_until_named():
     x, c = _steady()
     _cycle(x, c, 1.1)
     assert not _cycle(x, c, 1.1, moving=False), "the car stopped: nothing rests on it"
+
+
+def test_no_step_of_ay_s_residual_while_the_gyro_is_out():
+    """With the gyro out, r v is the wheels' yaw rate times v, ~0.6 m/s^2 of noise a sample at
+    20 m/s: no step is taken from it, and one pending when the gyro went out is dropped."""
+    x, c = _steady()
+    assert _cycle(x, c, 1.1), "a step, the gyro in"
+    assert not _cycle(x, c, 1.1, gyro_out=True), "the gyro goes out: the reference changed"
+    jump = 1.5 * steps.STEP_AY_RES
+    noisy = [_cycle(x, c, 0.1 + (k % 2) * jump, gyro_out=True) for k in range(20)]
+    assert not any(noisy) and c[C_STEPS_PENDING] == 1
 
 
 def test_a_step_explained_by_its_residual_coming_back_while_quiet():
