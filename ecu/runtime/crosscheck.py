@@ -310,7 +310,8 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     known = p[P_K_PRESENT] == 1.0
     if known:
         tilt = 1.0 + p[P_G] * p[P_KS_ROLL_GRAD] * p[P_K_GRAV]
-    ay_residual_step(x, c, u[ob.AY] / tilt - rv, not first, gyro_bad or was)  # (``steps``)
+    res_ay = u[ob.AY] / tilt - rv  # ay's residual against the yaw rate taken
+    ay_residual_step(x, c, res_ay, not first, gyro_bad or was)  # its steps (``steps``)
     # at the friction limit the kinematics these checks rest on do not hold (dVy/dt is large;
     # a spinning or locking wheel moves the wheels' dv/dt): judged only below LIMIT_HANDLING,
     # taken from the kinematics (a stuck ay cannot suspend its own check); flags held meanwhile
@@ -326,8 +327,8 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         step_seen(x, 0, g + I_AYR, quiet, x[g + I_GYRO_OFS + 1])  # pending until explained
         if seed & SEED_AY or (gyro_bad and not was):
             # (a gyro out since this cycle: ay's residual restarts from the wheels' yaw rate)
-            seed_residual(x, g + I_AYR, u[ob.AY] / tilt - rv)
-        ay_bad = judge(x, g + I_AYR, u[ob.AY] / tilt - rv, a, lim_ay, ay_bad, steady_turn)
+            seed_residual(x, g + I_AYR, res_ay)
+        ay_bad = judge(x, g + I_AYR, res_ay, a, lim_ay, ay_bad, steady_turn)
         if not ay_bad:
             mark(c, PEND_AY, share(x, g + I_AYR, lim_ay))
         step_pending(x, c, 0, g + I_AYR, ay_bad, True, quiet, PEND_AY)

@@ -194,7 +194,8 @@ def seed_residual(x, i: int, value: float) -> None:
 
 @kernel
 def _new_step(x, c, k: int, dz: float) -> None:
-    """A step of ``dz`` taken this cycle: ay's residual (k 0) or ax (k 1), not yet explained."""
+    """A step of ``dz`` taken this cycle, not yet explained: ay's residual (k 0), ax (k 1) or
+    the gyro (k 2)."""
     g = ob.X_INTEG
     if x[g + I_STEP_DZ + k] == 0.0:
         c[C_STEPS_PENDING] += 1

@@ -224,12 +224,12 @@ def _all_valid(dec: Decoded, msg: str) -> np.ndarray:
     return np.all(np.isfinite(dec.data_columns(msg)), axis=1)
 
 
-def _first_stall(rec: Recording, t: np.ndarray, since: int, until: int) -> int | None:
+def _first_stall(sends: np.ndarray, t: np.ndarray, since: int, until: int) -> int | None:
     """Where the first gap of STALL_NS or more in (since, until) [ns] began, between the bench's
-    input sends (``rec.last_input_ns``) or between the frames ``t`` [ns]; None if neither side
-    stalled there (``STALL_NS``)."""
+    input sends ``sends`` [ns] or between the frames ``t`` [ns]; None if neither side stalled
+    there (``STALL_NS``)."""
     starts = []
-    for times in (np.unique(rec.last_input_ns[rec.last_input_ns >= 0]), t):
+    for times in (sends, t):
         gap = np.flatnonzero((np.diff(times) >= STALL_NS) & (times[:-1] > since))
         if gap.size and times[gap[0]] < until:
             starts.append(int(times[gap[0]]))
@@ -246,6 +246,7 @@ def check_timeout(rec: Recording, dec: Decoded, tol: Tolerances) -> list[CheckRe
     detect_ns = lim["detect_ms"] * 1e6
     recover_ns = lim["recover_ms"] * 1e6
     probe0 = rec.probe_ns[0] if rec.probe_ns else rec.end_ns
+    sends = np.unique(rec.last_input_ns[rec.last_input_ns >= 0])  # the bench's input sends
     for msg in DEPENDENT:
         t = dec.t[msg]
         bad = _all_invalid(dec, msg)
@@ -274,7 +275,7 @@ def check_timeout(rec: Recording, dec: Decoded, tol: Tolerances) -> list[CheckRe
             out.append(CheckResult(f"recovery.{msg}", False, why, rm))
             continue
         judged = after & (t > t[good[0]])
-        stall = _first_stall(rec, t, t[good[0]], probe0)
+        stall = _first_stall(sends, t, t[good[0]], probe0)
         if stall is not None:
             judged &= t <= stall
         bad_after = np.flatnonzero(judged & ~_all_valid(dec, msg))
