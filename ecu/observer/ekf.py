@@ -55,6 +55,7 @@ from vecu.ecu.observer import slots as S
 from vecu.ecu.observer.ekf_model import (
     body_accels,
     body_tilt,
+    camber_heave,
     process_step,
     suspension_step,
     tire_of_state,
@@ -285,10 +286,12 @@ def _publish(x, u, p, y, dtc: float) -> None:
         d_lead[k] = u[S.DELTA + k]
         if aux[A_F0_SET] != 0.0:
             d_lead[k] += STEER_LEAD * (u[S.DELTA + k] - aux[A_DP + k])
-    for k in range(4):
+    for k in range(4):  # all four first: an axle's camber thrust takes both its loads
         fz = wheel_load_dynamic(p, aux, k, ax_c, ay_c)
         y[S.FZ + k] = fz
         aux[A_FZ + k] = fz  # (the loads of the next cycle's instant, step 1)
+    for k in range(4):
+        fz = aux[A_FZ + k]
         # Fy is a random walk in the prediction: what the tire model says changed over the
         # cycle (predicted slips, the lead steering angle, the instant's load) is added to
         # it (STEER_LEAD). Fx is not: its tire-model change is mostly wheel-speed noise
@@ -296,7 +299,7 @@ def _publish(x, u, p, y, dtc: float) -> None:
         x[S.FX + k] = xk[KFX + k]
         x[S.FY + k] = xk[KFY + k]
         if aux[A_F0_SET] != 0.0:  # (not right after a re-initialisation)
-            _, f0y = tire_of_state(xk, p, k, d_lead, fz, roll)
+            _, f0y = tire_of_state(xk, p, k, d_lead, fz, roll, camber_heave(p, aux, k))
             x[S.FY + k] += f0y - aux[A_F0 + k]
         aux[A_DP + k] = u[S.DELTA + k]
         # friction use of the tire model's peaks: near the peak the slip-force map is flat
@@ -385,7 +388,8 @@ def ekf_cycle(x, u, p, y, coast: bool) -> None:
             y[S.GATED + k] = 0.0
     # 4. suspension filters on the kinematic accelerations, then the prediction
     for k in range(4):  # the base of Fy's extrapolation to the estimate instant (step 6)
-        aux[A_F0 + k] = tire_of_state(xk, p, k, u[S.DELTA :], aux[A_FZ + k], roll)[1]
+        cam = camber_heave(p, aux, k)
+        aux[A_F0 + k] = tire_of_state(xk, p, k, u[S.DELTA :], aux[A_FZ + k], roll, cam)[1]
     aux[A_F0_SET] = 1.0
     suspension_step(aux, ax_c, ay_c, p, 0.001, 10)
     r0 = xk[KR]

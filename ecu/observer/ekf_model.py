@@ -41,6 +41,12 @@ load; slips as eq. 4 and 9 with errata 5 and 6):
               + camber_roll roll_side]
 with D = peak (1 + load_peak dfz), B = K / (C D), K_y = stiffness_y (1 + load_stiffness_y dfz),
 dfz = (Fz - Fz_nominal) / Fz_nominal; roll_side is the body roll seen by the wheel's camber.
+Beyond that, the camber of the suspension's travel in pitch and heave (``camber_heave``):
+    Fy_ij += s_j c_i (Fz_iL + Fz_iR - c0_iL - c0_iR) / 2,   s_L = +1, s_R = -1
+with c_i of axle i (``camber_heave_front`` / ``_rear``, 0 if the file has none): both wheels
+of an axle travel alike, their camber changes oppositely, and the two forces cancel in ay, so
+only the model can say them (CommonRoad vehicle 1, hard straight braking: FL +313 N, FR -247
+N at zero slip angle; vehicle 2's are a fifth of that).
 """
 
 from __future__ import annotations
@@ -64,6 +70,7 @@ from vecu.ecu.observer.ekf_params import (
     P_KS_ROLL_GRAD,
     P_KS_ROLL_W,
     P_KS_ROLL_Z,
+    P_KT_CAMBER_HEAVE,
     P_KT_CAMBER_ROLL,
     P_KT_COMB_BX,
     P_KT_COMB_BY,
@@ -87,6 +94,7 @@ from vecu.ecu.observer.ekf_slots import (
     A_AXF_D,
     A_AYF,
     A_AYF_D,
+    A_FZ,
     A_HF,
     A_HF_D,
     KBAX,
@@ -162,8 +170,21 @@ def tire_forces(p, kappa: float, alpha: float, fz: float, roll: float):
 
 
 @kernel
-def tire_of_state(xk, p, k: int, delta, fz: float, roll: float):
-    """Tire model of wheel k at the EKF state ``xk`` (slips from its w, Vx, Vy, r)."""
+def camber_heave(p, aux, k: int) -> float:
+    """Wheel k's lateral force from the camber its axle's travel gives [N]: the axle's
+    coefficient (``camber_heave_front`` / ``_rear``) times the axle's mean load change (the
+    loads in ``aux[A_FZ]`` over the static c0), the right wheel's negated (module docstring)."""
+    a = k - (k % 2)
+    c = P_K_LOADS + N_LOAD * a
+    dfz = 0.5 * (aux[A_FZ + a] + aux[A_FZ + a + 1] - p[c] - p[c + N_LOAD])
+    f = p[P_KT_CAMBER_HEAVE + (0 if k < 2 else 1)] * dfz
+    return f if k % 2 == 0 else -f
+
+
+@kernel
+def tire_of_state(xk, p, k: int, delta, fz: float, roll: float, cam: float):
+    """Tire model of wheel k at the EKF state ``xk`` (slips from its w, Vx, Vy, r), plus
+    ``cam``, its axle's camber thrust (``camber_heave``), in Fy."""
     xw, yw = wheel_xy(p, k)
     cd = math.cos(delta[k])
     sd = math.sin(delta[k])
@@ -176,7 +197,8 @@ def tire_of_state(xk, p, k: int, delta, fz: float, roll: float):
         den = p[P_V_MIN]  # guard (erratum 10)
     kappa = (xk[KW + k] * p[P_RR + k] - v_lon) / den  # eq. 4
     alpha = math.atan(-v_lat / den)  # eq. 9, erratum 6
-    return tire_forces(p, kappa, alpha, fz, roll)
+    fx0, fy0 = tire_forces(p, kappa, alpha, fz, roll)
+    return fx0, fy0 + cam
 
 
 @kernel

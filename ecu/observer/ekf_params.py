@@ -23,7 +23,8 @@ suspension, tire, noise and learning entries are nested tables made from the key
                              (axf, ayf: the accelerations through the pitch and roll filters;
                              h: ay^2 through the heave filter); 9 are read as c9 = c10 = 0
     [estimator.tire]         the tire model of ``ecu.observer.ekf_model.tire_forces`` (keys in
-                             ``TIRE_KEYS``), nominal_load [N]
+                             ``TIRE_KEYS``), nominal_load [N]; camber_heave_front, _rear [-]
+                             (optional, 0 if absent: ``CAMBER_HEAVE_KEYS``)
     [estimator.noise]        optional: measurement and process noise (defaults tuned on the
                              training set, ``NOISE`` below)
     [estimator.learning]     optional: when offsets are learnt (``LEARNING`` below)
@@ -82,6 +83,17 @@ TIRE_KEYS = (
     ("load_stiffness_y", -0.9, 0.9, "stiffness_y change per unit of relative load change [-]"),
     ("camber_roll", -10.0, 10.0, "lateral force per load per rad of body roll (camber) [1/rad]"),
     ("nominal_load", 100.0, 50000.0, "load of the nominal coefficients [N]"),
+)
+# optional keys of [estimator.tire] (0 if absent): the camber the suspension's travel gives a
+# wheel (CommonRoad's multi-body model: camber = roll + D z_S + E z_S^2 per corner, D and E of
+# opposite sign left and right), in the load model's terms. In pitch and heave both wheels of an
+# axle travel alike, so their camber thrusts are equal and opposite: no sensor sees them, and
+# the tire model has to say them. Measured, vehicle 1's hard straight braking: FL +313 N, FR
+# -247 N at zero slip angle; the axle's mean load change explains 2/3 of that RMS. The right
+# wheel's force is the left one's, negated.
+CAMBER_HEAVE_KEYS = (
+    ("camber_heave_front", -2.0, 2.0, "FL's Fy per N of the front axle's load change [-]", 0.0),
+    ("camber_heave_rear", -2.0, 2.0, "RL's Fy per N of the rear axle's load change [-]", 0.0),
 )
 NOISE = (
     # key, default, low, high, meaning
@@ -156,6 +168,9 @@ P_K_NOISE = NOISE_BLOCK.start
 LEARN_BLOCK = _k.table("P_K_LEARN", _entries(LEARNING), "[estimator.learning]")
 P_K_LEARN = LEARN_BLOCK.start
 P_K_RRA = _k.add("P_K_RRA", 1, "m", "rolling_resistance_arm f_rr R (optional key)")
+P_KT_CAMBER_HEAVE = _k.add(
+    "P_KT_CAMBER_HEAVE", 2, "-", "camber_heave_front, _rear (optional [estimator.tire] keys)"
+)
 P_K_END = _k.close(globals())
 N_TIRE = TIRE_BLOCK.size
 _TOP_SLOT = {"brake_balance_front": P_K_BBAL, "drive_share_front": P_K_DSPLIT, "abs_age": P_K_AGE}
@@ -264,11 +279,14 @@ def parse_estimator(doc: dict[str, Any] | None, fname: str) -> np.ndarray:
     if not out[P_K_LOADS - P_K0] + out[P_K_LOADS + N_LOAD - P_K0] > 0.0:
         raise ConfigError(f"{fname}: the static loads (estimator.loads c0) must be positive.")
     tire = _table(fname, doc, "tire", True)
-    _no_unknown(fname, "estimator.tire", tire, {k for k, *_ in TIRE_KEYS})
+    _no_unknown(fname, "estimator.tire", tire, {k for k, *_ in TIRE_KEYS + CAMBER_HEAVE_KEYS})
     for key, lo, hi, what in TIRE_KEYS:
         if key not in tire:
             raise ConfigError(f"{fname}: missing key '{key}' in [estimator.tire] ({what}).")
         put(TIRE_BLOCK.offset(key), number(fname, f"estimator.tire.{key}", tire[key], lo, hi, what))
+    for j, (key, lo, hi, what, default) in enumerate(CAMBER_HEAVE_KEYS):
+        v = number(fname, f"estimator.tire.{key}", tire.get(key, default), lo, hi, what)
+        put(P_KT_CAMBER_HEAVE + j, v)
     for name, spec, block in (("noise", NOISE, NOISE_BLOCK), ("learning", LEARNING, LEARN_BLOCK)):
         sec = _table(fname, doc, name, False)
         _no_unknown(fname, f"estimator.{name}", sec, {k for k, *_ in spec})

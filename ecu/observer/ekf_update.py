@@ -14,7 +14,7 @@ import math
 
 from vecu.common.jit import kernel
 from vecu.ecu.observer import slots as S
-from vecu.ecu.observer.ekf_model import tilt_compensated, tire_of_state
+from vecu.ecu.observer.ekf_model import camber_heave, tilt_compensated, tire_of_state
 from vecu.ecu.observer.ekf_params import P_K_AGE, learning_slot, noise_slot
 from vecu.ecu.observer.ekf_slots import (
     A_FZ,
@@ -210,8 +210,9 @@ def measure(x, u, p, learn: int, y) -> None:
     worst_tire = 0.0
     for k in range(4):
         fz = aux[A_FZ + k]
+        cam = camber_heave(p, aux, k)
         for comp in range(2):
-            f0x, f0y = tire_of_state(xk, p, k, u[S.DELTA :], fz, roll)
+            f0x, f0y = tire_of_state(xk, p, k, u[S.DELTA :], fz, roll, cam)
             f0 = f0x if comp == 0 else f0y
             slot = (KFX if comp == 0 else KFY) + k
             _clear(H)
@@ -220,7 +221,7 @@ def measure(x, u, p, learn: int, y) -> None:
                 h = 1e-5 * max(1.0, abs(xk[j]))
                 old = xk[j]
                 xk[j] = old + h
-                g0, g1 = tire_of_state(xk, p, k, u[S.DELTA :], fz, roll)
+                g0, g1 = tire_of_state(xk, p, k, u[S.DELTA :], fz, roll, cam)
                 xk[j] = old
                 H[j] = -((g0 if comp == 0 else g1) - f0) / h
             a0, a1 = (p[N_TXA], p[N_TXR]) if comp == 0 else (p[N_TYA], p[N_TYR])

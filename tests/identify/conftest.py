@@ -23,9 +23,24 @@ import numpy as np
 import pytest
 
 from vecu.ecu.observer import load_params
-from vecu.ecu.observer.ekf_model import body_tilt, suspension_step, tire_forces, wheel_load_dynamic
-from vecu.ecu.observer.ekf_params import P_K_GRAV, P_K_LOADS, P_K_SUSP, P_K_TIRE, TIRE_KEYS
-from vecu.ecu.observer.ekf_slots import A_AXF, A_AYF, A_HF
+from vecu.ecu.observer.ekf_model import (
+    body_tilt,
+    camber_heave,
+    suspension_step,
+    tire_forces,
+    wheel_load_dynamic,
+)
+from vecu.ecu.observer.ekf_params import (
+    CAMBER_HEAVE_KEYS,
+    P_K_GRAV,
+    P_K_LOADS,
+    P_K_SUSP,
+    P_K_TIRE,
+    P_KT_CAMBER_HEAVE,
+    TIRE_KEYS,
+)
+from vecu.ecu.observer.ekf_slots import A_AXF, A_AYF, A_FZ, A_HF
+from vecu.ecu.observer.slots import N_AUX
 from vecu.plant import truth as T
 from vecu.tools.identify.suspension import FilterFit, SuspensionFit
 from vecu.tools.identify.table import M_AX, M_AY, M_SWA, M_WS, M_YAW_RATE, N_MEAS, RunTable
@@ -62,6 +77,8 @@ TIRE = {
     "load_stiffness_y": 0.05,
     "camber_roll": 1.5,
     "nominal_load": 2680.0,
+    "camber_heave_front": 0.2,
+    "camber_heave_rear": 0.08,
 }
 BRAKE_FRONT, DRIVE_FRONT = 0.66, 0.2
 ROLL_ARM = 0.0035  # [m] f_rr R
@@ -82,6 +99,7 @@ def _known_params() -> np.ndarray:
     ]  # fmt: skip
     p[P_K_LOADS : P_K_LOADS + LOADS.size] = LOADS.ravel()
     p[P_K_TIRE : P_K_TIRE + len(TIRE_KEYS)] = [TIRE[k] for k, *_ in TIRE_KEYS]
+    p[P_KT_CAMBER_HEAVE : P_KT_CAMBER_HEAVE + 2] = [TIRE[k] for k, *_ in CAMBER_HEAVE_KEYS]
     p[P_K_GRAV] = 1.0
     return p
 
@@ -108,11 +126,18 @@ def _kernel_model(ax: np.ndarray, ay: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 
 def _kernel_tire(kappa, alpha, fz, roll) -> tuple[np.ndarray, np.ndarray]:
+    """The ECU's tire kernels on (n, 4) rows: the shape (``tire_forces``) and each axle's
+    camber thrust of its travel (``camber_heave``, the loads over LOADS' c0)."""
     out = np.array(
         [tire_forces(P_KNOWN, *a) for a in zip(kappa.ravel(), alpha.ravel(), fz.ravel(),
                                                  roll.ravel(), strict=True)]
     )  # fmt: skip
-    return out[:, 0].reshape(kappa.shape), out[:, 1].reshape(kappa.shape)
+    aux = np.zeros(N_AUX)
+    cam = np.zeros(fz.shape)
+    for k in range(fz.shape[0]):
+        aux[A_FZ : A_FZ + 4] = fz[k]
+        cam[k] = [camber_heave(P_KNOWN, aux, w) for w in range(4)]
+    return out[:, 0].reshape(kappa.shape), out[:, 1].reshape(kappa.shape) + cam
 
 
 def _smooth(rng: np.random.Generator, n: int, scale: float, tau: float) -> np.ndarray:

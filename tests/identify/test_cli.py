@@ -41,7 +41,7 @@ def _check_file(out, base="cr_vehicle2"):
     for sec in ("vehicle", "wheels", "tire", "observer"):
         assert doc[sec] == ref[sec], sec
     est = doc["estimator"]
-    assert len(est["tire"]) == 17 and all(len(v) == 11 for v in est["loads"].values())
+    assert len(est["tire"]) == 19 and all(len(v) == 11 for v in est["loads"].values())
     m = _run_ekf(out)
     assert m["valid_fraction"] > 0.9
     assert m["vx_max_abs_err"] < 0.1 and m["fy_rel_rms_err"] < 0.15, m

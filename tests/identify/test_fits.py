@@ -34,9 +34,10 @@ from tests.identify.conftest import (
     make_runs,
 )
 from vecu.ecu.observer import load_params
-from vecu.ecu.observer.ekf_model import suspension_step, tire_forces
-from vecu.ecu.observer.ekf_params import P_K_SUSP, P_K_TIRE
-from vecu.ecu.observer.ekf_slots import A_AXF, A_AXF_D, A_AYF, A_AYF_D, A_HF, A_HF_D
+from vecu.ecu.observer.ekf_model import camber_heave, suspension_step, tire_forces
+from vecu.ecu.observer.ekf_params import P_K_LOADS, P_K_SUSP, P_K_TIRE, P_KT_CAMBER_HEAVE
+from vecu.ecu.observer.ekf_slots import A_AXF, A_AXF_D, A_AYF, A_AYF_D, A_FZ, A_HF, A_HF_D
+from vecu.ecu.observer.slots import N_AUX
 from vecu.plant import truth as T
 from vecu.tools.identify.filters import second_order
 from vecu.tools.identify.loads import LoadFit, fit_loads
@@ -45,7 +46,7 @@ from vecu.tools.identify.sensors import fit_sensors
 from vecu.tools.identify.split import fit_split
 from vecu.tools.identify.static import static_report
 from vecu.tools.identify.suspension import fit_suspension
-from vecu.tools.identify.tire_ekf import KEYS, fit_tire, force_errors, mf, samples
+from vecu.tools.identify.tire_ekf import KEYS, camber_forces, fit_tire, force_errors, mf, samples
 
 
 def test_cycle_filter_is_the_ecu_kernel():
@@ -116,12 +117,34 @@ def test_tire_model_is_the_ecu_kernel():
 
 
 def test_tire_model_is_recovered(runs):
-    fit = fit_tire(runs, BASE, TIRE["nominal_load"])
-    err = force_errors(samples(runs, BASE), fit.coef)
+    fit = fit_tire(runs, BASE, TIRE["nominal_load"], LOADS[:, 0])
+    err = force_errors(samples(runs, BASE, LOADS[:, 0]), fit.coef)
     assert err["fx_rms"] < 1.0 and err["fy_rms"] < 1.0, err
-    for k in ("peak_x", "stiffness_x", "peak_y", "stiffness_y", "camber_roll"):
+    keys = ("peak_x", "stiffness_x", "peak_y", "stiffness_y", "camber_roll")
+    for k in (*keys, "camber_heave_front", "camber_heave_rear"):
         assert fit.coef[k] == pytest.approx(TIRE[k], rel=0.01), k
     assert fit.coef["nominal_load"] == TIRE["nominal_load"]
+
+
+def test_camber_of_the_travel_is_the_ecu_kernel():
+    """identify's camber_forces is the ECU's camber_heave: the axle's mean load change over
+    its static loads, the left wheel's sign, the right one opposite, per axle's coefficient."""
+    p = load_params("cr_vehicle2").to_array()
+    p[P_K_LOADS : P_K_LOADS + LOADS.size] = LOADS.ravel()
+    p[P_KT_CAMBER_HEAVE : P_KT_CAMBER_HEAVE + 2] = [0.2, -0.07]
+    coef = {"camber_heave_front": 0.2, "camber_heave_rear": -0.07}
+    rng = np.random.default_rng(3)
+    fz = LOADS[:, 0] + rng.uniform(-1500.0, 1500.0, (50, 4))
+    static = LOADS[:, 0]
+    heave = np.repeat(0.5 * (fz[:, 0::2] + fz[:, 1::2] - static[0::2] - static[1::2]), 2, 1)
+    wheel = np.broadcast_to(np.arange(4), fz.shape)
+    want = camber_forces(coef, wheel, heave)
+    aux = np.zeros(N_AUX)
+    for k in range(fz.shape[0]):
+        aux[A_FZ : A_FZ + 4] = fz[k]
+        got = [camber_heave(p, aux, w) for w in range(4)]
+        assert np.allclose(got, want[k], atol=1e-9)
+    assert np.allclose(want[:, 0], -want[:, 1]) and np.allclose(want[:, 2], -want[:, 3])
 
 
 def test_brake_balance_and_drive_split_are_recovered(runs):

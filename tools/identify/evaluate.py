@@ -46,7 +46,7 @@ def score(
     e = np.concatenate(errs)
     out["fz_rms"] = float(np.sqrt(np.mean(e**2)))
     out["fz_max"] = float(np.abs(e).max())
-    out.update(force_errors(samples(tables, base), tire))
+    out.update(force_errors(samples(tables, base, loads.coef[:, 0]), tire))
     return out
 
 

@@ -64,7 +64,7 @@ def identify(
     loads = fit_loads(train, susp)
     static = static_report(loads, base, train, susp)
     nominal = (static.front_axle + static.rear_axle) / 4.0
-    tire = fit_tire(train, base, nominal)
+    tire = fit_tire(train, base, nominal, loads.coef[:, 0])
     split = fit_split(train)
     radius = fit_radius(train, base)
     sensors = fit_sensors(train, base)

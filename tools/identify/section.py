@@ -9,7 +9,7 @@ a user can see and edit them.
 
 from __future__ import annotations
 
-from vecu.ecu.observer.ekf_params import LEARNING, NOISE, TIRE_KEYS, WHEELS
+from vecu.ecu.observer.ekf_params import CAMBER_HEAVE_KEYS, LEARNING, NOISE, TIRE_KEYS, WHEELS
 from vecu.tools.identify.pipeline import Identification
 from vecu.tools.identify.tomlout import format_section
 
@@ -40,7 +40,7 @@ def estimator_section(ident: Identification, source: str) -> tuple[dict, dict[st
             "heave_damping": ident.loads.heave[1],
         },
         "loads": {w: [float(c) for c in ident.loads.coef[k]] for k, w in enumerate(WHEELS)},
-        "tire": {k: float(ident.tire.coef[k]) for k, *_ in TIRE_KEYS},
+        "tire": {k: float(ident.tire.coef[k]) for k, *_ in TIRE_KEYS + CAMBER_HEAVE_KEYS},
         "noise": {k: default for k, default, *_ in NOISE},
         "learning": {k: default for k, default, *_ in LEARNING},
     }

@@ -1,4 +1,4 @@
-"""Fit of the ekf mode's tire model: the 17 keys of [estimator.tire].
+"""Fit of the ekf mode's tire model: the 17 keys of [estimator.tire] and its 2 optional ones.
 
 Model (``ecu.observer.ekf_model.tire_forces``, per unit of load, Magic-Formula shape):
     Fx0 = Fz Dx sin(Cx atan(Bx k - Ex (Bx k - atan(Bx k)))) cos(Ccx atan(Bcx alpha))
@@ -14,8 +14,12 @@ v_lon, v_lat the contact point's speed in the wheel frame [m/s], Fz [N], roll th
 Method (the prototype's ``tfit2.py``): scipy's bounded least squares (trust-region
 reflective, ``x_scale="jac"``) of the truth Fx and Fy [kN] of every wheel, on the truth
 slips, loads and roll of the training runs (every ``STRIDE``-th scored row), over the 16
-shape coefficients within ``BOUNDS``; nominal_load is fixed (the mean static load). Geometry,
-rolling radii and v_min come from the base file: they are what the ECU will use.
+shape coefficients and the 2 camber ones within ``BOUNDS``; nominal_load is fixed (the mean
+static load). Geometry, rolling radii and v_min come from the base file: they are what the ECU
+will use.
+With them, the camber of the axles' travel (``camber_heave_front`` / ``_rear``, the ECU's
+``camber_heave``; ``camber_forces``): Fy += s c (Fz_L + Fz_R - c0_L - c0_R) / 2 per axle,
+s = +1 left, -1 right, c0 the static loads (the load model's, as the ECU takes them).
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vecu.ecu.observer import VehicleParams
-from vecu.ecu.observer.ekf_params import TIRE_KEYS
+from vecu.ecu.observer.ekf_params import CAMBER_HEAVE_KEYS, TIRE_KEYS
 from vecu.plant import truth as T
 from vecu.tools.cli.errors import UserError
 from vecu.tools.identify import require_scipy
@@ -34,7 +38,8 @@ from vecu.tools.identify.loads import scored_rows
 from vecu.tools.identify.table import RunTable
 
 KEYS = tuple(k for k, *_ in TIRE_KEYS)  # the 17 keys, the kernel's order
-FREE = KEYS[:16]  # all but nominal_load
+CAMBER_HEAVE = tuple(k for k, *_ in CAMBER_HEAVE_KEYS)  # the optional keys, fitted too
+FREE = KEYS[:16] + CAMBER_HEAVE  # all but nominal_load
 # key: (low, start, high): the prototype's bounds, inside the schema's ranges (ekf_params)
 BOUNDS: dict[str, tuple[float, float, float]] = {
     "peak_x": (0.5, 1.0, 2.0),
@@ -53,6 +58,8 @@ BOUNDS: dict[str, tuple[float, float, float]] = {
     "load_peak_y": (-0.5, 0.0, 0.5),
     "load_stiffness_y": (-0.5, 0.0, 0.5),
     "camber_roll": (-5.0, 1.5, 5.0),
+    "camber_heave_front": (-1.0, 0.0, 1.0),
+    "camber_heave_rear": (-1.0, 0.0, 1.0),
 }
 STRIDE = 2  # every other 10 ms row (neighbours are strongly correlated)
 SCALE = 1000.0  # [N] residual unit
@@ -62,7 +69,8 @@ MAX_NFEV = 300
 
 @dataclass(frozen=True)
 class TireSamples:
-    """Per-wheel samples stacked: slips, load, roll and the truth forces (all (n,))."""
+    """Per-wheel samples stacked: slips, load, roll, the truth forces, the wheel's index and
+    its axle's mean load change over the static loads (``camber_forces``; all (n,))."""
 
     kappa: np.ndarray
     alpha: np.ndarray
@@ -70,11 +78,13 @@ class TireSamples:
     roll: np.ndarray
     fx: np.ndarray
     fy: np.ndarray
+    wheel: np.ndarray
+    heave: np.ndarray
 
 
 @dataclass(frozen=True)
 class TireFit:
-    coef: dict[str, float]  # the 17 keys
+    coef: dict[str, float]  # the 17 keys and the 2 camber ones
     rms_fx: float  # [N] on the fitted samples
     rms_fy: float
     samples: int
@@ -99,6 +109,14 @@ def mf(c: dict[str, float], kappa, alpha, fz, roll) -> tuple[np.ndarray, np.ndar
     return fz * fx0 * gx, fz * (fy0 * gy + c["camber_roll"] * roll)
 
 
+def camber_forces(c: dict[str, float], wheel: np.ndarray, heave: np.ndarray) -> np.ndarray:
+    """Fy [N] of the camber of the axles' travel (``ekf_model.camber_heave``): the axle's
+    coefficient times its mean load change ``heave`` [N], the right wheels' negated; 0 where
+    ``c`` has no such keys (a drive's calibration)."""
+    k = np.where(wheel < 2, c.get(CAMBER_HEAVE[0], 0.0), c.get(CAMBER_HEAVE[1], 0.0))
+    return np.where(wheel % 2 == 0, 1.0, -1.0) * k * heave
+
+
 def wheel_positions(base: VehicleParams) -> np.ndarray:
     """(4, 2) contact-point (x, y) [m] from the CG; left wheels at y = +E (ISO)."""
     ef, er = base.half_track_front, base.half_track_rear
@@ -120,26 +138,35 @@ def slips(truth: np.ndarray, base: VehicleParams) -> tuple[np.ndarray, np.ndarra
     return kappa, np.arctan(-v_lat / den)
 
 
-def samples(tables: Sequence[RunTable], base: VehicleParams, stride: int = 1) -> TireSamples:
-    """The stacked per-wheel samples of the scored rows of ``tables``."""
-    parts: list[list[np.ndarray]] = [[], [], [], [], [], []]
+def samples(
+    tables: Sequence[RunTable], base: VehicleParams, static: np.ndarray, stride: int = 1
+) -> TireSamples:
+    """The stacked per-wheel samples of the scored rows of ``tables``; ``static`` (4,) [N]:
+    the static loads (the load model's c0, as the ECU takes them)."""
+    parts: list[list[np.ndarray]] = [[], [], [], [], [], [], [], []]
     for tb in tables:
         rows = np.flatnonzero(scored_rows(tb))[::stride]
         tr = tb.truth[rows]
         kappa, alpha = slips(tr, base)
         roll = np.repeat(tr[:, T.ROLL, None], 4, axis=1)
+        fz = tr[:, T.FZ : T.FZ + 4]
+        axle = 0.5 * (fz[:, 0::2] + fz[:, 1::2] - static[0::2] - static[1::2])  # (n, 2)
+        heave = np.repeat(axle, 2, axis=1)
+        wheel = np.broadcast_to(np.arange(4.0), fz.shape)
         for lst, arr in zip(
             parts,
-            (kappa, alpha, tr[:, T.FZ : T.FZ + 4], roll, tr[:, T.FX : T.FX + 4],
-             tr[:, T.FY : T.FY + 4]),
+            (kappa, alpha, fz, roll, tr[:, T.FX : T.FX + 4], tr[:, T.FY : T.FY + 4], wheel,
+             heave),
             strict=True,
         ):  # fmt: skip
             lst.append(arr.T.ravel())
-    return TireSamples(*(np.concatenate(p) if p else np.zeros(0) for p in parts))
+    out = [np.concatenate(p) if p else np.zeros(0) for p in parts]
+    out[6] = out[6].astype(np.int64)
+    return TireSamples(*out)
 
 
 def fit_samples(s: TireSamples, nominal_load: float) -> TireFit:
-    """Bounded least squares of the 16 shape coefficients on samples (module docstring)."""
+    """Bounded least squares of the 18 free coefficients on samples (module docstring)."""
     least_squares = require_scipy()
     if s.fx.size < 20 * len(FREE):
         raise UserError(f"too few tire samples to fit the tire model ({s.fx.size})")
@@ -148,7 +175,9 @@ def fit_samples(s: TireSamples, nominal_load: float) -> TireFit:
         return {**dict(zip(FREE, (float(x) for x in v), strict=True)), "nominal_load": nominal_load}
 
     def residual(v: np.ndarray) -> np.ndarray:
-        fx, fy = mf(unpack(v), s.kappa, s.alpha, s.fz, s.roll)
+        c = unpack(v)
+        fx, fy = mf(c, s.kappa, s.alpha, s.fz, s.roll)
+        fy = fy + camber_forces(c, s.wheel, s.heave)
         return np.concatenate([(fx - s.fx) / SCALE, (fy - s.fy) / SCALE])
 
     lo = np.array([BOUNDS[k][0] for k in FREE])
@@ -157,6 +186,7 @@ def fit_samples(s: TireSamples, nominal_load: float) -> TireFit:
     res = least_squares(residual, x0, bounds=(lo, hi), x_scale="jac", max_nfev=MAX_NFEV)
     coef = unpack(res.x)
     fx, fy = mf(coef, s.kappa, s.alpha, s.fz, s.roll)
+    fy = fy + camber_forces(coef, s.wheel, s.heave)
     span = hi - lo
     edge = tuple(
         k for k, x, a, b, w in zip(FREE, res.x, lo, hi, span, strict=True)
@@ -172,14 +202,17 @@ def fit_samples(s: TireSamples, nominal_load: float) -> TireFit:
     )
 
 
-def fit_tire(tables: Sequence[RunTable], base: VehicleParams, nominal_load: float) -> TireFit:
-    """The tire model of the training runs (module docstring)."""
-    return fit_samples(samples(tables, base, STRIDE), nominal_load)
+def fit_tire(
+    tables: Sequence[RunTable], base: VehicleParams, nominal_load: float, static: np.ndarray
+) -> TireFit:
+    """The tire model of the training runs (module docstring); ``static``: the static loads."""
+    return fit_samples(samples(tables, base, static, STRIDE), nominal_load)
 
 
 def force_errors(s: TireSamples, coef: dict[str, float]) -> dict[str, float]:
     """RMS error [N] and relative RMS error (|truth| > REL_FLOOR) of Fx and Fy."""
     fx, fy = mf(coef, s.kappa, s.alpha, s.fz, s.roll)
+    fy = fy + camber_forces(coef, s.wheel, s.heave)
     out: dict[str, float] = {}
     for name, est, true in (("fx", fx, s.fx), ("fy", fy, s.fy)):
         e = est - true
