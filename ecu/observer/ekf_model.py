@@ -46,7 +46,7 @@ Beyond that, the camber of the suspension's travel in pitch and heave (``camber_
 with c_i of axle i (``camber_heave_front`` / ``_rear``, 0 if the file has none): both wheels
 of an axle travel alike, their camber changes oppositely, and the two forces cancel in ay, so
 only the model can say them (CommonRoad vehicle 1, hard straight braking: FL +313 N, FR -247
-N at zero slip angle; vehicle 2's are a fifth of that).
+N at zero slip angle; identified c front, rear: vehicle 1 0.22, 0.07; vehicle 2 0.15, 0.15).
 """
 
 from __future__ import annotations

@@ -18,7 +18,7 @@ import numpy as np
 
 from vecu.common.errors import ConfigError
 from vecu.common.tomlread import read_toml
-from vecu.ecu.observer.ekf_params import LEARNING, NOISE, TIRE_KEYS, WHEELS
+from vecu.ecu.observer.ekf_params import CAMBER_HEAVE_KEYS, LEARNING, NOISE, TIRE_KEYS, WHEELS
 from vecu.ecu.observer.params import params_from_dict
 from vecu.tools.cli.errors import UserError
 from vecu.tools.identify.drive import priors
@@ -79,7 +79,8 @@ def _estimator(cal: Calibration, source: str) -> tuple[dict, dict[str, str]]:
         "suspension": {k: g[f"estimator.suspension.{k}"].value for k in susp_keys}
         | {"heave_frequency": 10.0, "heave_damping": 0.3},
         "loads": {w: [float(c) for c in loads[k]] for k, w in enumerate(WHEELS)},  # type: ignore[index]
-        "tire": {k: float(tire[k]) for k, *_ in TIRE_KEYS},
+        "tire": {k: float(tire[k]) for k, *_ in TIRE_KEYS}
+        | {k: default for k, *_, default in CAMBER_HEAVE_KEYS},
         "noise": {k: default for k, default, *_ in NOISE},
         "learning": {k: default for k, default, *_ in LEARNING},
     }
@@ -102,6 +103,11 @@ def _estimator(cal: Calibration, source: str) -> tuple[dict, dict[str, str]]:
     comments["estimator.tire"] = _comment(g["estimator.tire"])
     for k in own:
         comments[f"estimator.tire.{k}"] = _comment(g[f"estimator.tire.{k}"])
+    for k, *_ in CAMBER_HEAVE_KEYS:  # an axle's two forces cancel in ay: no sensor sees them
+        comments[f"estimator.tire.{k}"] = (
+            "prior: 0, not observable from a drive (the camber of the axle's travel gives its "
+            "wheels equal and opposite forces); a K&C camber gain could give it"
+        )
     comments["estimator.noise"] = "not identified: the tuned defaults of ecu/observer/ekf_params.py"
     comments["estimator.learning"] = "not identified: the defaults of ecu/observer/ekf_params.py"
     return table, comments
