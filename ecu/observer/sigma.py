@@ -33,16 +33,20 @@ from vecu.common.jit import kernel
 from vecu.ecu.observer import slots as S
 
 # class: (A [-], B [-]) from `python -m vecu.tools.bench.sigma_calibration X.json --fit`
+# (refitted with the tire model's camber of the axles' travel, which took much of what B had
+# to cover at the front: FY_F's B 0.27 -> 0.15; FY_R keeps its (0.051, 0.26): the refit put
+# its A at 0, a sigma of 0 N for a free-rolling rear wheel, and the old pair still covers
+# 71 % of the training cycles and 70 % of the test's)
 CONSTANTS: dict[str, tuple[float, float]] = {
-    "VX": (0.402, 0.0),
-    "VY": (0.607, 0.0),
-    "R": (0.428, 0.0),
-    "FX_F": (0.190, 0.0),
-    "FX_R": (0.193, 0.0),
-    "FY_F": (0.094, 0.27),
+    "VX": (0.406, 0.0),
+    "VY": (0.601, 0.0),
+    "R": (0.426, 0.0),
+    "FX_F": (0.189, 0.0),
+    "FX_R": (0.194, 0.0),
+    "FY_F": (0.087, 0.15),
     "FY_R": (0.051, 0.26),
-    "T_F": (0.114, 0.0),
-    "T_R": (0.186, 0.0),
+    "T_F": (0.113, 0.0),
+    "T_R": (0.187, 0.0),
 }
 # classes with a coupling term B |Fx_k| (the others have B = 0)
 COUPLED = frozenset({"FY_F", "FY_R"})
