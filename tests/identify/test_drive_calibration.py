@@ -28,6 +28,7 @@ import can
 import pytest
 
 from vecu.ecu.observer import MODE_EKF, load_params
+from vecu.ecu.observer.ekf_params import P_KT_CAMBER_HEAVE
 from vecu.plant.sensors.config import load_toml
 from vecu.tools.cli import main
 from vecu.tools.identify.drive.source import input_ids
@@ -154,9 +155,16 @@ def test_the_file_runs_the_ekf_and_says_where_each_key_came_from(results):
         "roll_gradient",
         "stiffness_y",
         "abs_age",
+        "camber_heave_front",
+        "camber_heave_rear",
     ):
         line = next(x for x in text.splitlines() if x.startswith(f"{key} ="))
         assert any(s in line for s in ("# drive", "# sheet", "# prior")), line
+    # the camber of the axles' travel: no drive shows it (its two forces cancel in ay)
+    for line in (x for x in text.splitlines() if x.startswith("camber_heave_")):
+        assert line.split("#")[0].split("=")[1].strip() in ("0", "0.0"), line
+        assert "# prior" in line and "not observable" in line, line
+    assert not p.to_array()[P_KT_CAMBER_HEAVE : P_KT_CAMBER_HEAVE + 2].any()
     params = doc["parameters"]
     assert params["vehicle.mass"]["source"] == "sheet"
     assert params["estimator.tire.stiffness_y"]["source"] == "drive"
