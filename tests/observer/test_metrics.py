@@ -60,6 +60,21 @@ def test_known_errors():
     assert "fx_rel_err" not in m  # the old peak metric under an ambiguous name is gone
 
 
+def test_a_wheel_in_the_air_carries_no_load():
+    """The plant's tire spring goes into tension with a wheel in the air (negative Fz); the
+    road carries 0 there, and 0 is the right estimate."""
+    t, truth, est = _series()
+    lift = (t > 0.4) & (t < 0.6)
+    truth["fz_FR"] = np.where(lift, -190.0, 3000.0)
+    est["fz_FR"] = np.where(lift, 0.0, 3000.0)
+    for w in ("FL", "RL", "RR"):
+        est[f"fz_{w}"] = truth[f"fz_{w}"]
+    m = paper_metrics(truth, est)
+    assert m["fz_max_abs_err_daN_FR"] == 0.0 and m["fz_max_abs_err_daN"] == 0.0
+    est["fz_FR"] = np.where(lift, 100.0, 3000.0)  # 100 N where the road carries none
+    assert paper_metrics(truth, est)["fz_max_abs_err_daN"] == pytest.approx(10.0)
+
+
 def test_a_run_below_the_force_floor_reports_the_error_in_newton():
     t, truth, est = _series()
     for w in WHEELS:  # a peak of 14 N: a relative figure would only measure noise

@@ -18,7 +18,12 @@ Headline metrics (the paper's definitions; ``paper_metrics`` returns floats):
                                      and reports ``fx_max_abs_err_N`` alone.
     fx_max_abs_err_N         [N]     max |Fx^ - Fx| over all samples and wheels (always given)
     fy_rel_rms_err, fy_max_abs_err_N  the same for Fy
-    fz_max_abs_err_daN       [daN]   max |Fz^ - Fz|, worst wheel (per wheel: ``..._daN_<W>``)
+    fz_max_abs_err_daN       [daN]   max |Fz^ - max(Fz, 0)|, worst wheel (per wheel:
+                                     ``..._daN_<W>``). A contact force is never negative: the
+                                     multi-body plant's Fz is its tire spring's force (K_zt
+                                     times the deflection, with no contact check), which goes
+                                     negative when a wheel is in the air (vehicle 2's sine with
+                                     dwell: FR -19 daN), where the road carries 0
     torque_rms_err           [N m]   RMS of T^ - T, worst wheel (per wheel: ``torque_rms_err_<W>``)
     torque_max_abs_err_<W>   [N m]   max |T^ - T| per wheel
 Secondary figures, named for what they are (never compared with the paper's targets):
@@ -147,7 +152,7 @@ def paper_metrics(truth: dict[str, np.ndarray], est: dict[str, np.ndarray]) -> d
         pr = _pair(truth, est, f"fz_{w}")
         if pr is None:
             continue
-        e = float(np.max(np.abs(pr[1] - pr[0]))) / 10.0  # N -> daN
+        e = float(np.max(np.abs(pr[1] - np.maximum(pr[0], 0.0)))) / 10.0  # N -> daN
         out[f"fz_max_abs_err_daN_{w}"] = e
         worst = e if worst is None else max(worst, e)
     if worst is not None:
