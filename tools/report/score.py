@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from vecu.tools.rig.embedded import SCORED_TRUTH
-from vecu.tools.rig.metrics import FORCE_FLOOR, WHEELS, paper_metrics
+from vecu.tools.rig.metrics import FORCE_FLOOR, WHEELS, contact_truth, paper_metrics
 
 _MAX_ERR = (  # key, scale, metric
     ("vx", 1.0, "vx_max_abs_err"),
@@ -86,7 +86,7 @@ class Scorer:
                 if self.yaw0 is None:
                     self.yaw0 = (float(t[0]), float(e[0]))
                 t, e = t - self.yaw0[0], e - self.yaw0[1]
-            self.keys[k].add(t, e)
+            self.keys[k].add(contact_truth(k, t), e)
 
     def result(self) -> dict[str, float]:
         if not self.valid_rows:

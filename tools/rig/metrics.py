@@ -132,6 +132,12 @@ def _force_metrics(q: str, truth, est, out: dict[str, float]) -> None:
         out[f"{q}_rel_rms_err"] = math.sqrt(num / den)
 
 
+def contact_truth(key: str, t: np.ndarray) -> np.ndarray:
+    """The truth a metric scores ``key`` against: a wheel's load is never below 0 (module
+    docstring, fz_max_abs_err_daN); every other key as it is."""
+    return np.maximum(t, 0.0) if key.startswith("fz_") else t
+
+
 def paper_metrics(truth: dict[str, np.ndarray], est: dict[str, np.ndarray]) -> dict[str, float]:
     """The SPEC section 5 metrics (see the module docstring for keys, units and definitions)."""
     out: dict[str, float] = {}
@@ -152,7 +158,7 @@ def paper_metrics(truth: dict[str, np.ndarray], est: dict[str, np.ndarray]) -> d
         pr = _pair(truth, est, f"fz_{w}")
         if pr is None:
             continue
-        e = float(np.max(np.abs(pr[1] - np.maximum(pr[0], 0.0)))) / 10.0  # N -> daN
+        e = float(np.max(np.abs(pr[1] - contact_truth(f"fz_{w}", pr[0])))) / 10.0  # N -> daN
         out[f"fz_max_abs_err_daN_{w}"] = e
         worst = e if worst is None else max(worst, e)
     if worst is not None:
