@@ -281,7 +281,8 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         step_pending(x, c, 2, g + I_GR, gyro_bad, True, mild, PEND_GYRO)
     else:
         idle_step(x, c, 2, g + I_GR, moving, PEND_GYRO)
-    if frozen_gyro(x, x[g + I_RAW], 0.5 * (r_f + r_r), judged):
+    held_only = moving and held and _axle_ok(c, 0) and _axle_ok(c, 2)
+    if frozen_gyro(x, x[g + I_RAW], 0.5 * (r_f + r_r), judged, held_only):
         gyro_bad = True  # its reading froze while the wheels' yaw rate moved (``steps``)
     if c[C_GYRO_SCALE] > 0:
         gyro_bad = True  # found by ``_scale`` (a gyro scale error); for good (YAW_LOST too)

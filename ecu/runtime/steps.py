@@ -94,6 +94,11 @@ STEP_RETURN = 0.75  # [-] of the step, back in a cycle: it went (beyond a transi
 FROZEN_CYCLES = 8  # [samples]
 FROZEN_TAU = 0.1  # [s] (the wheels' yaw rate: ~0.03 rad/s of noise a sample, 0.005 after)
 FROZEN_DRIFT = 0.02  # [rad/s] how far the wheels' yaw rate moved since the freeze
+FROZEN_DRIFT_HELD = 0.1  # [rad/s] the same while the wheels' checks hold (a wheel near
+# lifting or at its tire's peak: its speed says less of the yaw rate, so it must say more;
+# measured: stuck at 2 s in vehicle 1's sine with dwell, ay 9-10 m/s^2, the wheels' yaw rate
+# moved 0.10-0.22 rad/s away from the frozen reading and the gyro was named only at 0.85 s,
+# its yaw angle 3.9 deg off by then)
 SEED_AY, SEED_AX, SEED_STEER = 1, 2, 4  # bits: a step taken now, its check seeded
 HELD_AY, HELD_AX, HELD_STEER = 1, 2, 4  # bits of C_HELD: held this cycle
 
@@ -121,9 +126,11 @@ def prime_steps(u, x) -> None:
 
 
 @kernel
-def frozen_gyro(x, raw: float, r_w: float, judged: bool) -> bool:
+def frozen_gyro(x, raw: float, r_w: float, judged: bool, held: bool) -> bool:
     """True when the gyro's reading froze while the wheels' yaw rate ``r_w`` [rad/s] moved
-    (``judged``: moving, the axles consistent; else only the states follow)."""
+    (``judged``: moving, the axles consistent: beyond FROZEN_DRIFT; ``held``: moving, the
+    axles consistent, the wheels' checks holding: beyond FROZEN_DRIFT_HELD; else only the
+    states follow)."""
     g = ob.X_INTEG
     rw = lowpass(x, g + I_RW_LP, r_w, DT / FROZEN_TAU)
     if raw == x[g + I_RG_RAW]:
@@ -132,8 +139,10 @@ def frozen_gyro(x, raw: float, r_w: float, judged: bool) -> bool:
         x[g + I_FROZEN_RUN] = 0.0
         x[g + I_RW_FROZEN] = rw
     x[g + I_RG_RAW] = raw
-    frozen = x[g + I_FROZEN_RUN] >= FROZEN_CYCLES
-    return judged and frozen and abs(rw - x[g + I_RW_FROZEN]) > FROZEN_DRIFT
+    if x[g + I_FROZEN_RUN] < FROZEN_CYCLES:
+        return False
+    drift = abs(rw - x[g + I_RW_FROZEN])
+    return (judged and drift > FROZEN_DRIFT) or (held and drift > FROZEN_DRIFT_HELD)
 
 
 @kernel

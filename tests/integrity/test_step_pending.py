@@ -142,3 +142,13 @@ def test_a_step_in_a_transient_is_not_explained_by_the_transient_falling_away():
     fade = [_cycle(x, c, 1.8 - 0.8 * k / 30, quiet=False) for k in range(31)]
     assert all(fade), "no evidence in a transient"
     assert all(_cycle(x, c, 1.0) for _ in range(50)), "quiet, the residual is the offset's"
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_a_gyro_frozen_while_a_wheel_is_near_lifting_is_named_at_once(mode):
+    """steps.FROZEN_DRIFT_HELD: the gyro stuck at 2 s in vehicle 1's sine with dwell (ay 9-10
+    m/s^2, an inner wheel near lifting, so the wheels' checks hold) is named within 0.2 s of
+    its onset (it was 0.85 s: the frozen check waited for the wheels' checks)."""
+    rec = Rec(mode, _fault("gyro_stuck"), duration=2.6, scenario="sine_with_dwell", vehicle=1)
+    found = np.flatnonzero((rec.t >= ONSET) & (rec.gyro >= 2))
+    assert found.size and rec.t[found[0]] - ONSET < 0.2, rec.t[found[:1]] - ONSET

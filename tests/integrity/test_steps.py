@@ -114,14 +114,27 @@ def test_a_gyro_is_frozen_only_while_the_wheels_yaw_rate_moves():
     _, x, _, _ = _primed()
     r_w = 0.3
     for _ in range(50):  # a noise-free gyro in a steady turn repeats itself: no fault
-        assert not steps.frozen_gyro(x, 0.3, r_w, True)
-    hits = [steps.frozen_gyro(x, 0.3, r_w - 0.002 * k, True) for k in range(1, 60)]
+        assert not steps.frozen_gyro(x, 0.3, r_w, True, False)
+    hits = [steps.frozen_gyro(x, 0.3, r_w - 0.002 * k, True, False) for k in range(1, 60)]
     assert any(hits), "frozen while the wheels' yaw rate fell 0.1 rad/s"
     assert not any(hits[: steps.FROZEN_CYCLES - 1])
     _, x, _, _ = _primed()
     rng = np.random.default_rng(0)  # a live gyro never repeats a reading
     assert not any(
-        steps.frozen_gyro(x, round(0.3 + 1e-3 * rng.standard_normal(), 4), 0.3 - 0.002 * k, True)
+        steps.frozen_gyro(
+            x, round(0.3 + 1e-3 * rng.standard_normal(), 4), 0.3 - 0.002 * k, True, False
+        )
         for k in range(60)
     )
     assert math.isfinite(x[ob.X_INTEG + steps.I_RW_LP])
+
+
+def test_a_frozen_gyro_is_named_while_the_wheels_checks_hold_only_on_a_larger_drift():
+    """A wheel near lifting (the checks hold): the wheels' yaw rate must move
+    FROZEN_DRIFT_HELD, not FROZEN_DRIFT, away from the frozen reading."""
+    for held, drift, named in ((True, 0.06, False), (True, 0.16, True), (False, 0.16, False)):
+        _, x, _, _ = _primed()
+        steps.frozen_gyro(x, 0.3, 0.3, False, held)  # the reading of the freeze
+        r_w = [0.3 - min(drift / 40.0 * k, drift) for k in range(1, 80)]  # then it stays
+        hits = [steps.frozen_gyro(x, 0.3, r, False, held) for r in r_w]
+        assert any(hits) == named, (held, drift)
