@@ -255,7 +255,8 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     # --- gyro against the two axles' wheel yaw rates (both must agree with each other)
     acc = math.sqrt(u[ob.AX] * u[ob.AX] + u[ob.AY] * u[ob.AY]) / p[P_G]
     drdt = abs(x[g + I_DRDT])
-    judged = moving and not held and _axle_ok(c, 0) and _axle_ok(c, 2)
+    axles_ok = moving and _axle_ok(c, 0) and _axle_ok(c, 2)
+    judged = axles_ok and not held
     lim_g = cfg[G_GYRO_LIMIT] + 0.1 * abs(rg) + 0.6 * max(0.0, acc - 0.4) + 0.1 * drdt
     was = (flags_prev & XF_GYRO) != 0
     gyro_bad = was
@@ -281,8 +282,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         step_pending(x, c, 2, g + I_GR, gyro_bad, True, mild, PEND_GYRO)
     else:
         idle_step(x, c, 2, g + I_GR, moving, PEND_GYRO)
-    held_only = moving and held and _axle_ok(c, 0) and _axle_ok(c, 2)
-    if frozen_gyro(x, x[g + I_RAW], 0.5 * (r_f + r_r), judged, held_only):
+    if frozen_gyro(x, x[g + I_RAW], 0.5 * (r_f + r_r), judged, axles_ok and held):
         gyro_bad = True  # its reading froze while the wheels' yaw rate moved (``steps``)
     if c[C_GYRO_SCALE] > 0:
         gyro_bad = True  # found by ``_scale`` (a gyro scale error); for good (YAW_LOST too)

@@ -152,7 +152,7 @@ def samples(
         fz = tr[:, T.FZ : T.FZ + 4]
         axle = 0.5 * (fz[:, 0::2] + fz[:, 1::2] - static[0::2] - static[1::2])  # (n, 2)
         heave = np.repeat(axle, 2, axis=1)
-        wheel = np.broadcast_to(np.arange(4.0), fz.shape)
+        wheel = np.broadcast_to(np.arange(4), fz.shape)
         for lst, arr in zip(
             parts,
             (kappa, alpha, fz, roll, tr[:, T.FX : T.FX + 4], tr[:, T.FY : T.FY + 4], wheel,
@@ -160,9 +160,7 @@ def samples(
             strict=True,
         ):  # fmt: skip
             lst.append(arr.T.ravel())
-    out = [np.concatenate(p) if p else np.zeros(0) for p in parts]
-    out[6] = out[6].astype(np.int64)
-    return TireSamples(*out)
+    return TireSamples(*(np.concatenate(p) if p else np.zeros(0) for p in parts))
 
 
 def fit_samples(s: TireSamples, nominal_load: float) -> TireFit:
