@@ -34,6 +34,8 @@ sensor is compared with what the others imply, low-passed over G_X_TAU:
                       AX_WHEELS_CLEAR of dv/dt
                       (ay and ax are judged only below LIMIT_HANDLING of |r v| and |dv/dt|:
                       at the friction limit the kinematics do not hold)
+    mounting yaw      ax and ay against dv/dt - r Vy and r v: a turned IMU (``imuyaw``),
+                      both pending (DEGRADED, no flag) while its fit is beyond 3 deg
     steering          d - L r / v beyond its limit in a turn (a flipped sign, a gross
                       scale), its zero offset learnt while straight (``steering``): out (u's
                       angles := L r / v), flagged STEER_FAULT; until the offset is known the
@@ -67,6 +69,7 @@ from vecu.ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_KS_ROLL_GRAD
 from vecu.ecu.observer.params import P_EF, P_ER, P_G, P_RR
 from vecu.ecu.runtime.aysteady import ay_steady
 from vecu.ecu.runtime.gyrovote import VOTE_FLOOR, VOTE_REL, outvoted
+from vecu.ecu.runtime.imuyaw import mounting_yaw
 from vecu.ecu.runtime.integrity_slots import (
     I_AX_LIM,
     I_AX_OPPOSITE,
@@ -305,6 +308,8 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     rv = r_ref * v
     ay_bad = (flags_prev & XF_AY) != 0
     ax_bad = (flags_prev & XF_AX) != 0
+    # the IMU's mounting yaw (``imuyaw``; near a wheel's lift too: the fit is no worse there)
+    mounting_yaw(u, x, c, g, v, r_ref, dvdt, not (gyro_bad or ay_bad or ax_bad or c[C_HELD]))
     # a calibrated vehicle knows the roll's gravity in ay (1 + g k_roll, where the IMU reads
     # it): the allowance for it goes, and the limit is ~2.5x tighter (ROLL_KNOWN_*)
     tilt = 1.0

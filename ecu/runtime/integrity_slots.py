@@ -106,6 +106,11 @@ _i.section("vecu.ecu.runtime.consistency")
 I_SUM_MS = _i.add(
     "I_SUM_MS", 3, "-", "running mean squares of r_x, r_y [g^2] and mean of r_z [-] (the sums)"
 )
+_i.section("vecu.ecu.runtime.imuyaw")
+I_MY_LP = _i.add("I_MY_LP", 5, "SI", "low-passed ax, ay [m/s^2], r v, r Vy [m/s^2], r [rad/s]")
+I_MY_FIT = _i.add("I_MY_FIT", 2, "m^2/s^4", "the mounting yaw's fit: mean res reg, mean reg^2")
+I_MY_T = _i.add("I_MY_T", 1, "s", "samples the fit took")
+I_MY_ON = _i.add("I_MY_ON", 1, "-", "1 while the fit keeps ax and ay pending")
 N_INTEG_USED = _i.close(globals())
 
 I_GYRO_OFS = I_OFS  # speedscale's and crosscheck's name: the monitor's gyro and ay offsets

@@ -14,6 +14,8 @@ check, set afresh every cycle:
     PEND_AY      ay - r v                                           VY, SIDESLIP, FY_*, FZ_*
     PEND_AX      ax - dv/dt                                         VX, FX_*, T_*, FZ_*
     PEND_AXLE    bit 3 + axle: that axle's left/right residual      VX, the axle's FX, T
+and PEND_AX | PEND_AY together while the IMU's mounting yaw, fitted against the kinematics,
+is off (``imuyaw``),
 
 all DEGRADED (``quality``): usable, not within the stated accuracy. A pending check is not a
 fault: it sets no SENSOR_FAULT and no ECU_DIAG reason, and the input stays in the filter.

@@ -190,6 +190,12 @@ C_STEPS_PENDING = _c.add(
     "-",
     "steps of ay's residual or of ax that kept their check pending until explained (``steps``)",
 )
+C_IMU_YAW_MDEG = _c.add(
+    "C_IMU_YAW_MDEG",
+    1,
+    "mdeg",
+    "the IMU's mounting yaw the wheels and the gyro see (``imuyaw``; 0 until fitted)",
+)
 N_COUNTERS = _c.close(globals())
 
 # --- configuration (float64) ------------------------------------------------------------

@@ -39,6 +39,31 @@ def record(run: EmbeddedRun, what: Callable[[EmbeddedRun], object]) -> list:
     return rows
 
 
+def run_with_quality(run: EmbeddedRun, counters: tuple[int, ...] = ()) -> tuple:
+    """Run ``run``, recording after every ECU cycle the per-estimate quality codes (EST_QUALITY,
+    ``valid_metrics.KEYS`` order), SENSOR_FAULT and the counters ``c[i]`` for i in
+    ``counters``. Returns (the run's result, t [s], quality (n, keys), SENSOR_FAULT (n,),
+    counters (n, len(counters)) as integers)."""
+    from vecu.ecu.runtime.iomap import O_Q, O_SENSOR_FAULT
+    from vecu.tools.bench.valid_metrics import KEYS
+
+    def what(r: EmbeddedRun) -> list[float]:
+        v, io = r.ecu.outputs.values, r.ecu.io
+        return (
+            [v[io[O_Q + i]] for i in range(len(KEYS))]
+            + [v[io[O_SENSOR_FAULT]]]
+            + [float(r.ecu.c[i]) for i in counters]
+        )
+
+    rows = record(run, what)
+    res = run.run()
+    n = res.t.size
+    a = np.array([r for _, r in rows])[:n]
+    t = np.array([t for t, _ in rows])[:n]
+    k = len(KEYS)
+    return res, t, a[:, :k], a[:, k], a[:, k + 1 :].astype(int)
+
+
 def straight_pedal(
     v0: float, t_go: float, duration: float, *, brake: float = 0.0, throttle: float = 0.0
 ) -> Scenario:

@@ -14,9 +14,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.integrity.runs import record
+from tests.integrity.runs import run_with_quality
 from vecu.ecu.observer import MODE_EKF, MODE_PAPER
-from vecu.ecu.runtime.iomap import O_Q, O_SENSOR_FAULT, QI_FX, QI_T, QI_VX
+from vecu.ecu.runtime.iomap import QI_FX, QI_T, QI_VX
 from vecu.ecu.runtime.pending import PEND_AXLE
 from vecu.ecu.runtime.quality import Q_VALID
 from vecu.ecu.runtime.slots import C_PENDING
@@ -38,20 +38,8 @@ class Run:
     def __init__(self, mode: str, faults: tuple[SensorFault, ...] = ()):
         run = EmbeddedRun(SCENARIO, mode=MODES[mode], vehicle=2,
                           sensors=SensorConfig(faults=faults), bus="lockstep")  # fmt: skip
-
-        def what(r: EmbeddedRun) -> list[float]:
-            v, io = r.ecu.outputs.values, r.ecu.io
-            return [v[io[O_Q + i]] for i in range(len(KEYS))] + [
-                v[io[O_SENSOR_FAULT]],
-                float(r.ecu.c[C_PENDING]),
-            ]
-
-        rows = record(run, what)
-        self.res = run.run()
-        n = self.res.t.size
-        a = np.array([r for _, r in rows])[:n]
-        self.t = np.array([t for t, _ in rows])[:n]
-        self.q, self.fault, self.pending = a[:, : len(KEYS)], a[:, -2], a[:, -1].astype(int)
+        self.res, self.t, self.q, self.fault, c = run_with_quality(run, (C_PENDING,))
+        self.pending = c[:, 0]
 
     def valid_max(self, key: str) -> float:
         """The largest error of ``key`` sent VALID from the onset on (0 if never)."""
