@@ -30,6 +30,12 @@ def test_the_sheet_is_the_cars_with_the_stated_errors(tmp_path, vehicle, params,
     whole = (p.m_s * p.h_s + (p.m_uf + p.m_ur) * p.R_w) / p.m
     assert s.cg_height == pytest.approx(whole * 1.10, abs=2e-3)
     assert s.cg_height < p.h_s * 1.10 - 0.01, "the sprung mass's height is not the car's"
+    # the axle loads a weighbridge reads: the front axle carries its unsprung mass and the
+    # sprung mass's share b / L (a, b locate the sprung mass's CG, not the car's)
+    wb = p.a + p.b
+    front = p.m_s * p.b / wb + p.m_uf
+    assert s.lf == pytest.approx(wb * (1.0 - front / p.m), abs=1e-3)
+    assert abs(s.lf - p.a) > 0.01, "the sprung mass's CG is not the car's"
 
 
 def test_the_table_gives_the_ratio_of_drive_to_truth():

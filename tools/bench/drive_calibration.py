@@ -48,8 +48,8 @@ DRIVES = ("calibration_drive", "hard_braking_stop")
 
 def sheet_for(vehicle: int, mass_error: float = MASS_ERROR, cg_error: float = CG_ERROR) -> str:
     """The data sheet of CommonRoad vehicle ``vehicle`` as a user would fill it: the whole
-    car's mass and CG height (the sprung mass's h_s and the unsprung masses at the wheel
-    centres), each off by its error."""
+    car's mass and its axle loads as a weighbridge reads them, and the CG height (the sprung
+    mass's h_s and the unsprung masses at the wheel centres), each off by its error."""
     import importlib
 
     mod = importlib.import_module(f"vehiclemodels.parameters_vehicle{vehicle}")
@@ -57,7 +57,10 @@ def sheet_for(vehicle: int, mass_error: float = MASS_ERROR, cg_error: float = CG
     mass = p.m * (1.0 + mass_error)
     cg = (p.m_s * p.h_s + (p.m_uf + p.m_ur) * p.R_w) / p.m
     wb = p.a + p.b
-    front = mass * p.b / wb
+    # what a weighbridge reads under the front axle: the sprung mass's share (a, b are its
+    # CG's distances) and the front unsprung mass (the whole car's mass split by b / L put
+    # vehicle 1's front axle 2.3 % high and its rear 3.8 % low on top of the mass error)
+    front = (p.m_s * p.b / wb + p.m_uf) * (1.0 + mass_error)
     drive = {1.0: "FWD", 0.0: "RWD"}.get(float(p.T_se), "AWD")  # engine torque's front share
     return (
         f'name = "cr{vehicle}_drive"\n'
