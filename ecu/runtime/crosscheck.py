@@ -31,7 +31,7 @@ sensor is compared with what the others imply, low-passed over G_X_TAU:
                       opposite signs (AX_OPPOSITE_*): held out at once, named if it lasts;
                       named by the wheels' consistency too (``integrity``: an axle that only
                       ax makes disagree), then out until a speed change shows it within
-                      AX_WHEELS_CLEAR of dv/dt
+                      AX_WHEELS_CLEAR of dv/dt (``axcheck``)
                       (ay and ax are judged only below LIMIT_HANDLING of |r v| and |dv/dt|:
                       at the friction limit the kinematics do not hold)
     mounting yaw      ax and ay against dv/dt - r Vy and r v: a turned IMU (``imuyaw``),
@@ -67,14 +67,12 @@ from vecu.common.jit import kernel
 from vecu.ecu.observer import slots as ob
 from vecu.ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_KS_ROLL_GRAD
 from vecu.ecu.observer.params import P_EF, P_ER, P_G, P_RR
+from vecu.ecu.runtime.axcheck import check_ax
 from vecu.ecu.runtime.aysteady import ay_steady
 from vecu.ecu.runtime.gyrovote import VOTE_FLOOR, VOTE_REL, outvoted
 from vecu.ecu.runtime.imuyaw import mounting_yaw
 from vecu.ecu.runtime.integrity_slots import (
-    I_AX_LIM,
-    I_AX_OPPOSITE,
     I_AX_SUB,
-    I_AX_WHEELS,
     I_AXR,
     I_AY_SUB,
     I_AYR,
@@ -103,7 +101,6 @@ from vecu.ecu.runtime.slots import (
     C_HELD,
     C_INCONSISTENT,
     C_XFLAGS,
-    G_AX_LIMIT,
     G_AY_LIMIT,
     G_CONS_VMIN,
     G_GYRO_JUMP,
@@ -118,9 +115,7 @@ from vecu.ecu.runtime.steering import (
     check_steering,
 )
 from vecu.ecu.runtime.steps import (
-    HELD_AX,
     HELD_AY,
-    SEED_AX,
     SEED_AY,
     ay_residual_step,
     frozen_gyro,
@@ -169,17 +164,6 @@ ROLL_KNOWN_DYN = 0.4  # [s]: of v |dr/dt| (dVy/dt in a transient)
 AX_SUBSTITUTE_MAX = 15.0  # [m/s^2] the substitute for ax stays a car's
 EVIDENCE_AY = 1.5  # [m/s^2] |r v| that shows an ay flag was wrong (or right): a turn
 # (a transient's allowance in the limits must not clear one: a flipped ay cleared at a brake)
-# ax (less the offset the straight-driving monitor sees: a grade it learnt) and the wheels'
-# dv/dt of opposite signs, both beyond AX_OPPOSITE_MIN and apart by more than
-# AX_OPPOSITE_DIFF: measured fault-free (every cycle of accel_then_brake, vehicles 1 and 2, and
-# sine with dwell, vehicle 2), never; at 0.35 and 0.8, 5 cycles of the sine with dwell. A
-# braking up a grade of ~10 % the monitor has not learnt yet reads so too (held, DEGRADED).
-AX_OPPOSITE_MIN = 0.4  # [m/s^2]
-AX_OPPOSITE_DIFF = 0.8  # [m/s^2]
-AX_OPPOSITE_CYCLES = 10  # [cycles]
-EVIDENCE_AX = 1.0  # [m/s^2] |dv/dt| that shows the same for ax: a speed change
-AX_WHEELS_CLEAR = 0.3  # [m/s^2] ax - dv/dt less the learnt offset that clears an ax the
-# wheels' consistency named (its own limit's half, 0.75-1 m/s^2, let a 1 m/s^2 offset back in)
 LIMIT_HANDLING = 0.8  # [g] |r v| or |dv/dt| beyond: the accelerometers' checks hold (measured:
 # sine with dwell, vehicle 2, Monte Carlo cars: at |r v| 0.9 g the inside front wheel spun up
 # 11 % in 0.1 s, the wheels' dv/dt read +4.7 m/s^2 and ax, then ay, were flagged on 6 of 24 runs)
@@ -350,40 +334,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
         if known:  # an offset the transient limit lets through (``aysteady``)
             res_s = u[ob.AY] - rv * tilt - x[g + I_GYRO_OFS + 1]  # in ay's units
             ay_bad = ay_steady(x, g, res_s, rv, steady_turn, p[P_G]) or ay_bad
-        lim_ax = cfg[G_AX_LIMIT] + 0.3 * min(abs(u[ob.AX]), abs(dvdt) + cfg[G_AX_LIMIT])
-        # the residual is low-passed, its limit too (the bound of a low-passed error within its
-        # limit): a braking's allowance fades at the residual's pace, not in a cycle (measured:
-        # a 0.9 g stop, vehicle 1, released: the wheels' slips recovered, dv/dt led ax by
-        # 3 m/s^2 for 0.1 s while the limit fell to its floor, and ax was named for 0.65 s)
-        lim_ax = max(lim_ax, lowpass(x, g + I_AX_LIM, lim_ax, a))
-        step_seen(x, 1, g + I_AXR, True, 0.0)
-        if seed & SEED_AX:
-            seed_residual(x, g + I_AXR, u[ob.AX] - dvdt)
-        ax_bad = judge(x, g + I_AXR, u[ob.AX] - dvdt, a, lim_ax, ax_bad, abs(dvdt) > EVIDENCE_AX)
-        if not ax_bad:
-            mark(c, PEND_AX, share(x, g + I_AXR, lim_ax))
-        step_pending(x, c, 1, g + I_AXR, ax_bad, True, True, PEND_AX)
-        if x[g + I_AX_WHEELS] != 0.0:  # named by the wheels' consistency (``integrity``): out
-            # until a speed change shows ax, less the offset learnt straight, on dv/dt
-            ofs_ax = x[g + I_AXR] - x[g + I_GYRO_OFS + 2]
-            if abs(dvdt) > EVIDENCE_AX and abs(ofs_ax) < AX_WHEELS_CLEAR:
-                x[g + I_AX_WHEELS] = 0.0
-            ax_bad = ax_bad or x[g + I_AX_WHEELS] != 0.0
-        # the wheels slowing down while ax reads a push (or the other way round): ax is held
-        # out (u's ax := dv/dt, the estimates DEGRADED) from the first cycle; lasting, it is
-        # named (module docstring). The residual's low-pass took 0.13 s at a brake onset,
-        # while the ekf's Fx followed the flipped ax by ~1000 N.
-        ax_c = u[ob.AX] - x[g + I_GYRO_OFS + 2]  # less the ax offset (and grade) monitored
-        opposite = (
-            ax_c * dvdt < 0.0
-            and min(abs(ax_c), abs(dvdt)) > AX_OPPOSITE_MIN
-            and abs(ax_c - dvdt) > AX_OPPOSITE_DIFF
-        )
-        x[g + I_AX_OPPOSITE] = x[g + I_AX_OPPOSITE] + 1.0 if opposite else 0.0
-        ax_bad = ax_bad or x[g + I_AX_OPPOSITE] >= AX_OPPOSITE_CYCLES
-        if opposite and not ax_bad:
-            u[ob.AX] = dvdt
-            c[C_HELD] |= HELD_AX
+        ax_bad = check_ax(u, x, c, cfg, g, a, seed, dvdt, ax_bad)  # (``axcheck``)
     else:  # not judged: a step stays pending at the limit, goes when the car stops
         idle_step(x, c, 0, g + I_AYR, moving, PEND_AY)
         idle_step(x, c, 1, g + I_AXR, moving, PEND_AX)
