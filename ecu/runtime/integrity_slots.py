@@ -111,6 +111,8 @@ I_MY_LP = _i.add("I_MY_LP", 5, "SI", "low-passed ax, ay [m/s^2], r v, r Vy [m/s^
 I_MY_FIT = _i.add("I_MY_FIT", 2, "m^2/s^4", "the mounting yaw's fit: mean res reg, mean reg^2")
 I_MY_T = _i.add("I_MY_T", 1, "s", "samples the fit took")
 I_MY_ON = _i.add("I_MY_ON", 1, "-", "1 while the fit keeps ax and ay pending")
+_i.section("vecu.ecu.runtime.crosscheck")
+I_STEER_STEP = _i.add("I_STEER_STEP", 1, "-", "1 while a step of the steering is unexplained")
 N_INTEG_USED = _i.close(globals())
 
 I_GYRO_OFS = I_OFS  # speedscale's and crosscheck's name: the monitor's gyro and ay offsets

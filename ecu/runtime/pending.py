@@ -14,6 +14,10 @@ check, set afresh every cycle:
     PEND_AY      ay - r v                                           VY, SIDESLIP, FY_*, FZ_*
     PEND_AX      ax - dv/dt                                         VX, FX_*, T_*, FZ_*
     PEND_AXLE    bit 3 + axle: that axle's left/right residual      VX, the axle's FX, T
+    PEND_STEER   d - L r / v (``steering``; beyond 0.75 of its      VY, SIDESLIP, FY_* (and
+                 limit), or from a step of the steering             YAW_RATE, YAW_ANGLE but
+                 (``steps``) until its residual is back within      in the ekf mode)
+                 0.3 of its limit or it is named (``crosscheck``)
 and PEND_AX | PEND_AY together while the IMU's mounting yaw, fitted against the kinematics,
 is off (``imuyaw``),
 
@@ -51,6 +55,10 @@ PEND_GYRO = 1
 PEND_AY = 2
 PEND_AX = 4
 PEND_AXLE = 8  # bit of the front axle; the rear's is PEND_AXLE << 1
+PEND_STEER = 32
+# the steering's residual pends only beyond 0.75 of its limit: fault-free its slow stage
+# reaches 0.56 (``steering``)
+STEER_PENDING = PENDING_SHARE / 0.75
 
 
 @kernel

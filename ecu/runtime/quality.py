@@ -102,7 +102,7 @@ from vecu.ecu.runtime.iomap import (
     QI_YAW,
     QUALITY_ORDER,
 )
-from vecu.ecu.runtime.pending import PEND_AX, PEND_AXLE, PEND_AY, PEND_GYRO
+from vecu.ecu.runtime.pending import PEND_AX, PEND_AXLE, PEND_AY, PEND_GYRO, PEND_STEER
 from vecu.ecu.runtime.slots import (
     C_AXLE_FLAG,
     C_CYCLES,
@@ -181,7 +181,7 @@ def _longitudinal_degraded(q) -> None:
 
 
 @kernel
-def _pending(c, q) -> None:
+def _pending(c, q, mode: int) -> None:
     """Checks on their way to a verdict (``pending``): what rests on the sensor DEGRADED."""
     pend = c[C_PENDING]
     if pend & PEND_GYRO:
@@ -192,6 +192,11 @@ def _pending(c, q) -> None:
         _lateral_degraded(q, True)
     if pend & PEND_AX:
         _longitudinal_degraded(q)
+    if pend & PEND_STEER:
+        _lateral_degraded(q, False)
+        if mode != ob.MODE_EKF:  # their yaw runs on the steering's forces (XF_STEER below)
+            _lower(q, QI_R, Q_DEGRADED)
+            _lower(q, QI_YAW, Q_DEGRADED)
     for axle in range(2):
         if pend & (PEND_AXLE << axle):
             _lower(q, QI_VX, Q_DEGRADED)
@@ -230,7 +235,7 @@ def _cross_checks(io, c, out_val, q, mode: int) -> bool:
         _longitudinal_degraded(q)
     if held & HELD_STEER:
         _lateral_degraded(q, False)
-    _pending(c, q)
+    _pending(c, q, mode)
     if xf & XF_STEER:
         for i in (QI_VY, QI_BETA):
             _lower(q, i, Q_INVALID)

@@ -34,7 +34,7 @@ from vecu.ecu.runtime.integrity_slots import (
     I_DRES,
     I_GYRO_OFS,
 )
-from vecu.ecu.runtime.residual import DT, judge, rate
+from vecu.ecu.runtime.residual import DT, judge, rate, share
 from vecu.ecu.runtime.slots import G_OFS_STEER, G_STEER_LIMIT
 from vecu.ecu.runtime.speedscale import STEADY_DRDT, lowpass
 from vecu.ecu.runtime.steps import SEED_STEER, seed_residual
@@ -87,6 +87,7 @@ def check_steering(u, x, p, cfg, g: int, a: float, seed: int, r_ref: float, v: f
         u[ob.DELTA + 0] -= ofs
         u[ob.DELTA + 1] -= ofs
     bad = was_bad
+    near = 0.0
     if moving:
         lim_d = cfg[G_STEER_LIMIT] + 0.5 * abs(d_kin) + 0.003 * abs(u[ob.AY]) + 0.03 * drdt
         if seed & SEED_STEER:
@@ -95,7 +96,8 @@ def check_steering(u, x, p, cfg, g: int, a: float, seed: int, r_ref: float, v: f
             x, g + I_DRES, u[ob.DELTA] - d_kin, a, lim_d, was_bad,
             abs(r_ref) > TURN_R and drdt < EVIDENCE_DRDT,
         )  # fmt: skip
+        near = share(x, g + I_DRES, lim_d)
     if bad:
         u[ob.DELTA + 0] = d_kin
         u[ob.DELTA + 1] = d_kin
-    return beyond, unknown, bad
+    return beyond, unknown, bad, near
