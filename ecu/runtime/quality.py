@@ -192,8 +192,9 @@ def _pending(c, q, mode: int) -> None:
         _lateral_degraded(q, True)
     if pend & PEND_AX:
         _longitudinal_degraded(q)
-    if pend & PEND_STEER:
+    if pend & PEND_STEER:  # what XF_STEER lowers, a step less
         _lateral_degraded(q, False)
+        _fx_and_torques(q, Q_DEGRADED)
         if mode != ob.MODE_EKF:  # their yaw runs on the steering's forces (XF_STEER below)
             _lower(q, QI_R, Q_DEGRADED)
             _lower(q, QI_YAW, Q_DEGRADED)

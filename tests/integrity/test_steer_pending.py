@@ -5,9 +5,10 @@ ekf mode (the default) and the paper mode: the steering's sign flipped at 2 s, w
 road-wheel angle at 0.9 deg into the first lane change. The flip is a step no driver makes
 (``steps``): held two cycles, then taken; its residual, 2 delta against a limit that
 allows for the manoeuvre's dr/dt, passes the limit 0.4 s later. Meanwhile the steering is
-*pending* from the step's cycle: Vy, the sideslip and Fy are not sent VALID, and no
-SENSOR_FAULT is set until the verdict. Before this, in those 0.4 s the ekf's Vy went 1.7 m/s
-and a wheel's Fy 1100 N off, sent VALID (seed 0). Fault-free, the steering never pends.
+*pending* from the step's cycle: Vy, the sideslip, Fy, Fx and the torques are not sent
+VALID (what STEER_FAULT lowers, a step less), and no SENSOR_FAULT is set until the
+verdict. Before this, in those 0.4 s the ekf's Vy went 1.7 m/s and a wheel's Fy 1100 N
+off, sent VALID (seed 0). Fault-free, the steering never pends.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import pytest
 
 from tests.integrity.runs import run_with_quality
 from vecu.ecu.observer import MODE_EKF, MODE_PAPER
-from vecu.ecu.runtime.iomap import QI_BETA, QI_FY, QI_VY
+from vecu.ecu.runtime.iomap import QI_BETA, QI_FX, QI_FY, QI_T, QI_VY
 from vecu.ecu.runtime.pending import PEND_STEER
 from vecu.ecu.runtime.quality import Q_VALID
 from vecu.ecu.runtime.slots import C_PENDING
@@ -53,7 +54,7 @@ def test_a_flipped_steering_pends_from_its_step_until_it_is_named(runs):
     assert rec.t[named[0]] - rec.t[first[0]] > 0.2, "long before the verdict"
     assert rec.steer[between].all(), "pending until it is named"
     assert not rec.fault[between].any(), "pending is no fault"
-    for qi in (QI_VY, QI_BETA, QI_FY, QI_FY + 1, QI_FY + 2, QI_FY + 3):
+    for qi in (QI_VY, QI_BETA, *range(QI_FY, QI_FY + 4), *range(QI_FX, QI_FX + 4), QI_T, QI_T + 3):
         assert (rec.q[between, qi] != Q_VALID).all(), "what rests on the steering is not VALID"
 
 
