@@ -14,10 +14,10 @@ check, set afresh every cycle:
     PEND_AY      ay - r v                                           VY, SIDESLIP, FY_*, FZ_*
     PEND_AX      ax - dv/dt                                         VX, FX_*, T_*, FZ_*
     PEND_AXLE    bit 3 + axle: that axle's left/right residual      VX, the axle's FX, T
-    PEND_STEER   d - L r / v (``steering``; beyond 0.75 of its      VY, SIDESLIP, FY_* (and
-                 limit), or from a step of the steering             YAW_RATE, YAW_ANGLE but
-                 (``steps``) until its residual is back within      in the ekf mode)
-                 0.3 of its limit or it is named (``crosscheck``)
+    PEND_STEER   d - L r / v (``steering``; beyond 0.75 of its      VY, SIDESLIP, FY_*, FX_*,
+                 limit), or from a step of the steering             T_* (and YAW_RATE,
+                 (``steps``) until its residual is back within      YAW_ANGLE but in the ekf
+                 0.3 of its limit or it is named (``crosscheck``)   mode)
 and PEND_AX | PEND_AY together while the IMU's mounting yaw, fitted against the kinematics,
 is off (``imuyaw``),
 
