@@ -59,7 +59,8 @@ def check_steering(u, x, p, cfg, g: int, a: float, seed: int, r_ref: float, v: f
                    drdt: float, gyro_bad: bool, moving: bool, was_bad: bool):  # fmt: skip
     """The steering's stage (module docstring); its offset taken off and its substitute in
     u. Returns (the offset is beyond G_OFS_STEER, the offset is not known yet, the steering
-    is out)."""
+    is out, how far its residual is towards the verdict: ``residual.share``, 0 when not
+    moving)."""
     wb = p[P_LF] + p[P_LR]
     d_kin = wb * r_ref / max(abs(v), 1.0)
     # straight and steady: a turn-in (the yaw rate lags the steering) is not an offset
