@@ -46,7 +46,8 @@ from vecu.ecu.runtime.slots import C_IMU_YAW_MDEG, C_PENDING
 MY_IN_TAU = 0.1  # [s] low-pass of the inputs (crosscheck's DVDT_TAU: the wheels' dv/dt)
 MY_TAU = 1.0  # [s] forgetting of the fit, in qualifying samples
 MY_EVIDENCE = 8.0  # [m^2/s^4 s] the fit's information (mean reg^2 times its samples' time,
-# up to MY_TAU) before it is taken: ~0.3 s of a 5 m/s^2 turn, ~2 s of a 2 m/s^2 braking
+# up to MY_TAU) before it is taken: 0.7 s of a 5 m/s^2 turn, 3 s of a 3 m/s^2 braking; a
+# manoeuvre below 2.8 m/s^2 alone never gives it (its mean reg^2 stays under 8)
 MY_V = 3.0  # [m/s] moving
 MY_AY = 2.0  # [m/s^2] |ay| of a turn (B)
 MY_DVDT = 0.5  # [m/s^2] |dv/dt| of a steady speed (B): beyond, the slips' change and the

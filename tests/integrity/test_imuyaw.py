@@ -81,7 +81,7 @@ def test_the_sideslip_is_no_mounting_yaw():
 
 
 def test_no_verdict_before_the_evidence_and_none_while_not_judged():
-    # a 2 m/s^2 braking: 8 m^2/s^4 s of information takes ~2 s of it (forgetting included)
+    # a 2 m/s^2 braking: its information saturates at 4 of the 8 m^2/s^4 s needed
     _, c, pend = _drive(5.0, -2.0, 0.0, 20.0, 100)
     assert c[C_IMU_YAW_MDEG] == 0 and pend == 0, "1 s of a mild braking is not enough"
     _, c, pend = _drive(5.0, 0.0, 5.0, 20.0, 400, judged=False)
