@@ -87,11 +87,10 @@ from vecu.ecu.runtime.integrity_slots import (
     I_R_LAST,
     I_R_PREV,
     I_RAW,
-    I_STEER_STEP,
     I_X_PRIMED,
     I_X_V_PREV,
 )
-from vecu.ecu.runtime.pending import PEND_AX, PEND_AY, PEND_GYRO, PEND_STEER, STEER_PENDING, mark
+from vecu.ecu.runtime.pending import PEND_AX, PEND_AY, PEND_GYRO, PEND_STEER, mark
 from vecu.ecu.runtime.residual import DT, judge, rate, share
 from vecu.ecu.runtime.slots import (
     C_CYCLES,
@@ -118,7 +117,6 @@ from vecu.ecu.runtime.steering import (
 from vecu.ecu.runtime.steps import (
     HELD_AY,
     SEED_AY,
-    SEED_STEER,
     ay_residual_step,
     frozen_gyro,
     gyro_step,
@@ -169,9 +167,6 @@ EVIDENCE_AY = 1.5  # [m/s^2] |r v| that shows an ay flag was wrong (or right): a
 LIMIT_HANDLING = 0.8  # [g] |r v| or |dv/dt| beyond: the accelerometers' checks hold (measured:
 # sine with dwell, vehicle 2, Monte Carlo cars: at |r v| 0.9 g the inside front wheel spun up
 # 11 % in 0.1 s, the wheels' dv/dt read +4.7 m/s^2 and ax, then ay, were flagged on 6 of 24 runs)
-STEER_EXPLAINED = 0.3  # [-] of the steering's limit: a step whose residual is back within it
-# was the driver's (a sign flipped at 2 deg of road-wheel angle in a double lane change read
-# 0.86 of it when taken, and passed its limit 0.4 s later; fault-free no step is held)
 DVDT_MAX = 12.0  # [m/s^2] a per-cycle change of the median speed beyond: a step, not taken
 DVDT_TAU = 0.1  # [s] low-pass of dv/dt (the ax substitute: ABS ripple differentiated)
 
@@ -360,14 +355,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     beyond, unknown, steer_bad, near = check_steering(
         u, x, p, cfg, g, a, seed, r_ref, v, drdt, gyro_bad, moving, (flags_prev & XF_STEER) != 0
     )
-    # on its way (``pending``); a step of it (``steps``) pends until its residual is back
-    # within STEER_EXPLAINED of its limit (a steering that moved so) or it is named
-    if seed & SEED_STEER:
-        x[g + I_STEER_STEP] = 1.0
-    if steer_bad or near < STEER_EXPLAINED or not moving:
-        x[g + I_STEER_STEP] = 0.0
-    if not steer_bad:
-        mark(c, PEND_STEER, 1.0 if x[g + I_STEER_STEP] != 0.0 else STEER_PENDING * near)
+    mark(c, PEND_STEER, near)  # on its way (``pending``; a step of it too: ``steering``)
     if beyond:
         flags |= XF_STEER_OFS
     if unknown:

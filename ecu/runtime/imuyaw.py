@@ -81,8 +81,8 @@ def mounting_yaw(u, x, c, g: int, v: float, r: float, dvdt: float, judged: bool)
             b = DT / MY_TAU
             lowpass(x, g + I_MY_FIT, res * reg, b)
             lowpass(x, g + I_MY_FIT + 1, reg * reg, b)
-            x[g + I_MY_T] += DT
-    if x[g + I_MY_FIT + 1] * min(x[g + I_MY_T], MY_TAU) < MY_EVIDENCE:
+            x[g + I_MY_T] = min(x[g + I_MY_T] + DT, MY_TAU)
+    if x[g + I_MY_FIT + 1] * x[g + I_MY_T] < MY_EVIDENCE:
         return
     tan_psi = x[g + I_MY_FIT] / x[g + I_MY_FIT + 1]
     c[C_IMU_YAW_MDEG] = round(math.degrees(math.atan(tan_psi)) * 1000.0)

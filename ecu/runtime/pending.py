@@ -17,7 +17,7 @@ check, set afresh every cycle:
     PEND_STEER   d - L r / v (``steering``; beyond 0.75 of its      VY, SIDESLIP, FY_*, FX_*,
                  limit), or from a step of the steering             T_* (and YAW_RATE,
                  (``steps``) until its residual is back within      YAW_ANGLE but in the ekf
-                 0.3 of its limit or it is named (``crosscheck``)   mode)
+                 0.3 of its limit or it is named (``steering``)   mode)
 and PEND_AX | PEND_AY together while the IMU's mounting yaw, fitted against the kinematics,
 is off (``imuyaw``),
 

@@ -33,7 +33,9 @@ from vecu.ecu.runtime.integrity_slots import (
     I_DOFS_T,
     I_DRES,
     I_GYRO_OFS,
+    I_STEER_STEP,
 )
+from vecu.ecu.runtime.pending import STEER_PENDING
 from vecu.ecu.runtime.residual import DT, judge, rate, share
 from vecu.ecu.runtime.slots import G_OFS_STEER, G_STEER_LIMIT
 from vecu.ecu.runtime.speedscale import STEADY_DRDT, lowpass
@@ -49,6 +51,9 @@ STEER_OFS_MIN = 5e-4  # [rad] of road-wheel angle (~0.5 deg of steering wheel): 
 # offset is the car's own straight-ahead angle, which the ekf's model agrees with (measured:
 # taking off the 1.7e-4 rad learnt fault-free cost the ekf 0.57 deg of yaw: v d / L leaks into
 # its gyro offset)
+STEER_EXPLAINED = 0.3  # [-] of the steering's limit: a step whose residual is back within it
+# was the driver's (a sign flipped at 2 deg of road-wheel angle in a double lane change read
+# 0.86 of it when taken, and passed its limit 0.4 s later; fault-free no step is held)
 STEER_OFS_START = 0.05  # [s] straight driving seen before it is taken off the angles: the ekf
 # learns its gyro offset only with the steering near zero, and a steering offset it does not
 # know leaks into it (measured: 3 deg taken off after 0.2 s still cost 0.6 deg of yaw)
@@ -59,8 +64,7 @@ def check_steering(u, x, p, cfg, g: int, a: float, seed: int, r_ref: float, v: f
                    drdt: float, gyro_bad: bool, moving: bool, was_bad: bool):  # fmt: skip
     """The steering's stage (module docstring); its offset taken off and its substitute in
     u. Returns (the offset is beyond G_OFS_STEER, the offset is not known yet, the steering
-    is out, how far its residual is towards the verdict: ``residual.share``, 0 when not
-    moving)."""
+    is out, how far it is on its way there for ``pending.mark``: 0 when out or not moving)."""
     wb = p[P_LF] + p[P_LR]
     d_kin = wb * r_ref / max(abs(v), 1.0)
     # straight and steady: a turn-in (the yaw rate lags the steering) is not an offset
@@ -88,7 +92,7 @@ def check_steering(u, x, p, cfg, g: int, a: float, seed: int, r_ref: float, v: f
         u[ob.DELTA + 0] -= ofs
         u[ob.DELTA + 1] -= ofs
     bad = was_bad
-    near = 0.0
+    pend = 0.0
     if moving:
         lim_d = cfg[G_STEER_LIMIT] + 0.5 * abs(d_kin) + 0.003 * abs(u[ob.AY]) + 0.03 * drdt
         if seed & SEED_STEER:
@@ -98,7 +102,17 @@ def check_steering(u, x, p, cfg, g: int, a: float, seed: int, r_ref: float, v: f
             abs(r_ref) > TURN_R and drdt < EVIDENCE_DRDT,
         )  # fmt: skip
         near = share(x, g + I_DRES, lim_d)
+        # a step of it (``steps``) pends until its residual is back within STEER_EXPLAINED
+        # of its limit (a steering that moved so) or it is named; else beyond 0.75 of it
+        if seed & SEED_STEER:
+            x[g + I_STEER_STEP] = 1.0
+        if bad or near < STEER_EXPLAINED:
+            x[g + I_STEER_STEP] = 0.0
+        pend = 1.0 if x[g + I_STEER_STEP] != 0.0 else STEER_PENDING * near
+    else:
+        x[g + I_STEER_STEP] = 0.0
     if bad:
         u[ob.DELTA + 0] = d_kin
         u[ob.DELTA + 1] = d_kin
-    return beyond, unknown, bad, near
+        pend = 0.0
+    return beyond, unknown, bad, pend

@@ -1,4 +1,4 @@
-"""The steering's check on its way to a verdict (ecu/runtime/crosscheck.py, pending.py).
+"""The steering's check on its way to a verdict (ecu/runtime/steering.py, pending.py).
 
 On the multi-body plant (double lane change, vehicle 1, realistic sensors, seed 1), in the
 ekf mode (the default) and the paper mode: the steering's sign flipped at 2 s, with the
