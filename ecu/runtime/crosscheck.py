@@ -109,7 +109,7 @@ from vecu.ecu.runtime.slots import (
     G_SPIKE_MAX,
     G_X_TAU,
 )
-from vecu.ecu.runtime.speedscale import XF_SCALE, lowpass, speed_scale
+from vecu.ecu.runtime.speedscale import XF_SCALE, lowpass, scale_step, speed_scale
 from vecu.ecu.runtime.steering import (
     EVIDENCE_DRDT,
     check_steering,
@@ -351,6 +351,7 @@ def check_sensors(u, x, p, c, cfg, slips, held: bool) -> int:
     # --- the wheels' common scale (and the gyro's) from ay = r v in steady turns
     if speed_scale(u, x, p, c, cfg, rg, r_f, r_r, v, drdt, held, gyro_bad or ay_bad, moving):
         flags |= XF_SCALE
+    scale_step(u, x, p, c, cfg, moving)  # a step of it: pending until judged in turns
     # --- steering: its zero offset while straight, its sign and scale against the yaw rate
     beyond, unknown, steer_bad, near = check_steering(
         u, x, p, cfg, g, a, seed, r_ref, v, drdt, gyro_bad, moving, (flags_prev & XF_STEER) != 0

@@ -116,6 +116,11 @@ I_MY_T = _i.add("I_MY_T", 1, "s", "samples the fit took, up to MY_TAU")
 I_MY_ON = _i.add("I_MY_ON", 1, "-", "1 while the fit keeps ax and ay pending")
 _i.section("vecu.ecu.runtime.steering")
 I_STEER_STEP = _i.add("I_STEER_STEP", 1, "-", "1 while a step of the steering is unexplained")
+_i.section("vecu.ecu.runtime.speedscale")
+I_SS_PREV = _i.add("I_SS_PREV", 4, "m/s", "each wheel's speed w R of the previous cycle")
+I_SS_AGE = _i.add("I_SS_AGE", 1, "cycles", "since I_SS_PREV was taken (0: not moving, none)")
+I_SS_STEP = _i.add("I_SS_STEP", 1, "-", "the wheels' common step not yet explained, of v")
+I_SS_T0 = _i.add("I_SS_T0", 1, "s", "I_RHO_T when that step came")
 N_INTEG_USED = _i.close(globals())
 
 I_GYRO_OFS = I_OFS  # speedscale's and crosscheck's name: the monitor's gyro and ay offsets

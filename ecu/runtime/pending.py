@@ -18,6 +18,10 @@ check, set afresh every cycle:
                  limit), or from a step of the steering             T_* (and YAW_RATE,
                  (``steps``) until its residual is back within      YAW_ANGLE but in the ekf
                  0.3 of its limit or it is named (``steering``)   mode)
+    PEND_SCALE   every wheel stepped by one scale in a cycle      VX, VY, SIDESLIP (and
+                 (``speedscale.scale_step``), until the turns     YAW_RATE, YAW_ANGLE,
+                 judge the scale again or the wheels step back    FY_*, FX_*, T_* but in
+                                                                  the ekf mode)
 and PEND_AX | PEND_AY together while the IMU's mounting yaw, fitted against the kinematics,
 is off (``imuyaw``),
 
@@ -56,6 +60,7 @@ PEND_AY = 2
 PEND_AX = 4
 PEND_AXLE = 8  # bit of the front axle; the rear's is PEND_AXLE << 1
 PEND_STEER = 32
+PEND_SCALE = 64  # every wheel stepped by one scale, not yet judged in turns (``speedscale``)
 # the steering's residual pends only beyond 0.75 of its limit: fault-free its slow stage
 # reaches 0.56 (``steering``)
 STEER_PENDING = PENDING_SHARE / 0.75

@@ -36,6 +36,9 @@ start VALID and are lowered by these rules (the worst wins):
       ay's                                           VY, SIDESLIP, FY_*, FZ_*     DEGRADED
       ax's                                           VX, FX_*, T_*, FZ_*          DEGRADED
       an axle's left/right                           VX, the axle's FX, T         DEGRADED
+      the wheels' common scale (a step of it)        VX, VY, SIDESLIP             DEGRADED
+                                  (paper, extended)  YAW_RATE, YAW_ANGLE, FY_*,   DEGRADED
+                                                     FX_*, T_*
     an axle out (both its wheels INCONSISTENT)       VX, every FX_*, T_*          DEGRADED
     front/rear axles disagree, which unknown         VX, FX_*, T_*                INVALID
                                                      VY, SIDESLIP                 DEGRADED
@@ -102,7 +105,14 @@ from vecu.ecu.runtime.iomap import (
     QI_YAW,
     QUALITY_ORDER,
 )
-from vecu.ecu.runtime.pending import PEND_AX, PEND_AXLE, PEND_AY, PEND_GYRO, PEND_STEER
+from vecu.ecu.runtime.pending import (
+    PEND_AX,
+    PEND_AXLE,
+    PEND_AY,
+    PEND_GYRO,
+    PEND_SCALE,
+    PEND_STEER,
+)
 from vecu.ecu.runtime.slots import (
     C_AXLE_FLAG,
     C_CYCLES,
@@ -198,6 +208,15 @@ def _pending(c, q, mode: int) -> None:
         if mode != ob.MODE_EKF:  # their yaw runs on the steering's forces (XF_STEER below)
             _lower(q, QI_R, Q_DEGRADED)
             _lower(q, QI_YAW, Q_DEGRADED)
+    if pend & PEND_SCALE:
+        for i in (QI_VX, QI_VY, QI_BETA):
+            _lower(q, i, Q_DEGRADED)
+        if mode != ob.MODE_EKF:  # their yaw and forces rest on Vx (measured, a 3 % step of
+            # every wheel: paper yaw 9.6x, Fy 2.0x; extended Fx 1.9x, Fy 3.4x, torques 4.2x)
+            _lower(q, QI_R, Q_DEGRADED)
+            _lower(q, QI_YAW, Q_DEGRADED)
+            _lateral_degraded(q, False)
+            _fx_and_torques(q, Q_DEGRADED)
     for axle in range(2):
         if pend & (PEND_AXLE << axle):
             _lower(q, QI_VX, Q_DEGRADED)

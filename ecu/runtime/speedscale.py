@@ -20,6 +20,22 @@ steady turns only; after SCALE_TIME of them:
                                   XF_SCALE, Vx INVALID; beyond, no tire explains it (the
                                   IMU's gravity or the roll gradient does not fit the car)
 Judged only for a calibrated vehicle (an [estimator] section: its roll gradient).
+
+A step of the common scale (``scale_step``): every wheel's speed w R moved the same way
+between new wheel frames (at most STEP_SPAN cycles apart), beyond what the car's acceleration
+moved it, by more than COMMON_STEP of v plus |ax| DT (a frame's phase: it may be a cycle older
+or newer than the ECU's clock says). No car makes that: a wheel-speed source or its coding
+switched, a tire size changed under the ECU. The scale is then pending (``pending``:
+PEND_SCALE; Vx, Vy and the sideslip DEGRADED, no flag) until the check above judged it again
+(SCALE_TIME of steady turning after the step, rho within STEP_RIGHT of the step), or the
+wheels stepped back by most of it. A vehicle without a calibration is never judged: its step
+pends until the ECU is reset. Measured (multi-body plant, realistic sensors, seed 0, v > 5 m/s):
+fault-free, the common step reached at most 0.44 of its limit (the nine shipped scenarios x
+vehicles 1 and 2; 0.26 on vehicle 3 with the offsets preset), at a braking to a stop and at
+a hard brake's onset; a 3 % step of every wheel read 1.4-1.9x it, in its own cycle, on each
+of the integrity bench's ten runs. A scale wrong from the start (a wrong tire size, worn
+tires) makes no step: it is left to the check above.
+
 Measured fault-free (shipped scenarios, vehicles 1 and 2, the roll's gravity removed): rho
 -0.5 % at worst in the mean, +-1.5 % p5-p95 a sample; with the 'offsets' preset -0.45 %.
 """
@@ -31,16 +47,33 @@ from vecu.ecu.observer import slots as ob
 from vecu.ecu.observer.ekf_params import P_K_GRAV, P_K_PRESENT, P_KS_ROLL_GRAD
 from vecu.ecu.observer.ekf_slots import A_LEARN_T, KBAY, KBR, XAUX, XK
 from vecu.ecu.observer.ekf_update import L_AFTER
-from vecu.ecu.observer.params import P_G
+from vecu.ecu.observer.params import P_G, P_RR
 from vecu.ecu.runtime.integrity_slots import (
     I_GYRO_OFS,
     I_RGW,
     I_RHO,
     I_RHO_T,
+    I_SS_AGE,
+    I_SS_PREV,
+    I_SS_STEP,
+    I_SS_T0,
     I_STRAIGHT_T,
 )
+from vecu.ecu.runtime.pending import PEND_SCALE
 from vecu.ecu.runtime.residual import DT, lowpass
-from vecu.ecu.runtime.slots import C_GYRO_SCALE, C_SCALE_UNSURE, C_XFLAGS, G_MODE, G_OFS_MIN_TIME
+from vecu.ecu.runtime.slots import (
+    C_AGE,
+    C_GYRO_SCALE,
+    C_PENDING,
+    C_SCALE_UNSURE,
+    C_STEPS_PENDING,
+    C_XFLAGS,
+    G_CONS_VMIN,
+    G_MODE,
+    G_OFS_MIN_TIME,
+    IN_WSF,
+    IN_WSR,
+)
 
 XF_SCALE = 256  # crosscheck's bit of C_XFLAGS for the wheels' scale
 STEADY_DRDT = 0.05  # [rad/s^2] |dr/dt| below which the yaw rate is steady (crosscheck too)
@@ -64,6 +97,13 @@ GYRO_SCALE_MAX = 0.5  # [-] a gyro's scale error the check names (the wheels' ya
 GYRO_AGREE_ABS = 0.05  # [-] rgw and the e rho implies agree within this, plus ...
 GYRO_AGREE_REL = 0.1  # [-] ... this share of e (measured, gyro scale -30..+30 %, vehicle 2:
 # they differed by 0.015-0.053; the two-track false alarm above, by 0.09)
+COMMON_STEP = 0.015  # [-] of v: every wheel's step beyond it (module docstring: fault-free
+# at most 0.82 %, so ~1.8x its largest; a 3 % step is seen, a 1 % one is left to the turns)
+STEP_SPAN = 2  # [cycles] wheel frames this far apart at most are compared (a late frame)
+STEP_RIGHT = 0.5  # [-] rho within this share of the step, judged after it: the turns do not
+# show it (measured: a 3 % step of every wheel read rho -2.4 %, vehicle 1, braking in turn;
+# fault-free rho is -0.5 % in the mean, +2 % on a car 10 % heavier than its calibration)
+STEP_BACK = 0.5  # [-] the wheels stepped back by this share of the step: it went
 SCALE_MAX = 0.08  # [-] a tire's scale error is within it; beyond, the IMU's gravity or the roll
 # gradient does not fit the car (measured: the two-track plant, which has no roll, gave -13.5 %)
 
@@ -133,3 +173,44 @@ def speed_scale(u, x, p, c, cfg, rg, r_f, r_r, v, drdt, held, imu_out, moving) -
     # the wheels' scale moves r_g / r_w the same way (not yet clear: no verdict yet); beyond
     # SCALE_MAX no tire explains it (the roll's gravity does not fit the car): no verdict
     return rho * rgw > 0.0 and abs(rho) <= SCALE_MAX
+
+
+@kernel
+def scale_step(u, x, p, c, cfg, moving: bool) -> None:
+    """Every wheel stepped the same way since its last new frames (at most STEP_SPAN cycles
+    ago) beyond COMMON_STEP of v, the car's own acceleration taken off: the scale pending
+    (PEND_SCALE) until ``speed_scale`` judged it again (rho within STEP_RIGHT of it), or the wheels
+    stepped back (module docstring)."""
+    g = ob.X_INTEG
+    age = x[g + I_SS_AGE]
+    if c[C_AGE + IN_WSF] != 0 or c[C_AGE + IN_WSR] != 0:  # no new frames of both: later
+        if age > 0.0:
+            x[g + I_SS_AGE] = age + 1.0
+        return
+    lo, hi, vsum = 1e30, -1e30, 0.0
+    for k in range(4):
+        vk = u[ob.OMEGA + k] * p[P_RR + k]
+        d = vk - x[g + I_SS_PREV + k] - u[ob.AX] * DT * age
+        lo, hi, vsum = min(lo, d), max(hi, d), vsum + vk
+        x[g + I_SS_PREV + k] = vk
+    v = 0.25 * vsum
+    seen = 0.0 < age <= STEP_SPAN and moving and v > cfg[G_CONS_VMIN]
+    x[g + I_SS_AGE] = 1.0 if moving else 0.0
+    step = x[g + I_SS_STEP]
+    if seen:
+        common = lo if lo > 0.0 else (hi if hi < 0.0 else 0.0)  # every wheel the same way
+        rel = common / v
+        if step != 0.0 and rel * step < 0.0 and abs(rel) > STEP_BACK * abs(step):
+            step = 0.0  # stepped back: it went
+        elif abs(common) > COMMON_STEP * v + abs(u[ob.AX]) * DT:
+            if step == 0.0:
+                c[C_STEPS_PENDING] += 1
+            step = rel
+            x[g + I_SS_T0] = x[g + I_RHO_T]
+    # judged again after the step: the turns do not show it (rho reads minus the wheels' error)
+    judged = x[g + I_RHO_T] >= x[g + I_SS_T0] + SCALE_TIME
+    if step != 0.0 and judged and abs(x[g + I_RHO]) <= STEP_RIGHT * abs(step):
+        step = 0.0
+    x[g + I_SS_STEP] = step
+    if step != 0.0:
+        c[C_PENDING] |= PEND_SCALE

@@ -224,9 +224,10 @@ def test_a_wrong_tire_size_on_every_wheel_takes_vx_down():
     """All four wheels 3 % fast (a wrong tire size) sent Vx 0.6 m/s off VALID: in a steady turn
     ay = r v shows it. 3 % is within what a car loaded off its calibration reads (the roll's
     gravity): Vx DEGRADED, nothing named; 5 % is beyond: Vx INVALID, the speed scale named
-    (ekf mode: a calibrated vehicle)."""
+    (ekf mode: a calibrated vehicle). The tires are wrong from the start: no step of the
+    wheels' scale (``test_scale_step``), only the turn shows them."""
     for size, code in ((0.03, Q_DEGRADED), (0.05, Q_INVALID)):
-        rec = Rec("ekf", _fault("wheel_scale", wheels=WHEELS, size=size))
+        rec = Rec("ekf", (SensorFault("wheel_scale", WHEELS, size, 0.0),))
         low = np.flatnonzero((rec.t > ONSET) & (rec.q[:, QI_VX] >= code))
         assert low.size, f"a {size:.0%} wrong tire size is seen in the turn"
         assert (rec.q[low[0] :, QI_VX] >= code).all(), "and stays seen"
