@@ -97,7 +97,7 @@ X_EKF = _x.add("X_EKF", NK + 3 * NK * NK + 6 * NK + N_AUX, "SI", "EKF_X_BLOCK")
 # The ECU's integrity monitor (``ecu.runtime.integrity``) keeps its filters after the ekf block:
 # they are per-sensor states of the ECU, saved and reset with the observer's (the table:
 # ``ecu.runtime.integrity_slots``, at most N_INTEG).
-N_INTEG = 176
+N_INTEG = 192
 _x.section("the integrity monitor (vecu.ecu.runtime.integrity_slots)")
 X_INTEG = _x.add("X_INTEG", N_INTEG, "SI", "INTEG_BLOCK")
 N_X = _x.close(globals())

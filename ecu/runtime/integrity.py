@@ -4,13 +4,12 @@ Runs inside the compiled cycle (``ecu.runtime.cycle``), on the held inputs u of 
   ``check_wheels`` (before the observer step)
     frozen       a wheel's reading repeated exactly while the others' speed moved: named at
                  once (``frozenwheel``)
-    spike        a wheel speed further than G_SPIKE_ABS + G_SPIKE_REL w from the observer's
-                 prediction w^ (x[W], every mode keeps it) is replaced by the prediction
-                 (zero innovation: T^ and the forces hold), at most G_SPIKE_MAX samples in a row
-                 (a longer run is a real change and is taken; the run stays spent until the
-                 observer follows); the wheel stays flagged SPIKE for G_SPIKE_FLAG cycles.
+    spike        a wheel speed far from the observer's prediction is replaced by it, a few
+                 samples at most (``wheelspike``)
     cross-checks the gyro, the accelerometers and the steering against what the wheels and
                  the kinematics imply (``crosscheck.check_sensors``, its docstring)
+    axle step    both wheels of one axle stepped together in a cycle: both axles pending
+                 until judged (``axlestep``)
     front/rear   the two axles' speeds at the CG agree up to the slips the expected shares of
                  M ax give; in mild driving (|ax| < MILD_AX, |ay| < MILD_AY, no wheel near
                  lifting), low-passed (G_FR_TAU), beyond G_FR_LIMIT the axle that moved away
@@ -70,12 +69,12 @@ from vecu.common.jit import kernel
 from vecu.ecu.observer import slots as ob
 from vecu.ecu.observer.ekf_slots import A_OUT, XAUX
 from vecu.ecu.observer.params import P_EF, P_ER, P_RR
+from vecu.ecu.runtime.axlestep import axle_step
 from vecu.ecu.runtime.crosscheck import (
     N_XF,
     OUT_AX,
     OUT_AY,
     OUT_INPUTS,
-    OUT_SPIKE,
     XF_AX,
     XF_AXLES,
     XF_AY,
@@ -85,6 +84,7 @@ from vecu.ecu.runtime.crosscheck import (
 from vecu.ecu.runtime.frontrear import front_rear, ground_speed
 from vecu.ecu.runtime.frozenwheel import frozen_wheels
 from vecu.ecu.runtime.integrity_slots import (
+    I_AS_AGE,
     I_AX_EXPLAINS,
     I_AX_SUB,
     I_AX_WHEELS,
@@ -99,6 +99,7 @@ from vecu.ecu.runtime.integrity_slots import (
     I_RAW,
     I_SLIPS,
     I_SLIPS_ALT,
+    I_SS_AGE,
     I_STRAIGHT_T,
     I_V_PREV,
     I_VREF_SET,
@@ -118,9 +119,6 @@ from vecu.ecu.runtime.slots import (
     C_OFFSET_CYCLES,
     C_OFFSET_FLAGS,
     C_SETTLE_UNTIL,
-    C_SPIKE_RUN,
-    C_SPIKE_UNTIL,
-    C_SPIKES,
     C_XFLAG_CYCLES,
     C_XFLAGS,
     C_XFLAGS_PREV,
@@ -136,11 +134,8 @@ from vecu.ecu.runtime.slots import (
     G_OFS_MIN_TIME,
     G_OFS_TAU,
     G_SETTLE_CYCLES,
-    G_SPIKE_ABS,
-    G_SPIKE_FLAG,
-    G_SPIKE_MAX,
-    G_SPIKE_REL,
 )
+from vecu.ecu.runtime.wheelspike import wheel_spikes
 
 OFS_GYRO, OFS_AY, OFS_AX = 1, 2, 4  # bits of C_OFFSET_FLAGS
 STRAIGHT_DELTA = 0.01  # [rad] road-wheel angle below which the car can be going straight
@@ -165,29 +160,9 @@ def reprime(x) -> None:
     x[g + I_PRIMED] = 0.0
     x[g + I_VREF_SET] = 0.0
     x[g + I_X_PRIMED] = 0.0
-
-
-@kernel
-def _spikes(u, x, c, cfg) -> int:
-    """Wheel-speed spikes against the observer's prediction (module docstring); returns the
-    ekf's A_OUT bits of the wheels replaced (the ekf counts them as gated samples)."""
-    spiked = 0
-    cyc = c[C_CYCLES]
-    for k in range(4):
-        pred = x[ob.W + k]
-        w = u[ob.OMEGA + k]
-        gate = cfg[G_SPIKE_ABS] + cfg[G_SPIKE_REL] * abs(pred)
-        if abs(w - pred) <= gate:
-            c[C_SPIKE_RUN + k] = 0
-        elif c[C_SPIKE_RUN + k] < cfg[G_SPIKE_MAX]:
-            u[ob.OMEGA + k] = pred
-            c[C_SPIKES + k] += 1
-            c[C_SPIKE_RUN + k] += 1
-            c[C_SPIKE_UNTIL + k] = cyc + int(cfg[G_SPIKE_FLAG])
-            spiked |= 1 << (OUT_SPIKE + k)
-        # else: a step that lasts is taken, and the run stays spent until the observer follows
-        # (the ekf's gate may refuse it once more: replaced, replaced, gated, taken)
-    return spiked
+    x[g + I_SS_AGE] = 0.0  # the wheels' steps: the catch-up after an outage is none
+    x[g + I_AS_AGE] = 0.0
+    x[g + I_AS_AGE + 1] = 0.0
 
 
 @kernel
@@ -198,7 +173,7 @@ def check_wheels(u, x, p, c, cfg) -> None:
     g = ob.X_INTEG
     clear_pending(c)  # the checks below set what is on its way this cycle (``pending``)
     frozen = frozen_wheels(u, x, p, c)  # on the readings as decoded (``frozenwheel``)
-    spiked = _spikes(u, x, c, cfg)
+    spiked = wheel_spikes(u, x, c, cfg)  # (``wheelspike``)
     slips = x[g + I_SLIPS : g + I_SLIPS + 4]
     # an accelerometer out since an earlier cycle: its substitutes give the slips, which the
     # gyro's vote reads (measured: ay's sign flipped mirrored the loads in a braking turn, the
@@ -241,6 +216,7 @@ def check_wheels(u, x, p, c, cfg) -> None:
         expected_slips(u, p, slips_alt)
         u[ob.AX] = ax_taken
     ax_explains = False
+    axle_step(u, x, p, c, cfg, not lifting, v)  # a step of one axle (``axlestep``)
     xflags = front_rear(u, x, p, c, cfg, slips, v, mild)
     r = u[ob.YAW_RATE]
     a = DT / cfg[G_CONS_TAU]

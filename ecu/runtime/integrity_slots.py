@@ -121,6 +121,12 @@ I_SS_PREV = _i.add("I_SS_PREV", 4, "m/s", "each wheel's speed w R of the previou
 I_SS_AGE = _i.add("I_SS_AGE", 1, "cycles", "since I_SS_PREV was taken (0: not moving, none)")
 I_SS_STEP = _i.add("I_SS_STEP", 1, "-", "the wheels' common step not yet explained, of v")
 I_SS_T0 = _i.add("I_SS_T0", 1, "s", "I_RHO_T when that step came")
+I_SS_LAST = _i.add("I_SS_LAST", 1, "m/s", "the wheels' largest change between the last frames")
+_i.section("vecu.ecu.runtime.axlestep")
+I_AS_PREV = _i.add("I_AS_PREV", 4, "m/s", "each wheel's speed w R at its axle's last new frame")
+I_AS_AGE = _i.add("I_AS_AGE", 2, "cycles", "since each axle's I_AS_PREV (0: not moving, none)")
+I_AS_STEP = _i.add("I_AS_STEP", 2, "-", "each axle's step not yet explained, of v")
+I_AS_LAST = _i.add("I_AS_LAST", 2, "m/s", "each axle's largest change between its last frames")
 N_INTEG_USED = _i.close(globals())
 
 I_GYRO_OFS = I_OFS  # speedscale's and crosscheck's name: the monitor's gyro and ay offsets

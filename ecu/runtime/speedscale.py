@@ -24,7 +24,8 @@ Judged only for a calibrated vehicle (an [estimator] section: its roll gradient)
 A step of the common scale (``scale_step``): every wheel's speed w R moved the same way
 between new wheel frames (at most STEP_SPAN cycles apart), beyond what the car's acceleration
 moved it, by more than COMMON_STEP of v plus |ax| DT (a frame's phase: it may be a cycle older
-or newer than the ECU's clock says). No car makes that: a wheel-speed source or its coding
+or newer than the ECU's clock says), out of quiet frames before (every wheel within QUIET
+of that; not the first frame after an outage). No car makes that: a wheel-speed source or its coding
 switched, a tire size changed under the ECU. The scale is then pending (``pending``:
 PEND_SCALE; Vx, Vy and the sideslip DEGRADED, no flag) until the check above judged it again
 (SCALE_TIME of steady turning after the step, rho within STEP_RIGHT of the step), or the
@@ -54,6 +55,7 @@ from vecu.ecu.runtime.integrity_slots import (
     I_RHO,
     I_RHO_T,
     I_SS_AGE,
+    I_SS_LAST,
     I_SS_PREV,
     I_SS_STEP,
     I_SS_T0,
@@ -104,6 +106,11 @@ STEP_RIGHT = 0.5  # [-] rho within this share of the step, judged after it: the 
 # show it (measured: a 3 % step of every wheel read rho -2.4 %, vehicle 1, braking in turn;
 # fault-free rho is -0.5 % in the mean, +2 % on a car 10 % heavier than its calibration)
 STEP_BACK = 0.5  # [-] the wheels stepped back by this share of the step: it went
+QUIET = 0.5  # [-] of the limit: the wheels' largest change between the frames before a step
+# (a wheel locking in a hard braking ramps over cycles: vehicle 3's rear axle, no ABS, went
+# 0.3-0.6 m/s a cycle for 0.2 s; a source that switched steps out of quiet). After cycles
+# without the observer (an outage, ``integrity.reprime``) the next frame is not compared: a
+# locked wheel's invalid readings coasted vehicle 3's ECU for 90 ms, then 4.4 m/s in a frame)
 SCALE_MAX = 0.08  # [-] a tire's scale error is within it; beyond, the IMU's gravity or the roll
 # gradient does not fit the car (measured: the two-track plant, which has no roll, gave -13.5 %)
 
@@ -194,15 +201,18 @@ def scale_step(u, x, p, c, cfg, moving: bool) -> None:
         lo, hi, vsum = min(lo, d), max(hi, d), vsum + vk
         x[g + I_SS_PREV + k] = vk
     v = 0.25 * vsum
+    before = x[g + I_SS_LAST]
+    x[g + I_SS_LAST] = max(abs(lo), abs(hi))
     seen = 0.0 < age <= STEP_SPAN and moving and v > cfg[G_CONS_VMIN]
     x[g + I_SS_AGE] = 1.0 if moving else 0.0
     step = x[g + I_SS_STEP]
     if seen:
         common = lo if lo > 0.0 else (hi if hi < 0.0 else 0.0)  # every wheel the same way
         rel = common / v
+        limit = COMMON_STEP * v + abs(u[ob.AX]) * DT
         if step != 0.0 and rel * step < 0.0 and abs(rel) > STEP_BACK * abs(step):
             step = 0.0  # stepped back: it went
-        elif abs(common) > COMMON_STEP * v + abs(u[ob.AX]) * DT:
+        elif abs(common) > limit and before < QUIET * limit:  # out of quiet: a step
             if step == 0.0:
                 c[C_STEPS_PENDING] += 1
             step = rel

@@ -91,6 +91,25 @@ def test_a_late_frame_spans_two_cycles():
     assert not w.cycle(-12.0), "the car's two cycles of braking since the last frame"
 
 
+def test_the_catch_up_after_an_outage_is_no_step():
+    from vecu.ecu.runtime.integrity import reprime  # (the ECU coasted: ``cycle``)
+
+    w = Wheels()
+    for _ in range(10):
+        w.cycle()
+    reprime(w.x)
+    assert not w.cycle(scale=[1.03] * 4)
+
+
+def test_a_wheel_locking_over_cycles_is_no_step():
+    w = Wheels()
+    for _ in range(10):
+        w.cycle(-7.0)
+    for i in range(6):  # every wheel 0.1 .. 0.6 m/s a cycle more (no ABS)
+        w.v -= 0.1 * (i + 1)
+        assert not w.cycle(-7.0)
+
+
 def test_the_pending_goes_when_the_wheels_step_back():
     w = Wheels()
     for _ in range(10):
