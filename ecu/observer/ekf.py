@@ -56,18 +56,16 @@ from vecu.ecu.observer.ekf_model import (
     body_accels,
     body_tilt,
     camber_heave,
-    process_step,
     suspension_step,
     tire_of_state,
-    torque_pattern,
     wheel_load_dynamic,
-    wheel_trig,
 )
 from vecu.ecu.observer.ekf_params import (
     P_K_RRA,
     P_KT_PEAK_X,
     P_KT_PEAK_Y,
 )
+from vecu.ecu.observer.ekf_predict import predict
 from vecu.ecu.observer.ekf_slots import (
     A_CONV_T,
     A_DP,
@@ -88,7 +86,6 @@ from vecu.ecu.observer.ekf_slots import (
     KBAX,
     KBAY,
     KBR,
-    KDT,
     KFX,
     KFY,
     KR,
@@ -99,8 +96,6 @@ from vecu.ecu.observer.ekf_slots import (
     XAUX,
     XK,
     XP,
-    XPHI,
-    XW,
 )
 from vecu.ecu.observer.ekf_start import ekf_init
 from vecu.ecu.observer.ekf_update import (
@@ -111,23 +106,11 @@ from vecu.ecu.observer.ekf_update import (
     L_R,
     LEARN_ALL,
     LEARN_NONE,
-    N_QBAX,
-    N_QBAY,
-    N_QBR,
-    N_QDT,
-    N_QFX,
-    N_QFXR,
-    N_QFY,
-    N_QR,
-    N_QT,
-    N_QTW,
-    N_QV,
-    N_QW,
     _mat,
     _vec,
     measure,
 )
-from vecu.ecu.observer.params import P_CONV_TIME, P_RL, P_V_LOW
+from vecu.ecu.observer.params import P_CONV_TIME, P_V_LOW
 from vecu.ecu.observer.sigma import stated_sigma
 
 NK = S.NK
@@ -135,92 +118,12 @@ NIS_CONVERGED = 4.0  # [-] low-passed NIS of every measurement below: the filter
 V_MAX = 150.0  # [m/s] beyond: a runaway state, re-initialise
 F_MAX, T_MAX = 1.0e5, 5.0e4  # [N], [N m]
 USAGE_PEAK = 0.9  # [-] a tire using this share of its friction peak is flagged Q_PAST_PEAK
-STEPS, STEP_S = 10, 0.001  # the mean's integration over a cycle: Euler steps of 1 ms
 # [cycles] the lateral forces are sent for the estimate instant (t + 10 ms, step 6): the tire
 # model at the predicted slips and at the road-wheel angle extrapolated by its last change
 # over STEER_LEAD cycles (the filter's own lag is in it too). Chosen on the training set
 # (step_steer, calibration_drive, vehicles 1 and 2): Fy relative RMS 0.025 -> 0.016-0.020;
 # 1 cycle gave 0.019-0.022; a plain extrapolation of Fy by its own rate made it worse.
 STEER_LEAD = 2.0
-
-
-@kernel
-def _integrate(x0, out, tmp, cs, p) -> None:
-    """The mean's integration over one cycle: STEPS explicit Euler steps of STEP_S from x0
-    into out (tmp: work; cs: ``wheel_trig``)."""
-    for i in range(NK):
-        out[i] = x0[i]
-    for _ in range(STEPS):
-        process_step(out, tmp, cs, p, STEP_S)
-        for i in range(NK):
-            out[i] = tmp[i]
-
-
-@kernel
-def _predict(x, u, p) -> None:
-    """Step 4: the mean over the 10 ms cycle (10 x 1 ms) and the covariance with the
-    transition matrix of that same integration (Phi by differences of it)."""
-    xk = x[XK : XK + NK]
-    P = _mat(x, XP)
-    Phi = _mat(x, XPHI)
-    Wm = _mat(x, XW)
-    base, xp, tmp, stepped = _vec(x, 0), _vec(x, 1), _vec(x, 2), _vec(x, 3)
-    cs = _vec(x, 4)  # (work vector 4, P H', is free here: the updates are done)
-    wheel_trig(u[S.DELTA :], cs)
-    dtc = 0.01
-    # Phi is the Jacobian of the map the mean takes (ten 1 ms steps), not of one 10 ms step:
-    # the two differ in second order (a torque rate reaches the wheel speed within the cycle
-    # only through the ten steps; issue 24, "a sound filter")
-    _integrate(xk, base, tmp, cs, p)
-    for j in range(NK):
-        for i in range(NK):
-            xp[i] = xk[i]
-        h = 1e-6 * max(1.0, abs(xk[j]))
-        xp[j] += h
-        _integrate(xp, stepped, tmp, cs, p)
-        for i in range(NK):
-            Phi[i, j] = (stepped[i] - base[i]) / h
-    for i in range(NK):  # Wm = Phi P
-        for j in range(NK):
-            s = 0.0
-            for k in range(NK):
-                s += Phi[i, k] * P[k, j]
-            Wm[i, j] = s
-    for i in range(NK):  # P = Wm Phi'
-        for j in range(NK):
-            s = 0.0
-            for k in range(NK):
-                s += Wm[i, k] * Phi[j, k]
-            P[i, j] = s
-    for k in range(4):
-        P[KW + k, KW + k] += p[N_QW] * dtc
-        # Fx follows a torque ramp (Tdot / R): a small random walk while the torque is steady
-        # smooths the wheel-speed noise, the ramp's share lets it follow a brake or throttle
-        # onset (training set, vehicles 1 and 2: Fx relative RMS 0.063 / 0.055 -> 0.058 /
-        # 0.049; a lower q_fx alone gave 0.068 on a calibration drive, a mean that followed
-        # Tdot / R 0.073-0.079 on a braking turn: the torque rate's noise)
-        ramp = xk[KDT + k] / p[P_RL + k]
-        P[KFX + k, KFX + k] += (p[N_QFX] + p[N_QFXR] * ramp * ramp) * dtc
-        P[KFY + k, KFY + k] += p[N_QFY] * dtc
-    for i in range(4):
-        for j in range(4):
-            pattern = torque_pattern(p, i, j)
-            P[KDT + i, KDT + j] += p[N_QDT] * pattern * dtc
-            P[KT + i, KT + j] += p[N_QT] * pattern * dtc
-        P[KT + i, KT + i] += p[N_QTW] * dtc
-    P[KVX, KVX] += p[N_QV] * dtc
-    P[KVY, KVY] += p[N_QV] * dtc
-    P[KR, KR] += p[N_QR] * dtc
-    P[KBR, KBR] += p[N_QBR] * dtc
-    P[KBAY, KBAY] += p[N_QBAY] * dtc
-    P[KBAX, KBAX] += p[N_QBAX] * dtc
-    for i in range(NK):
-        for j in range(i + 1, NK):
-            a = 0.5 * (P[i, j] + P[j, i])
-            P[i, j] = a
-            P[j, i] = a
-    for i in range(NK):
-        xk[i] = base[i]
 
 
 # [N, N m, m/s, rad/s] standard deviations added to the covariance when an input is taken out
@@ -393,7 +296,7 @@ def ekf_cycle(x, u, p, y, coast: bool) -> None:
     aux[A_F0_SET] = 1.0
     suspension_step(aux, ax_c, ay_c, p, 0.001, 10)
     r0 = xk[KR]
-    _predict(x, u, p)
+    predict(x, u, p)  # (``ekf_predict``)
     # 5. yaw angle from the gyro, half a step of the model's yaw acceleration
     tilt = math.cos(roll) * math.cos(pitch)
     r_gyro = (u[S.YAW_RATE] - xk[KBR]) / tilt

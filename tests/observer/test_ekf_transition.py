@@ -1,6 +1,6 @@
 """The ekf's transition matrix is the Jacobian of the map its mean takes (issue 24, part 4).
 
-``ekf._predict`` moves the mean with ten 1 ms Euler steps of the process model; the
+``ekf_predict.predict`` moves the mean with ten 1 ms Euler steps of the process model; the
 covariance must be propagated with the Jacobian of that same ten-step map, not of one 10 ms
 step (they differ in second order: within one 10 ms Euler step a torque rate does not reach
 the wheel speed at all, through ten steps it does, by ~dt^2 / (2 J)). The oracle here is an
@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vecu.ecu.observer import MODE_EKF, ekf
+from vecu.ecu.observer import MODE_EKF, ekf_predict
 from vecu.ecu.observer import slots as S
 from vecu.ecu.observer.ekf_model import process_step, wheel_trig
 from vecu.ecu.observer.ekf_slots import KDT, KT, KVX, KW, XK, XP, XPHI
@@ -56,7 +56,7 @@ def test_phi_is_the_jacobian_of_the_means_ten_steps(state):
     wheel_trig(u[S.DELTA :], cs)
     oracle = _jacobian(xk, cs, p)
     mean = _ten_steps(xk, cs, p)
-    ekf._predict(x, u, p)
+    ekf_predict.predict(x, u, p)
     phi = x[XPHI : XPHI + NK * NK].reshape(NK, NK)
     # the mean went exactly where the ten steps go
     np.testing.assert_allclose(x[XK : XK + NK], mean, rtol=1e-12, atol=1e-12)
@@ -72,7 +72,7 @@ def test_phi_is_the_jacobian_of_the_means_ten_steps(state):
 def test_the_covariance_is_propagated_with_that_phi(state):
     x, u, p = (a.copy() for a in state)
     P0 = x[XP : XP + NK * NK].reshape(NK, NK).copy()
-    ekf._predict(x, u, p)
+    ekf_predict.predict(x, u, p)
     phi = x[XPHI : XPHI + NK * NK].reshape(NK, NK)
     P1 = x[XP : XP + NK * NK].reshape(NK, NK)
     # P1 = Phi P0 Phi' + Q dt with Q diagonal but for the torque patterns: off the torque
