@@ -21,7 +21,7 @@ qualities take over), the wheels step back by most of it, or the front/rear chec
 EXPLAIN_MILD of mild driving with its slow residual within half its limit (the axles agree).
 Measured (multi-body plant, realistic sensors, seed 0, v > 5 m/s): fault-free, one axle's step
 reached at most 0.71 of its limit (the nine shipped scenarios x vehicles 1 and 2; near a stop),
-not beyond it on vehicle 3 (offsets preset, seeds 0-3; its rear axle locks in a hard braking,
+not beyond it on vehicle 3 (realistic seed 0, offsets seeds 1-3; its rear axle locks in a braking,
 which the quiet frame and the outage rules keep apart); the rear axle's 3 % step read 1.75-2.0x
 it. Float states in ``x[X_INTEG + I_AS_*]`` (``integrity_slots``).
 """
