@@ -9,7 +9,7 @@ sensors, seed 1: the limit was measured on seed 0), in the ekf mode (the default
 paper mode: the rear axle 3 % fast from 2 s, in the braking, is pending from its cycle until
 the front/rear check names it after the release, and Vx, every Fx and torque are not sent
 VALID meanwhile; fault-free, no axle step. (Before this, the ekf sent Vx 0.2 m/s, the front
-Fx 950 N and its torques 330 N m off VALID in those 0.8 s, seed 0.)
+Fx 900-1050 N and its torques 300-340 N m off VALID in those 0.8 s, seed 0.)
 """
 
 from __future__ import annotations
