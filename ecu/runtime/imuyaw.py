@@ -24,11 +24,16 @@ same), nor, in a braking, from an ay offset; with the fit's angle taken out of a
 integrity bench's MISS cells (ekf) went 18 -> 11 for a 5 deg mounting yaw and 0 -> 6 for the
 1 m/s^2 ax offset. Both leave the accelerometers wrong: DEGRADED is right for either.
 Measured (multi-body plant, vehicles 1-3, the ten shipped scenarios, realistic and offsets
-presets, the fit once it holds MY_EVIDENCE): fault-free at most 2.0 deg (a sine with dwell at
-the friction limit: the observer's Vy off there; a straight braking: the gyro's noise in r v),
-and on none of the false-alarm campaign's 288 runs beyond MY_PENDING; a 5 deg mounting yaw
-from 2 s read 3.6-5.4 deg, beyond MY_PENDING on 57 of 60 runs, 36 of them within 1 s (the
-three left: vehicle 3's straight stop and braking with release, too short to fit).
+presets, the fit once it holds MY_EVIDENCE): fault-free at most 2.65 deg (vehicle 3's straight
+stop, its plant's loads non-physical there; 2.5 deg in its sine with dwell at the friction
+limit, the observer's Vy off there; vehicles 1 and 2 at most 2.2), and the false-alarm
+campaign's 288 runs kept the same DEGRADED share; a 5 deg mounting yaw from 2 s read 4.0-6.4
+deg (vehicle 3's straight stop and braking with release 1.8 and 2.3: too short to fit),
+beyond MY_PENDING on 58 of 60 runs, 50 of them within 1 s and 38 within 0.5 s (the calibration
+drive's first turn comes 5.5 s after the onset). MY_TAU was 1 s and MY_EVIDENCE 8: fault-free
+at most 2.0 deg, 36 of the 60 within 1 s; the fit's angle approaches a new one as
+1 - exp(-t / MY_TAU) of qualifying time, so the right samples of a turn before the fault held
+it back (integrity bench, ekf: a 5 deg mounting yaw's MISS cells 13 -> 8, Vx 2 -> 0, T 8 -> 5).
 Not judged while the gyro, ax or ay is out or a step of an input is held (``steps``).
 """
 
@@ -44,9 +49,9 @@ from vecu.ecu.runtime.residual import DT, lowpass
 from vecu.ecu.runtime.slots import C_IMU_YAW_MDEG, C_PENDING
 
 MY_IN_TAU = 0.1  # [s] low-pass of the inputs (crosscheck's DVDT_TAU: the wheels' dv/dt)
-MY_TAU = 1.0  # [s] forgetting of the fit, in qualifying samples
-MY_EVIDENCE = 8.0  # [m^2/s^4 s] the fit's information (mean reg^2 times its samples' time,
-# up to MY_TAU) before it is taken: 0.7 s of a 5 m/s^2 turn, 3 s of a 3 m/s^2 braking; a
+MY_TAU = 0.5  # [s] forgetting of the fit, in qualifying samples (module docstring)
+MY_EVIDENCE = 4.0  # [m^2/s^4 s] the fit's information (mean reg^2 times its samples' time,
+# up to MY_TAU) before it is taken: 0.16 s of a 5 m/s^2 turn, 0.45 s of a 3 m/s^2 braking; a
 # manoeuvre below 2.8 m/s^2 alone never gives it (its mean reg^2 stays under 8)
 MY_V = 3.0  # [m/s] moving
 MY_AY = 2.0  # [m/s^2] |ay| of a turn (B)

@@ -81,13 +81,32 @@ def test_the_sideslip_is_no_mounting_yaw():
 
 
 def test_no_verdict_before_the_evidence_and_none_while_not_judged():
-    # a 2 m/s^2 braking: its information saturates at 4 of the 8 m^2/s^4 s needed
+    # a 2 m/s^2 braking: its information saturates at 2 of the 4 m^2/s^4 s needed
     _, c, pend = _drive(5.0, -2.0, 0.0, 20.0, 100)
     assert c[C_IMU_YAW_MDEG] == 0 and pend == 0, "1 s of a mild braking is not enough"
     _, c, pend = _drive(5.0, 0.0, 5.0, 20.0, 400, judged=False)
     assert c[C_IMU_YAW_MDEG] == 0 and pend == 0, "an input out or held: no fit"
     _, c, pend = _drive(5.0, 0.0, 5.0, 2.0, 400)
     assert c[C_IMU_YAW_MDEG] == 0 and pend == 0, "below MY_V: no fit"
+
+
+def test_an_imu_turned_in_a_long_turn_is_pending_within_its_forgetting():
+    # 2 s of a 5 m/s^2 turn read right fill the fit, then the IMU reads 5 deg turned in the same
+    # turn: the fit forgets the right samples over MY_TAU (0.5 s: 3 deg after 0.5 ln 2.5 =
+    # 0.46 s, the inputs' 0.1 s low-pass on top); with 1 s of forgetting it took 1.0 s
+    u, x, c = new_input(), new_state(), new_counters()
+    s, co = math.sin(math.radians(5.0)), math.cos(math.radians(5.0))
+    first = None
+    for k in range(400):
+        turned = k >= 200
+        c[C_PENDING] = 0
+        u[ob.AX], u[ob.AY] = (s * 5.0, co * 5.0) if turned else (0.0, 5.0)
+        imuyaw.mounting_yaw(u, x, c, G, 20.0, 0.25, 0.0, True)
+        if k < 200:
+            assert c[C_PENDING] == 0, "right: nothing pending"
+        elif first is None and c[C_PENDING] == BOTH:
+            first = k - 200
+    assert first is not None and first * 0.01 < 0.7, f"pending {first} cycles after the turn"
 
 
 def test_the_pending_clears_with_hysteresis_when_the_fit_comes_back():
