@@ -41,6 +41,8 @@ Runs inside the compiled cycle (``ecu.runtime.cycle``), on the held inputs u of 
                  and while a wheel's share of M ax is at its tire's peak (``slips``: beyond
                  USE_MAX, until below PEAK_RELEASE: ABS, a locking wheel); through that hold
                  the residual is followed on, not judged, and pends (``peakhold``).
+    swapped pair both axles' mild residuals of opposite signs: two wheels of one side
+                 swapped, both axles pending (``wheelswap``)
     settling     an input newly taken out (or the steering found wrong) fed the estimates
                  until it was found: G_SETTLE_CYCLES of every estimate DEGRADED, and the ekf
                  mode opens its covariance (``ekf._open_after_take_out``); an input taken
@@ -136,6 +138,7 @@ from vecu.ecu.runtime.slots import (
     G_SETTLE_CYCLES,
 )
 from vecu.ecu.runtime.wheelspike import wheel_spikes
+from vecu.ecu.runtime.wheelswap import swapped_pair
 
 OFS_GYRO, OFS_AY, OFS_AX = 1, 2, 4  # bits of C_OFFSET_FLAGS
 STRAIGHT_DELTA = 0.01  # [rad] road-wheel angle below which the car can be going straight
@@ -300,6 +303,7 @@ def check_wheels(u, x, p, c, cfg) -> None:
         else:
             c[C_INCONSISTENT + kl] = 0
             c[C_INCONSISTENT + kr] = 0
+    swapped_pair(x, c, g)  # two wheels of one side swapped: both axles pending (``wheelswap``)
     close_hold(x, c, cfg, peak)
     flags = (c[C_XFLAGS] & ~XF_AXLES) | xflags
     x[g + I_AX_EXPLAINS] = x[g + I_AX_EXPLAINS] + DT if ax_explains else 0.0

@@ -23,7 +23,8 @@ check, set afresh every cycle:
                  judge the scale again or the wheels step back    FY_*, FX_*, T_* but in
                                                                   the ekf mode)
 and PEND_AX | PEND_AY together while the IMU's mounting yaw, fitted against the kinematics,
-is off (``imuyaw``),
+is off (``imuyaw``), and both PEND_AXLE while the axles' mild residuals say two wheels of one
+side are swapped (``wheelswap``),
 
 all DEGRADED (``quality``): usable, not within the stated accuracy. A pending check is not a
 fault: it sets no SENSOR_FAULT and no ECU_DIAG reason, and the input stays in the filter.
