@@ -35,7 +35,7 @@ start VALID and are lowered by these rules (the worst wins):
                                                      SIDESLIP, FY_*
       ay's                                           VY, SIDESLIP, FY_*, FZ_*     DEGRADED
       ax's                                           VX, FX_*, T_*, FZ_*          DEGRADED
-      an axle's left/right                           VX, the axle's FX, T         DEGRADED
+      an axle's left/right                           VX, every FX_*, T_*          DEGRADED
       the wheels' common scale (a step of it)        VX, VY, SIDESLIP             DEGRADED
                                   (paper, extended)  YAW_RATE, YAW_ANGLE, FY_*,   DEGRADED
                                                      FX_*, T_*
@@ -217,12 +217,13 @@ def _pending(c, q, mode: int) -> None:
             _lower(q, QI_YAW, Q_DEGRADED)
             _lateral_degraded(q, False)
             _fx_and_torques(q, Q_DEGRADED)
-    for axle in range(2):
-        if pend & (PEND_AXLE << axle):
-            _lower(q, QI_VX, Q_DEGRADED)
-            for k in (2 * axle, 2 * axle + 1):
-                _lower(q, QI_FX + k, Q_DEGRADED)
-                _lower(q, QI_T + k, Q_DEGRADED)
+    if pend & (PEND_AXLE | PEND_AXLE << 1):
+        # every wheel's, not the axle's alone: the observer's Vx carries one wheel's error into
+        # every wheel's slip (measured, ekf, RR 1.5 % fast in a hard braking: pending after
+        # 0.2 s, named after 0.73 s, the front torques 76 N m RMS off VALID meanwhile against
+        # 38 before the onset; integrity bench, the wheel faults' MISS cells 14 -> 10)
+        _lower(q, QI_VX, Q_DEGRADED)
+        _fx_and_torques(q, Q_DEGRADED)
 
 
 @kernel

@@ -3,10 +3,13 @@
 The rear right wheel reading 1.5 % fast from 2 s into the hard braking with release (vehicle 2,
 realistic sensors) is named by the rear axle's left/right consistency 0.73 s after the onset;
 its residual passed half of its limit after 0.2 s. Meanwhile the rear axle's check is
-*pending*: the estimates resting on that axle (Vx, its Fx and torques) are sent DEGRADED,
-SENSOR_FAULT stays 0, and in the ekf mode what is still sent VALID of RR's Fx and torque stays
+*pending*: the estimates resting on that axle (Vx, and every wheel's Fx and torque: the
+observer's Vx carries RR's error into every slip) are sent DEGRADED, SENSOR_FAULT stays 0, and
+in the ekf mode what is still sent VALID of RR's Fx and torque and of the front torques stays
 within the issue's 1.5x of the fault-free run. Without the pending stage the ekf sent RR's Fx
-379 N off VALID (fault-free worst 181); the paper mode's figures do not move in this run.
+379 N off VALID (fault-free worst 181); with the rear axle's pending on the rear wheels only,
+the front torques went out VALID 76 N m RMS off until the verdict (38 before the onset); the
+paper mode's figures do not move in this run.
 """
 
 from __future__ import annotations
@@ -62,14 +65,15 @@ def test_the_rear_axle_is_pending_well_before_the_verdict_and_flags_nothing(runs
     rear = before & ((rec.pending & REAR) != 0)
     assert rear.sum() >= 20, "the rear axle's check is pending 0.2 s or more before its verdict"
     assert (rec.fault[rear] == 0).all(), "a pending check is no fault"
-    for qi in (QI_VX, QI_FX + 2, QI_FX + 3, QI_T + 2, QI_T + 3):
+    for qi in (QI_VX, *(QI_FX + k for k in range(4)), *(QI_T + k for k in range(4))):
+        # every wheel's Fx and torque: the observer's Vx carries RR's error into every slip
         assert (rec.q[rear, qi] != Q_VALID).all(), "what rests on a pending axle is not VALID"
 
 
 @pytest.mark.parametrize("runs", ["ekf"], indirect=True)  # (paper: no change, docstring)
 def test_what_the_ekf_still_sends_valid_stays_within_one_and_a_half_fault_free(runs):
     _, clean, rec = runs
-    for key in ("fx_RR", "torque_RR"):
+    for key in ("fx_RR", "torque_RR", "torque_FL", "torque_FR"):
         assert rec.valid_max(key) <= 1.5 * clean.valid_max(key), key
 
 
