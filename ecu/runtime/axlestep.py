@@ -13,7 +13,8 @@ cycles in mild driving, but judges nothing in a hard braking or a manoeuvre (its
 does not hold there), and the ekf took the step into Vx, that axle's Fx and torques at once
 (measured, the rear axle 3 % fast from 2 s, ekf: a sine with dwell, named after 1.16 s; a hard
 braking, 0.77 s; Vx up to 8.5x, the torques 8.3x the fault-free run's, sent VALID). So both
-axles are pending from the step (``pending``: PEND_AXLE for each; Vx, every Fx and torque
+axles are pending from the step (``pending``: PEND_AXLE for each; Vx, Vy, the sideslip,
+every Fx and torque
 DEGRADED, no flag: the filter shares the step between the axles; measured, the rear axle's 3 %
 step in a hard braking moved the front Fx 950 N and its torques 330 N m while only the rear was
 pending) until it is named (an axle flag, XF_AXLES or a wheel of it INCONSISTENT: their

@@ -16,7 +16,8 @@ check, set afresh every cycle:
     PEND_AXLE    bit 3 + axle: that axle's left/right residual      VX, every FX_*, T_* (the
                  (or a step of the axle, ``axlestep``; a swap,    observer's Vx carries a
                  ``wheelswap``)                                   wheel's error into every
-                                                                  wheel's slip)
+                                                                  wheel's slip; both
+                                                                  axles: VY, SIDESLIP too)
     PEND_STEER   d - L r / v (``steering``; beyond 0.75 of its      VY, SIDESLIP, FY_*, FX_*,
                  limit), or from a step of the steering             T_* (and YAW_RATE,
                  (``steps``) until its residual is back within      YAW_ANGLE but in the ekf

@@ -36,6 +36,7 @@ start VALID and are lowered by these rules (the worst wins):
       ay's                                           VY, SIDESLIP, FY_*, FZ_*     DEGRADED
       ax's                                           VX, FX_*, T_*, FZ_*          DEGRADED
       an axle's left/right                           VX, every FX_*, T_*          DEGRADED
+      both axles (a step of one, a swap)             and VY, SIDESLIP             DEGRADED
       the wheels' common scale (a step of it)        VX, VY, SIDESLIP             DEGRADED
                                   (paper, extended)  YAW_RATE, YAW_ANGLE, FY_*,   DEGRADED
                                                      FX_*, T_*
@@ -224,6 +225,13 @@ def _pending(c, q, mode: int) -> None:
         # 38 before the onset; integrity bench, the wheel faults' MISS cells 14 -> 10)
         _lower(q, QI_VX, Q_DEGRADED)
         _fx_and_torques(q, Q_DEGRADED)
+    if (pend & (PEND_AXLE | PEND_AXLE << 1)) == PEND_AXLE | PEND_AXLE << 1:
+        # both axles (a step of one, ``axlestep``; a swap, ``wheelswap``): the wheels' yaw
+        # rates and slips disagree with the kinematics, and the ekf takes it into Vy (measured,
+        # the rear axle 3 % fast from 2 s in a sine with dwell, vehicle 1: Vy 1.02 m/s off
+        # VALID in the 1.16 s before the verdict, fault-free 0.057)
+        _lower(q, QI_VY, Q_DEGRADED)
+        _lower(q, QI_BETA, Q_DEGRADED)
 
 
 @kernel

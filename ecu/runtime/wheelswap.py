@@ -9,7 +9,8 @@ No single wheel's fault does that (it moves one axle), nor a common or an axle's
 axle, or neither), nor the gyro (both axles the same way, ``integrity``'s vote). So while both
 axles' mild-driving residuals (G_CONS_MILD_TAU, ``I_CONS_M``) have opposite signs and the
 smaller of them is beyond SWAP_PENDING, both axles are pending (``pending``: PEND_AXLE of each:
-Vx, every Fx and torque DEGRADED), no wheel being flagged and no axle out. A pending, not a
+Vx, Vy, the sideslip, every Fx and torque DEGRADED), no wheel being flagged and no axle
+out. A pending, not a
 verdict: the swap cannot be told from two wheels off by opposite scales, and the side is
 not known (FR and RR swapped read the same with the signs turned).
 The swap matters where the front/rear difference it carries is large, in a braking or an

@@ -7,7 +7,8 @@ wheels step back, when the axle is named, or when the front/rear check's mild dr
 the axles agree. On the multi-body plant (hard braking with release, vehicle 2, realistic
 sensors, seed 1: the limit was measured on seed 0), in the ekf mode (the default) and the
 paper mode: the rear axle 3 % fast from 2 s, in the braking, is pending from its cycle until
-the front/rear check names it after the release, and Vx, every Fx and torque are not sent
+the front/rear check names it after the release, and Vx, Vy, the sideslip, every Fx and
+torque are not sent
 VALID meanwhile; fault-free, no axle step. (Before this, the ekf sent Vx 0.2 m/s, the front
 Fx 900-1050 N and its torques 300-340 N m off VALID in those 0.8 s, seed 0.)
 """
@@ -23,7 +24,7 @@ from vecu.ecu.observer import slots as ob
 from vecu.ecu.observer.params import P_RR, load_params
 from vecu.ecu.runtime import axlestep
 from vecu.ecu.runtime.integrity_slots import I_AS_STEP, I_FR, I_MILD_T
-from vecu.ecu.runtime.iomap import QI_FX, QI_T, QI_VX
+from vecu.ecu.runtime.iomap import QI_BETA, QI_FX, QI_T, QI_VX, QI_VY
 from vecu.ecu.runtime.pending import PEND_AXLE
 from vecu.ecu.runtime.quality import Q_VALID
 from vecu.ecu.runtime.slots import (
@@ -160,8 +161,8 @@ def test_the_rear_axle_3_percent_off_pends_until_it_is_named(runs):
     between = (rec.t >= rec.t[first[0]]) & (rec.t < rec.t[named[0]])
     assert rec.step[between].all(), "pending until it is named"
     assert not rec.fault[between].any(), "pending is no fault"
-    for qi in (QI_VX, *range(QI_FX, QI_FX + 4), *range(QI_T, QI_T + 4)):
-        assert (rec.q[between, qi] != Q_VALID).all(), "Vx, every Fx and torque not VALID"
+    for qi in (QI_VX, QI_VY, QI_BETA, *range(QI_FX, QI_FX + 4), *range(QI_T, QI_T + 4)):
+        assert (rec.q[between, qi] != Q_VALID).all(), "Vx, Vy, every Fx and torque not VALID"
 
 
 def test_fault_free_no_axle_steps(runs):

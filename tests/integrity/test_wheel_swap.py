@@ -21,7 +21,7 @@ from vecu.ecu.observer import MODE_EKF, MODE_PAPER, new_state
 from vecu.ecu.observer import slots as ob
 from vecu.ecu.runtime import wheelswap
 from vecu.ecu.runtime.integrity_slots import I_CONS_M
-from vecu.ecu.runtime.iomap import QI_FX, QI_T
+from vecu.ecu.runtime.iomap import QI_BETA, QI_FX, QI_T, QI_VX, QI_VY
 from vecu.ecu.runtime.pending import PEND_AXLE
 from vecu.ecu.runtime.quality import Q_VALID
 from vecu.ecu.runtime.slots import C_AXLE_FLAG, C_INCONSISTENT, C_PENDING, new_counters
@@ -101,6 +101,8 @@ def runs(request) -> dict[str, Run]:
 
 
 def _fx_and_torques_not_valid(run: Run) -> None:
+    for qi in (QI_VX, QI_VY, QI_BETA):
+        assert (run.q[run.both, qi] != Q_VALID).all(), "Vx, Vy or the sideslip sent VALID"
     for w in range(4):
         for qi in (QI_FX + w, QI_T + w):
             assert (run.q[run.both, qi] != Q_VALID).all(), "an Fx or torque sent VALID"
