@@ -10,7 +10,7 @@ over FAST_FACTOR times it), and not yet judged beyond, is *pending*, one bit of 
 check, set afresh every cycle:
 
     PEND_GYRO    both axles' yaw rates off the gyro the same way   YAW_RATE, YAW_ANGLE, VY,
-                                                                     SIDESLIP, FY_*
+                                                                     SIDESLIP, FY_* (ekf: VX)
     PEND_AY      ay - r v                                           VY, SIDESLIP, FY_*, FZ_*
     PEND_AX      ax - dv/dt                                         VX, FX_*, T_*, FZ_*
     PEND_AXLE    bit 3 + axle: that axle's left/right residual      VX, every FX_*, T_* (the

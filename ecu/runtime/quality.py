@@ -32,7 +32,7 @@ start VALID and are lowered by these rules (the worst wins):
     a step of the steering held                      VY, SIDESLIP, FY_*           DEGRADED
     a check on its way to a verdict (``pending``):
       the gyro's                                     YAW_RATE, YAW_ANGLE, VY,     DEGRADED
-                                                     SIDESLIP, FY_*
+                                                     SIDESLIP, FY_* (ekf: VX too)
       ay's                                           VY, SIDESLIP, FY_*, FZ_*     DEGRADED
       ax's                                           VX, FX_*, T_*, FZ_*          DEGRADED
       an axle's left/right                           VX, every FX_*, T_*          DEGRADED
@@ -199,6 +199,10 @@ def _pending(c, q, mode: int) -> None:
         _lower(q, QI_R, Q_DEGRADED)
         _lower(q, QI_YAW, Q_DEGRADED)
         _lateral_degraded(q, False)
+        if mode == ob.MODE_EKF:  # its Vx takes the gyro in (r Vy in dVx/dt, the wheels' r E):
+            # measured, a 5 deg/s gyro offset from 2 s in a sine with dwell, vehicle 2: Vx 0.10
+            # m/s off VALID while the gyro was pending, fault-free 0.040
+            _lower(q, QI_VX, Q_DEGRADED)
     if pend & PEND_AY:
         _lateral_degraded(q, True)
     if pend & PEND_AX:
