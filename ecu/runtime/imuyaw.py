@@ -26,7 +26,9 @@ integrity bench's MISS cells (ekf) went 18 -> 11 for a 5 deg mounting yaw and 0 
 Measured (multi-body plant, vehicles 1-3, the ten shipped scenarios, realistic and offsets
 presets, the fit once it holds MY_EVIDENCE): fault-free at most 2.65 deg (vehicle 3's straight
 stop, its plant's loads non-physical there; 2.5 deg in its sine with dwell at the friction
-limit, the observer's Vy off there; vehicles 1 and 2 at most 2.2), and the false-alarm
+limit, the observer's Vy off there; vehicles 1 and 2 at most 2.2; the ideal preset's IMU in
+the extended mode, whose Vy is off on vehicle 3, read 3.24 deg in its ramp steer and pends
+there: 46 of its 1201 cycles more DEGRADED, accuracy bench), and the false-alarm
 campaign's 288 runs kept the same DEGRADED share; a 5 deg mounting yaw from 2 s read 4.0-6.4
 deg (vehicle 3's straight stop and braking with release 1.8 and 2.3: too short to fit),
 beyond MY_PENDING on 58 of 60 runs, 50 of them within 1 s and 38 within 0.5 s (the calibration
