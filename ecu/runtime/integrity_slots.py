@@ -127,6 +127,8 @@ I_AS_PREV = _i.add("I_AS_PREV", 4, "m/s", "each wheel's speed w R at its axle's 
 I_AS_AGE = _i.add("I_AS_AGE", 2, "cycles", "since each axle's I_AS_PREV (0: not moving, none)")
 I_AS_STEP = _i.add("I_AS_STEP", 2, "-", "each axle's step not yet explained, of v")
 I_AS_LAST = _i.add("I_AS_LAST", 2, "m/s", "each axle's largest change between its last frames")
+_i.section("vecu.ecu.runtime.steps: ax's step between quiet cycles")
+I_AX_DZ = _i.add("I_AX_DZ", 2, "m/s^2", "ax's change taken the previous cycle, the one before")
 N_INTEG_USED = _i.close(globals())
 
 I_GYRO_OFS = I_OFS  # speedscale's and crosscheck's name: the monitor's gyro and ay offsets

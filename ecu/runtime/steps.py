@@ -31,7 +31,7 @@ limit, 0.4 v |dr/dt|, was 1.2 m/s^2 there). So a step in a cycle
     of ay - r v beyond STEP_AY_RES      (ay moves with r v in a manoeuvre: its residual
                                         changes less than ay itself, and a step of ay on the
                                         slope of a sine with dwell is seen whole)
-    of ax beyond STEP_AX
+    of ax beyond STEP_AX, or beyond STEP_AX_QUIET between two quiet cycles
 is remembered with its check's residual before it (``step_seen``) and keeps that check
 pending (``pending``: the estimates resting on the sensor DEGRADED, no flag) until the check
 names the sensor, or the step went back (the signal stepped back by most of it in a cycle: a
@@ -51,6 +51,7 @@ from vecu.common.jit import kernel
 from vecu.ecu.observer import slots as ob
 from vecu.ecu.observer.params import P_STEER_RATIO
 from vecu.ecu.runtime.integrity_slots import (
+    I_AX_DZ,
     I_AX_OPPOSITE,
     I_FROZEN_RUN,
     I_LAST,
@@ -77,6 +78,16 @@ HOLD_CYCLES = 3  # [cycles] a step held at most this long before it is judged
 # vehicle 1; 0.78 at a brake onset); vehicle 3's 1.5-2.2 at a hard stop come from its
 # plant's non-physical (negative) loads there
 STEP_AX = 0.9  # [m/s^2] per cycle
+# a smaller change of ax in a cycle between two quiet ones (each below AX_QUIET) is a step of
+# the sensor too: a brake or throttle ramps over cycles (measured fault-free, every shipped
+# scenario, vehicles 1 and 2, realistic sensors: at most 0.20 m/s^2 between quiet cycles,
+# while a brake onset changes ax by up to 0.59 in the cycle after a quiet one; vehicle 3's 0.97
+# and 4.2 where its plant unloads a wheel). An IMU turned by 5 deg in a turn at 2 s stepped ax
+# by 0.37-0.54 m/s^2 so (a sine with dwell, an accelerating turn), and 40-100 N m of torque
+# error went out VALID until the mounting-yaw fit held (``imuyaw``). Judged a cycle late (the
+# cycle after must be quiet too), then pending as a step of STEP_AX is.
+STEP_AX_QUIET = 0.3  # [m/s^2]
+AX_QUIET = 0.1  # [m/s^2]
 # ay - r v (the gyro's r, the wheels' mean v) changed at most 0.37 m/s^2 in a cycle, fault-free
 # (the same runs, vehicles 1 and 2; vehicle 3's 0.7-2.7 where its plant spins or unloads a wheel)
 STEP_AY_RES = 0.6  # [m/s^2] per cycle
@@ -114,6 +125,8 @@ def prime_steps(u, x) -> None:
     for k in range(3):
         x[g + I_RUN + k] = 0.0
     x[g + I_AX_OPPOSITE] = 0.0
+    x[g + I_AX_DZ] = AX_JUMP  # (no quiet cycle before the first)
+    x[g + I_AX_DZ + 1] = AX_JUMP
     for k in range(3):
         x[g + I_STEP_DZ + k] = 0.0
         x[g + I_STEP_AGE + k] = 0.0
@@ -176,6 +189,8 @@ def hold_steps(u, x, p, c) -> int:
                 seed |= 1 << k
             if k == 1 and (verdict == 2 or abs(dz) > STEP_AX):  # (module docstring)
                 _new_step(x, c, 1, dz)
+            if k == 1:
+                _quiet_step(x, c, dz if verdict == 0 else AX_JUMP)
     # the front road-wheel angles (one steering wheel: judged on the left one)
     verdict = _one(x, 2, abs(u[ob.DELTA + 0] - x[g + I_LAST + 2]) > swa_jump)
     if verdict == 1:
@@ -191,6 +206,20 @@ def hold_steps(u, x, p, c) -> int:
         c[C_INPUT_STEPS] += 1
     c[C_HELD] = held
     return seed
+
+
+@kernel
+def _quiet_step(x, c, dz: float) -> None:
+    """ax's change of the previous cycle beyond STEP_AX_QUIET (and within STEP_AX, which is
+    judged in its own cycle), with the changes before and after it quiet: a step not yet
+    explained (``dz`` [m/s^2] this cycle's change; a held or seeded cycle is never quiet)."""
+    g = ob.X_INTEG
+    d1 = x[g + I_AX_DZ]
+    d2 = x[g + I_AX_DZ + 1]
+    x[g + I_AX_DZ + 1] = d1
+    x[g + I_AX_DZ] = dz
+    if STEP_AX_QUIET < abs(d1) <= STEP_AX and abs(d2) < AX_QUIET and abs(dz) < AX_QUIET:
+        _new_step(x, c, 1, d1)
 
 
 @kernel
