@@ -31,7 +31,6 @@ from __future__ import annotations
 
 from vecu.common.jit import kernel
 from vecu.ecu.observer import slots as ob
-from vecu.ecu.observer.params import P_RR
 from vecu.ecu.runtime.crosscheck import XF_AXLES
 from vecu.ecu.runtime.integrity_slots import (
     I_AS_AGE,
@@ -55,7 +54,13 @@ from vecu.ecu.runtime.slots import (
     G_FR_TAU,
     IN_WSF,
 )
-from vecu.ecu.runtime.speedscale import COMMON_STEP, QUIET, STEP_BACK, STEP_SPAN
+from vecu.ecu.runtime.speedscale import (
+    COMMON_STEP,
+    QUIET,
+    STEP_BACK,
+    STEP_SPAN,
+    frame_change,
+)
 
 AXLE_STEP = COMMON_STEP  # [-] of v: both wheels of an axle beyond it (fault-free at most 0.71)
 EXPLAIN_MILD = 2.0  # [G_FR_TAU] mild driving the front/rear check's slow residual has had
@@ -72,18 +77,12 @@ def _axle(u, x, p, c, cfg, axle: int, moving: bool, v: float) -> tuple[float, bo
         if age > 0.0:
             x[g + I_AS_AGE + axle] = age + 1.0
         return 0.0, False
-    lo, hi = 1e30, -1e30
-    for k in (2 * axle, 2 * axle + 1):
-        vk = u[ob.OMEGA + k] * p[P_RR + k]
-        d = vk - x[g + I_AS_PREV + k] - u[ob.AX] * DT * age
-        lo, hi = min(lo, d), max(hi, d)
-        x[g + I_AS_PREV + k] = vk
+    both, largest = frame_change(u, x, p, 2 * axle, 2, g + I_AS_PREV, age)  # (the same way)
     x[g + I_AS_AGE + axle] = 1.0 if moving else 0.0
     before = x[g + I_AS_LAST + axle]
-    x[g + I_AS_LAST + axle] = max(abs(lo), abs(hi))
+    x[g + I_AS_LAST + axle] = largest
     if not (0.0 < age <= STEP_SPAN and moving and v > cfg[G_CONS_VMIN]):
         return 0.0, False
-    both = lo if lo > 0.0 else (hi if hi < 0.0 else 0.0)  # both wheels the same way
     limit = AXLE_STEP * v + abs(u[ob.AX]) * DT
     return both / v, abs(both) > limit and before < QUIET * limit  # (a lock ramps: not quiet)
 

@@ -222,14 +222,15 @@ def _pending(c, q, mode: int) -> None:
             _lower(q, QI_YAW, Q_DEGRADED)
             _lateral_degraded(q, False)
             _fx_and_torques(q, Q_DEGRADED)
-    if pend & (PEND_AXLE | PEND_AXLE << 1):
+    axles = pend & (PEND_AXLE | PEND_AXLE << 1)
+    if axles:
         # every wheel's, not the axle's alone: the observer's Vx carries one wheel's error into
         # every wheel's slip (measured, ekf, RR 1.5 % fast in a hard braking: pending after
         # 0.2 s, named after 0.73 s, the front torques 76 N m RMS off VALID meanwhile against
         # 38 before the onset; integrity bench, the wheel faults' MISS cells 14 -> 10)
         _lower(q, QI_VX, Q_DEGRADED)
         _fx_and_torques(q, Q_DEGRADED)
-    if (pend & (PEND_AXLE | PEND_AXLE << 1)) == PEND_AXLE | PEND_AXLE << 1:
+    if axles == PEND_AXLE | PEND_AXLE << 1:
         # both axles (a step of one, ``axlestep``; a swap, ``wheelswap``): the wheels' yaw
         # rates and slips disagree with the kinematics, and the ekf takes it into Vy (measured,
         # the rear axle 3 % fast from 2 s in a sine with dwell, vehicle 1: Vy 1.02 m/s off

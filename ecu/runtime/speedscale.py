@@ -183,6 +183,23 @@ def speed_scale(u, x, p, c, cfg, rg, r_f, r_r, v, drdt, held, imu_out, moving) -
 
 
 @kernel
+def frame_change(u, x, p, first: int, n: int, i_prev: int, age: float) -> tuple[float, float]:
+    """Wheels ``first`` .. ``first + n - 1``: the part of their change since their speeds at
+    x[i_prev + k] (taken ``age`` cycles ago, the car's own acceleration u's ax taken off) that
+    they all share, one way or the other [m/s] (0 if they moved apart), and the largest change
+    of one [m/s]; their speeds w R are stored there for the next frame. Of ``scale_step`` and
+    ``axlestep``."""
+    lo, hi = 1e30, -1e30
+    for k in range(first, first + n):
+        vk = u[ob.OMEGA + k] * p[P_RR + k]
+        d = vk - x[i_prev + k] - u[ob.AX] * DT * age
+        lo, hi = min(lo, d), max(hi, d)
+        x[i_prev + k] = vk
+    common = lo if lo > 0.0 else (hi if hi < 0.0 else 0.0)
+    return common, max(abs(lo), abs(hi))
+
+
+@kernel
 def scale_step(u, x, p, c, cfg, moving: bool) -> None:
     """Every wheel stepped the same way since its last new frames (at most STEP_SPAN cycles
     ago) beyond COMMON_STEP of v, the car's own acceleration taken off: the scale pending
@@ -194,21 +211,17 @@ def scale_step(u, x, p, c, cfg, moving: bool) -> None:
         if age > 0.0:
             x[g + I_SS_AGE] = age + 1.0
         return
-    lo, hi, vsum = 1e30, -1e30, 0.0
-    for k in range(4):
-        vk = u[ob.OMEGA + k] * p[P_RR + k]
-        d = vk - x[g + I_SS_PREV + k] - u[ob.AX] * DT * age
-        lo, hi, vsum = min(lo, d), max(hi, d), vsum + vk
-        x[g + I_SS_PREV + k] = vk
-    v = 0.25 * vsum
+    common, largest = frame_change(u, x, p, 0, 4, g + I_SS_PREV, age)
+    v = 0.25 * (
+        x[g + I_SS_PREV] + x[g + I_SS_PREV + 1] + x[g + I_SS_PREV + 2] + x[g + I_SS_PREV + 3]
+    )
     before = x[g + I_SS_LAST]
-    x[g + I_SS_LAST] = max(abs(lo), abs(hi))
+    x[g + I_SS_LAST] = largest
     seen = 0.0 < age <= STEP_SPAN and moving and v > cfg[G_CONS_VMIN]
     x[g + I_SS_AGE] = 1.0 if moving else 0.0
     step = x[g + I_SS_STEP]
     if seen:
-        common = lo if lo > 0.0 else (hi if hi < 0.0 else 0.0)  # every wheel the same way
-        rel = common / v
+        rel = common / v  # (every wheel the same way)
         limit = COMMON_STEP * v + abs(u[ob.AX]) * DT
         if step != 0.0 and rel * step < 0.0 and abs(rel) > STEP_BACK * abs(step):
             step = 0.0  # stepped back: it went
