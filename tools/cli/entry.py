@@ -32,7 +32,7 @@ from typing import NoReturn
 from vecu.common.errors import ConfigError, excerpt, printable
 from vecu.tools.cli.commands import COMMANDS
 from vecu.tools.cli.errors import UserError
-from vecu.tools.cli.shutdown import EXIT_SIGINT, EXIT_SIGTERM, Terminated, raise_on_sigterm
+from vecu.tools.cli.shutdown import EXIT_SIGINT, EXIT_SIGTERM, SignalGuard, Terminated
 from vecu.tools.inspect.mf4gate import defer_asammdf
 
 DESCRIPTION = """\
@@ -138,11 +138,43 @@ def _error(message: str) -> int:
     return 2
 
 
+def _user_error(prefix: str, exc: Exception) -> str | None:
+    """The sentence for ``exc`` if it is a user's mistake (module docstring), else None."""
+    if isinstance(exc, (UserError, ConfigError)):
+        return f"{prefix}: error: {exc}"
+    if isinstance(exc, FileNotFoundError):
+        return f"{prefix}: error: file not found: {exc.filename or exc}"
+    if isinstance(exc, (IsADirectoryError, NotADirectoryError, PermissionError)):
+        # a last net: the commands check their paths first and name the option
+        return f"{prefix}: error: cannot use {exc.filename!r} ({exc.strerror})"
+    if _model_range_error(exc):  # a scenario that drives the model out of its range
+        return (f"{prefix}: error: {exc}; make the scenario milder (it must end above ~3 m/s "
+                "without a spin)")  # fmt: skip
+    return None
+
+
+def _interrupted(prefix: str, signal_name: str | None) -> int:
+    """Say "interrupted" on stderr; 130 after SIGINT, 143 after SIGTERM."""
+    term = signal_name == "SIGTERM"
+    print(f"{prefix}: interrupted{' by SIGTERM' if term else ''}", file=sys.stderr)
+    # CPython's ``python -m`` ends the process by SIGINT (exit -2, whatever main returns)
+    # when a KeyboardInterrupt has once left code run from a string, even one caught later
+    # (Py_RunMain's unhandled-interrupt flag; scipy's array_api_compat runs
+    # ``exec("from numpy import *")`` while it is imported): seen in 9 of 30 Ctrl-C within
+    # the first second of ``vecu identify``. Running code from a string clears the flag.
+    exec("None")
+    return EXIT_SIGTERM if term else EXIT_SIGINT
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     name = command_in(argv)
     prefix = f"vecu {name}" if name in COMMANDS else "vecu"
-    restore = raise_on_sigterm()
+    with SignalGuard() as guard:
+        return _main(argv, prefix, name, guard)
+
+
+def _main(argv: list[str], prefix: str, name: str | None, guard: SignalGuard) -> int:
     # python-can without asammdf (1 s of imports) unless an MF4 file needs it (mf4gate)
     lift = defer_asammdf()
     try:
@@ -164,22 +196,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 0
         return int(args._run(args) or 0)
     except KeyboardInterrupt as exc:
-        term = isinstance(exc, Terminated)
-        print(f"{prefix}: interrupted{' by SIGTERM' if term else ''}", file=sys.stderr)
-        return EXIT_SIGTERM if term else EXIT_SIGINT
-    except (UserError, ConfigError) as exc:
-        return _error(f"{prefix}: error: {exc}")
-    except FileNotFoundError as exc:
-        return _error(f"{prefix}: error: file not found: {exc.filename or exc}")
-    except (IsADirectoryError, NotADirectoryError, PermissionError) as exc:
-        # a last net: the commands check their paths first and name the option
-        return _error(f"{prefix}: error: cannot use {exc.filename!r} ({exc.strerror})")
+        return _interrupted(prefix, "SIGTERM" if isinstance(exc, Terminated) else "SIGINT")
     except Exception as exc:
-        if not _model_range_error(exc):
+        if guard.signal_name is not None:
+            # the signal came out as another error (an extension module's ImportError):
+            # it is the interruption that is reported (tools.cli.shutdown)
+            return _interrupted(prefix, guard.signal_name)
+        message = _user_error(prefix, exc)
+        if message is None:
             raise
-        # a scenario that drives the model out of its range
-        return _error(f"{prefix}: error: {exc}; make the scenario milder (it must end "
-                      "above ~3 m/s without a spin)")  # fmt: skip
+        return _error(message)
     finally:
         lift()
-        restore()
