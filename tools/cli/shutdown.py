@@ -15,8 +15,8 @@ the bus shut down) runs for both, and the command line exits 130 or 143. The gua
 the signal, so that a signal is never lost or mistaken for another error, wherever it lands:
 - raised inside a ctypes callback (llvmlite's object-cache notice while numba compiles), the
   exception is printed as "ignored" and dropped: the guard raises it again in the main
-  thread RAISE_AGAIN_S later (``sys.unraisablehook``; seen: Ctrl-C within 1 s of ``vecu identify``, 3 of
-  60 tries, which then ran on to its end);
+  thread RAISE_AGAIN_S later (``sys.unraisablehook``; seen: Ctrl-C within 1 s of ``vecu
+  identify``, 3 of 60 tries, which then ran on to its end);
 - raised while a C extension initialises (numba, scipy), it comes out as an ImportError
   ("numba._devicearray failed to import", "scipy is not installed"): the command line reports
   the interruption, not the error (``SignalGuard.signal_name``).
