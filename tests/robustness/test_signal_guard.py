@@ -23,12 +23,19 @@ from pathlib import Path
 
 import pytest
 
-from tests.runtime.procgroup import end, start
+from tests.runtime.procgroup import end, sigint_default, start
 from vecu.tools.cli import commands, entry
 from vecu.tools.cli.errors import UserError
 from vecu.tools.cli.shutdown import SignalGuard, Terminated
 
 ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(autouse=True)
+def _sigint_handled():
+    """Ctrl-C as a terminal gives it, even in a test run started with SIGINT ignored."""
+    with sigint_default():
+        yield
 
 
 def _wait_for_interrupt(seconds: float) -> None:

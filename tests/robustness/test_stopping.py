@@ -26,7 +26,7 @@ import pytest
 sys.path.insert(0, os.path.dirname(__file__))
 from badlogs import LINE, ROOT, frames_in
 
-from tests.runtime.procgroup import end
+from tests.runtime.procgroup import end, start
 
 STOP_S = 20.0  # [s] from the signal to the exit, at most (it takes about 0.1 .. 2 s)
 START_S = 240.0  # [s] for a command to begin its work (a cold numba cache compiles)
@@ -39,9 +39,9 @@ class Command:
     """``vecu ARGS`` in a session of its own; stdout and stderr collected by threads."""
 
     def __init__(self, args: list, cwd: Path) -> None:
-        self.p = subprocess.Popen(
+        self.p = start(
             [sys.executable, "-m", "vecu.tools.cli", *map(str, args)], cwd=cwd, env=ENV,
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         )  # fmt: skip
         self.out: list[str] = []
         self.err: list[str] = []

@@ -11,6 +11,11 @@ a worker pool) leaves nothing behind. SIGTERM first, so a command that cleans up
 (vecu: temporary files, locks, the bus) gets the chance; SIGKILL after the grace period, so
 a child that ignores signals (a test run started with ``trap '' INT`` passes SIG_IGN on to
 every child) never keeps a test waiting or outlives it.
+
+``sigint_default()``: SIGINT handled in this process while the block runs, so that the
+children it starts get SIGINT's default (a terminal's Ctrl-C) even when the test run itself
+was started with SIGINT ignored (SIG_IGN is inherited through exec, a handler is not): the
+tests that interrupt a command with SIGINT mean a user's Ctrl-C. ``start`` uses it.
 """
 
 from __future__ import annotations
@@ -26,9 +31,26 @@ from collections.abc import Callable
 GRACE_S = 10.0  # [s] from SIGTERM to SIGKILL of the group
 
 
+@contextlib.contextmanager
+def sigint_default():
+    """Python's SIGINT handler in place of an inherited SIG_IGN while the block runs (main
+    thread; module docstring); elsewhere nothing changes."""
+    ignored = signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    if not ignored or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def start(cmd: list[str], **popen) -> subprocess.Popen:
-    """``subprocess.Popen(cmd, **popen)`` in a new session (its own process group)."""
-    return subprocess.Popen(cmd, start_new_session=True, **popen)
+    """``subprocess.Popen(cmd, **popen)`` in a new session (its own process group), with
+    SIGINT's default disposition (``sigint_default``)."""
+    with sigint_default():
+        return subprocess.Popen(cmd, start_new_session=True, **popen)
 
 
 def _signal_group(pgid: int, sig: int) -> None:
