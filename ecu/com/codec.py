@@ -20,6 +20,7 @@ from pathlib import Path
 import cantools
 import numpy as np
 
+from vecu.common import dbcnames
 from vecu.common.dbcfiles import load_dbc
 from vecu.common.errors import ConfigError
 from vecu.ecu.com import e2e, kernels
@@ -74,22 +75,11 @@ class Codec:
 
     # --- names -> indices (start-up only) -------------------------------------------
     def message_index(self, name: str) -> int:
-        try:
-            return self._index[name]
-        except KeyError:
-            raise ConfigError(
-                f"message {name!r} is not in the DBC; it has: {', '.join(self.message_names)}"
-            ) from None
+        return dbcnames.message_index(self._index, self.message_names, name)
 
     def signal_slot(self, message: str, signal: str) -> int:
         self.message_index(message)
-        try:
-            return self._slots[(message, signal)]
-        except KeyError:
-            have = ", ".join(s for m, s in self.layout.signal_names if m == message)
-            raise ConfigError(
-                f"signal {signal!r} is not in message {message}; it has: {have}"
-            ) from None
+        return dbcnames.signal_slot(self._slots, self.layout.signal_names, message, signal)
 
     def message_slots(self, mi: int) -> range:
         first = int(self.layout.msg_i[mi, 2])

@@ -40,6 +40,7 @@ from typing import NamedTuple
 import cantools
 import numpy as np
 
+from vecu.common import dbcnames
 from vecu.common.errors import ConfigError
 from vecu.common.jit import kernel
 from vecu.plant.contract import e2e
@@ -301,22 +302,12 @@ class Encoder:
 
     # --- names -> indices (start-up only) -------------------------------------------
     def message_index(self, name: str) -> int:
-        try:
-            return self._index[name]
-        except KeyError:
-            raise ConfigError(
-                f"message {name!r} is not in the DBC; it has: {', '.join(self.message_names)}"
-            ) from None
+        return dbcnames.message_index(self._index, self.message_names, name)
 
     def signal_slot(self, message: str, signal: str) -> int:
         self.message_index(message)
-        try:
-            return self._slots[(message, signal)]
-        except KeyError:
-            have = ", ".join(s for m, s in self.signal_names if m == message)
-            raise ConfigError(
-                f"signal {signal!r} is not a data signal of message {message}; it has: {have}"
-            ) from None
+        where = "a data signal of message"
+        return dbcnames.signal_slot(self._slots, self.signal_names, message, signal, where)
 
     def message_slots(self, mi: int) -> range:
         """The value slots of message ``mi``'s data signals."""

@@ -25,10 +25,12 @@ import numpy as np
 import pytest
 
 from vecu import dbc
+from vecu.common.errors import ConfigError
 from vecu.ecu.com import e2e as ecu_e2e
 from vecu.ecu.com.codec import Codec
 from vecu.plant import truth as T
 from vecu.plant.broadcaster import INPUT_SIGNALS, TRUTH_SIGNALS, TRUTH_YAW, Broadcaster, wrap_yaw
+from vecu.plant.contract.encoder import Encoder
 from vecu.plant.sensors import SensorSuite
 from vecu.plant.sensors import slots as S
 from vecu.tools.cli.plantopts import load_scenario, make_simulation, sensor_config
@@ -219,3 +221,19 @@ def _raw_limits(sig) -> tuple[int, int]:
     """[lo, hi + 1) of the raws inside the signal's DBC range."""
     a, b = sorted(((sig.minimum - sig.offset) / sig.scale, (sig.maximum - sig.offset) / sig.scale))
     return math.ceil(a - 1e-9), math.floor(b + 1e-9) + 1
+
+
+def test_the_encoders_unknown_names_are_one_sentence_naming_what_there_is():
+    enc = Encoder.from_dbc(dbc.path(dbc.INPUTS))
+    with pytest.raises(ConfigError, match="'NOPE' is not in the DBC; it has: WHEEL_SPEED_FRONT, "):
+        enc.message_index("NOPE")
+    with pytest.raises(ConfigError, match="'NOPE' is not in the DBC"):
+        enc.signal_slot("NOPE", "WS_FL")
+    with pytest.raises(
+        ConfigError,
+        match=r"'WS_RR' is not a data signal of message WHEEL_SPEED_FRONT; it has: .*WS_FL",
+    ):
+        enc.signal_slot("WHEEL_SPEED_FRONT", "WS_RR")
+    assert enc.signal_slot("WHEEL_SPEED_FRONT", "WS_FR") == enc.signal_names.index(
+        ("WHEEL_SPEED_FRONT", "WS_FR")
+    )
