@@ -134,8 +134,12 @@ def _loading(pid: int, library: str) -> bool:
 def test_identify_interrupted_while_it_imports_exits_130(tmp_path):
     """Ctrl-C 0.1-0.8 s after numpy's library is mapped (numba, scipy and the DBC codecs still
     to import), ten times: exit 130 and the one line "interrupted" every time."""
-    log = tmp_path / "empty.log"
-    log.write_text("")
+    # a log that takes seconds to read (then refused: not our bus), so that the command is
+    # still running when the signal comes, whatever the box's speed
+    log = tmp_path / "long.log"
+    with log.open("w") as f:
+        for i in range(300_000):
+            f.write(f"({i * 1e-3:.6f}) vcan0 100#0000000000000000\n")
     env = {**os.environ, "PYTHONUNBUFFERED": "1", "PYTHONPATH": str(ROOT)}
     rng = random.Random(0)
     seen = []
