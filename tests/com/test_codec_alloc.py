@@ -8,15 +8,13 @@ whatever the work:
     ``Codec.encode``         NRT_ENCODE (its 8 arrays) for every message, and one compiled
                              call that encodes every message 1 or 100 times the same
     ``Codec.decode``         NRT_DECODE (its 7 arrays, the frame's buffer included)
-and the Python heap stays flat (tracemalloc, ``sys.getallocatedblocks``) over N_NET calls.
+and the Python heap stays flat over N_NET calls (tracemalloc, what the calls allocated:
+``tools.bench.allocs.net_growth``).
 (The codec keeps its arrays as separate arguments: a bundle, as the ECU cycle uses, makes
 numba's typing of the call ~0.4 us slower, more than wrapping 7 to 12 arrays costs.)
 """
 
 from __future__ import annotations
-
-import sys
-import tracemalloc
 
 import numpy as np
 import pytest
@@ -27,7 +25,7 @@ from vecu.ecu.com import kernels
 from vecu.ecu.com.codec import Codec
 from vecu.ecu.com.crc import CRC8_TABLE
 from vecu.ecu.com.rxstage import RxStage
-from vecu.tools.bench.allocs import nrt_allocations
+from vecu.tools.bench.allocs import net_growth, nrt_allocations
 from vecu.tools.rig.inputframes import InputFrames
 
 NRT_DECODE_STAGED = 24  # 12 arrays, each wrapped in a MemInfo (two NRT allocator calls)
@@ -108,25 +106,6 @@ def test_single_frame_decode_allocates_only_at_the_boundary():
     assert _nrt_of(lambda: rx.decode(mi, data)) == (NRT_DECODE, 0)
 
 
-def _net_growth(fn, n: int) -> tuple[int, int]:
-    for _ in range(1000):  # warm-up: compile, caches
-        fn()
-    tracemalloc.start()
-    blocks0 = sys.getallocatedblocks()
-    snap0 = tracemalloc.take_snapshot()
-    for _ in range(n):
-        fn()
-    snap1 = tracemalloc.take_snapshot()
-    blocks1 = sys.getallocatedblocks()
-    tracemalloc.stop()
-    traced = sum(
-        s.size_diff
-        for s in snap1.compare_to(snap0, "filename")
-        if "tracemalloc" not in str(s.traceback)
-    )
-    return traced, blocks1 - blocks0
-
-
 def test_encode_and_decode_leave_the_python_heap_flat():
     tx = Codec.from_dbc(dbc.path(dbc.INPUTS))
     rx = Codec.from_dbc(dbc.path(dbc.INPUTS))
@@ -138,7 +117,8 @@ def test_encode_and_decode_leave_the_python_heap_flat():
         tx.encode(mi)
         rx.decode(mi, data)
 
-    traced, blocks = _net_growth(cycle, N_NET)
+    res = net_growth(cycle, N_NET)
+    traced, blocks = res["traced_bytes"], res["traced_blocks"]
     # interpreter noise only (snapshot bookkeeping, the type attribute cache's name strings)
     assert traced < TRACED_TOL, traced
     assert abs(blocks) < BLOCKS_TOL, blocks

@@ -5,7 +5,8 @@ Three views:
   ``ObserverEcu.compute`` (the compiled ``ecu_cycle`` through its one-bundle entry point
   ``run_cycle``) makes NRT_COMPUTE allocations, for 1 and for 200 staged frames, and one
   compiled call that runs 100 cycles makes as many as one that runs 1;
-- the Python heap (tracemalloc, ``sys.getallocatedblocks``) is flat over N_NET cycles;
+- the Python heap (tracemalloc, what was allocated under the cycles' calls: not another
+  thread's, ``tools.bench.allocs.net_growth``) is flat over N_NET cycles;
 - the transient CPython allocator calls of one whole ``ObserverEcu.step`` (drain, compute,
   transmit) are counted with ``tools.bench.allocs``'s C counter (in a subprocess, so the
   counting allocator does not outlive the test) and bounded by STEP_CALLS_MAX.
@@ -113,7 +114,7 @@ def test_steady_state_cycles_leave_the_python_heap_flat(inputs):
     assert ecu.c[s.C_OUTPUTS_VALID] == 1  # the loop really ran the observer
     assert ecu.c[s.C_FRAMES_TAKEN] >= 4 * N_NET
     assert res["traced_bytes"] < TRACED_TOL, res
-    assert abs(res["allocated_blocks"]) < BLOCKS_TOL, res
+    assert abs(res["traced_blocks"]) < BLOCKS_TOL, res
 
 
 STEP_CALLS = textwrap.dedent(

@@ -1,7 +1,12 @@
 """Allocation accounting for the hot loop: net growth and transient allocator calls.
 
 ``net_growth(fn, n)``: tracemalloc's traced bytes and ``sys.getallocatedblocks()`` before
-and after ``n`` calls (flat means zero net allocations).
+and after ``n`` calls (flat means zero net allocations); ``traced_bytes`` and ``traced_blocks``
+count only what was allocated under those calls (a traced frame at ``_calls``' call line, up to
+``FRAMES`` deep): not what another thread allocated meanwhile (a pytest-xdist worker's
+execnet thread receives the next tests' ids while a test runs: 18 kB once, in a suite run
+beside two CPU hogs), nor the snapshots' bookkeeping. ``allocated_blocks`` is the whole
+process's.
 
 ``AllocatorCallCounter``: counts every CPython allocator call (malloc, calloc, realloc in
 the RAW, MEM and OBJ domains, freed or not) by installing a counting wrapper written in C
@@ -31,19 +36,35 @@ _SRC = Path(__file__).with_name("alloc_counter.c")
 _lib = None
 
 
+FRAMES = 32  # [frames] of each traced allocation, innermost first: enough to reach ``_calls``
+# from what fn allocates (an ECU cycle runs at most 4 Python frames below its caller, measured)
+
+
+def _calls(fn: Callable[[], object], n: int) -> None:
+    for _ in range(n):
+        fn()  # (``_CALL_LINE``: what is allocated under this line is fn's)
+
+
+_CALL_LINE = _calls.__code__.co_firstlineno + 2
+
+
 def net_growth(fn: Callable[[], object], n: int, warmup: int = 1000) -> dict[str, int]:
-    for _ in range(warmup):
-        fn()
-    tracemalloc.start()
+    _calls(fn, warmup)
+    tracemalloc.start(FRAMES)
     snap0 = tracemalloc.take_snapshot()
     blocks0 = sys.getallocatedblocks()
-    for _ in range(n):
-        fn()
+    _calls(fn, n)
     blocks1 = sys.getallocatedblocks()
     snap1 = tracemalloc.take_snapshot()
     tracemalloc.stop()
-    traced = sum(st.size_diff for st in snap1.compare_to(snap0, "filename"))
-    return {"calls": n, "traced_bytes": int(traced), "allocated_blocks": blocks1 - blocks0}
+    under = [tracemalloc.Filter(True, __file__, _CALL_LINE, all_frames=True)]
+    diff = snap1.filter_traces(under).compare_to(snap0.filter_traces(under), "filename")
+    return {
+        "calls": n,
+        "traced_bytes": int(sum(st.size_diff for st in diff)),
+        "traced_blocks": int(sum(st.count_diff for st in diff)),
+        "allocated_blocks": blocks1 - blocks0,
+    }
 
 
 def _build():
