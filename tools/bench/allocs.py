@@ -23,6 +23,7 @@ do not see.
 from __future__ import annotations
 
 import ctypes
+import inspect
 import shutil
 import subprocess
 import sys
@@ -45,7 +46,14 @@ def _calls(fn: Callable[[], object], n: int) -> None:
         fn()  # (``_CALL_LINE``: what is allocated under this line is fn's)
 
 
-_CALL_LINE = _calls.__code__.co_firstlineno + 2
+def _call_line() -> int:
+    """The line of ``fn()`` in ``_calls``, read from its source (a filter on a wrong line would
+    match nothing, and every heap-flat test would pass)."""
+    lines, first = inspect.getsourcelines(_calls)
+    return next(first + i for i, line in enumerate(lines) if line.strip().startswith("fn()"))
+
+
+_CALL_LINE = _call_line()
 
 
 def net_growth(fn: Callable[[], object], n: int, warmup: int = 1000) -> dict[str, int]:
